@@ -1,0 +1,184 @@
+"""Public Python API of the master: check and run scenarios programmatically.
+
+    from cosim import run_scenario
+    res = run_scenario("scenarios/takeoff.json", sets={"controller.kp": 2.0},
+                       fmus={"controller": "other.fmu"}, stop_time=0.5, outdir="out/x")
+    res["plant.z"]          # numpy array, one value per recorded grid point
+    res.time, res.complete, res.summary
+"""
+
+from __future__ import annotations
+
+import datetime
+import platform
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .checks import Checked, check_scenario
+from .errors import RunFailure
+from .plots import write_plots
+from .results import SUMMARY_FILE, csv_name, write_csv, write_summary
+from .scenario import Overrides, Scenario, load_scenario, parse_value
+from .stepping import Outcome, Recording, run_checked
+
+
+@dataclass
+class RunResult:
+    """Recorded values and the run summary of one run."""
+
+    complete: bool
+    recording: Recording
+    summary: dict
+    checked: Checked
+    outdir: Path | None = None
+    files: dict[str, str] = field(default_factory=dict)
+    failure: RunFailure | None = None
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.recording.time
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self.recording.columns)
+
+    @property
+    def values(self) -> np.ndarray:
+        return self.recording.values
+
+    @property
+    def units(self) -> dict[str, str | None]:
+        return dict(zip(self.recording.columns, self.recording.units, strict=True))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.recording.time
+        try:
+            j = self.recording.columns.index(name)
+        except ValueError:
+            raise KeyError(f"{name!r} was not recorded; recorded: "
+                           f"{', '.join(self.recording.columns)}") from None
+        return self.recording.values[:, j]
+
+    def __contains__(self, name: str) -> bool:
+        return name == "time" or name in self.recording.columns
+
+    def to_structured(self) -> np.ndarray:
+        """Structured array with a 'time' field and one field per column (like fmpy)."""
+        dt = np.dtype([("time", np.float64)] + [(c, np.float64) for c in self.columns])
+        out = np.empty(len(self.time), dtype=dt)
+        out["time"] = self.time
+        for j, c in enumerate(self.columns):
+            out[c] = self.values[:, j]
+        return out
+
+
+def make_overrides(sets=None, fmus=None, stop_time=None, step=None, algorithm=None) -> Overrides:
+    """sets: {"inst.var": value} or ["inst.var=value", ...]; fmus: {"inst": "path.fmu"}."""
+    if sets is None:
+        sets = {}
+    elif not isinstance(sets, dict):
+        sets = Overrides.from_cli(set_args=list(sets)).set
+    fmus = {k: str(v) for k, v in (fmus or {}).items()}
+    return Overrides(set=dict(sets), fmu=fmus, stop_time=stop_time, step=step,
+                     algorithm=algorithm)
+
+
+def check(source, *, sets=None, fmus=None, stop_time=None, step=None, algorithm=None,
+          base_dir=None) -> Checked:
+    """Load and check a scenario (path or dict) without stepping; raise BadInput on problems."""
+    ov = make_overrides(sets, fmus, stop_time, step, algorithm)
+    return check_scenario(load_scenario(source, ov, base_dir=base_dir))
+
+
+def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: str) -> dict:
+    fail = out.failure
+    return {
+        "complete": out.complete,
+        "status": "ok" if out.complete else "failed",
+        "error": str(fail) if fail else None,
+        "failure": {
+            "instance": fail.instance, "function": fail.function, "status": fail.status,
+            "time": fail.time, "step": fail.step, "fmu_log": fail.log,
+        } if isinstance(fail, RunFailure) else None,
+        "scenario": sc.file,
+        "scenario_sha256": sc.sha256,
+        "effective_scenario_sha256": sc.effective_sha256,
+        "overrides": {
+            "set": {k: v for k, v in sc.overrides.set.items()},
+            "fmu": dict(sc.overrides.fmu),
+            "stop_time": sc.overrides.stop_time,
+            "step": sc.overrides.step,
+            "algorithm": sc.overrides.algorithm,
+        },
+        "started": started,
+        "wall_time_s": out.wall_time,
+        "steps_total": out.n_steps,
+        "steps_done": out.steps_done,
+        "rows": len(out.recording.time),
+        "experiment": {"start": sc.start, "stop": sc.stop, "step": sc.step,
+                       "algorithm": sc.algorithm, "order": ck.order,
+                       "order_derived": ck.order_derived, "decimation": sc.decimation},
+        "fmus": {name: {"path": str(info.path), "guid": info.guid, "model_name": info.model_name,
+                        "generation_tool": info.generation_tool}
+                 for name, info in ck.infos.items()},
+        "connections": [{"from": f"{c.src}.{c.src_var.name}", "to": f"{c.dst}.{c.dst_var.name}",
+                         "origin": c.origin, "pattern": c.pattern} for c in ck.connections],
+        "events": [{"step": e.step, "time": e.time, "variable": f"{e.instance}.{e.var.name}",
+                    "value": e.value} for e in ck.events],
+        "columns": [{"name": "time", "unit": "s", "type": "Real"}] + [
+            {"name": c, "unit": u, "type": t} for c, u, t in
+            zip(out.recording.columns, out.recording.units, out.recording.types, strict=True)],
+        "files": files,
+        "warnings": [w.format() for w in ck.warnings] + out.warnings,
+        "master": {"cosim": __version__, "python": platform.python_version(),
+                   "platform": platform.platform()},
+    }
+
+
+def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
+                         plots: bool = True) -> RunResult:
+    """Step an already checked scenario; write results to outdir (if given)."""
+    sc = ck.scenario
+    started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    out = run_checked(ck, progress=progress)
+    files: dict[str, str] = {}
+    outdir_p = Path(outdir) if outdir is not None else None
+    if outdir_p is not None:
+        outdir_p.mkdir(parents=True, exist_ok=True)
+        name = csv_name(sc.results_file, out.complete)
+        write_csv(outdir_p / name, out.recording)
+        files["results"] = name
+        if plots and sc.plots:
+            files["plots"] = write_plots(outdir_p, sc.plots, out.recording, out.complete)
+        files["summary"] = SUMMARY_FILE
+    summary = summary_of(sc, ck, out, files, started)
+    if outdir_p is not None:
+        write_summary(outdir_p / SUMMARY_FILE, summary)
+    return RunResult(out.complete, out.recording, summary, ck, outdir_p, files, out.failure)
+
+
+def run_scenario(source, *, sets=None, fmus=None, stop_time=None, step=None, algorithm=None,
+                 outdir=None, base_dir=None, progress: bool = False, plots: bool = True,
+                 raise_on_failure: bool = True) -> RunResult:
+    """Check and run a scenario (path or dict).
+
+    Raises BadInput (nothing stepped, nothing written) when a check fails. When an FMU fails
+    during the run, the partial results are written (if outdir) and RunFailure is raised with
+    the partial RunResult as its .result attribute, unless raise_on_failure=False (then the
+    returned result has complete == False and .failure set).
+    """
+    ck = check(source, sets=sets, fmus=fmus, stop_time=stop_time, step=step,
+               algorithm=algorithm, base_dir=base_dir)
+    res = run_checked_scenario(ck, outdir=outdir, progress=progress, plots=plots)
+    if res.failure is not None and raise_on_failure:
+        res.failure.result = res
+        raise res.failure
+    return res
+
+
+__all__ = ["RunResult", "check", "run_scenario", "run_checked_scenario", "make_overrides",
+           "parse_value"]

@@ -1,0 +1,508 @@
+"""Every check done before any FMU is stepped; the result is a fully resolved scenario.
+
+Policies (documented in docs/master.md):
+- connections go from an output to an input, between variables of the same FMI type
+  (Real, Integer, Enumeration, Boolean; String connections are not supported); no conversion;
+- units: equal units pass, no unit on both sides passes, different units fail; a unit on one
+  side only gives a warning (experiment.one_sided_units = "error" makes it an error);
+- every input is connected or given a value in fmus.<name>.parameters (or --set), never both,
+  and never fed by two connections (experiment.unconnected_inputs = "use-start" downgrades an
+  unconnected input without value to a warning and keeps the FMU's start value);
+- events may set unconnected inputs and tunable parameters, on grid points only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .errors import BadInput, Issue
+from .fmu import FmuReadError, ModelInfo, Variable, read_model_info
+from .scenario import (
+    Scenario,
+    closest,
+    expand_pattern,
+    is_pattern,
+    split_name,
+    substitute,
+    wildcard_count,
+)
+
+GRID_TOL = 1e-6  # tolerance, in steps, for a time to count as a grid point
+
+CONNECTABLE = ("Real", "Integer", "Enumeration", "Boolean")
+
+
+@dataclass
+class Connection:
+    src: str  # instance
+    src_var: Variable
+    dst: str
+    dst_var: Variable
+    origin: str  # JSON path of the scenario entry
+    pattern: str | None = None  # "a.x_* -> b.x_*" when expanded from a pattern
+
+    @property
+    def label(self) -> str:
+        return f"{self.src}.{self.src_var.name} -> {self.dst}.{self.dst_var.name}"
+
+
+@dataclass
+class Event:
+    step: int
+    time: float
+    instance: str
+    var: Variable
+    value: object
+    origin: str
+
+
+@dataclass
+class Checked:
+    """A scenario that passed every check, resolved against its FMUs."""
+
+    scenario: Scenario
+    infos: dict[str, ModelInfo]
+    connections: list[Connection]
+    order: list[str]  # stepping order (declaration order for Jacobi unless given)
+    order_derived: bool
+    n_steps: int
+    events: list[Event]
+    record: list[tuple[str, Variable]]  # recorded variables, in column order
+    start_values: dict[str, list[tuple[Variable, object]]]  # instance -> [(var, value)]
+    warnings: list[Issue] = field(default_factory=list)
+
+    def time_of(self, k: int) -> float:
+        return self.scenario.start + k * self.scenario.step
+
+
+def value_fits(var: Variable, value) -> bool:
+    if var.type == "Real":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if var.type in ("Integer", "Enumeration"):
+        return isinstance(value, int) and not isinstance(value, bool)
+    if var.type == "Boolean":
+        return isinstance(value, bool)
+    if var.type == "String":
+        return isinstance(value, str)
+    return False
+
+
+def _json_kind(value) -> str:
+    if isinstance(value, bool):
+        return "boolean"
+    if isinstance(value, int):
+        return "integer"
+    if isinstance(value, float):
+        return "number"
+    return "string"
+
+
+def _fmt(value) -> str:
+    import json
+
+    return json.dumps(value)
+
+
+class _Checker:
+    def __init__(self, sc: Scenario):
+        self.sc = sc
+        self.issues: list[Issue] = []
+        self.infos: dict[str, ModelInfo] = {}
+        self.swap_missing: dict[str, list[tuple[str, str]]] = {}  # inst -> [(var, origin)]
+
+    def err(self, message, json_path=None, fmu=None, variable=None, severity="error"):
+        self.issues.append(Issue(message, file=self.sc.file, json_path=json_path, fmu=fmu,
+                                 variable=variable, severity=severity))
+
+    # -- lookups ------------------------------------------------------------------------------
+    def instance(self, name: str, origin: str) -> ModelInfo | None:
+        """ModelInfo of an instance, or None (after reporting) when unknown/unreadable."""
+        if name in self.infos:
+            return self.infos[name]
+        if name not in self.sc.instances:
+            hint = closest(name, self.sc.instances)
+            self.err(f"unknown FMU instance {name!r}; instances: "
+                     f"{', '.join(self.sc.instances)}"
+                     + (f" (closest: {', '.join(hint)})" if hint else ""), origin, fmu=name)
+        return None  # unreadable FMUs were reported already
+
+    def variable(self, inst: str, var: str, origin: str, wanted: str = "variable"):
+        info = self.instance(inst, origin)
+        if info is None:
+            return None
+        v = info.variables.get(var)
+        if v is None:
+            if self.sc.instances[inst].swapped:
+                self.swap_missing.setdefault(inst, []).append((var, origin))
+                return None
+            hint = closest(var, info.variables)
+            self.err(f"unknown {wanted} {var!r} in FMU {info.path.name}"
+                     + (f"; closest names: {', '.join(hint)}" if hint else ""),
+                     origin, fmu=inst, variable=var)
+        return v
+
+    # -- the checks ---------------------------------------------------------------------------
+    def load_fmus(self):
+        for name, spec in self.sc.instances.items():
+            try:
+                info = self.infos[name] = read_model_info(spec.path)
+            except FmuReadError as e:
+                self.err(str(e), spec.path_origin, fmu=name)
+                continue
+            for prob in info.problems:
+                self.err(f"FMU validation ({info.path.name}): {prob}", spec.path_origin,
+                         fmu=name, severity="warning")
+
+    def check_experiment(self) -> int | None:
+        sc = self.sc
+        span = sc.stop - sc.start
+        if span <= 0:
+            self.err(f"stop ({sc.stop!r}) must be greater than start ({sc.start!r})",
+                     "$.experiment.stop")
+            return None
+        x = span / sc.step
+        n = round(x)
+        if n < 1 or abs(x - n) > GRID_TOL:
+            self.err(f"stop - start = {span!r} is not a whole number of steps of {sc.step!r} "
+                     f"({x!r} steps); choose stop = {sc.start + max(n, 1) * sc.step!r} "
+                     f"or another step", "$.experiment.step")
+            return None
+        return n
+
+    def check_order(self, conns: list[Connection]) -> tuple[list[str], bool]:
+        names = list(self.sc.instances)
+        if self.sc.order is not None:
+            bad = False
+            for i, n in enumerate(self.sc.order):
+                if n not in names:
+                    bad = True
+                    hint = closest(n, names)
+                    self.err(f"order names unknown instance {n!r}"
+                             + (f" (closest: {', '.join(hint)})" if hint else ""),
+                             f"$.experiment.order[{i}]", fmu=n)
+            missing = [n for n in names if n not in self.sc.order]
+            if missing:
+                bad = True
+                self.err(f"order must list every instance; missing: {', '.join(missing)}",
+                         "$.experiment.order")
+            return (names if bad else list(self.sc.order)), False
+        return derive_order(names, [(c.src, c.dst) for c in conns]), True
+
+    def check_parameters(self) -> dict[str, list[tuple[Variable, object]]]:
+        out: dict[str, list[tuple[Variable, object]]] = {}
+        for inst, spec in self.sc.instances.items():
+            out[inst] = []
+            for var, (value, origin) in spec.parameters.items():
+                v = self.variable(inst, var, origin, "parameter")
+                if v is None:
+                    continue
+                if v.causality not in ("parameter", "input"):
+                    self.err(f"cannot be given a start value: it is a {v.causality} "
+                             f"(only parameters and inputs can)", origin, inst, var)
+                    continue
+                if v.variability == "constant":
+                    self.err("cannot be given a value: it is a constant", origin, inst, var)
+                    continue
+                if v.initial == "calculated":
+                    self.err("cannot be given a value: it is calculated by the FMU "
+                             "(initial=calculated)", origin, inst, var)
+                    continue
+                if not value_fits(v, value):
+                    self.err(f"type mismatch: value {_fmt(value)} ({_json_kind(value)}) "
+                             f"for {v.type} variable (no conversion is done)", origin, inst, var)
+                    continue
+                out[inst].append((v, value))
+        return out
+
+    def check_connections(self) -> list[Connection]:
+        conns: list[Connection] = []
+        for c in self.sc.connections:
+            si, sv = split_name(c.src)
+            di, dv = split_name(c.dst)
+            if is_pattern(si) or is_pattern(di):
+                self.err("wildcards are allowed in the variable part only", c.origin)
+                continue
+            s_info = self.instance(si, c.origin + ".from")
+            d_info = self.instance(di, c.origin + ".to")
+            if is_pattern(sv) or is_pattern(dv):
+                if wildcard_count(sv) != wildcard_count(dv):
+                    self.err(f"pattern {c.src!r} -> {c.dst!r}: both sides need the same "
+                             f"number of wildcards", c.origin)
+                    continue
+                if s_info is None or d_info is None:
+                    continue
+                conns += self.expand(c, si, sv, s_info, di, dv, d_info)
+                continue
+            s = self.variable(si, sv, c.origin + ".from", "output")
+            d = self.variable(di, dv, c.origin + ".to", "input")
+            if s is None or d is None:
+                continue
+            conn = Connection(si, s, di, d, c.origin)
+            if self.check_pair(conn):
+                conns.append(conn)
+        return conns
+
+    def expand(self, c, si, sv, s_info, di, dv, d_info) -> list[Connection]:
+        label = f"{c.src} -> {c.dst}"
+        srcs = expand_pattern(sv, [v.name for v in s_info.by_causality("output")])
+        dsts = expand_pattern(dv, [v.name for v in d_info.by_causality("input")])
+        if not srcs and not dsts:
+            self.err(f"pattern {label} matches no output of {si} and no input of {di}",
+                     c.origin)
+            return []
+        out = []
+        for cap, sname in srcs.items():
+            if cap not in dsts:
+                self.pattern_missing(di, substitute(dv, cap), d_info, c.origin + ".to", label,
+                                     f"{si}.{sname}", "input")
+                continue
+            conn = Connection(si, s_info.variables[sname], di, d_info.variables[dsts[cap]],
+                              c.origin, pattern=label)
+            if self.check_pair(conn):
+                out.append(conn)
+        for cap, dname in dsts.items():
+            if cap not in srcs:
+                self.pattern_missing(si, substitute(sv, cap), s_info, c.origin + ".from", label,
+                                     f"{di}.{dname}", "output")
+        return out
+
+    def pattern_missing(self, inst, var, info, origin, label, partner, wanted):
+        if self.sc.instances[inst].swapped:
+            self.swap_missing.setdefault(inst, []).append((var, origin))
+            return
+        names = [v.name for v in info.by_causality(wanted)]
+        hint = closest(var, names)
+        self.err(f"pattern {label}: {partner} has no partner: no {wanted} {var!r} in FMU "
+                 f"{info.path.name}" + (f"; closest names: {', '.join(hint)}" if hint else ""),
+                 origin, inst, var)
+
+    def check_pair(self, c: Connection) -> bool:
+        ok = True
+        where = c.origin + (f" (pattern {c.pattern})" if c.pattern else "")
+        s, d = c.src_var, c.dst_var
+        if s.causality != "output":
+            self.err(f"causality: {c.label}: the source is a {s.causality}; connections go "
+                     f"from an output to an input", where, c.src, s.name)
+            ok = False
+        if d.causality != "input":
+            self.err(f"causality: {c.label}: the destination is a {d.causality}; connections "
+                     f"go from an output to an input", where, c.dst, d.name)
+            ok = False
+        if not ok:
+            return False
+        if s.type not in CONNECTABLE:
+            self.err(f"{c.label}: {s.type} connections are not supported", where, c.src, s.name)
+            return False
+        if s.type != d.type:
+            self.err(f"type mismatch: {c.label}: {s.type} -> {d.type} (no conversion is done)",
+                     where, c.dst, d.name)
+            return False
+        if s.type == "Enumeration" and s.declared_type != d.declared_type:
+            self.err(f"type mismatch: {c.label}: enumeration {s.declared_type} -> "
+                     f"{d.declared_type}", where, c.dst, d.name)
+            return False
+        if s.unit != d.unit:
+            if s.unit and d.unit:
+                self.err(f"unit mismatch: {c.label}: {s.unit!r} -> {d.unit!r} "
+                         f"(no conversion is done)", where, c.dst, d.name)
+                return False
+            sev = "error" if self.sc.one_sided_units == "error" else "warning"
+            self.err(f"unit on one side only: {c.label}: {s.unit or 'no unit'} -> "
+                     f"{d.unit or 'no unit'}", where, c.dst, d.name, severity=sev)
+            return sev == "warning"
+        return True
+
+    def check_inputs(self, conns, start_values) -> None:
+        fed: dict[tuple[str, str], Connection] = {}
+        for c in conns:
+            key = (c.dst, c.dst_var.name)
+            if key in fed:
+                first = fed[key]
+                self.err(f"input fed twice: by {first.src}.{first.src_var.name} "
+                         f"({first.origin}) and by {c.src}.{c.src_var.name} ({c.origin})",
+                         c.origin, c.dst, c.dst_var.name)
+            else:
+                fed[key] = c
+        for inst, values in start_values.items():
+            for v, _ in values:
+                if (inst, v.name) in fed:
+                    c = fed[(inst, v.name)]
+                    origin = self.sc.instances[inst].parameters[v.name][1]
+                    self.err(f"input fed twice: connected from {c.src}.{c.src_var.name} "
+                             f"({c.origin}) and given a value here", origin, inst, v.name)
+        for inst, info in self.infos.items():
+            given = {v.name for v, _ in start_values.get(inst, [])}
+            given |= set(self.sc.instances[inst].parameters)  # bad ones were reported already
+            loose = [v.name for v in info.by_causality("input")
+                     if (inst, v.name) not in fed and v.name not in given]
+            if not loose:
+                continue
+            if self.sc.unconnected_inputs == "use-start":
+                self.err(f"inputs neither connected nor given a value, using the FMU's start "
+                         f"values: {', '.join(loose)}", f"$.fmus.{inst}", inst,
+                         severity="warning")
+            else:
+                self.err(f"inputs neither connected nor given a value: {', '.join(loose)} "
+                         f"(connect them, give them a value in fmus.{inst}.parameters, or set "
+                         f"experiment.unconnected_inputs to \"use-start\")", f"$.fmus.{inst}",
+                         inst)
+        self._fed = fed
+
+    def check_events(self, n_steps: int | None) -> list[Event]:
+        sc = self.sc
+        events: list[Event] = []
+        seen: dict[tuple[int, str], str] = {}
+        for e in sc.events:
+            inst, var = split_name(e.variable)
+            v = self.variable(inst, var, e.origin + ".variable")
+            if v is None:
+                continue
+            path = e.origin + ".variable"
+            if v.causality == "input":
+                c = self._fed.get((inst, var))
+                if c is not None:
+                    self.err(f"an event cannot set a connected input (the connection from "
+                             f"{c.src}.{c.src_var.name}, {c.origin}, overwrites it every step)",
+                             path, inst, var)
+                    continue
+            elif v.causality == "parameter":
+                if v.variability != "tunable":
+                    self.err(f"an event cannot set a {v.variability} parameter (only tunable "
+                             f"parameters and inputs can change during the run)", path, inst, var)
+                    continue
+            else:
+                self.err(f"an event cannot set a variable of causality {v.causality} "
+                         f"(only inputs and tunable parameters)", path, inst, var)
+                continue
+            if not value_fits(v, e.value):
+                self.err(f"type mismatch: event value {_fmt(e.value)} ({_json_kind(e.value)}) "
+                         f"for {v.type} variable (no conversion is done)", e.origin + ".value",
+                         inst, var)
+                continue
+            if n_steps is None:
+                continue
+            x = (e.time - sc.start) / sc.step
+            k = round(x)
+            if abs(x - k) > GRID_TOL:
+                lo = int(x // 1)
+                self.err(f"event time {e.time!r} is not on the step grid (start {sc.start!r}, "
+                         f"step {sc.step!r}); nearest grid points: {sc.start + lo * sc.step!r} "
+                         f"(step {lo}) and {sc.start + (lo + 1) * sc.step!r} (step {lo + 1})",
+                         e.origin + ".time", inst, var)
+                continue
+            if k < 0 or k > n_steps:
+                self.err(f"event time {e.time!r} is outside the run [{sc.start!r}, {sc.stop!r}]",
+                         e.origin + ".time", inst, var)
+                continue
+            key = (k, e.variable)
+            if key in seen:
+                self.err(f"two events set the same variable at the same time ({seen[key]} and "
+                         f"{e.origin})", e.origin, inst, var)
+                continue
+            seen[key] = e.origin
+            events.append(Event(k, sc.start + k * sc.step, inst, v, e.value, e.origin))
+        events.sort(key=lambda ev: ev.step)  # stable: same-step events keep file order
+        return events
+
+    def check_record(self) -> list[tuple[str, Variable]]:
+        rec: list[tuple[str, Variable]] = []
+        seen = set()
+
+        def add(inst, v):
+            if (inst, v.name) not in seen:
+                seen.add((inst, v.name))
+                rec.append((inst, v))
+
+        if not self.sc.record:
+            for inst, info in self.infos.items():
+                for v in info.by_causality("output"):
+                    if v.type in CONNECTABLE:
+                        add(inst, v)
+        for pat, origin in self.sc.record:
+            inst, var = split_name(pat)
+            if is_pattern(inst):
+                self.err("wildcards are allowed in the variable part only", origin)
+                continue
+            if is_pattern(var):
+                info = self.instance(inst, origin)
+                if info is None:
+                    continue
+                hits = expand_pattern(var, list(info.variables))
+                hits = {c: n for c, n in hits.items() if info.variables[n].type in CONNECTABLE}
+                if not hits:
+                    self.err(f"pattern {var!r} matches no numeric variable of FMU "
+                             f"{info.path.name}", origin, inst)
+                for n in hits.values():
+                    add(inst, info.variables[n])
+                continue
+            v = self.variable(inst, var, origin)
+            if v is None:
+                continue
+            if v.type not in CONNECTABLE:
+                self.err(f"{v.type} variables cannot be recorded", origin, inst, var)
+                continue
+            add(inst, v)
+        for p in self.sc.plots:
+            for i, q in enumerate(p.variables):
+                inst, var = split_name(q)
+                v = self.variable(inst, var, f"{p.origin}.variables[{i}]")
+                if v is None:
+                    continue
+                if v.type not in CONNECTABLE:
+                    self.err(f"{v.type} variables cannot be plotted",
+                             f"{p.origin}.variables[{i}]", inst, var)
+                    continue
+                add(inst, v)
+        return rec
+
+    def report_swaps(self):
+        for inst, missing in self.swap_missing.items():
+            info = self.infos[inst]
+            spec = self.sc.instances[inst]
+            lines = []
+            for var, origin in missing:
+                hint = closest(var, info.variables)
+                lines.append(f"  {var} (used at {origin}); it has instead: "
+                             + (", ".join(hint) if hint else "no similar name"))
+            names = sorted({m[0] for m in missing})
+            self.err(f"the FMU given by {spec.path_origin} ({info.path.name}) lacks "
+                     f"{len(names)} port(s) the scenario uses: {', '.join(names)}\n"
+                     + "\n".join(lines), spec.path_origin, inst)
+
+    def run(self) -> Checked:
+        self.load_fmus()
+        n_steps = self.check_experiment()
+        start_values = self.check_parameters()
+        conns = self.check_connections()
+        self.check_inputs(conns, start_values)
+        events = self.check_events(n_steps)
+        record = self.check_record()
+        order, derived = self.check_order(conns)
+        self.report_swaps()
+        errors = [i for i in self.issues if i.severity == "error"]
+        if errors:
+            raise BadInput(self.issues)
+        return Checked(self.sc, self.infos, conns, order, derived, n_steps, events, record,
+                       start_values, warnings=list(self.issues))
+
+
+def derive_order(names: list[str], edges: list[tuple[str, str]]) -> list[str]:
+    """Topological order of the instances along connections (Kahn); on a cycle, the first
+    remaining instance in declaration order goes next. Deterministic."""
+    preds = {n: set() for n in names}
+    for s, d in edges:
+        if s != d:
+            preds[d].add(s)
+    order: list[str] = []
+    left = list(names)
+    while left:
+        ready = [n for n in left if not (preds[n] & set(left))]
+        nxt = ready[0] if ready else left[0]
+        order.append(nxt)
+        left.remove(nxt)
+    return order
+
+
+def check_scenario(sc: Scenario) -> Checked:
+    """Run every check; raise BadInput listing all problems, or return the resolved scenario."""
+    return _Checker(sc).run()

@@ -1,0 +1,73 @@
+"""`cosim` command line: a thin dispatcher over the subcommands in cosim/commands/.
+
+Each module in cosim/commands/ that defines NAME, HELP, add_arguments(parser) and
+run(args) -> int is a subcommand (discovered automatically, sorted by name); to add one
+(e.g. validate, export-ssp, doctor, sweep) drop a module there.
+
+Exit codes: 0 ok, 1 run failed, 2 bad input (see docs/master.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from .commands import discover
+from .errors import EXIT_BAD_INPUT, EXIT_RUN_FAILED, BadInput, CosimError, RunFailure
+
+EPILOG = "exit codes: 0 ok, 1 run failed (an FMU failed or the run was interrupted), 2 bad input"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="cosim",
+        description="Generic FMI 2.0 co-simulation master (fixed step, Gauss-Seidel/Jacobi).",
+        epilog=EPILOG,
+    )
+    parser.add_argument("--version", action="version", version=f"cosim {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="show debug messages, including every FMU log message")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for mod in discover():
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION",
+                           mod.HELP), epilog=EPILOG,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def setup_logging(verbose: bool) -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("cosim: %(levelname)s: %(message)s"))
+    root = logging.getLogger("cosim")
+    root.handlers[:] = [handler]
+    root.setLevel(logging.DEBUG if verbose else logging.INFO)
+    root.propagate = False
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    setup_logging(args.verbose)
+    try:
+        return int(args._run(args) or 0)
+    except BadInput as e:
+        print(e.report(), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except RunFailure as e:
+        print(e.report(), file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except CosimError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_RUN_FAILED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""cosim run: check a scenario, step it, write CSV, plots and summary."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ._common import add_override_arguments, overrides_from_args
+
+NAME = "run"
+HELP = "run a scenario (checks first; writes CSV, plots, summary.json)"
+DESCRIPTION = """Run a co-simulation scenario.
+
+Every check of `cosim check` runs first; nothing is written when one fails (exit 2).
+Results go to OUTDIR (default: results/<scenario name>): the CSV (outputs.file, default
+results.csv), <name>.units.csv, one PNG per plot, summary.json. If an FMU fails, the values
+recorded so far are written to <name>.incomplete.csv, summary.json says "complete": false,
+and the exit code is 1."""
+
+
+def add_arguments(p) -> None:
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario JSON file")
+    p.add_argument("-o", "--outdir", metavar="OUTDIR",
+                   help="output directory (default: results/<scenario name>)")
+    add_override_arguments(p)
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar, no summary lines (warnings and errors still shown)")
+    p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+
+
+def run(args) -> int:
+    from .. import api
+    from ..checks import check_scenario
+    from ..errors import EXIT_OK, EXIT_RUN_FAILED
+    from ..scenario import load_scenario
+
+    sc = load_scenario(args.scenario, overrides_from_args(args))
+    ck = check_scenario(sc)
+    for w in ck.warnings:
+        print(w.format(), file=sys.stderr)
+    outdir = Path(args.outdir) if args.outdir else Path("results") / Path(args.scenario).stem
+    progress = not args.quiet and sys.stderr.isatty()
+    res = api.run_checked_scenario(ck, outdir=outdir, progress=progress,
+                                   plots=not args.no_plots)
+    s = res.summary
+    if res.failure is not None:
+        print(str(res.failure), file=sys.stderr)
+        print(f"partial results ({s['rows']} rows, {s['steps_done']} of {s['steps_total']} "
+              f"steps) in {outdir / res.files['results']}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    if not args.quiet:
+        print(f"{s['steps_done']} steps in {s['wall_time_s']:.3f} s; "
+              f"{s['rows']} rows -> {outdir / res.files['results']}")
+        for p in res.files.get("plots", []):
+            print(f"plot -> {outdir / p}")
+        print(f"summary -> {outdir / res.files['summary']}")
+    return EXIT_OK

@@ -1,0 +1,268 @@
+"""Thin layer over FMPy: read an FMU's interface, instantiate it, expose the raw fmi2 calls.
+
+Nothing here knows about any particular model. The stepping loop calls the ctypes function
+pointers returned by :meth:`Instance.raw` directly (no Python wrapper, no exception on status):
+each returns the fmi2Status as an int.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import shutil
+import tempfile
+import zipfile
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import fmpy
+from fmpy import calloc, free
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+log = logging.getLogger("cosim.fmu")
+
+# FMI 2.0 type name -> (ctypes element type, set function, get function)
+CTYPES = {
+    "Real": (ctypes.c_double, "fmi2SetReal", "fmi2GetReal"),
+    "Integer": (ctypes.c_int, "fmi2SetInteger", "fmi2GetInteger"),
+    "Enumeration": (ctypes.c_int, "fmi2SetInteger", "fmi2GetInteger"),
+    "Boolean": (ctypes.c_int, "fmi2SetBoolean", "fmi2GetBoolean"),
+    "String": (ctypes.c_char_p, "fmi2SetString", "fmi2GetString"),
+}
+# The three numeric "kinds" the loop moves around (Enumeration travels as Integer).
+KIND_OF_TYPE = {
+    "Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
+}
+
+
+class FmuReadError(Exception):
+    """The FMU file is missing, unreadable or not usable by this master."""
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    vr: int
+    type: str  # Real, Integer, Boolean, String, Enumeration
+    causality: str  # parameter, calculatedParameter, input, output, local, independent
+    variability: str  # constant, fixed, tunable, discrete, continuous
+    initial: str | None
+    unit: str | None  # from the variable or its declaredType; None when absent
+    start: str | None
+    description: str | None = None
+    declared_type: str | None = None
+
+    @property
+    def kind(self) -> str | None:
+        return KIND_OF_TYPE.get(self.type)
+
+
+@dataclass
+class ModelInfo:
+    """The parts of an FMU's modelDescription.xml the master needs."""
+
+    path: Path
+    guid: str
+    model_name: str
+    model_identifier: str
+    fmi_version: str
+    generation_tool: str | None
+    default_experiment: dict
+    variables: dict[str, Variable] = field(default_factory=dict)
+    capabilities: dict = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)  # FMPy validation findings
+
+    def by_causality(self, *causalities: str) -> list[Variable]:
+        return [v for v in self.variables.values() if v.causality in causalities]
+
+
+def _unit_of(v) -> str | None:
+    unit = v.unit
+    if not unit and v.declaredType is not None:
+        unit = getattr(v.declaredType, "unit", None)
+    return unit or None
+
+
+def read_model_info(path: str | os.PathLike) -> ModelInfo:
+    """Read an FMU's interface; raise FmuReadError with a readable message on any problem."""
+    path = Path(path)
+    if not path.exists():
+        raise FmuReadError(f"FMU file not found: {path}")
+    if path.is_dir():
+        raise FmuReadError(f"FMU path is a directory, not an .fmu file: {path}")
+    if not os.access(path, os.R_OK):
+        raise FmuReadError(f"FMU file is not readable: {path}")
+    if not zipfile.is_zipfile(path):
+        raise FmuReadError(f"not an FMU (not a zip archive): {path}")
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+    except (OSError, zipfile.BadZipFile) as e:
+        raise FmuReadError(f"cannot open FMU {path}: {e}") from e
+    if "modelDescription.xml" not in names:
+        raise FmuReadError(f"not an FMU (no modelDescription.xml): {path}")
+    problems: list[str] = []
+    try:
+        md = fmpy.read_model_description(str(path), validate=True)
+    except Exception as e:  # fmpy raises plain Exceptions with the validation text
+        # FMPy's validation findings (e.g. an Integer declared "continuous", a unit missing
+        # from UnitDefinitions) do not stop this master; they are reported as warnings.
+        try:
+            md = fmpy.read_model_description(str(path), validate=False)
+        except Exception as e2:
+            raise FmuReadError(f"invalid modelDescription.xml in {path}: {e2}") from e2
+        problems = [ln.strip("- ").strip() for ln in str(e).splitlines()[1:] if ln.strip()]
+        problems = problems or [str(e)]
+    if md.fmiVersion != "2.0":
+        raise FmuReadError(f"FMI version {md.fmiVersion} not supported (need 2.0): {path}")
+    if md.coSimulation is None:
+        raise FmuReadError(f"FMU does not support co-simulation: {path}")
+    ident = md.coSimulation.modelIdentifier
+    binary = f"binaries/{fmpy.platform}/{ident}{fmpy.sharedLibraryExtension}"
+    if binary not in names:
+        have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and
+                       n.count("/") >= 2 and n.split("/")[1]})
+        raise FmuReadError(
+            f"FMU has no binary for this platform ({binary} missing; platforms present: "
+            f"{', '.join(have) or 'none'}): {path}"
+        )
+    de = md.defaultExperiment
+    info = ModelInfo(
+        path=path,
+        guid=md.guid,
+        model_name=md.modelName,
+        model_identifier=ident,
+        fmi_version=md.fmiVersion,
+        generation_tool=md.generationTool,
+        default_experiment={
+            k: getattr(de, k) for k in ("startTime", "stopTime", "stepSize", "tolerance")
+        } if de is not None else {},
+        capabilities={
+            "canHandleVariableCommunicationStepSize":
+                md.coSimulation.canHandleVariableCommunicationStepSize,
+            "canGetAndSetFMUstate": md.coSimulation.canGetAndSetFMUstate,
+            "canBeInstantiatedOnlyOncePerProcess":
+                md.coSimulation.canBeInstantiatedOnlyOncePerProcess,
+        },
+        problems=problems,
+    )
+    for v in md.modelVariables:
+        info.variables[v.name] = Variable(
+            name=v.name,
+            vr=int(v.valueReference),
+            type=v.type,
+            causality=v.causality or "local",
+            variability=v.variability or "continuous",
+            initial=v.initial,
+            unit=_unit_of(v),
+            start=v.start,
+            description=v.description,
+            declared_type=v.declaredType.name if v.declaredType is not None else None,
+        )
+    return info
+
+
+# ---------------------------------------------------------------------------------------------
+# FMU log messages: one process-wide callback struct (FMPy's native proxy formats the varargs
+# and forwards to a single Python function), routed to instances by instance name.
+
+_LOG_ROUTES: dict[bytes, Instance] = {}
+
+
+def _logger(env, instance_name, status, category, message):
+    inst = _LOG_ROUTES.get(instance_name)
+    text = message.decode("utf-8", "replace") if message else ""
+    if inst is not None:
+        inst._on_log(status, category, text)
+    else:
+        log.warning("[%s] %s", instance_name, text)
+
+
+_CALLBACKS = fmi2CallbackFunctions()
+_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_logger)
+_CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+_CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+try:
+    from fmpy.logging import addLoggerProxy
+
+    addLoggerProxy(ctypes.byref(_CALLBACKS))
+except Exception as e:  # pragma: no cover - platform without the proxy library
+    log.warning("FMPy logger proxy unavailable, FMU messages may be unformatted: %s", e)
+
+
+class Instance:
+    """One instantiated FMU: extraction dir, FMU2Slave, raw fmi2 function pointers, its log."""
+
+    LOG_KEEP = 50  # messages kept for error reports
+    LOG_FORWARD = 100  # messages (warning and worse) forwarded to the Python log per instance
+
+    def __init__(self, name: str, info: ModelInfo, workdir: str | None = None):
+        self.name = name
+        self.info = info
+        self.messages: deque[str] = deque(maxlen=self.LOG_KEEP)
+        self.n_forwarded = 0
+        self.n_warnings = 0
+        self._own_dir = workdir is None
+        self.unzipdir = tempfile.mkdtemp(prefix=f"cosim-{name}-") if workdir is None else workdir
+        fmpy.extract(str(info.path), self.unzipdir)
+        self.slave = FMU2Slave(
+            guid=info.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=info.model_identifier,
+            instanceName=name,
+        )
+        self.component = None
+        self.instantiated = False
+
+    # -- logging ------------------------------------------------------------------------------
+    def _on_log(self, status: int, category, text: str) -> None:
+        self.messages.append(text)
+        if status >= 1:
+            self.n_warnings += 1
+            if self.n_forwarded < self.LOG_FORWARD:
+                self.n_forwarded += 1
+                log.warning("[%s] %s", self.name, text)
+                if self.n_forwarded == self.LOG_FORWARD:
+                    log.warning("[%s] further FMU messages are not shown", self.name)
+        else:
+            log.debug("[%s] %s", self.name, text)
+
+    def recent_messages(self, n: int = 10) -> list[str]:
+        return list(self.messages)[-n:]
+
+    # -- lifecycle ----------------------------------------------------------------------------
+    def instantiate(self) -> None:
+        _LOG_ROUTES[self.name.encode("utf-8")] = self
+        self.slave.instantiate(callbacks=_CALLBACKS, loggingOn=True)
+        self.component = self.slave.component
+        self.instantiated = True
+
+    def raw(self, fname: str):
+        """The ctypes function pointer of an fmi2 function (returns the status as int)."""
+        return self.slave._functions[fname]
+
+    def free(self, terminate: bool = True) -> None:
+        """Terminate (if asked) and free the instance; never raises."""
+        if self.instantiated:
+            try:
+                if terminate:
+                    self.raw("fmi2Terminate")(self.component)
+                self.raw("fmi2FreeInstance")(self.component)
+            except Exception as e:  # pragma: no cover
+                log.debug("freeing %s failed: %s", self.name, e)
+            self.instantiated = False
+        _LOG_ROUTES.pop(self.name.encode("utf-8"), None)
+        try:
+            self.slave.freeLibrary()
+        except Exception:  # pragma: no cover
+            pass
+        if self._own_dir:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)

@@ -1,0 +1,334 @@
+"""Scenario files: loading, JSON Schema validation, command-line overrides, pattern expansion.
+
+A scenario is a JSON document (format "1.0", schema in cosim/schema/scenario.schema.json).
+This module only deals with the document itself; checks against the FMUs live in checks.py.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import json
+import re
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+
+from .errors import BadInput, Issue
+
+FORMAT_VERSION = "1.0"
+ALGORITHMS = ("gauss-seidel", "jacobi")
+
+
+def schema() -> dict:
+    """The published JSON Schema of the scenario format."""
+    text = resources.files("cosim").joinpath("schema/scenario.schema.json").read_text("utf-8")
+    return json.loads(text)
+
+
+def json_path(parts) -> str:
+    out = "$"
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if re.match(r"^\w+$", p)
+                                                    else f"[{json.dumps(p)}]")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class Overrides:
+    """Command-line style changes applied on top of a scenario (all optional)."""
+
+    set: dict[str, Any] = field(default_factory=dict)  # "instance.variable" -> value
+    fmu: dict[str, str] = field(default_factory=dict)  # instance -> .fmu path (relative to cwd)
+    stop_time: float | None = None
+    step: float | None = None
+    algorithm: str | None = None
+
+    @classmethod
+    def from_cli(cls, set_args=(), fmu_args=(), stop_time=None, step=None, algorithm=None):
+        issues = []
+        sets: dict[str, Any] = {}
+        for s in set_args or ():
+            name, eq, text = s.partition("=")
+            if not eq or "." not in name or not name.split(".", 1)[1]:
+                issues.append(Issue(f"expected instance.variable=value, got {s!r}",
+                                    json_path="--set"))
+                continue
+            sets[name.strip()] = parse_value(text.strip())
+        fmus: dict[str, str] = {}
+        for s in fmu_args or ():
+            name, eq, path = s.partition("=")
+            if not eq or not name or not path:
+                issues.append(Issue(f"expected instance=path.fmu, got {s!r}", json_path="--fmu"))
+                continue
+            fmus[name.strip()] = path.strip()
+        if issues:
+            raise BadInput(issues)
+        return cls(set=sets, fmu=fmus, stop_time=stop_time, step=step, algorithm=algorithm)
+
+
+def parse_value(text: str):
+    """Value of a --set: true/false, integer, float, or string ('"..."' forces a string)."""
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if len(text) >= 2 and text[0] == text[-1] and text[0] in "\"'":
+        return text[1:-1]
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class InstanceSpec:
+    name: str
+    path: Path  # resolved
+    path_origin: str  # where the path came from: JSON path or "--fmu name=..."
+    parameters: dict[str, tuple[Any, str]]  # variable -> (value, origin)
+    swapped: bool = False  # path replaced by --fmu
+
+
+@dataclass
+class ConnectionSpec:
+    src: str  # "instance.variable" (may contain '*')
+    dst: str
+    origin: str  # JSON path
+
+
+@dataclass
+class EventSpec:
+    time: float
+    variable: str  # instance.variable
+    value: Any
+    origin: str
+
+
+@dataclass
+class PlotSpec:
+    file: str
+    variables: list[str]
+    title: str | None
+    ylabel: str | None
+    origin: str
+
+
+@dataclass
+class Scenario:
+    """A scenario document after schema validation and overrides (not yet checked vs FMUs)."""
+
+    file: str  # label used in messages: the path, or "<dict>"
+    base_dir: Path
+    doc: dict  # the effective document (overrides applied)
+    sha256: str  # of the scenario file bytes (or canonical JSON for dicts)
+    effective_sha256: str  # of the canonical effective document
+    instances: dict[str, InstanceSpec]
+    connections: list[ConnectionSpec]
+    start: float
+    stop: float
+    step: float
+    algorithm: str
+    order: list[str] | None
+    unconnected_inputs: str
+    one_sided_units: str
+    events: list[EventSpec]
+    record: list[tuple[str, str]]  # (pattern, origin); empty list = all outputs
+    decimation: int
+    results_file: str
+    plots: list[PlotSpec]
+    overrides: Overrides
+
+
+def _read(source, base_dir) -> tuple[dict, str, Path, str]:
+    if isinstance(source, dict):
+        doc = copy.deepcopy(source)
+        text = json.dumps(doc, sort_keys=True, separators=(",", ":"))
+        base = Path(base_dir) if base_dir is not None else Path.cwd()
+        return doc, "<dict>", base.resolve(), hashlib.sha256(text.encode()).hexdigest()
+    path = Path(source)
+    label = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise BadInput(Issue("scenario file not found", file=label)) from None
+    except OSError as e:
+        raise BadInput(Issue(f"cannot read scenario file: {e.strerror}", file=label)) from None
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise BadInput(Issue(f"not UTF-8 text: {e}", file=label)) from None
+    except json.JSONDecodeError as e:
+        raise BadInput(Issue(f"invalid JSON at line {e.lineno} column {e.colno}: {e.msg}",
+                             file=label)) from None
+    base = Path(base_dir) if base_dir is not None else path.resolve().parent
+    return doc, label, base, hashlib.sha256(raw).hexdigest()
+
+
+def validate_schema(doc, label: str) -> list[Issue]:
+    validator = jsonschema.Draft202012Validator(schema())
+    issues = []
+    for err in sorted(validator.iter_errors(doc), key=lambda e: list(map(str, e.absolute_path))):
+        issues.append(Issue(f"schema: {err.message}", file=label,
+                            json_path=json_path(err.absolute_path)))
+    return issues
+
+
+def load_scenario(source, overrides: Overrides | None = None, base_dir=None) -> Scenario:
+    """Read a scenario (path or dict), validate it against the schema and apply overrides.
+
+    FMU paths are relative to the scenario file's directory (or base_dir, default cwd, for
+    dicts); --fmu paths are relative to the current directory.
+    """
+    overrides = overrides or Overrides()
+    doc, label, base, sha = _read(source, base_dir)
+    issues = validate_schema(doc, label)
+    if issues:
+        raise BadInput(issues)
+
+    exp = doc["experiment"]
+    if overrides.stop_time is not None:
+        exp["stop"] = float(overrides.stop_time)
+    if overrides.step is not None:
+        exp["step"] = float(overrides.step)
+    if overrides.algorithm is not None:
+        if overrides.algorithm not in ALGORITHMS:
+            raise BadInput(Issue(f"unknown algorithm {overrides.algorithm!r}; "
+                                 f"use one of {', '.join(ALGORITHMS)}", json_path="--algorithm"))
+        exp["algorithm"] = overrides.algorithm
+    if exp["step"] <= 0:
+        raise BadInput(Issue("step size must be > 0", file=label, json_path="--step"))
+
+    instances: dict[str, InstanceSpec] = {}
+    for name, spec in doc["fmus"].items():
+        params = {k: (v, json_path(["fmus", name, "parameters", k]))
+                  for k, v in spec.get("parameters", {}).items()}
+        instances[name] = InstanceSpec(name, (base / spec["path"]).resolve(),
+                                       json_path(["fmus", name, "path"]), params)
+    bad = []
+    for name, path in overrides.fmu.items():
+        if name not in instances:
+            bad.append(Issue(f"--fmu names unknown instance {name!r}; instances: "
+                             f"{', '.join(instances)}{closest_hint(name, instances)}",
+                             file=label, json_path="--fmu", fmu=None))
+            continue
+        instances[name].path = Path(path).resolve()
+        instances[name].path_origin = f"--fmu {name}={path}"
+        instances[name].swapped = True
+        doc["fmus"][name]["path"] = str(Path(path).resolve())
+    for qname, value in overrides.set.items():
+        inst, var = qname.split(".", 1)
+        if inst not in instances:
+            bad.append(Issue(f"--set names unknown instance {inst!r}; instances: "
+                             f"{', '.join(instances)}{closest_hint(inst, instances)}",
+                             file=label, json_path=f"--set {qname}"))
+            continue
+        instances[inst].parameters[var] = (value, f"--set {qname}={value!r}")
+        doc["fmus"][inst].setdefault("parameters", {})[var] = value
+    if bad:
+        raise BadInput(bad)
+
+    connections = [ConnectionSpec(c["from"], c["to"], json_path(["connections", i]))
+                   for i, c in enumerate(doc.get("connections", []))]
+    events = [EventSpec(float(e["time"]), e["variable"], e["value"], json_path(["events", i]))
+              for i, e in enumerate(doc.get("events", []))]
+    out = doc.get("outputs", {})
+    record = [(v, json_path(["outputs", "variables", i]))
+              for i, v in enumerate(out.get("variables", []))]
+    plots = [PlotSpec(p["file"], list(p["variables"]), p.get("title"), p.get("ylabel"),
+                      json_path(["outputs", "plots", i]))
+             for i, p in enumerate(out.get("plots", []))]
+    canon = json.dumps(doc, sort_keys=True, separators=(",", ":"))
+    return Scenario(
+        file=label,
+        base_dir=base,
+        doc=doc,
+        sha256=sha,
+        effective_sha256=hashlib.sha256(canon.encode()).hexdigest(),
+        instances=instances,
+        connections=connections,
+        start=float(exp.get("start", 0.0)),
+        stop=float(exp["stop"]),
+        step=float(exp["step"]),
+        algorithm=exp.get("algorithm", "gauss-seidel"),
+        order=list(exp["order"]) if "order" in exp else None,
+        unconnected_inputs=exp.get("unconnected_inputs", "error"),
+        one_sided_units=exp.get("one_sided_units", "warn"),
+        events=events,
+        record=record,
+        decimation=int(out.get("decimation", 1)),
+        results_file=out.get("file", "results.csv"),
+        plots=plots,
+        overrides=overrides,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Names and patterns
+
+def split_name(qname: str) -> tuple[str, str]:
+    inst, _, var = qname.partition(".")
+    return inst, var
+
+
+def closest(name: str, candidates, n: int = 5) -> list[str]:
+    cands = list(candidates)
+    low = {c.lower(): c for c in cands}
+    hits = []
+    if name.lower() in low and low[name.lower()] != name:
+        hits.append(low[name.lower()])
+    for c in difflib.get_close_matches(name, cands, n=n, cutoff=0.5):
+        if c not in hits:
+            hits.append(c)
+    return hits[:n]
+
+
+def closest_hint(name: str, candidates) -> str:
+    hits = closest(name, candidates)
+    return f" (closest: {', '.join(hits)})" if hits else ""
+
+
+def is_pattern(var: str) -> bool:
+    return "*" in var or "?" in var
+
+
+def pattern_regex(var_pattern: str) -> re.Pattern:
+    """'*' matches any run of characters (captured), '?' exactly one (captured)."""
+    out = ""
+    for ch in var_pattern:
+        if ch == "*":
+            out += "(.*?)"
+        elif ch == "?":
+            out += "(.)"
+        else:
+            out += re.escape(ch)
+    return re.compile(f"^{out}$")
+
+
+def substitute(var_pattern: str, captures: tuple[str, ...]) -> str:
+    it = iter(captures)
+    return "".join(next(it) if ch in "*?" else ch for ch in var_pattern)
+
+
+def wildcard_count(var_pattern: str) -> int:
+    return sum(ch in "*?" for ch in var_pattern)
+
+
+def expand_pattern(var_pattern: str, names) -> dict[tuple[str, ...], str]:
+    """Match a variable pattern against names; captures -> name, in the names' order."""
+    rx = pattern_regex(var_pattern)
+    out = {}
+    for n in names:
+        m = rx.match(n)
+        if m:
+            out[m.groups()] = n
+    return out

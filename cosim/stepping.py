@@ -1,0 +1,441 @@
+"""Fixed-step master algorithms (Gauss-Seidel, Jacobi) over raw fmi2 calls.
+
+Everything is prepared before the first step so that the loop only makes ctypes calls:
+
+* per value kind (Real, Integer, Boolean) one ctypes "store" array holds every value the
+  master reads from the FMUs.  Each instance's fmi2Get<Kind> writes one contiguous block of it;
+  outputs are laid out grouped by consumer, so a consumer's inputs usually are one contiguous
+  run of the store and its fmi2Set<Kind> reads straight from it (zero copy); otherwise the runs
+  are memmove'd into a small input buffer at the end of the store first;
+* value-reference arrays and buffer pointers are ctypes objects made once;
+* events are a schedule of step indices; recording copies the store's get-region into a
+  preallocated numpy row (one memmove per kind) every `decimation` steps;
+* the time grid is t_k = start + k * h with integer k (no accumulation).
+
+A status > Warning stops the run with a RunFailure carrying the FMU's recent log messages.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import sys
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .checks import Checked
+from .errors import STATUS_NAMES, RunFailure
+from .fmu import CTYPES, Instance
+
+log = logging.getLogger("cosim")
+
+KINDS = ("Real", "Integer", "Boolean")
+NP_DTYPE = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
+C_TYPE = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+SET_FN = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean"}
+GET_FN = {"Real": "fmi2GetReal", "Integer": "fmi2GetInteger", "Boolean": "fmi2GetBoolean"}
+WARN_LOG_LIMIT = 10  # master-side warning lines per instance
+
+
+@dataclass
+class Recording:
+    """What the loop recorded: one row per recorded grid point."""
+
+    steps: np.ndarray  # step index k of each row
+    time: np.ndarray  # t_k = start + k * h
+    columns: list[str]  # "instance.variable"
+    units: list[str | None]
+    types: list[str]
+    values: np.ndarray  # float64, rows x columns (Integer/Boolean as numbers)
+
+
+@dataclass
+class Outcome:
+    recording: Recording
+    complete: bool
+    steps_done: int
+    n_steps: int
+    wall_time: float
+    failure: Exception | None = None
+    warnings: list[str] = field(default_factory=list)
+
+
+def _vr_array(vrs):
+    return (ctypes.c_uint * max(len(vrs), 1))(*vrs)
+
+
+class Master:
+    """Builds the call plan for a checked scenario and runs it."""
+
+    def __init__(self, checked: Checked, progress: bool = False):
+        self.ck = checked
+        self.sc = checked.scenario
+        self.progress = progress
+        self.instances: dict[str, Instance] = {}
+        self.warnings: list[str] = []
+        self._warn_count: dict[str, int] = {}
+        self.k = 0  # current step (for error reports)
+
+    # -- status handling ----------------------------------------------------------------------
+    def _status(self, st: int, inst: str, fname: str, k: int):
+        """Called only when a call returned non-OK. Warnings are logged; worse raises."""
+        t = self.sc.start + k * self.sc.step
+        inst_obj = self.instances.get(inst)
+        if st == 1:
+            n = self._warn_count.get(inst, 0) + 1
+            self._warn_count[inst] = n
+            text = f"{inst}: {fname} returned Warning at t={t!r} (step {k})"
+            if n <= WARN_LOG_LIMIT:
+                log.warning(text)
+                if len(self.warnings) < 100:
+                    self.warnings.append(text)
+            elif n == WARN_LOG_LIMIT + 1:
+                log.warning("%s: further warnings are counted, not shown", inst)
+            return
+        msgs = inst_obj.recent_messages(10) if inst_obj else []
+        raise RunFailure(inst, fname, st, t, k, msgs)
+
+    # -- setup --------------------------------------------------------------------------------
+    def _instantiate(self):
+        for name in self.ck.order:
+            inst = Instance(name, self.ck.infos[name])
+            self.instances[name] = inst
+            try:
+                inst.instantiate()
+            except Exception as e:
+                raise RunFailure(name, "fmi2Instantiate", 3, self.sc.start, 0,
+                                 inst.recent_messages() + [str(e)]) from None
+            st = inst.raw("fmi2SetupExperiment")(inst.component, 0, 0.0, self.sc.start, 1,
+                                                 self.sc.stop)
+            if st:
+                self._status(st, name, "fmi2SetupExperiment", 0)
+
+    def _set_start_values(self):
+        for name, values in self.ck.start_values.items():
+            inst = self.instances[name]
+            for v, value in values:
+                ctype, fset, _ = CTYPES[v.type]
+                if v.type == "String":
+                    buf = (ctypes.c_char_p * 1)(value.encode("utf-8"))
+                else:
+                    buf = (ctype * 1)(value)
+                st = inst.raw(fset)(inst.component, _vr_array([v.vr]), 1, buf)
+                if st:
+                    self._status(st, name, f"{fset}({v.name})", 0)
+
+    def _layout(self):
+        """Assign store slots, build get/set call tuples and the recording map."""
+        ck = self.ck
+        order = ck.order
+        pos = {n: i for i, n in enumerate(order)}
+        conns_by_kind = {K: [c for c in ck.connections if c.src_var.kind == K] for K in KINDS}
+        connected_inputs = {(c.dst, c.dst_var.name): c for c in ck.connections}
+        self.stores = {}
+        self.store_np = {}
+        self.n_get = {}
+        self.slot: dict[tuple[str, str], tuple[str, int]] = {}  # (inst, var) -> (kind, index)
+        gets = {n: [] for n in order}  # inst -> [(fn, vr_arr, n, ptr, label)]
+        sets = {n: [] for n in order}  # inst -> [(memmoves, fn, vr_arr, n, ptr, label)]
+        for K in KINDS:
+            conns = conns_by_kind[K]
+            # what each instance must get, in store order
+            get_lists: dict[str, list] = {n: [] for n in order}
+            for f in order:
+                seen = set()
+                for c in sorted((c for c in conns if c.src == f), key=lambda c: pos[c.dst]):
+                    if c.src_var.name not in seen:
+                        seen.add(c.src_var.name)
+                        get_lists[f].append(c.src_var)
+            for inst, v in ck.record:
+                if v.kind != K or (inst, v.name) in connected_inputs:
+                    continue
+                if all(x.name != v.name for x in get_lists[inst]):
+                    get_lists[inst].append(v)
+            index = {}
+            off = 0
+            for f in order:
+                for v in get_lists[f]:
+                    index[(f, v.name)] = off
+                    self.slot[(f, v.name)] = (K, off)
+                    off += 1
+            n_get = off
+            # consumers' inputs: ordered by (source position, slot)
+            in_plan = {}
+            for d in order:
+                cs = sorted((c for c in conns if c.dst == d),
+                            key=lambda c: index[(c.src, c.src_var.name)])
+                if not cs:
+                    continue
+                src_idx = [index[(c.src, c.src_var.name)] for c in cs]
+                runs = []  # (dst_offset_in_block, src_index, length)
+                j = 0
+                while j < len(src_idx):
+                    L = 1
+                    while j + L < len(src_idx) and src_idx[j + L] == src_idx[j] + L:
+                        L += 1
+                    runs.append((j, src_idx[j], L))
+                    j += L
+                buf_off = None
+                if len(runs) > 1:
+                    buf_off = off
+                    off += len(cs)
+                in_plan[d] = (cs, runs, buf_off)
+            size = max(off, 1)
+            store = (C_TYPE[K] * size)()
+            self.stores[K] = store
+            self.store_np[K] = np.frombuffer(store, dtype=NP_DTYPE[K])
+            self.n_get[K] = n_get
+            base = ctypes.addressof(store)
+            esz = ctypes.sizeof(C_TYPE[K])
+            ptype = ctypes.POINTER(C_TYPE[K])
+            for f in order:
+                gl = get_lists[f]
+                if gl:
+                    inst = self.instances[f]
+                    start = index[(f, gl[0].name)]
+                    gets[f].append((inst.raw(GET_FN[K]), _vr_array([v.vr for v in gl]), len(gl),
+                                    ctypes.cast(base + start * esz, ptype), GET_FN[K]))
+            for d, (cs, runs, buf_off) in in_plan.items():
+                inst = self.instances[d]
+                vrs = _vr_array([c.dst_var.vr for c in cs])
+                if buf_off is None:
+                    mm = ()
+                    ptr = ctypes.cast(base + runs[0][1] * esz, ptype)
+                else:
+                    mm = tuple((base + (buf_off + j) * esz, base + s * esz, L * esz)
+                               for j, s, L in runs)
+                    ptr = ctypes.cast(base + buf_off * esz, ptype)
+                sets[d].append((mm, inst.raw(SET_FN[K]), vrs, len(cs), ptr, SET_FN[K]))
+            for (d, var), c in connected_inputs.items():
+                if c.src_var.kind == K:
+                    self.slot[(d, var)] = (K, index[(c.src, c.src_var.name)])
+        self.gets = gets
+        self.sets = sets
+
+    def _prepare_events(self):
+        sched: dict[int, list] = {}
+        for ev in self.ck.events:
+            inst = self.instances[ev.instance]
+            v = ev.var
+            ctype, fset, _ = CTYPES[v.type]
+            if v.type == "String":
+                buf = (ctypes.c_char_p * 1)(ev.value.encode("utf-8"))
+            else:
+                buf = (ctype * 1)(ev.value)
+            slot = self.slot.get((ev.instance, v.name))
+            store_np, idx = (self.store_np[slot[0]], slot[1]) if slot else (None, -1)
+            sched.setdefault(ev.step, []).append(
+                (inst.raw(fset), inst.component, _vr_array([v.vr]), buf, store_np, idx,
+                 ev.value, ev.instance, f"{fset}({v.name}) [event {ev.origin}]"))
+        self.event_sched = sched
+
+    def _prepare_recording(self):
+        ck = self.ck
+        d = self.sc.decimation
+        self.n_rows = ck.n_steps // d + 1
+        self.rec = {}
+        for K in KINDS:
+            if self.n_get[K]:
+                self.rec[K] = np.zeros((self.n_rows, self.n_get[K]), dtype=NP_DTYPE[K])
+        self.rows_done = 0
+
+    # -- per-step helpers ---------------------------------------------------------------------
+    def _propagate(self, inst_names, k, do_get=True, do_set=True):
+        memmove = ctypes.memmove
+        for name in inst_names:
+            comp = self.instances[name].component
+            if do_set:
+                for mm, fn, vr, n, ptr, label in self.sets[name]:
+                    for a in mm:
+                        memmove(*a)
+                    st = fn(comp, vr, n, ptr)
+                    if st:
+                        self._status(st, name, label, k)
+            if do_get:
+                for fn, vr, n, ptr, label in self.gets[name]:
+                    st = fn(comp, vr, n, ptr)
+                    if st:
+                        self._status(st, name, label, k)
+
+    def _apply_events(self, k):
+        for fn, comp, vr, buf, store_np, idx, value, name, label in self.event_sched.get(k, ()):
+            st = fn(comp, vr, 1, buf)
+            if st:
+                self._status(st, name, label, k)
+            if idx >= 0:
+                store_np[idx] = value
+
+    def _record(self, row):
+        for K, arr in self.rec.items():
+            arr[row] = self.store_np[K][: self.n_get[K]]
+        self.rows_done = row + 1
+
+    # -- the run ------------------------------------------------------------------------------
+    def initialize(self):
+        self._instantiate()
+        self._set_start_values()
+        for name in self.ck.order:
+            inst = self.instances[name]
+            st = inst.raw("fmi2EnterInitializationMode")(inst.component)
+            if st:
+                self._status(st, name, "fmi2EnterInitializationMode", 0)
+        self._layout()
+        self._prepare_events()
+        self._prepare_recording()
+        # propagate start values through the connections once, in stepping order
+        self._propagate(self.ck.order, 0)
+        for name in self.ck.order:
+            inst = self.instances[name]
+            st = inst.raw("fmi2ExitInitializationMode")(inst.component)
+            if st:
+                self._status(st, name, "fmi2ExitInitializationMode", 0)
+        self._propagate(self.ck.order, 0, do_set=False)
+
+    def step_plan(self):
+        """Per-instance call tuples for the hot loop, in stepping order."""
+        plan = []
+        for name in self.ck.order:
+            inst = self.instances[name]
+            plan.append((name, inst.component, tuple(self.sets[name]), inst.raw("fmi2DoStep"),
+                         tuple(self.gets[name])))
+        return tuple(plan)
+
+    def loop(self, k0: int, n_steps: int, on_tick=None, tick: int = 0):
+        """Step from k0 to n_steps. Events/recording/progress happen on 'special' steps."""
+        start = self.sc.start
+        h = self.sc.step
+        dec = self.sc.decimation
+        plan = self.step_plan()
+        jacobi = self.sc.algorithm == "jacobi"
+        memmove = ctypes.memmove
+        status = self._status
+        ev_steps = sorted(s for s in self.event_sched if s >= k0)
+        ev_i = 0
+        next_ev = ev_steps[0] if ev_steps else n_steps + 1
+        next_rec = ((k0 + dec - 1) // dec) * dec
+        next_tick = k0 + tick if tick else n_steps + 1
+        nxt = min(next_ev, next_rec, next_tick)
+        k = k0
+        for k in range(k0, n_steps):
+            if k == nxt:
+                if k == next_ev:
+                    self._apply_events(k)
+                    ev_i += 1
+                    next_ev = ev_steps[ev_i] if ev_i < len(ev_steps) else n_steps + 1
+                if k == next_rec:
+                    self._record(k // dec)
+                    next_rec += dec
+                if k == next_tick:
+                    on_tick(k)
+                    next_tick += tick
+                nxt = min(next_ev, next_rec, next_tick)
+            t = start + k * h
+            if jacobi:
+                for name, comp, sets, _, _ in plan:
+                    for mm, fn, vr, n, ptr, label in sets:
+                        for a in mm:
+                            memmove(*a)
+                        st = fn(comp, vr, n, ptr)
+                        if st:
+                            status(st, name, label, k)
+                for name, comp, _, dostep, _ in plan:
+                    st = dostep(comp, t, h, 1)
+                    if st:
+                        status(st, name, "fmi2DoStep", k)
+                for name, comp, _, _, gets in plan:
+                    for fn, vr, n, ptr, label in gets:
+                        st = fn(comp, vr, n, ptr)
+                        if st:
+                            status(st, name, label, k)
+            else:
+                for name, comp, sets, dostep, gets in plan:
+                    for mm, fn, vr, n, ptr, label in sets:
+                        for a in mm:
+                            memmove(*a)
+                        st = fn(comp, vr, n, ptr)
+                        if st:
+                            status(st, name, label, k)
+                    st = dostep(comp, t, h, 1)
+                    if st:
+                        status(st, name, "fmi2DoStep", k)
+                    for fn, vr, n, ptr, label in gets:
+                        st = fn(comp, vr, n, ptr)
+                        if st:
+                            status(st, name, label, k)
+            self.k = k + 1
+        # final grid point
+        k = n_steps
+        self.k = k
+        if n_steps in self.event_sched:
+            self._apply_events(k)
+        if k % dec == 0:
+            self._record(k // dec)
+
+    def recording(self) -> Recording:
+        ck = self.ck
+        rows = self.rows_done
+        dec = self.sc.decimation
+        steps = np.arange(rows, dtype=np.int64) * dec
+        times = np.array([self.sc.start + int(k) * self.sc.step for k in steps], dtype=float)
+        cols, units, types = [], [], []
+        values = np.empty((rows, len(ck.record)), dtype=np.float64)
+        for j, (inst, v) in enumerate(ck.record):
+            K, idx = self.slot[(inst, v.name)]
+            values[:, j] = self.rec[K][:rows, idx]
+            cols.append(f"{inst}.{v.name}")
+            units.append(v.unit)
+            types.append(v.type)
+        return Recording(steps, times, cols, units, types, values)
+
+    def close(self, failed: bool = False):
+        for inst in self.instances.values():
+            inst.free(terminate=not failed)
+        self.instances = {}
+
+
+def run_checked(checked: Checked, progress: bool = False) -> Outcome:
+    """Initialize, step and terminate; never raises for FMU failures (see Outcome.failure)."""
+    m = Master(checked, progress)
+    n = checked.n_steps
+    t0 = _time.perf_counter()
+    failure = None
+    bar = None
+    try:
+        m.initialize()
+        tick = 0
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n, unit="step", file=sys.stderr, delay=1.0, mininterval=0.5,
+                       dynamic_ncols=True, leave=False)
+            tick = max(n // 200, 1)
+
+        def on_tick(k):
+            bar.update(k - bar.n)
+
+        m.loop(0, n, on_tick if bar else None, tick if bar else 0)
+        if bar:
+            bar.update(n - bar.n)
+    except RunFailure as e:
+        failure = e
+    except KeyboardInterrupt:
+        failure = RunFailure("master", "interrupted by user", 4,
+                             checked.time_of(m.k), m.k, [])
+    finally:
+        if bar is not None:
+            bar.close()
+        # Error/Fatal: do not call fmi2Terminate; Discard still allows it
+        status = failure.status if isinstance(failure, RunFailure) else 0
+        m.close(failed=status >= 3)
+    wall = _time.perf_counter() - t0
+    rec = m.recording() if hasattr(m, "rec") else Recording(
+        np.zeros(0, np.int64), np.zeros(0), [f"{i}.{v.name}" for i, v in checked.record],
+        [v.unit for _, v in checked.record], [v.type for _, v in checked.record],
+        np.zeros((0, len(checked.record))))
+    steps_done = n if failure is None else m.k
+    return Outcome(rec, failure is None, steps_done, n, wall, failure, m.warnings)
+
+
+__all__ = ["Master", "Outcome", "Recording", "run_checked", "STATUS_NAMES"]
