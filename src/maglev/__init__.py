@@ -1,0 +1,4 @@
+"""Physics and strategy of sensorless maglev takeoff and landing (Lu & Ruan 2017).
+
+Pure functions on numpy/scipy: no FMI, no files, no printing.
+"""

@@ -1,0 +1,132 @@
+"""Takeoff/landing logic as pure state machines: the paper's false air-gap strategy and the
+naive desired-gap baseline of Fig 3.
+
+Each call to `update(t, P_z, levitate)` samples the inputs at time t and returns the mode
+that holds over the next sample; `currents()` gives the 12 coil currents for it. A command
+is taken only in a resting mode (landed, hovering): a rise or descent, once begun, ends by
+the window rule before the next command is obeyed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .commutation import coil_currents
+from .strategy import Plan, Violation, check_conditions, plan
+
+LANDED, RISING, HOVERING, DESCENDING = 0, 1, 2, 3
+MODE_NAMES = {LANDED: "landed", RISING: "rising", HOVERING: "hovering", DESCENDING: "descending"}
+
+
+class Commutation(NamedTuple):
+    """What the current distribution needs: Eqs (1)-(4)."""
+
+    tau: float
+    K_f0: float
+    K2: float
+    K3: float
+    x_hat: float
+    y_hat: float
+
+    def currents(self, F_z: float, z_hat: float) -> np.ndarray:
+        return coil_currents(F_z, z_hat, self.x_hat, self.y_hat, self.tau, self.K_f0,
+                             self.K2, self.K3)
+
+
+def _positive(**values):
+    for name, v in values.items():
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"parameter {name} = {v!r} must be a finite number > 0")
+
+
+class FalseGapLogic:
+    """Section 3 of the paper.
+
+    landed --levitate--> rising (z_cf current) --window rule--> hovering (z_ce current)
+    hovering --not levitate--> descending (z_cf current) --window rule--> landed (no current)
+    Window rule: t_since_start in [t_run - dT, t_run + dT] and |P_z| <= P_zmin, or
+    t_since_start >= t_run + dT.
+    """
+
+    def __init__(self, z_ce: float, P_zmin: float, dT_frac: float, m: float, g: float,
+                 com: Commutation, t_c: float = 10e-6, P_err_rel: float = 0.001):
+        _positive(z_ce=z_ce, P_zmin=P_zmin, dT_frac=dT_frac, m=m, g=g, tau=com.tau)
+        for name, v in (("t_c", t_c), ("P_err_rel", P_err_rel)):
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"parameter {name} = {v!r} must be a finite number >= 0")
+        if not (math.isfinite(com.K_f0) and com.K_f0 != 0):
+            raise ValueError(f"parameter K_f0 = {com.K_f0!r} must be finite and non-zero")
+        if not (math.isfinite(com.K3) and com.K3 != 0):
+            raise ValueError(f"parameter K3 = {com.K3!r} must be finite and non-zero")
+        self.z_ce, self.P_zmin, self.m, self.g = z_ce, P_zmin, m, g
+        self.plan: Plan = plan(z_ce, dT_frac, com.tau, m, g)
+        # P_zt: absolute accuracy of the measured power near its largest value
+        self.P_zt = P_err_rel * self.plan.P_zmax
+        self.violations: list[Violation] = check_conditions(
+            self.plan.t_run, self.plan.dT, t_c, self.P_zt, P_zmin, self.plan.P_zmax)
+        self.F_z = m * g
+        self._i = {LANDED: np.zeros(12),
+                   RISING: com.currents(self.F_z, self.plan.z_cf),
+                   HOVERING: com.currents(self.F_z, z_ce)}
+        self._i[DESCENDING] = self._i[RISING]
+        self.reset()
+
+    def reset(self):
+        self.mode = LANDED
+        self.t_start = 0.0
+
+    def _switch_now(self, t: float, P_z: float) -> bool:
+        s = t - self.t_start
+        p = self.plan
+        return s >= p.t_run + p.dT or (s >= p.t_run - p.dT and abs(P_z) <= self.P_zmin)
+
+    def update(self, t: float, P_z: float, levitate: bool) -> int:
+        mode = self.mode
+        if mode == LANDED and levitate:
+            self.mode, self.t_start = RISING, t
+        elif mode == HOVERING and not levitate:
+            self.mode, self.t_start = DESCENDING, t
+        elif mode == RISING and self._switch_now(t, P_z):
+            self.mode = HOVERING
+        elif mode == DESCENDING and self._switch_now(t, P_z):
+            self.mode = LANDED
+        return self.mode
+
+    def currents(self) -> np.ndarray:
+        return self._i[self.mode]
+
+    def force_command(self) -> float:
+        return 0.0 if self.mode == LANDED else self.F_z
+
+
+class DesiredGapLogic:
+    """The naive baseline (Fig 3): the z_ce current while `levitate`, none otherwise.
+
+    Its modes are landed (no current) and hovering (the z_ce current: what it believes).
+    """
+
+    def __init__(self, z_ce: float, m: float, g: float, com: Commutation):
+        _positive(z_ce=z_ce, m=m, g=g, tau=com.tau)
+        if not (math.isfinite(com.K_f0) and com.K_f0 != 0):
+            raise ValueError(f"parameter K_f0 = {com.K_f0!r} must be finite and non-zero")
+        self.z_ce, self.F_z = z_ce, m * g
+        self._on = com.currents(self.F_z, z_ce)
+        self._off = np.zeros(12)
+        self.violations: list[Violation] = []
+        self.reset()
+
+    def reset(self):
+        self.mode = LANDED
+
+    def update(self, t: float, P_z: float, levitate: bool) -> int:
+        self.mode = HOVERING if levitate else LANDED
+        return self.mode
+
+    def currents(self) -> np.ndarray:
+        return self._on if self.mode == HOVERING else self._off
+
+    def force_command(self) -> float:
+        return self.F_z if self.mode == HOVERING else 0.0

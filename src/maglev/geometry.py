@@ -1,0 +1,69 @@
+"""Mover geometry: 4 units x 3 coils, each coil four rectangular conductor bars.
+
+Mover frame: origin at the centre of the coils' bottom surface, z up. Units A (0, +Y0) and
+C (0, -Y0) have their straight sides along y (they make x-thrust and lift); B (+X0, 0) and
+D (-X0, 0) have them along x. Coils of a unit sit 4 tau/3 apart along the unit's thrust
+axis, so their electrical angles are a - 4pi/3, a, a + 4pi/3 (Eq 1). Each coil: two
+straight sides (length L, bundle width c) centred `side_spacing` apart and two end turns
+joining them along the mean turn; thickness h from z = 0 up. Current positive
+counter-clockwise seen from above (the paper's convention).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+
+from .params import MotorParams
+
+COIL_NAMES = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))
+AC_COILS = tuple(range(0, 3)) + tuple(range(6, 9))   # indices of A1..A3, C1..C3
+
+
+class Bars(NamedTuple):
+    """Conductor bars, 4 per coil, coil-major order (bar 4j..4j+3 belong to coil j)."""
+
+    centre: np.ndarray     # (48, 3) [m], mover frame
+    half: np.ndarray       # (48, 3) half extents [m]
+    direction: np.ndarray  # (48, 3) unit vector of positive current
+    area: float            # conductor cross-section c*h [m^2]
+    turns: int
+
+
+def unit_centres(params: MotorParams) -> dict[str, tuple[float, float]]:
+    return {"A": (0.0, params.Y0), "B": (params.X0, 0.0),
+            "C": (0.0, -params.Y0), "D": (-params.X0, 0.0)}
+
+
+@lru_cache(maxsize=16)
+def mover_bars(params: MotorParams) -> Bars:
+    tau, L, c, s, h = (params.tau, params.L_side, params.c_bundle, params.side_spacing,
+                       params.h_coil)
+    pitch = 4 * tau / 3
+    centre, half, direction = [], [], []
+    for unit, (ux, uy) in unit_centres(params).items():
+        along_y = unit in "AC"          # straight sides along y
+        for j in (1, 2, 3):
+            off = (j - 2) * pitch
+            if along_y:
+                xc, yc = ux + off, uy
+                bars = [((xc + s / 2, yc), (c / 2, L / 2), (0, 1)),    # right side, +y
+                        ((xc, yc + L / 2), (s / 2, c / 2), (-1, 0)),   # far end, -x
+                        ((xc - s / 2, yc), (c / 2, L / 2), (0, -1)),   # left side, -y
+                        ((xc, yc - L / 2), (s / 2, c / 2), (1, 0))]    # near end, +x
+            else:
+                xc, yc = ux, uy + off
+                bars = [((xc, yc - s / 2), (L / 2, c / 2), (1, 0)),    # near side, +x
+                        ((xc + L / 2, yc), (c / 2, s / 2), (0, 1)),    # right end, +y
+                        ((xc, yc + s / 2), (L / 2, c / 2), (-1, 0)),   # far side, -x
+                        ((xc - L / 2, yc), (c / 2, s / 2), (0, -1))]   # left end, -y
+            for (bx, by), (hx, hy), (dx, dy) in bars:
+                centre.append((bx, by, h / 2))
+                half.append((hx, hy, h / 2))
+                direction.append((dx, dy, 0.0))
+    arr = [np.array(a, dtype=float) for a in (centre, half, direction)]
+    for a in arr:
+        a.setflags(write=False)
+    return Bars(arr[0], arr[1], arr[2], c * h, params.n_turns)

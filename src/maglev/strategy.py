@@ -1,0 +1,128 @@
+"""The false air-gap strategy: z_cf (Eq 14), t_run (Eq 15), P_z(z) (Eq 26), P_zmax (Eq 27)
+and the four parameter conditions of section 3.
+
+Motion with the current computed for z_hat = z_cf, started at rest: a_z = g (e^{k(z_cf-z)} - 1)
+(Eq 9, corrected sign), k = pi/tau. It is undamped and reaches zero speed at z_ce after t_run;
+the descent from rest at z_ce reaches z = 0 at rest after the same t_run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from scipy.integrate import quad
+
+
+def _check_gap(z_ce: float, tau: float) -> None:
+    if not (math.isfinite(z_ce) and z_ce > 0):
+        raise ValueError(f"parameter z_ce = {z_ce!r} must be a finite number > 0")
+    if not (math.isfinite(tau) and tau > 0):
+        raise ValueError(f"parameter tau = {tau!r} must be a finite number > 0")
+
+
+def false_gap(z_ce: float, tau: float) -> float:
+    """z_cf [m], Eq (14): z_cf = (tau/pi) ln(pi z_ce / (tau (1 - e^{-pi z_ce/tau})))."""
+    _check_gap(z_ce, tau)
+    kz = math.pi * z_ce / tau
+    return (tau / math.pi) * math.log(kz / -math.expm1(-kz))
+
+
+def _energy(z, z_ce: float, tau: float):
+    """The bracket of Eq (12), v^2 / 2g, with z_cf from Eq (14) substituted exactly.
+
+    Written about whichever end is nearer, so that it keeps its relative accuracy where it
+    vanishes (z -> 0 and z -> z_ce).
+    """
+    k = math.pi / tau
+    A = z_ce / -math.expm1(-k * z_ce)           # = e^{k z_cf} / k
+    z = np.asarray(z, float)
+    near_top = A * math.exp(-k * z_ce) * -np.expm1(k * (z_ce - z)) + (z_ce - z)
+    near_floor = -A * np.expm1(-k * z) - z
+    return np.where(z > z_ce / 2, near_top, near_floor)
+
+
+def run_time(z_ce: float, tau: float, g: float) -> float:
+    """t_run [s], Eq (15): int_0^z_ce dz / sqrt(2 g E(z)).
+
+    E vanishes linearly at both ends; z = z_ce (1 - cos th)/2 turns the integrand into the
+    smooth sqrt(z (z_ce - z) / (2 g E(z))) on th in [0, pi].
+    """
+    _check_gap(z_ce, tau)
+    if not (math.isfinite(g) and g > 0):
+        raise ValueError(f"parameter g = {g!r} must be a finite number > 0")
+
+    def integrand(th):
+        z = z_ce * (1 - math.cos(th)) / 2
+        zz = z * (z_ce - z)
+        return math.sqrt(zz / (2 * g * float(_energy(z, z_ce, tau))))
+
+    val, _ = quad(integrand, 0.0, math.pi, epsabs=0.0, epsrel=1e-12, limit=200)
+    return val
+
+
+def rise_speed(z, z_ce: float, tau: float, g: float):
+    """v_z(z) [m/s] while rising with the z_cf current, Eq (12)."""
+    return np.sqrt(2 * g * np.maximum(_energy(z, z_ce, tau), 0.0))
+
+
+def rise_power(z, z_ce: float, tau: float, m: float, g: float):
+    """P_z(z) = F_z v_z [W] while rising, Eq (26): m g e^{k(z_cf - z)} v_z(z)."""
+    k = math.pi / tau
+    z = np.asarray(z, float)
+    return m * g * np.exp(k * (false_gap(z_ce, tau) - z)) * rise_speed(z, z_ce, tau, g)
+
+
+def max_power(z_ce: float, tau: float, m: float, g: float) -> float:
+    """P_zmax [W], Eq (27): the power at z = z_cf, where F_z = m g and the speed peaks."""
+    return float(rise_power(false_gap(z_ce, tau), z_ce, tau, m, g))
+
+
+class Plan(NamedTuple):
+    """What the controller computes at initialisation."""
+
+    z_cf: float
+    t_run: float
+    dT: float
+    P_zmax: float
+
+
+def plan(z_ce: float, dT_frac: float, tau: float, m: float, g: float) -> Plan:
+    t_run = run_time(z_ce, tau, g)
+    return Plan(false_gap(z_ce, tau), t_run, dT_frac * t_run, max_power(z_ce, tau, m, g))
+
+
+# "Delta T << t_run" read as Delta T at most a tenth of t_run (the factor of condition 4).
+MUCH_SMALLER = 0.1
+
+
+class Violation(NamedTuple):
+    number: int
+    condition: str
+    values: str
+
+    def __str__(self):
+        return f"condition {self.number} ({self.condition}) violated: {self.values}"
+
+
+def check_conditions(t_run: float, dT: float, t_c: float, P_zt: float, P_zmin: float,
+                     P_zmax: float) -> list[Violation]:
+    """The four parameter conditions of section 3; returns the violated ones (empty: ok).
+
+    1. Delta T << t_run (here: Delta T <= 0.1 t_run); 2. t_c < 2/5 Delta T;
+    3. P_zt < P_zmin (P_zt the absolute power-measurement accuracy); 4. P_zmin < P_zmax/10.
+    """
+    out = []
+    if not dT <= MUCH_SMALLER * t_run:
+        out.append(Violation(1, "Delta T << t_run, read as Delta T <= 0.1 t_run",
+                             f"Delta T = {dT:.6g} s, t_run = {t_run:.6g} s"))
+    if not t_c < 0.4 * dT:
+        out.append(Violation(2, "t_c < 2/5 Delta T",
+                             f"t_c = {t_c:.6g} s, 2/5 Delta T = {0.4 * dT:.6g} s"))
+    if not P_zt < P_zmin:
+        out.append(Violation(3, "P_zt < P_zmin", f"P_zt = {P_zt:.6g} W, P_zmin = {P_zmin:.6g} W"))
+    if not P_zmin < P_zmax / 10:
+        out.append(Violation(4, "P_zmin < P_zmax / 10",
+                             f"P_zmin = {P_zmin:.6g} W, P_zmax / 10 = {P_zmax / 10:.6g} W"))
+    return out

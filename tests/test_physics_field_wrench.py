@@ -1,0 +1,172 @@
+"""Field, coil wrench and back-EMF against closed forms and brute-force integration."""
+
+import math
+
+import numpy as np
+import pytest
+
+from maglev.commutation import coil_currents
+from maglev.field import field
+from maglev.geometry import COIL_NAMES, mover_bars
+from maglev.params import PAPER, MotorParams
+from maglev.wrench import WrenchModel, rotation, wrench_and_emf, wrench_matrix
+
+P = PAPER
+K = P.k
+RNG = np.random.default_rng(20170901)
+
+
+def test_field_divergence_and_curl_free():
+    pts = RNG.uniform([-0.05, -0.05, 0.0], [0.05, 0.05, 0.01], (50, 3))
+    d = 1e-7
+    for x, y, z in pts:
+        J = np.empty((3, 3))   # J[i, j] = dB_i / dx_j, central differences
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = d
+            J[:, j] = (field(*(np.array([x, y, z]) + e), P)
+                       - field(*(np.array([x, y, z]) - e), P)) / (2 * d)
+        scale = P.B0 * K            # size of a derivative
+        assert abs(np.trace(J)) < 1e-6 * scale
+        curl = np.array([J[2, 1] - J[1, 2], J[0, 2] - J[2, 0], J[1, 0] - J[0, 1]])
+        assert np.abs(curl).max() < 1e-6 * scale
+
+
+def test_field_decays_exponentially():
+    x, y = RNG.uniform(-0.05, 0.05, (2, 20))
+    for dz in (1e-3, 5e-3):
+        ratio = field(x, y, dz, P) / field(x, y, 0.0, P)
+        np.testing.assert_allclose(ratio, math.exp(-K * dz), rtol=1e-12)
+
+
+def test_field_form():
+    B = field(0.0, 0.0, 0.0, P)
+    np.testing.assert_allclose(B, [0, 0, 2 * P.B0], atol=1e-15)
+
+
+def test_force_constant_at_zero_gap():
+    # coil A2 centred at x = 0: F_z per ampere = K(0) cos(0) = K_f0
+    G = wrench_matrix([0, 0, 0, 0, 0, 0], P)
+    assert G[2, COIL_NAMES.index("A2")] == pytest.approx(-4.69, rel=1e-12)
+    # and falls as e^{-kz} (K_f of Eq 4 with the corrected exponent)
+    G1 = wrench_matrix([0, 0, 1e-3, 0, 0, 0], P)
+    assert G1[2, 1] == pytest.approx(P.K_f(1e-3), rel=1e-12)
+
+
+def test_coil_force_law():
+    # DESIGN.md: F_z = K(g) i cos(k x_c), F_x = K(g) i sin(k x_c) for an A/C coil
+    for x, z in RNG.uniform([-0.05, 0], [0.05, 0.003], (20, 2)):
+        G = wrench_matrix([x, 0.01, z, 0, 0, 0], P)
+        for j, off in enumerate((-4 * P.tau / 3, 0, 4 * P.tau / 3)):
+            xc = x + off
+            assert G[2, j] == pytest.approx(P.K_f(z) * math.cos(K * xc), abs=1e-12)
+            assert G[0, j] == pytest.approx(P.K_f(z) * math.sin(K * xc), abs=1e-12)
+
+
+def _paper_currents(x, y, z_hat, F_z):
+    return coil_currents(F_z, z_hat, x, y, P.tau, P.K_f0, P.K2, P.K3)
+
+
+def test_distribution_gives_pure_lift_at_random_positions():
+    F = P.m * P.g
+    worst = 0.0
+    for x, y, z in RNG.uniform([-0.2, -0.2, 0.0], [0.2, 0.2, 0.003], (300, 3)):
+        W = wrench_matrix([x, y, z, 0, 0, 0], P) @ _paper_currents(x, y, z, F)
+        assert W[2] == pytest.approx(F, rel=1e-12)
+        worst = max(worst, np.abs(W[[0, 1, 3, 4, 5]]).max() / F)
+    assert worst < 1e-9
+
+
+def test_distribution_with_wrong_height_follows_eq8():
+    F = P.m * P.g
+    for x, y, z, z_hat in RNG.uniform([-0.2, -0.2, 0, 0], [0.2, 0.2, 0.003, 0.003], (50, 4)):
+        W = wrench_matrix([x, y, z, 0, 0, 0], P) @ _paper_currents(x, y, z_hat, F)
+        assert W[2] == pytest.approx(F * math.exp(K * (z_hat - z)), rel=1e-12)
+        assert np.abs(W[[0, 1, 3, 4, 5]]).max() < 1e-9 * F
+
+
+def test_exchanging_b_and_d_breaks_the_balance():
+    # DESIGN.md: with B and D swapped the residual is a few % of F_z: the side matters
+    p = P.with_(X0=-P.X0)
+    F = P.m * P.g
+    worst = 0.0
+    for x, y in RNG.uniform(-0.1, 0.1, (50, 2)):
+        W = wrench_matrix([x, y, 1e-3, 0, 0, 0], p) @ _paper_currents(x, y, 1e-3, F)
+        worst = max(worst, np.abs(W[[0, 1, 3, 4, 5]]).max() / F)
+    assert worst > 1e-2
+
+
+def _random_pose():
+    return np.concatenate([RNG.uniform([-0.1, -0.1, 0.0], [0.1, 0.1, 0.003]),
+                           RNG.uniform(-0.05, 0.05, 3)])
+
+
+def test_energy_balance():
+    for _ in range(100):
+        q = _random_pose()
+        i = RNG.normal(0, 3, 12)
+        twist = RNG.normal(0, 0.1, 6)
+        W, e = wrench_and_emf(q, twist, i, P)
+        lhs, rhs = e @ i, twist @ W
+        assert lhs == pytest.approx(rhs, rel=1e-12, abs=1e-12 * np.abs(twist * W).sum())
+
+
+def test_cached_model_equals_direct():
+    model = WrenchModel(P)
+    for _ in range(20):
+        q = _random_pose()
+        np.testing.assert_allclose(model.matrix(q), wrench_matrix(q, P), rtol=0, atol=1e-13)
+
+
+def _brute_force(q, params, nodes=(12, 48, 8)):
+    """Gauss-Legendre over every bar's volume of J x B and r x (J x B), direct field."""
+    bars = mover_bars(params)
+    R = rotation(*q[3:6])
+    p = np.asarray(q[:3])
+    out = np.zeros((6, 12))
+    for b in range(48):
+        c, hf, d = bars.centre[b], bars.half[b], bars.direction[b]
+        # the long axis gets the most nodes
+        order = np.argsort(-hf)
+        n = np.empty(3, int)
+        n[order] = nodes[1], nodes[0], nodes[2]
+        g = [np.polynomial.legendre.leggauss(k) for k in n]
+        X, Y, Z = np.meshgrid(*(c[a] + hf[a] * g[a][0] for a in range(3)), indexing="ij")
+        Wt = np.einsum("i,j,k->ijk", *(hf[a] * g[a][1] for a in range(3)))
+        s = np.stack([X, Y, Z], -1).reshape(-1, 3)
+        r = s @ R.T
+        B = field(*(p + r).T, params)
+        J = (bars.turns / bars.area) * (R @ d)
+        f = np.cross(J, B)
+        w = Wt.ravel()[:, None]
+        out[:3, b // 4] += (w * f).sum(0)
+        out[3:, b // 4] += (w * np.cross(r, f)).sum(0)
+    return out
+
+
+@pytest.mark.parametrize("tilted", [False, True])
+def test_closed_form_against_brute_force_integration(tilted):
+    for _ in range(3):
+        q = _random_pose()
+        if not tilted:
+            q[3:5] = 0.0
+        exact = wrench_matrix(q, P)
+        brute = _brute_force(q, P)
+        scale = np.abs(exact).max(axis=1, keepdims=True)   # per wrench component
+        assert np.abs(exact - brute).max() / scale.min() < 1e-6
+
+
+def test_closed_form_holds_for_other_geometry():
+    # a coil length that is not a multiple of 2 tau: end turns then carry force
+    p = MotorParams(L_side=3.3 * P.tau, c_bundle=0.3 * P.tau)
+    q = _random_pose()
+    exact = wrench_matrix(q, p)
+    brute = _brute_force(q, p)
+    assert np.abs(exact - brute).max() / np.abs(exact).max() < 1e-6
+
+
+@pytest.mark.parametrize("name, value", [("m", -1.0), ("tau", 0.0), ("n_turns", 0),
+                                         ("m", float("nan")), ("h_coil", -1e-3)])
+def test_bad_parameters_raise(name, value):
+    with pytest.raises(ValueError, match=f"parameter {name} = "):
+        P.with_(**{name: value})

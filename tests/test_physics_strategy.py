@@ -1,0 +1,141 @@
+"""Strategy equations against the paper's numbers and independent solutions."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from maglev.params import PAPER, PAPER_SCENARIO
+from maglev.strategy import (
+    check_conditions,
+    false_gap,
+    max_power,
+    plan,
+    rise_power,
+    rise_speed,
+    run_time,
+)
+
+TAU, G, M = PAPER.tau, PAPER.g, PAPER.m
+K = math.pi / TAU
+
+# READING_NOTES.md: "from the equations" column
+Z_CF = {0.5e-3: 0.24815e-3, 1e-3: 0.49260e-3, 2e-3: 0.97042e-3, 3e-3: 1.43352e-3}
+
+
+@pytest.mark.parametrize("z_ce, z_cf", Z_CF.items())
+def test_false_gap_matches_paper_table(z_ce, z_cf):
+    # the table has 5 significant figures: 1e-4 relative is within its rounding
+    assert false_gap(z_ce, TAU) == pytest.approx(z_cf, rel=1e-4)
+
+
+@pytest.mark.parametrize("z_ce", Z_CF)
+def test_false_gap_zeroes_speed_at_desired_gap(z_ce):
+    # Eq (13): the bracket of Eq (12) vanishes at z_ce for z_cf of Eq (14)
+    z_cf = false_gap(z_ce, TAU)
+    bracket = (1 / K) * math.exp(K * z_cf) * (1 - math.exp(-K * z_ce)) - z_ce
+    assert abs(bracket) < 1e-15
+
+
+def test_run_time_paper_value():
+    assert run_time(1e-3, TAU, G) == pytest.approx(0.07531, rel=1e-3)
+
+
+def _ode_time_to_top(z_ce):
+    """Independent t_run: integrate Eq (9) from rest at 0 until v_z = 0 (rtol 1e-13)."""
+    z_cf = false_gap(z_ce, TAU)
+
+    def f(t, y):
+        return [y[1], G * (math.exp(K * (z_cf - y[0])) - 1)]
+
+    def top(t, y):
+        return y[1]
+    top.direction = -1
+    top.terminal = True
+    sol = solve_ivp(f, [0, 1], [0.0, 0.0], events=top, rtol=1e-13, atol=1e-18,
+                    method="DOP853")
+    return sol.t_events[0][0], sol.y_events[0][0][0]
+
+
+@pytest.mark.parametrize("z_ce", Z_CF)
+def test_run_time_against_ode_solution(z_ce):
+    t_ode, z_top = _ode_time_to_top(z_ce)
+    assert z_top == pytest.approx(z_ce, rel=1e-9)
+    assert run_time(z_ce, TAU, G) == pytest.approx(t_ode, rel=1e-6)
+
+
+def test_run_time_small_gap_limit_is_half_period():
+    # z_ce -> 0: harmonic oscillation about z_cf with omega^2 = g k, t_run -> pi / omega
+    # (the correction is quadratic in k z_ce: 3.3e-4 at 1 mm, so 3.3e-8 at 10 um)
+    t = run_time(1e-5, TAU, G)
+    assert t == pytest.approx(math.pi / math.sqrt(G * K), rel=1e-6)
+
+
+def test_descent_mirrors_rise():
+    # Eq (17)-(19): from rest at z_ce with the z_cf current the mover reaches 0 at rest
+    z_ce = 1e-3
+    z_cf = false_gap(z_ce, TAU)
+
+    def f(t, y):
+        return [y[1], G * (math.exp(K * (z_cf - y[0])) - 1)]
+
+    t_run = run_time(z_ce, TAU, G)
+    sol = solve_ivp(f, [0, t_run], [z_ce, 0.0], rtol=1e-13, atol=1e-18, method="DOP853")
+    assert abs(sol.y[0, -1]) < 1e-12
+    assert abs(sol.y[1, -1]) < 1e-9
+
+
+def test_rise_power_is_force_times_speed():
+    z_ce = 1e-3
+    z_cf = false_gap(z_ce, TAU)
+    z = np.linspace(0, z_ce, 11)
+    v = rise_speed(z, z_ce, TAU, G)
+    assert v[0] == 0 and abs(v[-1]) < 1e-12
+    P = rise_power(z, z_ce, TAU, M, G)
+    np.testing.assert_allclose(P, M * G * np.exp(K * (z_cf - z)) * v, rtol=1e-14)
+
+
+@pytest.mark.parametrize("z_ce, p", [(0.5e-3, 0.44), (1e-3, 0.88), (2e-3, 1.76), (3e-3, 2.64)])
+def test_max_power_fig4(z_ce, p):
+    # READING_NOTES: P_zmax ~ 0.44 / 0.88 / 1.76 / 2.64 W (2 figures: 1 % tolerance)
+    assert max_power(z_ce, TAU, M, G) == pytest.approx(p, rel=1e-2)
+    # Eq (27) as printed (corrected): m g sqrt(2 g [(tau/pi)(e^{k z_cf} - 1) - z_cf])
+    z_cf = false_gap(z_ce, TAU)
+    eq27 = M * G * math.sqrt(2 * G * ((math.exp(K * z_cf) - 1) / K - z_cf))
+    assert max_power(z_ce, TAU, M, G) == pytest.approx(eq27, rel=1e-12)
+    # and it is close to the curve's true maximum ("approximately", Eq 27): the peak lies
+    # a little above z_cf, by 0.1 / 0.4 / 1.5 / 3.4 % for the four gaps
+    z = np.linspace(0, z_ce, 20001)
+    peak = rise_power(z, z_ce, TAU, M, G).max()
+    assert eq27 < peak < eq27 * (1 + 12 * z_ce)
+
+
+def test_paper_parameters_satisfy_conditions():
+    s = PAPER_SCENARIO
+    p = plan(s.z_ce, s.dT_frac, TAU, M, G)
+    assert p.dT == pytest.approx(376.6e-6, rel=1e-3)   # 0.005 t_run (erratum: not 377.5)
+    assert check_conditions(p.t_run, p.dT, s.t_c, s.power_err * p.P_zmax, s.P_zmin,
+                            p.P_zmax) == []
+
+
+@pytest.mark.parametrize("kw, number, text", [
+    (dict(dT=0.02), 1, "Delta T = 0.02 s"),
+    (dict(t_c=2e-4), 2, "t_c = 0.0002 s"),
+    (dict(P_zt=2e-3), 3, "P_zt = 0.002 W"),
+    (dict(P_zmin=0.1), 4, "P_zmin = 0.1 W"),
+])
+def test_each_condition_reports_itself(kw, number, text):
+    base = dict(t_run=0.0753, dT=3.766e-4, t_c=1e-5, P_zt=8.8e-4, P_zmin=1e-3, P_zmax=0.881)
+    base.update(kw)
+    v = check_conditions(**base)
+    assert [x.number for x in v] == [number]
+    assert text in str(v[0])
+
+
+@pytest.mark.parametrize("z_ce", [0.0, -1e-3, float("nan"), float("inf")])
+def test_bad_gap_is_rejected(z_ce):
+    with pytest.raises(ValueError, match="z_ce"):
+        false_gap(z_ce, TAU)
+    with pytest.raises(ValueError, match="z_ce"):
+        run_time(z_ce, TAU, G)
