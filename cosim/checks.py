@@ -97,6 +97,10 @@ def _json_kind(value) -> str:
     return "string"
 
 
+def _a(word: str) -> str:
+    return ("an " if word[0] in "aeiou" else "a ") + word
+
+
 def _fmt(value) -> str:
     import json
 
@@ -197,7 +201,7 @@ class _Checker:
                 if v is None:
                     continue
                 if v.causality not in ("parameter", "input"):
-                    self.err(f"cannot be given a start value: it is a {v.causality} "
+                    self.err(f"cannot be given a start value: it is {_a(v.causality)} "
                              f"(only parameters and inputs can)", origin, inst, var)
                     continue
                 if v.variability == "constant":
@@ -281,11 +285,11 @@ class _Checker:
         where = c.origin + (f" (pattern {c.pattern})" if c.pattern else "")
         s, d = c.src_var, c.dst_var
         if s.causality != "output":
-            self.err(f"causality: {c.label}: the source is a {s.causality}; connections go "
+            self.err(f"causality: {c.label}: the source is {_a(s.causality)}; connections go "
                      f"from an output to an input", where, c.src, s.name)
             ok = False
         if d.causality != "input":
-            self.err(f"causality: {c.label}: the destination is a {d.causality}; connections "
+            self.err(f"causality: {c.label}: the destination is {_a(d.causality)}; connections "
                      f"go from an output to an input", where, c.dst, d.name)
             ok = False
         if not ok:

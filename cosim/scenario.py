@@ -289,6 +289,12 @@ def closest(name: str, candidates, n: int = 5) -> list[str]:
     for c in difflib.get_close_matches(name, cands, n=n, cutoff=0.5):
         if c not in hits:
             hits.append(c)
+    # names that contain the wanted one (u -> u_in) or are contained in it (y_out -> y)
+    nl = name.lower()
+    subs = sorted((c for c in cands if c not in hits and
+                   (nl in c.lower() or (len(c) >= max(2, len(name) // 2) and c.lower() in nl))),
+                  key=lambda c: (abs(len(c) - len(name)), c))
+    hits += subs
     return hits[:n]
 
 
