@@ -207,7 +207,7 @@ class Instance:
     def __init__(self, name: str, info: ModelInfo, workdir: str | None = None):
         self.name = name
         self.info = info
-        self.messages: deque[str] = deque(maxlen=self.LOG_KEEP)
+        self.messages: deque[tuple[int, str]] = deque(maxlen=self.LOG_KEEP)
         self.n_forwarded = 0
         self.n_warnings = 0
         self._own_dir = workdir is None
@@ -224,7 +224,7 @@ class Instance:
 
     # -- logging ------------------------------------------------------------------------------
     def _on_log(self, status: int, category, text: str) -> None:
-        self.messages.append(text)
+        self.messages.append((status, text))
         if status >= 1:
             self.n_warnings += 1
             if self.n_forwarded < self.LOG_FORWARD:
@@ -236,7 +236,12 @@ class Instance:
             log.debug("[%s] %s", self.name, text)
 
     def recent_messages(self, n: int = 10) -> list[str]:
-        return list(self.messages)[-n:]
+        return [t for _, t in list(self.messages)[-n:]]
+
+    def failure_messages(self, n: int = 10) -> list[str]:
+        """The FMU's messages of status Discard or worse (else its last few messages)."""
+        bad = [t for st, t in self.messages if st >= 2]
+        return bad[-n:] if bad else self.recent_messages(5)
 
     # -- lifecycle ----------------------------------------------------------------------------
     def instantiate(self) -> None:

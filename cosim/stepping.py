@@ -94,7 +94,7 @@ class Master:
             elif n == WARN_LOG_LIMIT + 1:
                 log.warning("%s: further warnings are counted, not shown", inst)
             return
-        msgs = inst_obj.recent_messages(10) if inst_obj else []
+        msgs = inst_obj.failure_messages() if inst_obj else []
         raise RunFailure(inst, fname, st, t, k, msgs)
 
     # -- setup --------------------------------------------------------------------------------

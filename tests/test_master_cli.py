@@ -1,0 +1,83 @@
+"""The cosim CLI: help, info, build dispatch, exit codes."""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+from cosim.cli import main
+
+
+@pytest.mark.parametrize("cmd", [[], ["run"], ["check"], ["info"], ["build"]])
+def test_help_for_every_command(capsys, cmd):
+    with pytest.raises(SystemExit) as ei:
+        main([*cmd, "--help"])
+    assert ei.value.code == 0
+    out = capsys.readouterr().out
+    assert "exit codes: 0 ok, 1 run failed" in out
+
+
+def test_run_help_lists_every_option(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = capsys.readouterr().out
+    for opt in ["-o OUTDIR", "--set INST.VAR=VALUE", "--fmu INST=PATH.fmu", "--stop-time T",
+                "--step H", "--algorithm {gauss-seidel,jacobi}", "--quiet"]:
+        assert opt in out, opt
+
+
+def test_usage_errors_exit_2(capsys):
+    with pytest.raises(SystemExit) as ei:
+        main(["run"])
+    assert ei.value.code == 2
+    with pytest.raises(SystemExit) as ei:
+        main(["frobnicate"])
+    assert ei.value.code == 2
+
+
+def test_info_shows_ports_units_parameters(capsys, master_fmus):
+    assert main(["info", str(master_fmus["Gain"])]) == 0
+    out = capsys.readouterr().out
+    assert "model Gain, FMI 2.0" in out
+    assert "inputs (6):" in out and "outputs (3):" in out and "parameters (1):" in out
+    assert "  u       Real        [m] start=0" in out
+    assert "  k  Real        start=1 tunable" in out
+    assert "internal" not in out
+    assert main(["info", "--all", "--json", str(master_fmus["Gain"])]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [v["name"] for v in doc["outputs"]] == ["y", "ny", "flag"]
+    assert doc["outputs"][0]["unit"] == "m"
+    assert [v["name"] for v in doc["locals"]] == ["internal"]
+
+
+def test_info_on_a_bad_file(capsys, tmp_path):
+    assert main(["info", str(tmp_path / "x.fmu")]) == 2
+    assert "FMU file not found" in capsys.readouterr().err
+
+
+def test_build_without_models_build(capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "models.build", None)
+    assert main(["build"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("cosim build: models.build is not available (yet)")
+    assert "build_all(dest, force=False)" in err
+
+
+def test_build_calls_build_all_with_dest_and_force(capsys, monkeypatch, tmp_path):
+    calls = []
+    fake = types.ModuleType("models.build")
+    fake.build_all = lambda dest, force=False: calls.append((dest, force)) or ["a.fmu"]
+    monkeypatch.setitem(sys.modules, "models.build", fake)
+    (tmp_path / "pyproject.toml").write_text("")
+    (tmp_path / "scenarios").mkdir()
+    monkeypatch.chdir(tmp_path / "scenarios")
+    assert main(["build"]) == 0
+    assert main(["build", "--force", "--dest", "elsewhere"]) == 0
+    assert main(["build", "--scenario", str(tmp_path / "scenarios" / "s.json")]) == 0
+    assert calls == [(tmp_path / "fmus", False), (Path("elsewhere"), True),
+                     (tmp_path / "fmus", False)]
+    assert capsys.readouterr().out.splitlines() == ["a.fmu"] * 3
