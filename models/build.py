@@ -1,0 +1,215 @@
+"""Build the project's FMUs into fmus/: pythonfmu, then a standard-clean model description.
+
+For each model script in models/ (one FMU each) this
+  1. runs pythonfmu's builder with src/maglev and the shared glue as resources, so the FMU
+     runs with the project not installed (a Python with numpy, scipy and pythonfmu's
+     runtime is enough);
+  2. rewrites modelDescription.xml: SI units (UnitDefinitions) and descriptions on every
+     variable, ModelStructure/InitialUnknowns (pythonfmu leaves it empty), a GUID derived
+     from the sources (same sources, same GUID);
+  3. puts the native loader (models/native/loader.c, compiled with gcc) in front of
+     pythonfmu's Linux binary: it loads libpython into hosts that have none and reports
+     fmi2Error (not pythonfmu's fmi2Fatal) for a Python exception such as a bad parameter;
+  4. records the source hash inside the FMU, so a later build with unchanged sources
+     skips it (idempotent).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import io
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS_DIR = ROOT / "models"
+MAGLEV_DIR = ROOT / "src" / "maglev"
+NATIVE_DIR = MODELS_DIR / "native"
+HASH_FILE = "resources/build_hash.txt"
+HOST_FILE = "resources/python_host.txt"
+PLATFORM = "linux64"
+
+# model name -> extra glue modules it needs besides fmu_glue.py
+MODELS = {
+    "MaglevPlanarMotor": [],
+    "PowerEstimator": [],
+    "FalseGapController": ["controller_ports.py"],
+    "DesiredGapController": ["controller_ports.py"],
+}
+
+# SI units as FMI 2 BaseUnit exponents
+UNITS = {
+    "1": {}, "m": {"m": 1}, "rad": {"rad": 1}, "s": {"s": 1}, "kg": {"kg": 1},
+    "A": {"A": 1}, "m/s": {"m": 1, "s": -1}, "rad/s": {"rad": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2}, "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    "N/A": {"kg": 1, "m": 1, "s": -2, "A": -1}, "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+}
+
+
+class BuildError(RuntimeError):
+    pass
+
+
+def python_host_config() -> str:
+    """What a host without Python needs to run this build's FMUs (resources/python_host.txt):
+    the libpython of this interpreter, its home, and the site-packages holding numpy, scipy
+    and pythonfmu."""
+    libdir = sysconfig.get_config_var("LIBDIR") or ""
+    ldlib = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY") or ""
+    libpython = os.path.join(libdir, ldlib) if sysconfig.get_config_var("Py_ENABLE_SHARED") \
+        else ""
+    paths = sysconfig.get_paths()
+    site = os.pathsep.join(dict.fromkeys([paths["purelib"], paths["platlib"]]))
+    return f"libpython={libpython}\npythonhome={sys.base_prefix}\npythonpath={site}\n"
+
+
+def _sources(name: str) -> list[Path]:
+    files = [MODELS_DIR / f"{name}.py", MODELS_DIR / "fmu_glue.py", Path(__file__),
+             NATIVE_DIR / "loader.c"]
+    files += [MODELS_DIR / f for f in MODELS[name]]
+    files += sorted(MAGLEV_DIR.rglob("*.py"))
+    return files
+
+
+def source_hash(name: str) -> str:
+    import pythonfmu
+
+    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n{python_host_config()}".encode())
+    for f in _sources(name):
+        h.update(str(f.relative_to(ROOT)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _model_meta(name: str) -> dict:
+    """name -> (unit, description) of every variable, from an instance of the model class."""
+    if str(MODELS_DIR) not in sys.path:
+        sys.path.insert(0, str(MODELS_DIR))
+    module = importlib.import_module(name)
+    return getattr(module, name)(instance_name="build").meta
+
+
+def fix_model_description(xml: bytes, meta: dict, guid: str) -> bytes:
+    root = ET.fromstring(xml)
+    root.set("guid", "{" + guid + "}")
+    used = set()
+    for sv in root.iter("ScalarVariable"):
+        name = sv.get("name")
+        if name not in meta:
+            raise BuildError(f"variable {name} has no unit/description entry")
+        unit, description = meta[name]
+        if description and not sv.get("description"):
+            sv.set("description", description)
+        real = sv.find("Real")
+        if real is not None:
+            if unit is None:
+                raise BuildError(f"Real variable {name} has no unit")
+            if unit not in UNITS:
+                raise BuildError(f"variable {name}: unit {unit!r} not in UnitDefinitions")
+            real.set("unit", unit)
+            used.add(unit)
+    # UnitDefinitions right after CoSimulation (schema order)
+    units = ET.Element("UnitDefinitions")
+    for u in sorted(used):
+        el = ET.SubElement(units, "Unit", name=u)
+        ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in UNITS[u].items()})
+    cs = root.find("CoSimulation")
+    root.insert(list(root).index(cs) + 1, units)
+    # InitialUnknowns: every output (all have initial="calculated")
+    svs = list(root.iter("ScalarVariable"))
+    outputs = [i + 1 for i, sv in enumerate(svs) if sv.get("causality") == "output"]
+    ms = root.find("ModelStructure")
+    for old in ms.findall("InitialUnknowns"):
+        ms.remove(old)
+    if outputs:
+        init = ET.SubElement(ms, "InitialUnknowns")
+        for i in outputs:
+            ET.SubElement(init, "Unknown", index=str(i))
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def compile_loader(out: Path) -> Path | None:
+    """gcc the native loader; None (with the reason logged by the caller) if it cannot."""
+    import fmpy
+
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    if gcc is None or not sys.platform.startswith("linux"):
+        return None
+    headers = Path(fmpy.__file__).parent / "c-code"
+    cmd = [gcc, "-shared", "-fPIC", "-O2", "-Wall", "-Wno-format-truncation", f"-I{headers}",
+           str(NATIVE_DIR / "loader.c"), "-o", str(out), "-ldl", "-lpthread"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        raise BuildError(f"compiling {NATIVE_DIR / 'loader.c'} failed:\n{res.stderr}")
+    return out
+
+
+def _recorded_hash(fmu: Path) -> str | None:
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            return z.read(HASH_FILE).decode().strip()
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
+
+
+def build_one(name: str, dest: Path, force: bool = False, log=print,
+              loader: Path | None = None) -> Path:
+    from pythonfmu.builder import FmuBuilder
+
+    dest.mkdir(parents=True, exist_ok=True)
+    target = dest / f"{name}.fmu"
+    digest = source_hash(name)
+    if not force and target.exists() and _recorded_hash(target) == digest:
+        log(f"{target}: up to date")
+        return target
+    with tempfile.TemporaryDirectory(prefix="maglev_build_") as tmp:
+        tmp = Path(tmp)
+        stage = tmp / "maglev"
+        shutil.copytree(MAGLEV_DIR, stage, ignore=shutil.ignore_patterns("__pycache__"))
+        extra = [MODELS_DIR / "fmu_glue.py"] + [MODELS_DIR / f for f in MODELS[name]]
+        raw = FmuBuilder.build_FMU(MODELS_DIR / f"{name}.py", dest=tmp / "raw",
+                                   project_files=[stage, *extra])
+        meta = _model_meta(name)
+        guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"maglev-cosim/{name}/{digest}"))
+        out = io.BytesIO()
+        binary = f"binaries/{PLATFORM}/{name}.so"
+        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = zin.read(item.filename)
+                if item.filename == "modelDescription.xml":
+                    data = fix_model_description(data, meta, guid)
+                if item.filename == binary and loader is not None:
+                    zout.writestr(f"binaries/{PLATFORM}/{name}.pythonfmu.so", data)
+                    data = loader.read_bytes()
+                zout.writestr(item, data)
+            zout.writestr(HASH_FILE, digest + "\n")
+            zout.writestr(HOST_FILE, python_host_config())
+        partial = target.with_suffix(".fmu.part")
+        partial.write_bytes(out.getvalue())
+        os.replace(partial, target)       # never leave a half-written FMU behind
+    log(f"{target}: built")
+    return target
+
+
+def build_all(dest: Path | str = ROOT / "fmus", force: bool = False, log=print) -> list[Path]:
+    """Build every model into `dest`; unchanged ones are skipped unless `force`."""
+    with tempfile.TemporaryDirectory(prefix="maglev_loader_") as tmp:
+        loader = compile_loader(Path(tmp) / "loader.so")
+        if loader is None:
+            log("warning: no C compiler: the FMUs keep pythonfmu's own binary (Python hosts "
+                "only; Python exceptions reported as fmi2Fatal)")
+        return [build_one(name, Path(dest), force=force, log=log, loader=loader)
+                for name in MODELS]

@@ -1,0 +1,244 @@
+/*
+ * Native front of a pythonfmu FMU (FMI 2.0 co-simulation).
+ *
+ * pythonfmu's binary expects a Python interpreter already in the process: in a non-Python
+ * host (a C++ master, Simulink, OpenModelica) it crashes because it does not link libpython,
+ * and hosts open FMUs with local symbol scope. This library is the FMU's binary instead:
+ *   1. if the process has no Python, it loads the libpython recorded at build time with
+ *      global scope and sets PYTHONHOME / PYTHONPATH (unless the environment already does),
+ *      from resources/python_host.txt, then opens pythonfmu's binary beside it;
+ *   2. it forwards every FMI call, and reports fmi2Error where pythonfmu says fmi2Fatal:
+ *      pythonfmu turns every Python exception (a bad parameter, say) into fmi2Fatal, but an
+ *      exception corrupts one instance only, which is what fmi2Error means.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <libgen.h>
+#include <limits.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#ifndef INNER_SUFFIX
+#define INNER_SUFFIX ".pythonfmu.so"
+#endif
+
+static void *inner = NULL;
+static char load_error[2048] = "";
+static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static void read_config(const char *resources, char *libpython, char *home, char *path) {
+    char file[PATH_MAX];
+    snprintf(file, sizeof file, "%s/python_host.txt", resources);
+    FILE *f = fopen(file, "r");
+    if (!f) return;
+    char line[PATH_MAX + 32];
+    while (fgets(line, sizeof line, f)) {
+        line[strcspn(line, "\r\n")] = 0;
+        char *eq = strchr(line, '=');
+        if (!eq) continue;
+        *eq = 0;
+        const char *v = eq + 1;
+        if (!strcmp(line, "libpython")) snprintf(libpython, PATH_MAX, "%s", v);
+        else if (!strcmp(line, "pythonhome")) snprintf(home, PATH_MAX, "%s", v);
+        else if (!strcmp(line, "pythonpath")) snprintf(path, PATH_MAX, "%s", v);
+    }
+    fclose(f);
+}
+
+/* Load Python (if the host has none) and pythonfmu's binary; 0 on success. */
+static int ensure_loaded(void) {
+    pthread_mutex_lock(&load_lock);
+    if (inner || load_error[0]) goto done;
+    Dl_info info;
+    if (!dladdr((void *)ensure_loaded, &info) || !info.dli_fname) {
+        snprintf(load_error, sizeof load_error, "cannot find the FMU binary's own path");
+        goto done;
+    }
+    char self[PATH_MAX], bindir[PATH_MAX], resources[PATH_MAX], inner_path[PATH_MAX];
+    snprintf(self, sizeof self, "%s", info.dli_fname);
+    snprintf(bindir, sizeof bindir, "%s", dirname(self));            /* binaries/linux64 */
+    snprintf(self, sizeof self, "%s", info.dli_fname);
+    char *stem = basename(self);
+    char *dot = strrchr(stem, '.');
+    if (dot) *dot = 0;
+    snprintf(inner_path, sizeof inner_path, "%s/%s" INNER_SUFFIX, bindir, stem);
+    snprintf(resources, sizeof resources, "%s/../../resources", bindir);
+
+    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
+        char libpython[PATH_MAX] = "", home[PATH_MAX] = "", path[PATH_MAX] = "";
+        read_config(resources, libpython, home, path);
+        const char *override = getenv("MAGLEV_LIBPYTHON");
+        if (override && *override) snprintf(libpython, sizeof libpython, "%s", override);
+        if (!libpython[0]) {
+            snprintf(load_error, sizeof load_error,
+                     "the host has no Python and %s/python_host.txt names no libpython",
+                     resources);
+            goto done;
+        }
+        if (!dlopen(libpython, RTLD_NOW | RTLD_GLOBAL)) {
+            snprintf(load_error, sizeof load_error, "cannot load libpython %s: %s "
+                     "(set MAGLEV_LIBPYTHON to a libpython3.x.so)", libpython, dlerror());
+            goto done;
+        }
+        if (home[0]) setenv("PYTHONHOME", home, 0);
+        if (path[0]) setenv("PYTHONPATH", path, 0);
+    }
+    inner = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
+    if (!inner)
+        snprintf(load_error, sizeof load_error, "cannot load %s: %s", inner_path, dlerror());
+done:
+    pthread_mutex_unlock(&load_lock);
+    return inner ? 0 : -1;
+}
+
+static void *sym(const char *name) {
+    return ensure_loaded() ? NULL : dlsym(inner, name);
+}
+
+static fmi2Status map_status(fmi2Status s) { return s == fmi2Fatal ? fmi2Error : s; }
+
+/* Per instance: the host's callbacks, and ours wrapping its logger. */
+typedef struct Env {
+    fmi2CallbackFunctions host, ours;
+    fmi2Component component;
+    struct Env *next;
+} Env;
+
+static Env *envs = NULL;
+static pthread_mutex_t env_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static void wrap_logger(fmi2ComponentEnvironment e, fmi2String name, fmi2Status status,
+                        fmi2String category, fmi2String message, ...) {
+    Env *env = (Env *)e;
+    if (!env->host.logger) return;
+    char buf[16384];
+    va_list ap;
+    va_start(ap, message);
+    vsnprintf(buf, sizeof buf, message ? message : "", ap);
+    va_end(ap);
+    /* hand on the formatted text as the message itself (hosts written in Python do not
+       apply varargs), with % doubled for hosts that format it again */
+    char out[2 * sizeof buf];
+    size_t j = 0;
+    for (size_t i = 0; buf[i] && j + 2 < sizeof out; i++) {
+        if (buf[i] == '%') out[j++] = '%';
+        out[j++] = buf[i];
+    }
+    out[j] = 0;
+    env->host.logger(env->host.componentEnvironment, name, map_status(status), category, out);
+}
+
+FMI2_Export const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+FMI2_Export const char *fmi2GetVersion(void) { return fmi2Version; }
+
+FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
+                                          fmi2String guid, fmi2String resourceLocation,
+                                          const fmi2CallbackFunctions *functions,
+                                          fmi2Boolean visible, fmi2Boolean loggingOn) {
+    fmi2InstantiateTYPE *f = (fmi2InstantiateTYPE *)sym("fmi2Instantiate");
+    if (!f) {
+        if (functions && functions->logger)
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
+                              "logStatusError", load_error[0] ? load_error :
+                              "pythonfmu's binary has no fmi2Instantiate");
+        return NULL;
+    }
+    Env *env = calloc(1, sizeof *env);
+    if (!env) return NULL;
+    if (functions) env->host = *functions;
+    env->ours = env->host;
+    env->ours.logger = wrap_logger;
+    env->ours.componentEnvironment = env;
+    fmi2Component c = f(instanceName, fmuType, guid, resourceLocation, &env->ours, visible,
+                        loggingOn);
+    if (!c) { free(env); return NULL; }
+    env->component = c;
+    pthread_mutex_lock(&env_lock);
+    env->next = envs;
+    envs = env;
+    pthread_mutex_unlock(&env_lock);
+    return c;
+}
+
+FMI2_Export void fmi2FreeInstance(fmi2Component c) {
+    fmi2FreeInstanceTYPE *f = (fmi2FreeInstanceTYPE *)sym("fmi2FreeInstance");
+    if (f) f(c);
+    pthread_mutex_lock(&env_lock);
+    for (Env **p = &envs; *p; p = &(*p)->next) {
+        if ((*p)->component == c) {
+            Env *dead = *p;
+            *p = dead->next;
+            free(dead);
+            break;
+        }
+    }
+    pthread_mutex_unlock(&env_lock);
+}
+
+/* Forward a status-returning call, fmi2Fatal reported as fmi2Error. */
+#define FORWARD(name, params, args)                                         \
+    FMI2_Export fmi2Status name params {                                    \
+        static name##TYPE *f = NULL;                                        \
+        if (!f) f = (name##TYPE *)sym(#name);                               \
+        if (!f) return fmi2Error;                                           \
+        return map_status(f args);                                          \
+    }
+
+FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]),
+        (c, on, n, cat))
+FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real t0,
+                              fmi2Boolean stopDef, fmi2Real t1), (c, tolDef, tol, t0, stopDef, t1))
+FORWARD(fmi2EnterInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2ExitInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2Terminate, (fmi2Component c), (c))
+FORWARD(fmi2Reset, (fmi2Component c), (c))
+FORWARD(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]),
+        (c, vr, n, v))
+FORWARD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                         fmi2Integer v[]), (c, vr, n, v))
+FORWARD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                         fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                        fmi2String v[]), (c, vr, n, v))
+FORWARD(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                      const fmi2Real v[]), (c, vr, n, v))
+FORWARD(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                         const fmi2Integer v[]), (c, vr, n, v))
+FORWARD(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                         const fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                        const fmi2String v[]), (c, vr, n, v))
+FORWARD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
+FORWARD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *n), (c, s, n))
+FORWARD(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n),
+        (c, s, b, n))
+FORWARD(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t n,
+                                  fmi2FMUstate *s), (c, b, n, s))
+FORWARD(fmi2GetDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                       const fmi2ValueReference z[], size_t nz,
+                                       const fmi2Real dv[], fmi2Real dz[]),
+        (c, u, nu, z, nz, dv, dz))
+FORWARD(fmi2SetRealInputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                      const fmi2Integer order[], const fmi2Real v[]),
+        (c, vr, n, order, v))
+FORWARD(fmi2GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t n, const fmi2Integer order[], fmi2Real v[]),
+        (c, vr, n, order, v))
+FORWARD(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior),
+        (c, t, h, noSetPrior))
+FORWARD(fmi2CancelStep, (fmi2Component c), (c))
+FORWARD(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
+FORWARD(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
+FORWARD(fmi2GetIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v),
+        (c, k, v))
+FORWARD(fmi2GetBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v),
+        (c, k, v))
+FORWARD(fmi2GetStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v),
+        (c, k, v))
