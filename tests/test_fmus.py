@@ -1,0 +1,362 @@
+"""The four FMUs: standard-clean, each alone equal to src/maglev, robust in a host."""
+
+import math
+import os
+import subprocess
+import sys
+import sysconfig
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.fmi2 import calloc as fmi_calloc
+from fmpy.fmi2 import free as fmi_free
+from fmpy.validation import validate_fmu
+
+from maglev.commutation import coil_currents
+from maglev.dynamics import Body, Mover
+from maglev.params import PAPER, PAPER_SCENARIO
+from maglev.strategy import false_gap, max_power, run_time
+from models.build import MODELS, build_all
+
+COILS = [f"{u}{j}" for u in "ABCD" for j in (1, 2, 3)]
+LIFT = COILS[0:3] + COILS[6:9]
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    dest = tmp_path_factory.mktemp("fmus")
+    build_all(dest, log=lambda *a: None)
+    return {name: dest / f"{name}.fmu" for name in MODELS}
+
+
+# --- build and model description -------------------------------------------------------
+
+def test_build_is_idempotent(fmus):
+    before = {n: p.read_bytes() for n, p in fmus.items()}
+    lines = []
+    build_all(next(iter(fmus.values())).parent, log=lines.append)
+    assert all(line.endswith("up to date") for line in lines) and len(lines) == 4
+    assert {n: p.read_bytes() for n, p in fmus.items()} == before
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_fmpy_validate_finds_no_problem(fmus, name):
+    assert validate_fmu(str(fmus[name])) == []
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_every_variable_has_unit_and_description(fmus, name):
+    with zipfile.ZipFile(fmus[name]) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    units = {u.get("name") for u in root.iter("Unit")}
+    assert root.find("DefaultExperiment") is not None
+    for sv in root.iter("ScalarVariable"):
+        assert sv.get("description"), sv.get("name")
+        real = sv.find("Real")
+        if real is not None:
+            assert real.get("unit") in units, sv.get("name")
+    cs = root.find("CoSimulation")
+    assert cs.get("canBeInstantiatedOnlyOncePerProcess") == "false"
+    assert cs.get("needsExecutionTool") == "true"       # it needs a Python installation
+    assert cs.get("canGetAndSetFMUstate") == "false"
+
+
+@pytest.mark.parametrize("name, inputs, outputs", [
+    ("MaglevPlanarMotor", [f"i_{c}" for c in COILS],
+     ["x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz"]
+     + [f"u_{c}" for c in COILS] + [f"i_meas_{c}" for c in COILS]
+     + ["Fx", "Fy", "Fz", "Tx", "Ty", "Tz", "contact", "v_impact"]),
+    ("PowerEstimator", [f"u_{c}" for c in LIFT] + [f"i_{c}" for c in LIFT],
+     ["P_z", "P_elec", "P_R"]),
+    ("FalseGapController", ["P_z", "levitate"],
+     [f"i_{c}" for c in COILS] + ["mode", "z_cf", "t_run", "F_z_cmd"]),
+    ("DesiredGapController", ["P_z", "levitate"],
+     [f"i_{c}" for c in COILS] + ["mode", "z_cf", "t_run", "F_z_cmd"]),
+])
+def test_port_contract(fmus, name, inputs, outputs):
+    md = read_model_description(str(fmus[name]))
+    have_in = {v.name for v in md.modelVariables if v.causality == "input"}
+    have_out = {v.name for v in md.modelVariables if v.causality == "output"}
+    assert have_in == set(inputs)
+    assert set(outputs) <= have_out
+
+
+# --- each FMU alone against src/maglev -----------------------------------------------
+
+def test_plant_alone_equals_mover(fmus):
+    z_cf = false_gap(1e-3, PAPER.tau)
+    i = coil_currents(PAPER.m * PAPER.g, z_cf, 0, 0, PAPER.tau, PAPER.K_f0, PAPER.K2,
+                      PAPER.K3)
+    h, n = 1e-5, 2000
+    res = simulate_fmu(str(fmus["MaglevPlanarMotor"]), stop_time=n * h, step_size=h,
+                       output_interval=h, output=["z", "vz", "Fz", "u_A2", "contact"],
+                       start_values={"amp_err": 0.0, **{f"i_{c}": v for c, v in
+                                                          zip(COILS, i, strict=True)}})
+    mv = Mover(PAPER, Body.from_params(PAPER), np.zeros(6))
+    z = [0.0]
+    for _ in range(n):
+        mv.step(i, h)
+        z.append(mv.q[2])
+    # same code; fmpy's step sizes differ from h in the last bit, hence not bit for bit
+    np.testing.assert_allclose(res["z"], np.array(z), rtol=1e-12, atol=1e-20)
+    W, e = mv.coil_outputs()
+    assert res["Fz"][-1] == pytest.approx(W[2], rel=1e-12)
+    assert res["u_A2"][-1] == pytest.approx(PAPER.R * i[1] + e[1], rel=1e-12)
+    assert not res["contact"][-1] and res["contact"][0]
+
+
+def test_plant_amplifier_error_is_seeded(fmus):
+    def run(seed):
+        return simulate_fmu(str(fmus["MaglevPlanarMotor"]), stop_time=1e-3, step_size=1e-5,
+                            output_interval=1e-5, output=["i_meas_A1"],
+                            start_values={"seed": seed, "i_A1": 1.0,
+                                          "free_z": False})["i_meas_A1"][1:]
+    a, b, c = run(7), run(7), run(8)
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert np.abs(a - 1).max() <= PAPER_SCENARIO.force_err
+
+
+def test_estimator_alone_equals_lift_power(fmus):
+    rng = np.random.default_rng(5)
+    t = np.arange(0, 1e-3 + 1e-9, 1e-4)
+    u, i = rng.normal(0, 10, (len(LIFT), len(t))), rng.normal(0, 3, (len(LIFT), len(t)))
+    dtype = [("time", float)] + [(f"u_{c}", float) for c in LIFT] + \
+        [(f"i_{c}", float) for c in LIFT]
+    sig = np.array(list(zip(t, *u, *i, strict=True)), dtype=dtype)
+    res = simulate_fmu(str(fmus["PowerEstimator"]), stop_time=1e-3, step_size=1e-4,
+                       output_interval=1e-4, input=sig, output=["P_z", "P_elec", "P_R"],
+                       start_values={"error_model": "none"})
+    # the output after the step from t_k is computed from the inputs at t_k
+    k = np.arange(len(t) - 1)
+    P_elec = (u[:, k] * i[:, k]).sum(0)
+    P_R = PAPER.R * (i[:, k] ** 2).sum(0)
+    np.testing.assert_allclose(res["P_elec"][1:], P_elec, rtol=1e-13)
+    np.testing.assert_allclose(res["P_z"][1:], P_elec - P_R, rtol=1e-12, atol=1e-12)
+
+
+def test_estimator_paper_error_is_relative_and_bounded(fmus):
+    sv = {"u_A1": 10.0, "i_A1": 1.0, "error_model": "paper"}
+    res = simulate_fmu(str(fmus["PowerEstimator"]), stop_time=2e-3, step_size=1e-5,
+                       output_interval=1e-5, output=["P_z"], start_values=sv)
+    exact = 10.0 - PAPER.R
+    rel = res["P_z"][1:] / exact - 1
+    assert np.abs(rel).max() <= PAPER_SCENARIO.power_err
+    assert np.abs(rel).max() > 0.5 * PAPER_SCENARIO.power_err    # it is really drawn
+    assert abs(rel.mean()) < 2e-4
+
+
+def test_estimator_sensor_model_and_window(fmus):
+    sv = {"u_A1": 10.0, "i_A1": 1.0, "error_model": "sensor", "sigma_u": 0.01,
+          "sigma_i": 0.001, "lsb_u": 0.005, "window": 8, "seed": 3}
+    run = lambda: simulate_fmu(str(fmus["PowerEstimator"]), stop_time=2e-3,  # noqa: E731
+                               step_size=1e-5, output_interval=1e-5, output=["P_z"],
+                               start_values=sv)["P_z"][1:]
+    a, b = run(), run()
+    assert np.array_equal(a, b)
+    exact = 10.0 - PAPER.R
+    assert 0 < np.abs(a - exact).max() < 0.2
+
+
+@pytest.mark.parametrize("z_ce", [0.5e-3, 1e-3, 2e-3, 3e-3])
+def test_controller_reports_paper_table(fmus, z_ce):
+    # P_zmin 5 mW: the paper's 1 mW fails condition 3 (P_zt = 0.1 % P_zmax) above 1.1 mm
+    res = simulate_fmu(str(fmus["FalseGapController"]), stop_time=1e-4, step_size=1e-5,
+                       output=["z_cf", "t_run", "P_zmax"],
+                       start_values={"z_ce": z_ce, "P_zmin": 0.005})
+    assert res["z_cf"][0] == false_gap(z_ce, PAPER.tau)
+    assert res["t_run"][0] == run_time(z_ce, PAPER.tau, PAPER.g)
+    assert res["P_zmax"][0] == max_power(z_ce, PAPER.tau, PAPER.m, PAPER.g)
+
+
+def _controller_run(fmus, name, P_z, stop, lev_off=None):
+    """Step a controller with constant P_z and `levitate` true until lev_off."""
+    h = 1e-5
+    host = Host(fmus[name])
+    host.init(P_z=P_z, levitate=True)
+    out = {k: [] for k in ("time", "mode", "i_A1", "F_z_cmd")}
+    n = int(round(stop / h))
+    k_off = n + 1 if lev_off is None else int(round(lev_off / h))
+    for k in range(n + 1):
+        out["time"].append(k * h)
+        out["mode"].append(host.fmu.getInteger([host.vr["mode"].valueReference])[0])
+        out["i_A1"].append(host.get("i_A1"))
+        out["F_z_cmd"].append(host.get("F_z_cmd"))
+        if k == n:
+            break
+        if k == k_off:
+            host.fmu.setBoolean([host.vr["levitate"].valueReference], [False])
+        host.fmu.doStep(k * h, h)
+    host.fmu.freeInstance()
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("P_z, edge", [(0.0, -1), (1.0, +1)])
+def test_controller_window_rule(fmus, P_z, edge):
+    # zero power: switch at the window's opening; power never zero: at its closing
+    t_run = run_time(1e-3, PAPER.tau, PAPER.g)
+    dT = PAPER_SCENARIO.dT_frac * t_run
+    res = _controller_run(fmus, "FalseGapController", P_z, 0.1)
+    t, mode = res["time"], res["mode"]
+    first_hover = t[np.argmax(mode == 2)]
+    # output at t_{k+1} holds the decision sampled at t_k: the first sample time >= edge
+    k_edge = math.ceil((t_run + edge * dT) / 1e-5 - 1e-9)
+    assert first_hover == pytest.approx((k_edge + 1) * 1e-5, abs=1e-12)
+    assert set(mode[1:][t[1:] < first_hover]) == {1}
+    z_cf = false_gap(1e-3, PAPER.tau)
+    i_cf = coil_currents(PAPER.m * PAPER.g, z_cf, 0, 0, PAPER.tau, PAPER.K_f0, PAPER.K2,
+                         PAPER.K3)
+    i_ce = coil_currents(PAPER.m * PAPER.g, 1e-3, 0, 0, PAPER.tau, PAPER.K_f0, PAPER.K2,
+                         PAPER.K3)
+    assert res["i_A1"][1] == i_cf[0]
+    assert res["i_A1"][-1] == i_ce[0]
+    assert res["F_z_cmd"][-1] == PAPER.m * PAPER.g
+
+
+def test_controller_descends_and_lands(fmus):
+    res = _controller_run(fmus, "FalseGapController", 0.0, 0.3, lev_off=0.1)
+    modes = [int(m) for m in res["mode"]]
+    seq = [m for k, m in enumerate(modes) if k == 0 or m != modes[k - 1]]
+    assert seq == [0, 1, 2, 3, 0]
+    assert res["i_A1"][-1] == 0.0 and res["F_z_cmd"][-1] == 0.0
+
+
+def test_naive_controller(fmus):
+    res = _controller_run(fmus, "DesiredGapController", 0.0, 0.02, lev_off=0.01)
+    i_ce = coil_currents(PAPER.m * PAPER.g, 1e-3, 0, 0, PAPER.tau, PAPER.K_f0, PAPER.K2,
+                         PAPER.K3)
+    # outputs at t_{k+1} hold the decision sampled at t_k; levitate falls at 0.01 s
+    on = (res["time"] > 0) & (res["time"] <= 0.01 + 1e-12)
+    assert np.all(res["i_A1"][on] == i_ce[0])
+    assert np.all(res["i_A1"][res["time"] > 0.01 + 1e-12] == 0.0)
+    assert set(res["mode"]) == {0, 2}
+
+
+# --- robustness in a host ----------------------------------------------------------------
+
+class Host:
+    """One FMU instance through fmpy's FMU2Slave, with its log messages kept."""
+
+    def __init__(self, path, name="inst"):
+        self.md = read_model_description(str(path))
+        self.dir = extract(str(path))
+        self.vr = {v.name: v for v in self.md.modelVariables}
+        self.messages = []
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(
+            lambda env, n, status, cat, msg: self.messages.append((status, msg.decode())))
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmi_calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmi_free)
+        self._cb = cb
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.fmu.instantiate(callbacks=cb, loggingOn=True)
+
+    def init(self, **values):
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for k, v in values.items():
+            var = self.vr[k]
+            {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
+             "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[var.type](
+                [var.valueReference], [v])
+        self.fmu.exitInitializationMode()
+
+    def get(self, name):
+        return self.fmu.getReal([self.vr[name].valueReference])[0]
+
+    def run(self, n, h=1e-5):
+        for k in range(n):
+            self.fmu.doStep(k * h, h)
+
+
+def test_two_instances_are_independent(fmus):
+    a, b = Host(fmus["MaglevPlanarMotor"], "a"), Host(fmus["MaglevPlanarMotor"], "b")
+    a.init(amp_err=0.0, i_A2=-5.0, i_C2=-5.0)      # 47 N of lift > 42 N of weight
+    b.init(amp_err=0.0, z0=1e-3)
+    a.run(500)
+    b.run(500)
+    assert a.get("z") > 0                     # lifted by its own currents
+    assert b.get("z") < 1e-3                  # falling without current
+    a.fmu.freeInstance()
+    b.run(10)                                 # b survives a's end
+    b.fmu.freeInstance()
+
+
+def test_reset_runs_again_identically(fmus):
+    h = Host(fmus["MaglevPlanarMotor"])
+    h.init(seed=4, i_A2=-5.0, i_C2=-5.0)
+    h.run(300)
+    first = h.get("z")
+    h.fmu.reset()
+    h.init(seed=4, i_A2=-5.0, i_C2=-5.0)
+    assert h.get("z") == 0.0                   # no state leaks through reset
+    h.run(300)
+    assert first > 0 and h.get("z") == first
+    h.fmu.terminate()
+    h.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("name, values, text", [
+    ("MaglevPlanarMotor", {"m": -1.0}, "parameter m = -1.0 must be > 0"),
+    ("MaglevPlanarMotor", {"tau": float("nan")}, "parameter tau = nan is not a finite number"),
+    ("MaglevPlanarMotor", {"z0": -1e-3}, "below the stator surface"),
+    ("FalseGapController", {"z_ce": 0.0}, "parameter z_ce = 0.0 must be"),
+    ("FalseGapController", {"z_ce": float("nan")}, "parameter z_ce = nan"),
+    ("FalseGapController", {"m": -4.31}, "parameter m = -4.31"),
+    ("FalseGapController", {"P_zmin": 0.5}, "condition 4 (P_zmin < P_zmax / 10) violated"),
+    ("FalseGapController", {"dT_frac": 0.5}, "condition 1"),
+    ("FalseGapController", {"t_c": 1e-3}, "condition 2 (t_c < 2/5 Delta T)"),
+    ("FalseGapController", {"P_err_rel": 0.01}, "condition 3 (P_zt < P_zmin)"),
+    ("DesiredGapController", {"z_ce": -1e-3}, "parameter z_ce = -0.001"),
+    ("PowerEstimator", {"error_model": "magic"}, "error model 'magic' is not one of"),
+    ("PowerEstimator", {"R_hat": -1.0}, "parameter R_hat = -1.0"),
+])
+def test_invalid_parameter_gives_fmi2error_with_message(fmus, name, values, text):
+    h = Host(fmus[name])
+    with pytest.raises(Exception, match=r"status 3 \(error\)"):
+        h.init(**values)
+    errors = [m for s, m in h.messages if s == 3]
+    assert any(text in m for m in errors), h.messages
+    assert any(name in m for m in errors)
+    h.fmu.freeInstance()
+
+
+def test_fmu_runs_without_the_project_installed(fmus, tmp_path):
+    # a Python with numpy, scipy, fmpy and pythonfmu only: no site processing, so the
+    # project's editable install is invisible; maglev must come from the FMU's resources
+    site = sysconfig.get_paths()["purelib"]
+    code = (
+        "import importlib.util, sys\n"
+        "assert importlib.util.find_spec('maglev') is None, 'maglev visible'\n"
+        "from fmpy import simulate_fmu\n"
+        f"r = simulate_fmu({str(fmus['FalseGapController'])!r}, stop_time=1e-4,"
+        " output=['z_cf'])\n"
+        "print(repr(float(r['z_cf'][0])))\n")
+    env = {**os.environ, "PYTHONPATH": site}
+    out = subprocess.run([sys.executable, "-S", "-c", code], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert float(out.stdout.strip()) == false_gap(1e-3, PAPER.tau)
+
+
+def test_native_loader_is_in_front(fmus):
+    with zipfile.ZipFile(fmus["PowerEstimator"]) as z:
+        names = set(z.namelist())
+        host = z.read("resources/python_host.txt").decode()
+    assert "binaries/linux64/PowerEstimator.so" in names
+    assert "binaries/linux64/PowerEstimator.pythonfmu.so" in names
+    assert "resources/maglev/power.py" in names
+    lib = dict(line.split("=", 1) for line in host.splitlines())["libpython"]
+    assert Path(lib).exists()
