@@ -161,6 +161,6 @@ def test_integrator_step_halving_changes_z_by_less_than_a_nanometre():
     # the full paper scenario (takeoff, 0.8 s hover, landing) with its random errors
     runs = []
     for n_sub in (1, 2):
-        ctl, plant, meter = paper_setup(P, PAPER_SCENARIO, seed=3, n_sub=n_sub)
+        ctl, plant, meter = paper_setup(P, PAPER_SCENARIO, plant_seed=3, meter_seed=4, n_sub=n_sub)
         runs.append(simulate(ctl, plant, meter, 1.05, 1e-5, 0.9, decimation=10)["z"])
     assert np.abs(runs[0] - runs[1]).max() < 1e-9

@@ -48,17 +48,17 @@ def simulate(controller, plant: Plant, meter: PowerMeter, t_stop: float, dt: flo
     return out
 
 
-def paper_setup(params, scenario, seed: int = 0, errors: bool = True, n_sub: int = 1):
-    """(controller, plant, meter) with the paper's settings (section 4)."""
+def paper_setup(params, scenario, plant_seed: int = 1, meter_seed: int = 2,
+                errors: bool = True, n_sub: int = 1):
+    """(controller, plant, meter) with the paper's settings (section 4); the seeds are those
+    of the plant's amplifier error and of the estimator's power error."""
     from .controller import Commutation, FalseGapLogic
 
     com = Commutation(params.tau, params.K_f0, params.K2, params.K3, 0.0, 0.0)
     ctl = FalseGapLogic(scenario.z_ce, scenario.P_zmin, scenario.dT_frac, params.m, params.g,
                         com, t_c=scenario.t_c, P_err_rel=scenario.power_err)
-    seq = np.random.SeedSequence(seed).spawn(2)
     plant = Plant(params, Body.from_params(params), np.zeros(6), n_sub=n_sub,
-                  amp_err=scenario.force_err if errors else 0.0,
-                  seed=int(seq[0].generate_state(1)[0]))
+                  amp_err=scenario.force_err if errors else 0.0, seed=plant_seed)
     meter = PowerMeter(params.R, "paper" if errors else "none", scenario.power_err,
-                       seed=int(seq[1].generate_state(1)[0]))
+                       seed=meter_seed)
     return ctl, plant, meter
