@@ -6,13 +6,16 @@
  * and hosts open FMUs with local symbol scope. This library is the FMU's binary instead:
  *   1. if the process has no Python, it loads the libpython recorded at build time with
  *      global scope and sets PYTHONHOME / PYTHONPATH (unless the environment already does),
- *      from resources/python_host.txt, then opens pythonfmu's binary beside it;
+ *      from resources/python_host.txt; if Python is loaded but not running (no Python host,
+ *      or libpython preloaded), it starts it (see start_python); then it opens pythonfmu's
+ *      binary beside it;
  *   2. it forwards every FMI call, and reports fmi2Error where pythonfmu says fmi2Fatal:
  *      pythonfmu turns every Python exception (a bad parameter, say) into fmi2Fatal, but an
  *      exception corrupts one instance only, which is what fmi2Error means.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <fcntl.h>
 #include <libgen.h>
 #include <limits.h>
 #include <pthread.h>
@@ -20,6 +23,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include "fmi2Functions.h"
 
@@ -50,6 +55,39 @@ static void read_config(const char *resources, char *libpython, char *home, char
     fclose(f);
 }
 
+typedef int (*IsInitializedFn)(void);
+typedef void (*InitializeExFn)(int);
+typedef void *(*SaveThreadFn)(void);
+
+/* Start the interpreter unless it runs already. pythonfmu's binary would start it itself,
+ * on a thread of its own, and finalize it when the first pythonfmu library of the process
+ * is unloaded: other FMUs' Python objects then die with the libraries that made them
+ * unloaded or half torn down, and the host crashes on exit (seen with the ecos CLI and
+ * three FMUs, with or without LD_PRELOAD). Started here, pythonfmu sees a running Python
+ * and leaves it alone; it is never finalized (the process exit reclaims it). No signal
+ * handlers are installed: the host keeps its own. The check and the start are serialized
+ * across every copy of this loader in the process (one per FMU) by flock on libpython. */
+static int start_python(void *py, const char *where) {
+    IsInitializedFn is_init = (IsInitializedFn)dlsym(py, "Py_IsInitialized");
+    InitializeExFn init = (InitializeExFn)dlsym(py, "Py_InitializeEx");
+    SaveThreadFn save = (SaveThreadFn)dlsym(py, "PyEval_SaveThread");
+    if (!is_init || !init || !save) {
+        snprintf(load_error, sizeof load_error, "%s lacks the Python C API", where);
+        return -1;
+    }
+    int fd = open(where, O_RDONLY | O_CLOEXEC);
+    if (fd >= 0) flock(fd, LOCK_EX);
+    if (!is_init()) {
+        init(0);
+        save(); /* release the GIL: pythonfmu takes it per call (PyGILState_Ensure) */
+    }
+    if (fd >= 0) {
+        flock(fd, LOCK_UN);
+        close(fd);
+    }
+    return 0;
+}
+
 /* Load Python (if the host has none) and pythonfmu's binary; 0 on success. */
 static int ensure_loaded(void) {
     pthread_mutex_lock(&load_lock);
@@ -69,8 +107,12 @@ static int ensure_loaded(void) {
     snprintf(inner_path, sizeof inner_path, "%s/%s" INNER_SUFFIX, bindir, stem);
     snprintf(resources, sizeof resources, "%s/../../resources", bindir);
 
-    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
-        char libpython[PATH_MAX] = "", home[PATH_MAX] = "", path[PATH_MAX] = "";
+    char libpython[PATH_MAX] = "", home[PATH_MAX] = "", path[PATH_MAX] = "";
+    void *py = RTLD_DEFAULT;
+    void *probe = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (!probe) {
+        /* no Python in the process: load the recorded one, with global scope (Python's
+           extension modules, numpy's say, resolve their Py* symbols against it) */
         read_config(resources, libpython, home, path);
         const char *override = getenv("MAGLEV_LIBPYTHON");
         if (override && *override) snprintf(libpython, sizeof libpython, "%s", override);
@@ -80,13 +122,28 @@ static int ensure_loaded(void) {
                      resources);
             goto done;
         }
-        if (!dlopen(libpython, RTLD_NOW | RTLD_GLOBAL)) {
+        py = dlopen(libpython, RTLD_NOW | RTLD_GLOBAL);
+        if (!py) {
             snprintf(load_error, sizeof load_error, "cannot load libpython %s: %s "
                      "(set MAGLEV_LIBPYTHON to a libpython3.x.so)", libpython, dlerror());
             goto done;
         }
+        probe = dlsym(py, "Py_IsInitialized");
+    }
+    if (!probe || !((IsInitializedFn)probe)()) {
+        /* Python is loaded (by us, or preloaded into the host) but not running: its home
+           and path come from the environment, else from python_host.txt */
+        Dl_info pyinfo;
+        if (!probe || !dladdr(probe, &pyinfo) || !pyinfo.dli_fname) {
+            snprintf(load_error, sizeof load_error, "cannot locate libpython in the process");
+            goto done;
+        }
+        if (!home[0] && !path[0]) read_config(resources, libpython, home, path);
         if (home[0]) setenv("PYTHONHOME", home, 0);
         if (path[0]) setenv("PYTHONPATH", path, 0);
+        char where[PATH_MAX];
+        snprintf(where, sizeof where, "%s", pyinfo.dli_fname);
+        if (start_python(py, where)) goto done;
     }
     inner = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
     if (!inner)
