@@ -139,3 +139,15 @@ def test_bad_gap_is_rejected(z_ce):
         false_gap(z_ce, TAU)
     with pytest.raises(ValueError, match="z_ce"):
         run_time(z_ce, TAU, G)
+
+
+def test_top_height_inverts_false_gap_and_gives_fig3_peak():
+    from maglev.strategy import top_height
+
+    for z_ce in Z_CF:
+        assert top_height(false_gap(z_ce, TAU), TAU) == pytest.approx(z_ce, rel=1e-12)
+    # Fig 3: the naive z_ce = 1 mm current from rest peaks at 2.063 mm (READING_NOTES)
+    top = top_height(1e-3, TAU)
+    assert top == pytest.approx(2.063e-3, rel=2e-4)
+    # and the bounce period 2 t(top) = 0.1508 s
+    assert 2 * run_time(top, TAU, G) == pytest.approx(0.1508, rel=3e-4)

@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.integrate import quad
+from scipy.special import lambertw
 
 
 def _check_gap(z_ce: float, tau: float) -> None:
@@ -27,6 +28,19 @@ def false_gap(z_ce: float, tau: float) -> float:
     _check_gap(z_ce, tau)
     kz = math.pi * z_ce / tau
     return (tau / math.pi) * math.log(kz / -math.expm1(-kz))
+
+
+def top_height(z_hat: float, tau: float) -> float:
+    """Highest point [m] reached from rest at z = 0 with the current computed for z_hat:
+    the root z > 0 of (1/k) e^{k z_hat} (1 - e^{-kz}) = z (Eq 13 read the other way).
+
+    With s = e^{k z_hat}: k z = s + W0(-s e^{-s}) (Lambert W, principal branch).
+    For z_hat = z_cf it gives z_ce back; for z_hat = z_ce, the naive peak of Fig 3.
+    """
+    _check_gap(z_hat, tau)
+    k = math.pi / tau
+    s = math.exp(k * z_hat)
+    return float((s + lambertw(-s * math.exp(-s), 0).real) / k)
 
 
 def _energy(z, z_ce: float, tau: float):
@@ -44,7 +58,8 @@ def _energy(z, z_ce: float, tau: float):
 
 
 def run_time(z_ce: float, tau: float, g: float) -> float:
-    """t_run [s], Eq (15): int_0^z_ce dz / sqrt(2 g E(z)).
+    """t_run [s], Eq (15): int_0^z_ce dz / sqrt(2 g E(z)), the time from rest at 0 to rest
+    at the top z_ce (for any current: pass its top_height as z_ce).
 
     E vanishes linearly at both ends; z = z_ce (1 - cos th)/2 turns the integrand into the
     smooth sqrt(z (z_ce - z) / (2 g E(z))) on th in [0, pi].

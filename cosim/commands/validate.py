@@ -1,0 +1,28 @@
+"""cosim validate: the paper's results through the FMUs and the master (validation package).
+
+The master stays free of maglev physics: this module only forwards to validation/, which
+knows the paper.
+"""
+
+from __future__ import annotations
+
+NAME = "validate"
+HELP = "reproduce the paper's results through the FMUs and print a pass/fail table"
+DESCRIPTION = """Run the paper's cases (z_cf table, Fig 3 naive controller, Fig 4 power curves,
+Figs 6-8 takeoff-hover-landing over N seeds, the error-free rise against Eq 9) through the
+built FMUs and the master, print one table (quantity, paper value, value from the equations,
+simulated value, tolerance, pass/fail) and, with --report, write a Markdown report with
+figures. Exit code 1 if any check fails, 2 for bad input (unknown case, missing FMU,
+unwritable report directory)."""
+
+
+def add_arguments(p) -> None:
+    from validation.command import add_arguments as add
+
+    add(p)
+
+
+def run(args) -> int:
+    from validation.command import run as run_validation
+
+    return run_validation(args)

@@ -1,0 +1,74 @@
+"""`cosim validate` end to end: the paper's cases through the FMUs and the master."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from models.build import build_all
+
+COSIM = [sys.executable, "-m", "cosim.cli"]
+
+
+@pytest.fixture(scope="module")
+def fmu_dir(tmp_path_factory):
+    dest = tmp_path_factory.mktemp("fmus")
+    build_all(dest, log=lambda *a: None)
+    return dest
+
+
+def _validate(*args, timeout=1800):
+    return subprocess.run([*COSIM, "validate", *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_paper_is_reproduced_over_20_seeds(fmu_dir, tmp_path):
+    report = tmp_path / "report"
+    out = _validate("--fmus", str(fmu_dir), "--seeds", "20", "--report", str(report))
+    assert out.returncode == 0, out.stdout + out.stderr
+    table = out.stdout
+    for quantity in ("z_cf for z_ce = 0.5 mm", "z_cf for z_ce = 3 mm", "t_run for z_ce = 1 mm",
+                     "naive: peak height", "naive: oscillations", "naive: period",
+                     "P_z vs Eq 26, z_ce = 2 mm", "P_zmax, z_ce = 3 mm",
+                     "height at the hover switch", "hover ripple",
+                     "hover oscillation frequency", "last free fall", "touchdown speed",
+                     "naive cut-off landing", "rise: largest |z_sim - z_Eq9|"):
+        line = next((ln for ln in table.splitlines() if quantity in ln), None)
+        assert line is not None, quantity
+        assert line.rstrip().endswith("PASS"), line
+    assert "FAIL" not in table
+    md = (report / "README.md").read_text()
+    for png in ("fig3_naive.png", "fig4_power.png", "fig6_height.png", "fig7_hover.png",
+                "fig8_speed.png", "rise_error.png", "seeds.png"):
+        assert (report / png).stat().st_size > 10_000
+        assert f"]({png})" in md
+    assert "min/median/max" in md
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--case", "nope"], "unknown case(s) nope"),
+    (["--fmus", "/nonexistent"], "missing FMU(s): /nonexistent/FalseGapController.fmu"),
+    (["--seeds", "0"], "at least 1 seed"),
+])
+def test_bad_input_exits_2(args, text):
+    out = _validate(*args, timeout=120)
+    assert out.returncode == 2
+    assert text in out.stderr
+
+
+def test_unwritable_report_directory_exits_2(fmu_dir, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    out = _validate("--fmus", str(fmu_dir), "--case", "table", "--report",
+                    str(blocker / "report"), timeout=120)
+    assert out.returncode == 2
+    assert f"--report {blocker / 'report'}: cannot write there" in out.stderr
+    assert blocker.read_text() == "not a directory"
+
+
+def test_single_case_runs_and_passes(fmu_dir):
+    out = _validate("--fmus", str(fmu_dir), "--case", "table", timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "5/5 pass" in out.stdout
+    assert Path(fmu_dir).is_dir()

@@ -1,0 +1,80 @@
+"""`cosim validate [--report DIR] [--seeds N] [--fmus DIR] [--case NAME ...]`."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from . import cases, report, runs
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--report", metavar="DIR", help="write a Markdown report and figures here")
+    p.add_argument("--seeds", type=int, default=20, metavar="N",
+                   help="seeds of the noisy paper run (default 20; at least 1)")
+    p.add_argument("--fmus", metavar="DIR", default=str(runs.ROOT / "fmus"),
+                   help="folder of the built FMUs (default: the project's fmus/)")
+    p.add_argument("--case", action="append", metavar="NAME",
+                   help=f"run only these cases ({', '.join(cases.CASES)}); repeatable")
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
+                   help="processes for the noisy seeds (default: 2 or the cores)")
+
+
+def _bad(msg: str) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def run(args: argparse.Namespace) -> int:
+    names = args.case or list(cases.CASES)
+    unknown = [n for n in names if n not in cases.CASES]
+    if unknown:
+        return _bad(f"--case: unknown case(s) {', '.join(unknown)}; the cases are "
+                    f"{', '.join(cases.CASES)}")
+    if args.seeds < 1:
+        return _bad(f"--seeds {args.seeds}: at least 1 seed")
+    try:
+        fmus = runs.fmu_paths(Path(args.fmus))
+    except runs.MissingFMU as e:
+        return _bad(str(e))
+    outdir = Path(args.report) if args.report else None
+    if outdir is not None:
+        try:   # fail before hours of work, not after
+            outdir.mkdir(parents=True, exist_ok=True)
+            with tempfile.NamedTemporaryFile(dir=outdir):
+                pass
+        except OSError as e:
+            return _bad(f"--report {outdir}: cannot write there ({e.strerror or e})")
+    rows, traces = [], {}
+    for name in names:
+        t0 = time.perf_counter()
+        if name == "noisy":
+            r, tr = cases.case_noisy(fmus, args.seeds, workers=args.workers)
+        else:
+            r, tr = cases.CASES[name](fmus)
+        rows += r
+        traces.update(tr)
+        print(f"[{name}: {time.perf_counter() - t0:.1f} s]", file=sys.stderr)
+    print(report.text_table(rows))
+    ok = all(r.passed for r in rows)
+    print(f"\n{sum(r.passed for r in rows)}/{len(rows)} pass" + ("" if ok else ": FAILURES"))
+    if outdir is not None:
+        files = report.write(rows, traces, outdir, args.seeds)
+        print(f"report -> {outdir / 'README.md'} ({len(files)} files)")
+    return EXIT_OK if ok else EXIT_FAILED
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="cosim validate", description=__doc__)
+    add_arguments(p)
+    return run(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
