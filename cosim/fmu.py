@@ -175,6 +175,7 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
 # and forwards to a single Python function), routed to instances by instance name.
 
 _LOG_ROUTES: dict[bytes, Instance] = {}
+_LEAKED: list = []  # instances deliberately not freed (see Instance.safe_to_free)
 
 
 def _logger(env, instance_name, status, category, message):
@@ -254,20 +255,31 @@ class Instance:
         """The ctypes function pointer of an fmi2 function (returns the status as int)."""
         return self.slave._functions[fname]
 
+    @property
+    def safe_to_free(self) -> bool:
+        """False for FMUs whose fmi2FreeInstance is known to break a Python host process:
+        PythonFMU (0.7.0) FMUs corrupt the interpreter's heap on fmi2FreeInstance when the
+        master itself runs in Python (crashes in the garbage collector later). Such instances
+        are terminated but not freed; the memory goes back at process exit."""
+        tool = (self.info.generation_tool or "").lower()
+        return not tool.startswith("pythonfmu")
+
     def free(self, terminate: bool = True) -> None:
         """Terminate (if asked) and free the instance; never raises."""
         if self.instantiated:
             try:
                 if terminate:
                     self.raw("fmi2Terminate")(self.component)
-                self.raw("fmi2FreeInstance")(self.component)
+                if self.safe_to_free:
+                    self.raw("fmi2FreeInstance")(self.component)
+                else:
+                    _LEAKED.append(self.slave)  # keep the library and instance referenced
             except Exception as e:  # pragma: no cover
                 log.debug("freeing %s failed: %s", self.name, e)
             self.instantiated = False
         _LOG_ROUTES.pop(self.name.encode("utf-8"), None)
-        try:
-            self.slave.freeLibrary()
-        except Exception:  # pragma: no cover
-            pass
+        # The shared library is deliberately not unloaded (no dlclose): FMUs that embed an
+        # interpreter (pythonfmu) leave Python objects whose code lives in the library, and
+        # the garbage collector crashes once it is unmapped. The extracted files can go.
         if self._own_dir:
             shutil.rmtree(self.unzipdir, ignore_errors=True)

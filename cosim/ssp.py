@@ -1,0 +1,220 @@
+"""Export a checked scenario as an SSP 1.0 package (System Structure and Parameterization).
+
+The package is a zip holding
+  SystemStructure.ssd   one ssd:System with a ssd:Component per FMU instance (its inputs,
+                        outputs and parameters as connectors, with units), one ssd:Connection
+                        per resolved connection (patterns expanded), the scenario's parameter
+                        values as one inline parameter set (PARAMETER_SET), the unit
+                        definitions (ssd:Units, from the FMUs' UnitDefinitions) and a
+                        ssd:DefaultExperiment (start, stop; step size, algorithm, stepping
+                        order and events as an annotation, since SSP 1.0 has no place for them)
+  resources/<file>.fmu  the FMUs (one copy per distinct file)
+  resources/events.xml  the scenario's events in the scenario format of ecos (only when the
+                        scenario has events); also written beside the .ssp (see export_ssp)
+
+Nothing here knows any particular model: the scenario and the FMUs' model descriptions are
+the only inputs.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from .checks import Checked
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+ECOS_NS = "http://github.com/Ecos-platform/ecos"
+COSIM_NS = "urn:cosim:ssp-annotation"
+PARAMETER_SET = "scenario"  # name of the parameter set holding the scenario's values
+ANNOTATION_TYPE = "org.cosim.experiment"
+FMU_MIME = "application/x-fmu-sharedlibrary"
+CONNECTOR_CAUSALITIES = ("input", "output", "parameter", "calculatedParameter")
+SSC_TYPE = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String",
+            "Enumeration": "Integer"}
+
+for _p, _u in NS.items():
+    ET.register_namespace(_p, _u)
+ET.register_namespace("cosim", COSIM_NS)
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+def _num(x: float) -> str:
+    """Shortest text that reads back as the same double."""
+    return repr(float(x))
+
+
+def _value_text(vtype: str, value) -> str:
+    if vtype == "Real":
+        return _num(value)
+    if vtype in ("Integer", "Enumeration"):
+        return str(int(value))
+    if vtype == "Boolean":
+        return "true" if value else "false"
+    return str(value)
+
+
+def unit_definitions(fmu: Path) -> dict[str, dict[str, str]]:
+    """unit name -> BaseUnit attributes, from an FMU's modelDescription UnitDefinitions."""
+    with zipfile.ZipFile(fmu) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    out = {}
+    for u in root.iter("Unit"):
+        base = u.find("BaseUnit")
+        out[u.get("name")] = dict(base.attrib) if base is not None else {}
+    return out
+
+
+def _fmu_names(ck: Checked) -> dict[str, str]:
+    """instance -> archive path of its FMU, one copy per distinct file, unique names."""
+    by_file: dict[Path, str] = {}
+    used: set[str] = set()
+    out = {}
+    for inst, info in ck.infos.items():
+        p = Path(info.path).resolve()
+        if p not in by_file:
+            stem, n = p.stem, 1
+            name = f"{stem}.fmu"
+            while name in used:
+                n += 1
+                name = f"{stem}_{n}.fmu"
+            used.add(name)
+            by_file[p] = f"resources/{name}"
+        out[inst] = by_file[p]
+    return out
+
+
+def system_structure(ck: Checked, name: str | None = None) -> bytes:
+    """The SystemStructure.ssd of a checked scenario."""
+    sc = ck.scenario
+    sys_name = name or (Path(sc.file).stem if sc.file != "<dict>" else "system")
+    sources = _fmu_names(ck)
+    root = ET.Element(_q("ssd", "SystemStructureDescription"),
+                      {"name": sys_name, "version": "1.0", "generationTool": "cosim"})
+    desc = sc.doc.get("description")
+    system = ET.SubElement(root, _q("ssd", "System"), {"name": sys_name})
+    if desc:
+        system.set("description", desc)
+    elements = ET.SubElement(system, _q("ssd", "Elements"))
+    used_units: dict[str, dict[str, str]] = {}
+    for inst in sc.instances:
+        info = ck.infos[inst]
+        units = unit_definitions(info.path)
+        comp = ET.SubElement(elements, _q("ssd", "Component"),
+                             {"name": inst, "type": FMU_MIME, "source": sources[inst]})
+        conns = ET.SubElement(comp, _q("ssd", "Connectors"))
+        for v in info.variables.values():
+            if v.causality not in CONNECTOR_CAUSALITIES or v.type not in SSC_TYPE:
+                continue
+            c = ET.SubElement(conns, _q("ssd", "Connector"), {"name": v.name,
+                                                             "kind": v.causality})
+            if v.description:
+                c.set("description", v.description)
+            t = ET.SubElement(c, _q("ssc", SSC_TYPE[v.type]))
+            if v.type == "Real" and v.unit:
+                t.set("unit", v.unit)
+                used_units[v.unit] = units.get(v.unit, {})
+        values = ck.start_values.get(inst, [])
+        if values:
+            binds = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
+            bind = ET.SubElement(binds, _q("ssd", "ParameterBinding"))
+            pv = ET.SubElement(bind, _q("ssd", "ParameterValues"))
+            ps = ET.SubElement(pv, _q("ssv", "ParameterSet"),
+                               {"version": "1.0", "name": PARAMETER_SET})
+            params = ET.SubElement(ps, _q("ssv", "Parameters"))
+            for v, value in values:
+                p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": v.name})
+                el = ET.SubElement(p, _q("ssv", SSC_TYPE[v.type]),
+                                   {"value": _value_text(v.type, value)})
+                if v.type == "Real" and v.unit:
+                    el.set("unit", v.unit)
+                    used_units[v.unit] = units.get(v.unit, {})
+    connections = ET.SubElement(system, _q("ssd", "Connections"))
+    for c in ck.connections:
+        ET.SubElement(connections, _q("ssd", "Connection"), {
+            "startElement": c.src, "startConnector": c.src_var.name,
+            "endElement": c.dst, "endConnector": c.dst_var.name})
+    if used_units:
+        units_el = ET.SubElement(root, _q("ssd", "Units"))
+        for uname in sorted(used_units):
+            u = ET.SubElement(units_el, _q("ssc", "Unit"), {"name": uname})
+            ET.SubElement(u, _q("ssc", "BaseUnit"), used_units[uname])
+    exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
+                        {"startTime": _num(sc.start), "stopTime": _num(sc.stop)})
+    anns = ET.SubElement(exp, _q("ssd", "Annotations"))
+    ann = ET.SubElement(anns, _q("ssc", "Annotation"), {"type": ANNOTATION_TYPE})
+    ex = ET.SubElement(ann, f"{{{COSIM_NS}}}Experiment",
+                       {"stepSize": _num(sc.step), "algorithm": sc.algorithm,
+                        "order": " ".join(ck.order), "parameterSet": PARAMETER_SET})
+    for e in ck.events:
+        ET.SubElement(ex, f"{{{COSIM_NS}}}Event",
+                      {"time": _num(e.time), "variable": f"{e.instance}.{e.var.name}",
+                       "type": e.var.type, "value": _value_text(e.var.type, e.value)})
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def ecos_scenario(ck: Checked) -> bytes | None:
+    """The scenario's events as an ecos scenario file (None when there are none).
+
+    ecos applies an action at the first step whose time t satisfies t > time or
+    |t - time| < eps; eps is half a step, so the action lands on the event's grid point
+    whatever rounding ecos's accumulated time has."""
+    if not ck.events:
+        return None
+    tags = {"Real": "real", "Integer": "integer", "Enumeration": "integer",
+            "Boolean": "boolean", "String": "string"}
+    ET.register_namespace("ecos", ECOS_NS)
+    root = ET.Element(f"{{{ECOS_NS}}}Scenario")
+    eps = _num(ck.scenario.step / 2)
+    for e in ck.events:
+        a = ET.SubElement(root, f"{{{ECOS_NS}}}action", {"t": _num(e.time), "eps": eps})
+        var = ET.SubElement(a, f"{{{ECOS_NS}}}variable", {"id": f"{e.instance}::{e.var.name}"})
+        ET.SubElement(var, f"{{{ECOS_NS}}}{tags[e.var.type]}",
+                      {"value": _value_text(e.var.type, e.value)})
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def export_ssp(ck: Checked, out: str | os.PathLike, name: str | None = None) -> dict:
+    """Write the SSP package for a checked scenario to `out` (a .ssp file).
+
+    When the scenario has events, they are also written beside it as <stem>.events.xml
+    (ecos's --scenarioConfig needs a file on disk). Returns the paths written."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ssd = system_structure(ck, name)
+    events = ecos_scenario(ck)
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", ssd)
+        done = set()
+        for inst, arc in _fmu_names(ck).items():
+            if arc not in done:
+                done.add(arc)
+                z.write(ck.infos[inst].path, arc)
+        if events is not None:
+            z.writestr("resources/events.xml", events)
+    tmp = out.with_name(out.name + ".part")
+    tmp.write_bytes(buf.getvalue())
+    os.replace(tmp, out)
+    written = {"ssp": str(out)}
+    if events is not None:
+        ev = out.with_name(out.stem + ".events.xml")
+        ev.write_bytes(events)
+        written["events"] = str(ev)
+    return written
+
+
+__all__ = ["export_ssp", "system_structure", "ecos_scenario", "PARAMETER_SET",
+           "unit_definitions"]
