@@ -50,6 +50,18 @@ def setup_logging(verbose: bool) -> None:
 
 
 def main(argv=None) -> int:
+    """Entry point. Called without argv (the console script), it leaves via os._exit when an
+    FMU runtime with a broken exit-time destructor was loaded, so the exit code is reliable."""
+    rc = _main(argv)
+    if argv is None:
+        from .fmu import hard_exit, needs_hard_exit
+
+        if needs_hard_exit():
+            hard_exit(rc)
+    return rc
+
+
+def _main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     setup_logging(args.verbose)

@@ -7,6 +7,7 @@ each returns the fmi2Status as an int.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import logging
 import os
@@ -199,21 +200,65 @@ except Exception as e:  # pragma: no cover - platform without the proxy library
     log.warning("FMPy logger proxy unavailable, FMU messages may be unformatted: %s", e)
 
 
+# One extraction (so one copy of the shared library) per FMU file and process, shared by all
+# instances and runs: FMUs are never unloaded anyway (see Instance.free), and some FMU runtimes
+# (PythonFMU) run a buggy destructor per loaded copy at process exit.
+_EXTRACTED: dict[tuple, str] = {}
+
+
+def extracted_dir(path: Path) -> str:
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    d = _EXTRACTED.get(key)
+    if d is None or not os.path.isdir(d):
+        d = tempfile.mkdtemp(prefix=f"cosim-{path.stem}-")
+        fmpy.extract(str(path), d)
+        _EXTRACTED[key] = d
+    return d
+
+
+def cleanup_extracted() -> None:
+    """Remove the extraction directories (the loaded libraries stay mapped)."""
+    for d in _EXTRACTED.values():
+        shutil.rmtree(d, ignore_errors=True)
+    _EXTRACTED.clear()
+
+
+atexit.register(cleanup_extracted)
+
+
+def needs_hard_exit() -> bool:
+    """True when an FMU library with a known-bad exit-time destructor was loaded (PythonFMU:
+    finalizePythonInterpreter reads freed memory at exit and can abort the process)."""
+    return bool(_LEAKED)
+
+
+def hard_exit(code: int) -> None:
+    """Flush, clean up and leave without running C-level exit handlers."""
+    import sys
+
+    cleanup_extracted()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except Exception:  # pragma: no cover
+            pass
+    os._exit(code)
+
+
 class Instance:
     """One instantiated FMU: extraction dir, FMU2Slave, raw fmi2 function pointers, its log."""
 
     LOG_KEEP = 50  # messages kept for error reports
     LOG_FORWARD = 100  # messages (warning and worse) forwarded to the Python log per instance
 
-    def __init__(self, name: str, info: ModelInfo, workdir: str | None = None):
+    def __init__(self, name: str, info: ModelInfo):
         self.name = name
         self.info = info
         self.messages: deque[tuple[int, str]] = deque(maxlen=self.LOG_KEEP)
         self.n_forwarded = 0
         self.n_warnings = 0
-        self._own_dir = workdir is None
-        self.unzipdir = tempfile.mkdtemp(prefix=f"cosim-{name}-") if workdir is None else workdir
-        fmpy.extract(str(info.path), self.unzipdir)
+        self.unzipdir = extracted_dir(info.path)
         self.slave = FMU2Slave(
             guid=info.guid,
             unzipDirectory=self.unzipdir,
@@ -280,6 +325,4 @@ class Instance:
         _LOG_ROUTES.pop(self.name.encode("utf-8"), None)
         # The shared library is deliberately not unloaded (no dlclose): FMUs that embed an
         # interpreter (pythonfmu) leave Python objects whose code lives in the library, and
-        # the garbage collector crashes once it is unmapped. The extracted files can go.
-        if self._own_dir:
-            shutil.rmtree(self.unzipdir, ignore_errors=True)
+        # the garbage collector crashes once it is unmapped.

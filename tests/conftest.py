@@ -41,3 +41,23 @@ def master_scenario(tmp_path, master_fmus):
         return path
 
     return write
+
+
+# --- master: PythonFMU runtimes run a destructor at process exit that reads freed memory
+# (seen with valgrind: finalizePythonInterpreter) and sometimes aborts the test process after
+# every test passed. When such an FMU was loaded, leave with pytest's exit status without
+# running C-level exit handlers. Set COSIM_TEST_HARD_EXIT=0 to disable.
+def pytest_sessionfinish(session, exitstatus):
+    session.config._master_exitstatus = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    import os
+    import sys
+
+    if os.environ.get("COSIM_TEST_HARD_EXIT", "1") != "1":
+        return
+    fmu = sys.modules.get("cosim.fmu")
+    if fmu is not None and fmu.needs_hard_exit():
+        fmu.hard_exit(getattr(config, "_master_exitstatus", 0))
