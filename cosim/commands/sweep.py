@@ -1,0 +1,160 @@
+"""cosim sweep: many runs of a scenario over seeds and parameter grids (see cosim/sweep.py)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import BadInput, Issue
+from ._common import add_override_arguments, err, overrides_from_args
+
+NAME = "sweep"
+HELP = "run a scenario over seeds and parameter grids, in parallel; table and figures"
+DESCRIPTION = """Run SCENARIO once per case: every combination of the --vary grids (or, with
+--one-at-a-time, each grid alone around the scenario's values) times --seeds N seed indices.
+Each case runs in its own process, on a local pool (--workers, default all cores) or on a Dask
+distributed cluster (--scheduler ADDRESS); the same seed index gives the same numbers either
+way. Each finished case is appended to OUTDIR/cases.jsonl; rerunning the same command resumes
+(finished cases are skipped). A failing case is recorded with its message and the sweep goes
+on. Writes OUTDIR/results.csv (and results.parquet with pyarrow), points.csv (per grid point:
+success rate, median/5 %/95 %/max of each metric) and figures.
+
+Metrics: --metrics module:function, called in the case's process as f(result) with the
+cosim.api.RunResult; returns a dict of numbers. Defaults for --metrics, --seed-param and
+--success may be given in SCENARIO_STEM.sweep.json next to the scenario.
+
+Exit codes: 0 the sweep finished (failed cases are results, counted in the output), 1 it was
+interrupted (rerun to resume), 2 bad input (nothing was run)."""
+
+
+def add_arguments(p) -> None:
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario JSON file")
+    p.add_argument("--seeds", type=int, default=1, metavar="N",
+                   help="seed indices 0..N-1 per grid point (default 1)")
+    p.add_argument("--vary", action="append", default=[],
+                   metavar="INST.VAR=START:STOP:NUM",
+                   help="a parameter grid: NUM evenly spaced values from START to STOP, or a "
+                        "list INST.VAR=V1,V2,... (repeatable; grids are combined)")
+    p.add_argument("--one-at-a-time", action="store_true",
+                   help="vary each --vary parameter alone, the others at the scenario's "
+                        "values (the base point is run once)")
+    p.add_argument("--seed-param", dest="seed_params", action="append", default=None,
+                   metavar="INST.VAR",
+                   help="an Integer parameter that receives the case's seed (repeatable; each "
+                        "gets a distinct value derived from the seed index)")
+    p.add_argument("--metrics", metavar="MODULE:FUNCTION",
+                   help="per-case metrics function (default: from SCENARIO_STEM.sweep.json, "
+                        "else the last value of every recorded variable)")
+    p.add_argument("--success", action="append", default=None, metavar="METRIC<VALUE",
+                   help="success condition on a metric (<, <=, >, >=, ==, != or a bare "
+                        "metric name; repeatable, all must hold; a failed case never "
+                        "succeeds)")
+    p.add_argument("--workers", type=int, metavar="K",
+                   help="local processes running at once (default: all cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask distributed cluster (e.g. tcp://host:8786)")
+    p.add_argument("-o", "--outdir", metavar="OUTDIR",
+                   help="output directory (default: sweeps/SCENARIO_STEM)")
+    p.add_argument("--timeout", type=float, metavar="S",
+                   help="fail a case that runs longer than S seconds")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="on resume, run the failed cases again")
+    p.add_argument("--no-plots", action="store_true", help="do not draw figures")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_override_arguments(p)
+
+
+def build_spec(args):
+    from .. import sweep
+
+    scenario = Path(args.scenario)
+    if not scenario.is_file():
+        raise BadInput(Issue(f"scenario file not found: {args.scenario}", json_path="SCENARIO"))
+    scenario = scenario.resolve()
+    try:
+        doc = json.loads(scenario.read_text())
+    except json.JSONDecodeError as e:
+        raise BadInput(Issue(f"not valid JSON: {e}", file=str(scenario))) from None
+    defaults, _ = sidecar_of(scenario)
+    issues = []
+    if args.seeds < 1:
+        issues.append(Issue(f"--seeds must be at least 1, got {args.seeds}",
+                            json_path="--seeds"))
+    if args.workers is not None and args.workers < 1:
+        issues.append(Issue(f"--workers must be at least 1, got {args.workers}",
+                            json_path="--workers"))
+    if args.workers is not None and args.scheduler:
+        issues.append(Issue("--workers and --scheduler exclude each other (the cluster's "
+                            "workers run the cases)", json_path="--workers"))
+    if args.timeout is not None and args.timeout <= 0:
+        issues.append(Issue("--timeout must be positive", json_path="--timeout"))
+    varies = []
+    for text in args.vary:
+        try:
+            varies.append(sweep.parse_vary(text))
+        except BadInput as e:
+            issues.extend(e.issues)
+    success = []
+    for text in (args.success if args.success is not None else defaults.get("success", [])):
+        try:
+            success.append(sweep.parse_condition(text))
+        except BadInput as e:
+            issues.extend(e.issues)
+    if issues:
+        raise BadInput(issues)
+    ov = overrides_from_args(args)
+    fmus = {k: str(Path(v).resolve()) for k, v in ov.fmu.items()}
+    seed_params = (args.seed_params if args.seed_params is not None
+                   else list(defaults.get("seed_params", [])))
+    if args.seeds > 1 and not seed_params:
+        raise BadInput(Issue(f"--seeds {args.seeds} needs at least one --seed-param "
+                             "INST.VAR (otherwise every seed gives the same run)",
+                             json_path="--seed-param"))
+    base = (sweep.base_values(doc, varies, ov.set, str(scenario)) if args.one_at_a_time
+            else {})
+    spec = sweep.SweepSpec(
+        scenario=scenario, base_dir=scenario.parent, varies=varies, n_seeds=args.seeds,
+        seed_params=seed_params, one_at_a_time=args.one_at_a_time, base=base,
+        sets=dict(ov.set), fmus=fmus, stop_time=ov.stop_time, step=ov.step,
+        algorithm=ov.algorithm,
+        metrics=args.metrics or defaults.get("metrics") or sweep.DEFAULT_METRICS,
+        success=success, timeout=args.timeout)
+    sweep.check_spec(spec)
+    return spec
+
+
+def sidecar_of(scenario: Path):
+    from ..sweep import sidecar
+
+    return sidecar(scenario)
+
+
+def run(args) -> int:
+    from .. import sweep
+
+    spec = build_spec(args)
+    outdir = Path(args.outdir) if args.outdir else Path("sweeps") / spec.scenario.stem
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+        probe = outdir / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise BadInput(Issue(f"cannot write the output directory {outdir}: {e}",
+                             json_path="--outdir")) from None
+    out = sweep.run_sweep(spec, outdir, workers=args.workers, scheduler=args.scheduler,
+                          progress=not args.quiet, retry_failed=args.retry_failed,
+                          plots=not args.no_plots)
+    n = len(out.cases)
+    done = len(out.records)
+    line = (f"sweep: {done}/{n} cases in {outdir} ({out.ran} run now in "
+            f"{out.wall_time_s:.1f} s, {out.skipped} resumed), {out.failed} failed")
+    if spec.success:
+        ok = sum(1 for r in out.rows(spec) if r.get("success"))
+        line += f", {ok} successful ({' and '.join(c.text for c in spec.success)})"
+    print(line)
+    print(f"table: {outdir / out.files['table']}")
+    if out.interrupted or done < n:
+        err(f"interrupted: {n - done} case(s) left; rerun the same command to resume")
+        return 1
+    return 0

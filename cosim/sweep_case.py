@@ -1,0 +1,109 @@
+"""One sweep case in its own interpreter: `python -m cosim.sweep_case < spec.json`.
+
+pythonfmu FMUs share one embedded interpreter per process, so every case of a sweep runs in
+a fresh process. The spec (JSON on stdin) holds the scenario path, its base directory, the
+--set values, the --fmu swaps, the stop time and the metrics function reference
+("module:function"). The child prints one line `MARK + JSON record` on stdout:
+{"status": "ok" | "failed", "error": message or null, "metrics": {...}, "wall_time_s": s}.
+
+Generic: the metrics function (called as f(result) with a cosim.api.RunResult, returning a
+dict of numbers/booleans) is the only place that knows what the scenario models.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+import time
+import traceback
+
+MARK = "@@cosim-sweep-record@@ "
+
+
+def load_function(ref: str):
+    """'package.module:function' -> the callable (ValueError with a clear message)."""
+    mod_name, colon, func_name = ref.partition(":")
+    if not colon or not mod_name or not func_name:
+        raise ValueError(f"expected module:function, got {ref!r}")
+    try:
+        mod = importlib.import_module(mod_name)
+    except ImportError as e:
+        raise ValueError(f"cannot import {mod_name!r}: {e}") from None
+    func = getattr(mod, func_name, None)
+    if not callable(func):
+        raise ValueError(f"{mod_name!r} has no function {func_name!r}")
+    return func
+
+
+def final_values(result) -> dict:
+    """Generic default metrics: the last recorded value of every column."""
+    return {c: float(result[c][-1]) for c in result.columns} if len(result.time) else {}
+
+
+def _non_finite(result) -> str | None:
+    import numpy as np
+
+    vals = result.values
+    if vals.size == 0:
+        return None
+    bad = ~np.isfinite(vals)
+    if not bad.any():
+        return None
+    k, j = np.argwhere(bad)[0]
+    return (f"non-finite value {vals[k, j]!r} in {result.columns[j]} at "
+            f"t={float(result.time[k])!r}")
+
+
+def clean_metrics(raw: dict) -> dict:
+    out = {}
+    for k, v in dict(raw).items():
+        if isinstance(v, bool):
+            out[str(k)] = v
+        elif isinstance(v, int):
+            out[str(k)] = int(v)
+        else:
+            out[str(k)] = float(v)
+    return out
+
+
+def run_case(spec: dict) -> dict:
+    """Run one case in this process and compute its metrics; never raises."""
+    t0 = time.perf_counter()
+    rec = {"status": "failed", "error": None, "metrics": {}}
+    try:
+        from .api import run_scenario
+
+        metrics = load_function(spec.get("metrics") or "cosim.sweep_case:final_values")
+        res = run_scenario(spec["scenario"], sets=spec.get("sets") or {},
+                           fmus=spec.get("fmus") or {}, stop_time=spec.get("stop_time"),
+                           step=spec.get("step"), algorithm=spec.get("algorithm"),
+                           base_dir=spec.get("base_dir"), plots=False, raise_on_failure=False)
+        if res.failure is not None:
+            rec["error"] = str(res.failure)
+        elif (msg := _non_finite(res)) is not None:
+            rec["error"] = msg
+        else:
+            try:
+                rec["metrics"] = clean_metrics(metrics(res))
+                rec["status"] = "ok"
+            except Exception as e:  # noqa: BLE001 - any metrics error fails this case only
+                rec["error"] = f"metrics: {type(e).__name__}: {e}"
+    except Exception as e:  # noqa: BLE001
+        rec["error"] = f"{type(e).__name__}: {e}"
+        rec["traceback"] = traceback.format_exc(limit=5)
+    rec["wall_time_s"] = time.perf_counter() - t0
+    return rec
+
+
+def main() -> int:
+    spec = json.loads(sys.stdin.read())
+    rec = run_case(spec)
+    # json writes NaN/Infinity literally (read back by json.loads): metrics may be NaN
+    sys.stdout.write("\n" + MARK + json.dumps(rec) + "\n")
+    sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
