@@ -13,7 +13,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import curve_fit
 from scipy.signal import find_peaks
 
 from .controller import DESCENDING, HOVERING, LANDED, RISING
@@ -59,40 +58,29 @@ def hover(t, z, mode, z_ce: float) -> Hover:
                  float(zh.max() - z_ce), oscillation_frequency(t[k0:k1], zh))
 
 
-def oscillation_frequency(t, z) -> float:
-    """Frequency [Hz] of a least-squares fit c + a sin(2 pi f t) + b cos(2 pi f t).
+def oscillation_frequency(t, z, lag_time: float = 5e-3) -> float:
+    """Natural frequency [Hz] of a noise-driven oscillation, from its dynamics.
 
-    Started from the peak of a 16x zero-padded spectrum: a plain FFT bin over 0.8 s
-    (1.25 Hz) would be far too coarse for a 10 % test; the fit then refines it.
+    Least squares of the linear oscillator on samples Delta = lag_time apart:
+        z_{k+1} + z_{k-1} = 2 cos(w Delta) z_k + c,   f = w / 2 pi.
+    The hover motion is an undamped oscillator driven by the random force error: its
+    amplitude and phase wander, which pulls a constant-amplitude sine fit off by 10 % and
+    more over 0.8 s, and an FFT bin (1.25 Hz) is far too coarse; the oscillator's own
+    recursion is what the noise does not change. 5 ms keeps w Delta ~ 0.2 rad, large enough
+    against measurement noise, small enough against the forcing's correlation.
     """
     t, z = np.asarray(t, float), np.asarray(z, float)
-    if len(t) < 8:
+    dt = (t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else 0.0
+    lag = max(1, int(round(lag_time / dt))) if dt > 0 else 1
+    zd = z[::lag]
+    if len(zd) < 8:
         raise ValueError("too few samples to fit an oscillation")
-    x = z - z.mean()
-    dt = (t[-1] - t[0]) / (len(t) - 1)
-    n = 16 * len(x)
-    spec = np.abs(np.fft.rfft(x * np.hanning(len(x)), n))
-    spec[0] = 0.0
-    f0 = float(np.fft.rfftfreq(n, dt)[np.argmax(spec)])
-    tt = t - t[0]
-    scale = max(np.abs(x).max(), 1e-30)
-
-    def model(tt, f, a, b, c):
-        w = 2 * math.pi * f * tt
-        return c + a * np.sin(w) + b * np.cos(w)
-
-    best = None
-    for f_start in (f0 * 0.8, f0, f0 * 1.25):
-        try:
-            p, _ = curve_fit(model, tt, x / scale, p0=[f_start, 1.0, 0.0, 0.0], maxfev=5000)
-        except RuntimeError:
-            continue
-        res = np.sum((model(tt, *p) - x / scale) ** 2)
-        if best is None or res < best[0]:
-            best = (res, abs(p[0]))
-    if best is None:
-        raise ValueError("the oscillation fit did not converge")
-    return float(best[1])
+    y = zd[2:] + zd[:-2]
+    x = zd[1:-1] - zd[1:-1].mean()
+    b = float(x @ (y - y.mean()) / (x @ x))
+    if not -2.0 < b < 2.0:
+        raise ValueError("the record does not oscillate")
+    return math.acos(b / 2) / (lag * dt) / (2 * math.pi)
 
 
 def landing(t, z, mode, v_impact) -> Landing:
