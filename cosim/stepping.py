@@ -302,76 +302,131 @@ class Master:
                          tuple(self.gets[name])))
         return tuple(plan)
 
+    def _compile(self):
+        """Generate the hot loop as Python source, unrolled over the plan's calls, with every
+        function pointer, component, value-reference array and buffer bound as a local."""
+        env: dict = {"memmove": ctypes.memmove, "status": self._status}
+        lines: list[str] = []
+        n = 0
+
+        def bind(obj) -> str:
+            nonlocal n
+            n += 1
+            env[f"o{n}"] = obj
+            return f"o{n}"
+
+        def call(indent, fn, args, inst, label):
+            f = bind(fn)
+            lines.append(f"{indent}st = {f}({', '.join(args)})")
+            lines.append(f"{indent}if st:")
+            lines.append(f"{indent}    status(st, {inst!r}, {label!r}, k)")
+
+        comps = {name: bind(ctypes.c_void_p(self.instances[name].component))
+                 for name in self.ck.order}
+
+        def sets(indent, name):
+            comp = comps[name]
+            for mm, fn, vr, cnt, ptr, label in self.sets[name]:
+                for a in mm:
+                    lines.append(f"{indent}memmove({a[0]}, {a[1]}, {a[2]})")
+                call(indent, fn, [comp, bind(vr), str(cnt), bind(ptr)], name, label)
+
+        def step(indent, name):
+            inst = self.instances[name]
+            call(indent, inst.raw("fmi2DoStep"), [comps[name], "t", "h", "1"], name,
+                 "fmi2DoStep")
+
+        def gets(indent, name):
+            comp = comps[name]
+            for fn, vr, cnt, ptr, label in self.gets[name]:
+                call(indent, fn, [comp, bind(vr), str(cnt), bind(ptr)], name, label)
+
+        ind = " " * 12
+        order = self.ck.order
+        if self.sc.algorithm == "jacobi":
+            for name in order:
+                sets(ind, name)
+            for name in order:
+                step(ind, name)
+            for name in order:
+                gets(ind, name)
+        else:
+            for name in order:
+                sets(ind, name)
+                step(ind, name)
+                gets(ind, name)
+        body = lines
+        lines = []
+        rec = []
+        for K, arr in self.rec.items():
+            rb = arr.strides[0]
+            rec.append(f"                memmove({arr.ctypes.data} + row * {rb}, "
+                       f"{ctypes.addressof(self.stores[K])}, {rb})")
+        bound = ", ".join(f"{k}={k}" for k in env)  # defaults: locals, not globals
+        head = [
+            f"def loop(k0, k1, start, h, dec, row, next_rec, nxt, special, finish, {bound}):",
+            "    k = k0",
+            "    try:",
+            "        for k in range(k0, k1):",
+            "            if k == nxt:",
+            "                nxt = special(k)",
+            "            if k == next_rec:",
+            *(rec or ["                pass"]),
+            "                row += 1",
+            "                next_rec += dec",
+            "            t = start + k * h",
+        ]
+        tail = [
+            "        k = k1",
+            "    finally:",
+            "        finish(k, row, next_rec)",
+        ]
+        src = "\n".join(head + body + tail) + "\n"
+        code = compile(src, f"<cosim loop {self.sc.file}>", "exec")
+        exec(code, env)
+        self.loop_source = src
+        return env["loop"]
+
     def loop(self, k0: int, n_steps: int, on_tick=None, tick: int = 0):
-        """Step from k0 to n_steps. Events/recording/progress happen on 'special' steps."""
-        start = self.sc.start
-        h = self.sc.step
+        """Step from grid point k0 to n_steps (events, recording and progress included)."""
+        if getattr(self, "_loop_fn", None) is None:
+            self._loop_fn = self._compile()
+            self._next_rec = 0
         dec = self.sc.decimation
-        plan = self.step_plan()
-        jacobi = self.sc.algorithm == "jacobi"
-        memmove = ctypes.memmove
-        status = self._status
         ev_steps = sorted(s for s in self.event_sched if s >= k0)
-        ev_i = 0
-        next_ev = ev_steps[0] if ev_steps else n_steps + 1
-        next_rec = ((k0 + dec - 1) // dec) * dec
-        next_tick = k0 + tick if tick else n_steps + 1
-        nxt = min(next_ev, next_rec, next_tick)
-        k = k0
-        for k in range(k0, n_steps):
-            if k == nxt:
-                if k == next_ev:
-                    self._apply_events(k)
-                    ev_i += 1
-                    next_ev = ev_steps[ev_i] if ev_i < len(ev_steps) else n_steps + 1
-                if k == next_rec:
-                    self._record(k // dec)
-                    next_rec += dec
-                if k == next_tick:
-                    on_tick(k)
-                    next_tick += tick
-                nxt = min(next_ev, next_rec, next_tick)
-            t = start + k * h
-            if jacobi:
-                for name, comp, sets, _, _ in plan:
-                    for mm, fn, vr, n, ptr, label in sets:
-                        for a in mm:
-                            memmove(*a)
-                        st = fn(comp, vr, n, ptr)
-                        if st:
-                            status(st, name, label, k)
-                for name, comp, _, dostep, _ in plan:
-                    st = dostep(comp, t, h, 1)
-                    if st:
-                        status(st, name, "fmi2DoStep", k)
-                for name, comp, _, _, gets in plan:
-                    for fn, vr, n, ptr, label in gets:
-                        st = fn(comp, vr, n, ptr)
-                        if st:
-                            status(st, name, label, k)
-            else:
-                for name, comp, sets, dostep, gets in plan:
-                    for mm, fn, vr, n, ptr, label in sets:
-                        for a in mm:
-                            memmove(*a)
-                        st = fn(comp, vr, n, ptr)
-                        if st:
-                            status(st, name, label, k)
-                    st = dostep(comp, t, h, 1)
-                    if st:
-                        status(st, name, "fmi2DoStep", k)
-                    for fn, vr, n, ptr, label in gets:
-                        st = fn(comp, vr, n, ptr)
-                        if st:
-                            status(st, name, label, k)
-            self.k = k + 1
+        state = {"ev_i": 0, "next_tick": k0 + tick if tick else n_steps + 1}
+        never = n_steps + 1
+
+        def next_special():
+            e = ev_steps[state["ev_i"]] if state["ev_i"] < len(ev_steps) else never
+            return min(e, state["next_tick"])
+
+        def special(k):
+            if state["ev_i"] < len(ev_steps) and ev_steps[state["ev_i"]] == k:
+                self._apply_events(k)
+                state["ev_i"] += 1
+            if k == state["next_tick"]:
+                on_tick(k)
+                state["next_tick"] += tick
+            return next_special()
+
+        def finish(k, row, next_rec):
+            self.k = k
+            self.rows_done = row
+            self._next_rec = next_rec
+
+        if self._next_rec < k0:  # restart later on the grid (benchmarks)
+            self._next_rec = ((k0 + dec - 1) // dec) * dec
+        row = self._next_rec // dec
+        self._loop_fn(k0, n_steps, self.sc.start, self.sc.step, dec, row, self._next_rec,
+                      next_special(), special, finish)
         # final grid point
         k = n_steps
-        self.k = k
         if n_steps in self.event_sched:
             self._apply_events(k)
-        if k % dec == 0:
+        if k % dec == 0 and k // dec < self.n_rows:
             self._record(k // dec)
+            self._next_rec = k + dec
 
     def recording(self) -> Recording:
         ck = self.ck
