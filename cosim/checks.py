@@ -394,9 +394,13 @@ class _Checker:
                          f"(step {lo}) and {sc.start + (lo + 1) * sc.step!r} (step {lo + 1})",
                          e.origin + ".time", inst, var)
                 continue
-            if k < 0 or k > n_steps:
-                self.err(f"event time {e.time!r} is outside the run [{sc.start!r}, {sc.stop!r}]",
+            if k < 0:
+                self.err(f"event time {e.time!r} is before the start ({sc.start!r})",
                          e.origin + ".time", inst, var)
+                continue
+            if k > n_steps:  # e.g. after --stop-time shortened the run
+                self.err(f"event time {e.time!r} is after the stop ({sc.stop!r}): it is ignored",
+                         e.origin + ".time", inst, var, severity="warning")
                 continue
             key = (k, e.variable)
             if key in seen:

@@ -200,7 +200,7 @@ def test_events_on_variables_that_cannot_be_set(capsys, master_scenario):
         {"time": 0.5, "variable": "g.u", "value": 1.0},
         {"time": 0.5, "variable": "g.enable", "value": 1},
         {"time": 0.55, "variable": "g.k", "value": 1.0},
-        {"time": 2.0, "variable": "g.k", "value": 1.0},
+        {"time": -0.1, "variable": "g.k", "value": 1.0},
         {"time": 0.5, "variable": "g.internal", "value": 1.0},
     ]
     err = bad(capsys, master_scenario, doc)
@@ -213,10 +213,20 @@ def test_events_on_variables_that_cannot_be_set(capsys, master_scenario):
             "variable") in err
     assert ("$.events[4].time: g.k: event time 0.55 is not on the step grid (start 0.0, step "
             "0.1); nearest grid points: 0.5 (step 5) and 0.6000000000000001 (step 6)") in err
-    assert "$.events[5].time: g.k: event time 2.0 is outside the run [0.0, 1.0]" in err
+    assert "$.events[5].time: g.k: event time -0.1 is before the start (0.0)" in err
     assert "$.events[6].variable: g.internal: an event cannot set a variable of causality " \
            "local" in err
     assert err.strip().endswith("7 errors")
+
+
+def test_events_after_stop_are_ignored_with_a_warning(capsys, master_scenario):
+    doc = base()
+    doc["events"] = [{"time": 0.9, "variable": "g.k", "value": 1.0}]
+    rc, out, err = cli(capsys, "check", master_scenario(doc), "--stop-time", "0.5")
+    assert rc == 0
+    assert ("warning: " in err and "$.events[0].time: g.k: event time 0.9 is after the stop "
+            "(0.5): it is ignored") in err
+    assert "events:" not in out
 
 
 def test_stop_not_on_grid(capsys, master_scenario):
