@@ -30,6 +30,7 @@ import math
 import operator
 import os
 import re
+import signal
 import subprocess
 import sys
 import threading
@@ -430,6 +431,7 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
             bar.set_postfix(failed=n_failed, refresh=False)
             bar.update(1)
 
+    old_term = _sigterm_as_interrupt()
     try:
         if todo and scheduler:
             _run_dask(spec, todo, scheduler, finish)
@@ -442,10 +444,23 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
         app.close()
         if bar is not None:
             bar.close()
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
     out = SweepOutcome(cases, records, len(records) - skipped, skipped, interrupted,
                        time.perf_counter() - t0)
     out.files = write_outputs(spec, out, outdir, plots=plots)
     return out
+
+
+def _sigterm_as_interrupt():
+    """SIGTERM stops the sweep like Ctrl-C (cases killed, table written); main thread only."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 def _run_local(spec: SweepSpec, todo: list[Case], workers: int, finish) -> None:
@@ -472,7 +487,7 @@ def _run_dask(spec: SweepSpec, todo: list[Case], address: str, finish) -> None:
         raise BadInput(Issue("--scheduler needs Dask distributed: pip install "
                              "'dask[distributed]'", json_path="--scheduler")) from None
     try:
-        client = Client(address, timeout=30)
+        client = Client(address, timeout="10s")
     except Exception as e:  # noqa: BLE001
         raise BadInput(Issue(f"cannot connect to the Dask scheduler at {address!r}: {e}",
                              json_path="--scheduler")) from None

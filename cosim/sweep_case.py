@@ -51,7 +51,7 @@ def _non_finite(result) -> str | None:
     if not bad.any():
         return None
     k, j = np.argwhere(bad)[0]
-    return (f"non-finite value {vals[k, j]!r} in {result.columns[j]} at "
+    return (f"non-finite value {float(vals[k, j])!r} in {result.columns[j]} at "
             f"t={float(result.time[k])!r}")
 
 
@@ -102,6 +102,10 @@ def main() -> int:
     # json writes NaN/Infinity literally (read back by json.loads): metrics may be NaN
     sys.stdout.write("\n" + MARK + json.dumps(rec) + "\n")
     sys.stdout.flush()
+    from .fmu import hard_exit, needs_hard_exit
+
+    if needs_hard_exit():   # PythonFMU's exit-time destructor can abort the process
+        hard_exit(0)
     return 0
 
 
