@@ -115,7 +115,13 @@ def read_recorder(path) -> tuple[dict[int, float], float | None]:
 def read_ecos_csv(path) -> tuple[list[str], list[list[float]]]:
     lines = Path(path).read_text().splitlines()
     head = [c.strip() for c in lines[0].split(",")]
-    rows = [[float(x) for x in ln.split(",")] for ln in lines[1:] if ln.strip()]
+    def num(x):
+        try:
+            return float(x)
+        except ValueError:   # String variables
+            return float("nan")
+
+    rows = [[num(x) for x in ln.split(",")] for ln in lines[1:] if ln.strip()]
     return head, rows
 
 
