@@ -27,7 +27,8 @@ def chain(algorithm="gauss-seidel", order=None, events=(), decimation=1, **exp):
     doc = {
         "format": "1.0",
         "fmus": {
-            "src": {"path": "Ramp", "parameters": {"gain": 2.0, "offset": 1.0}},
+            "src": {"path": "Ramp", "parameters": {"gain": 2.0, "offset": 1.0,
+                                                   "label": "a string parameter"}},
             "g": {"path": "Gain", "parameters": {"k": 3.0, "v": 0.0, "w": 0.0,
                                                  "enable": True}},
         },
@@ -174,19 +175,21 @@ def test_set_overrides_parameters(master_scenario):
     assert np.array_equal(res["g.y"], np.where(k == 0, 0.0, 0.5 * (1.0 + 5.0 * k)))
 
 
-def test_cli_set_and_fmu_swap(master_scenario, master_fmus, tmp_path):
+def test_cli_set_and_fmu_swap(capsys, master_scenario, master_fmus, tmp_path):
     path = master_scenario(chain())
     out = tmp_path / "o"
     rc = main(["run", str(path), "-o", str(out), "-q", "--set", "src.gain=5",
-               "--fmu", f"g={master_fmus['Doubler']}"])
+               "--fmu", f"g={master_fmus['Doubler']}", "--set", "src.label=swapped"])
     assert rc == 0
+    cap = capsys.readouterr()
+    assert cap.out == "" and cap.err == ""  # --quiet
     traj = read_csv(str(out / "results.csv"))
     k = ks()
     assert np.array_equal(traj["src.y"], 1.0 + 5.0 * k)
     assert np.array_equal(traj["g.y"], np.where(k == 0, 0.0, 6.0 * (1.0 + 5.0 * k)))
     summary = json.loads((out / "summary.json").read_text())
     assert summary["fmus"]["g"]["model_name"] == "Doubler"
-    assert summary["overrides"]["set"] == {"src.gain": 5}
+    assert summary["overrides"]["set"] == {"src.gain": 5, "src.label": "swapped"}
     assert summary["complete"] is True
 
 
