@@ -81,3 +81,22 @@ def test_build_calls_build_all_with_dest_and_force(capsys, monkeypatch, tmp_path
     assert calls == [(tmp_path / "fmus", False), (Path("elsewhere"), True),
                      (tmp_path / "fmus", False)]
     assert capsys.readouterr().out.splitlines() == ["a.fmu"] * 3
+
+
+def test_a_broken_command_module_does_not_break_the_cli(capsys, monkeypatch, master_fmus):
+    import cosim.commands as commands
+
+    real = commands.importlib.import_module
+
+    def fake(name, *args):
+        if name == "cosim.commands.info":
+            raise ImportError("no module named 'somedependency'")
+        return real(name, *args)
+
+    monkeypatch.setattr(commands.importlib, "import_module", fake)
+    assert main(["info", str(master_fmus["Gain"])]) == 2
+    assert ("cosim info: unavailable: cannot import cosim.commands.info: ImportError: no module "
+            "named 'somedependency'") in capsys.readouterr().err
+    with pytest.raises(SystemExit) as ei:
+        main(["check", "--help"])
+    assert ei.value.code == 0
