@@ -11,7 +11,7 @@ Three trivial FMUs in a loop (a.y -> b.u -> ... -> a.u), each with W Real inputs
 master overhead = (master - raw) / (FMUs * steps): wall time the master spends outside the
 FMUs' FMI functions.
 
-    python benchmarks/bench_master.py [--steps 20000] [--repeats 7] [--width 1]
+    python benchmarks/bench_master.py [--steps 4000] [--repeats 21] [--width 1 12]
 """
 
 from __future__ import annotations
@@ -140,8 +140,8 @@ def fmpy_loop(fmus, k0, k1, h):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=20000, help="steps per repeat")
-    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--steps", type=int, default=4000, help="steps per repeat")
+    ap.add_argument("--repeats", type=int, default=21)
     ap.add_argument("--width", type=int, nargs="*", default=[1, 12],
                     help="Real ports per FMU (one run per width)")
     args = ap.parse_args(argv)
@@ -180,10 +180,16 @@ def main(argv=None):
         print(f"  cosim master loop           {m:8.2f} us per FMU-step   ({m / r:.2f} x raw)")
         print(f"  fmpy high-level calls       {f:8.2f} us per FMU-step   ({f / r:.2f} x raw, "
               f"{f / m:.2f} x master)")
+        q = statistics.quantiles([a - b for a, b in zip(ms, rs, strict=True)], n=4)
         print(f"  master overhead             {over:8.2f} us per FMU-step   "
-              f"(target <= 2.00)")
+              f"(median of paired repeats; quartiles {q[0]:.2f} .. {q[2]:.2f})")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    rc = main()
+    from cosim.fmu import hard_exit, needs_hard_exit
+
+    if needs_hard_exit():  # PythonFMU's exit-time destructor can abort the process
+        hard_exit(rc)
+    sys.exit(rc)

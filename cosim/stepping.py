@@ -10,6 +10,8 @@ Everything is prepared before the first step so that the loop only makes ctypes 
 * value-reference arrays and buffer pointers are ctypes objects made once;
 * events are a schedule of step indices; recording copies the store's get-region into a
   preallocated numpy row (one memmove per kind) every `decimation` steps;
+* the loop itself is Python source generated for the plan (see Master._compile): calls
+  unrolled, every object a local, one status test per call;
 * the time grid is t_k = start + k * h with integer k (no accumulation).
 
 A status > Warning stops the run with a RunFailure carrying the FMU's recent log messages.
@@ -69,10 +71,9 @@ def _vr_array(vrs):
 class Master:
     """Builds the call plan for a checked scenario and runs it."""
 
-    def __init__(self, checked: Checked, progress: bool = False):
+    def __init__(self, checked: Checked):
         self.ck = checked
         self.sc = checked.scenario
-        self.progress = progress
         self.instances: dict[str, Instance] = {}
         self.warnings: list[str] = []
         self._warn_count: dict[str, int] = {}
@@ -293,15 +294,6 @@ class Master:
                 self._status(st, name, "fmi2ExitInitializationMode", 0)
         self._propagate(self.ck.order, 0, do_set=False)
 
-    def step_plan(self):
-        """Per-instance call tuples for the hot loop, in stepping order."""
-        plan = []
-        for name in self.ck.order:
-            inst = self.instances[name]
-            plan.append((name, inst.component, tuple(self.sets[name]), inst.raw("fmi2DoStep"),
-                         tuple(self.gets[name])))
-        return tuple(plan)
-
     def _compile(self):
         """Generate the hot loop as Python source, unrolled over the plan's calls, with every
         function pointer, component, value-reference array and buffer bound as a local."""
@@ -452,7 +444,7 @@ class Master:
 
 def run_checked(checked: Checked, progress: bool = False) -> Outcome:
     """Initialize, step and terminate; never raises for FMU failures (see Outcome.failure)."""
-    m = Master(checked, progress)
+    m = Master(checked)
     n = checked.n_steps
     t0 = _time.perf_counter()
     failure = None
@@ -478,6 +470,11 @@ def run_checked(checked: Checked, progress: bool = False) -> Outcome:
     except KeyboardInterrupt:
         failure = RunFailure("master", "interrupted by user", 4,
                              checked.time_of(m.k), m.k, [])
+    except Exception as e:  # a bug or an FMU crashing the call: still keep what we have
+        import traceback
+
+        failure = RunFailure("master", f"internal error: {type(e).__name__}: {e}", 4,
+                             checked.time_of(m.k), m.k, traceback.format_exc().splitlines())
     finally:
         if bar is not None:
             bar.close()
