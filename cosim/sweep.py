@@ -396,13 +396,22 @@ class SweepOutcome:
 
 def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True,
-              retry_failed: bool = False, plots: bool = True) -> SweepOutcome:
-    """Run the cases not yet in OUTDIR/cases.jsonl; write the table and figures."""
+              retry_failed: bool = False, plots: bool = True,
+              report_only: bool = False) -> SweepOutcome:
+    """Run the cases not yet in OUTDIR/cases.jsonl; write the table and figures.
+    report_only: run nothing, only write the table and figures of the finished cases (also
+    while another invocation is still running the sweep)."""
     t0 = time.perf_counter()
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    (outdir / SWEEP_FILE).write_text(json.dumps(spec.describe(), indent=2) + "\n")
     cases = spec.cases()
+    (outdir / SWEEP_FILE).write_text(json.dumps(spec.describe(), indent=2) + "\n")
+    if report_only:
+        done = read_records(outdir / CASES_FILE)
+        records = {c.id: done[c.id] for c in cases if c.id in done}
+        out = SweepOutcome(cases, records, 0, len(records), False, time.perf_counter() - t0)
+        out.files = write_outputs(spec, out, outdir, plots=plots)
+        return out
     path = outdir / CASES_FILE
     done = read_records(path)
     if retry_failed:

@@ -283,3 +283,16 @@ def test_bad_scheduler_address_exits_2(master_scenario, tmp_path, capsys):
                "tcp://127.0.0.1:9"])
     assert rc == 2
     assert "cannot connect to the Dask scheduler" in capsys.readouterr().err
+
+
+def test_report_only_rewrites_the_table_with_a_new_threshold(master_scenario, tmp_path):
+    sc = master_scenario(noise_doc())
+    out = tmp_path / "out"
+    args = ["sweep", str(sc), "--seeds", "2", "--seed-param", "noise.seed", "-o", str(out),
+            "-q", "--workers", "2", "--no-plots"]
+    assert main([*args, "--success", "noise.r<2"]) == 0
+    assert {r["success"] for r in read_table(out / "results.csv")} == {"true"}
+    lines = (out / "cases.jsonl").read_text()
+    assert main([*args, "--success", "noise.r<-1", "--report-only"]) == 0
+    assert {r["success"] for r in read_table(out / "results.csv")} == {"false"}
+    assert (out / "cases.jsonl").read_text() == lines      # nothing was run

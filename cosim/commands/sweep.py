@@ -59,6 +59,9 @@ def add_arguments(p) -> None:
                    help="fail a case that runs longer than S seconds")
     p.add_argument("--retry-failed", action="store_true",
                    help="on resume, run the failed cases again")
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: write the table and figures of the cases already in "
+                        "OUTDIR/cases.jsonl (e.g. while the sweep runs elsewhere)")
     p.add_argument("--no-plots", action="store_true", help="do not draw figures")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     add_override_arguments(p)
@@ -144,7 +147,7 @@ def run(args) -> int:
                              json_path="--outdir")) from None
     out = sweep.run_sweep(spec, outdir, workers=args.workers, scheduler=args.scheduler,
                           progress=not args.quiet, retry_failed=args.retry_failed,
-                          plots=not args.no_plots)
+                          plots=not args.no_plots, report_only=args.report_only)
     n = len(out.cases)
     done = len(out.records)
     line = (f"sweep: {done}/{n} cases in {outdir} ({out.ran} run now in "
@@ -154,6 +157,8 @@ def run(args) -> int:
         line += f", {ok} successful ({' and '.join(c.text for c in spec.success)})"
     print(line)
     print(f"table: {outdir / out.files['table']}")
+    if args.report_only:
+        return 0
     if out.interrupted or done < n:
         err(f"interrupted: {n - done} case(s) left; rerun the same command to resume")
         return 1
