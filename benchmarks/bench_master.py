@@ -138,6 +138,49 @@ def fmpy_loop(fmus, k0, k1, h):
         yc = c["slave"].getReal(c["outs"])
 
 
+NOOP_C = """
+#include <stddef.h>
+int noop_io(void *c, const unsigned *vr, size_t n, void *v) { return 0; }
+int noop_step(void *c, double t, double h, int flag) { return 0; }
+"""
+
+
+def build_noop(dest: Path):
+    """A shared library with no-op functions of the fmi2Set/Get/DoStep signatures (or None)."""
+    import shutil
+    import subprocess
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    src, lib = dest / "noop.c", dest / "libnoop.so"
+    src.write_text(NOOP_C)
+    if subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(lib), str(src)]).returncode:
+        return None
+    return ctypes.CDLL(str(lib))
+
+
+def nullify(master, fmus, noop):
+    """Swap every fmi2 call of the master's plan and of the raw loop for a no-op C function
+    with the same ctypes signature: what remains is the loops' own cost."""
+    def io(fn):
+        f = ctypes.CFUNCTYPE(ctypes.c_int, *fn.argtypes)(("noop_io", noop))
+        return f
+
+    step_t = None
+    for name, inst in master.instances.items():
+        ds = inst.raw("fmi2DoStep")
+        step_t = ctypes.CFUNCTYPE(ctypes.c_int, *ds.argtypes)(("noop_step", noop))
+        inst.slave._functions = dict(inst.slave._functions, fmi2DoStep=step_t)
+        master.sets[name] = [(mm, io(fn), vr, n, ptr, lab)
+                             for mm, fn, vr, n, ptr, lab in master.sets[name]]
+        master.gets[name] = [(io(fn), vr, n, ptr, lab) for fn, vr, n, ptr, lab in
+                             master.gets[name]]
+    master._loop_fn = None  # recompile with the no-ops
+    for f in fmus:
+        f["set"], f["get"], f["step"] = io(f["set"]), io(f["get"]), step_t
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=4000, help="steps per repeat")
@@ -147,11 +190,12 @@ def main(argv=None):
     args = ap.parse_args(argv)
     n_fmus, h, K, R = 3, 1e-5, args.steps, args.repeats
     tmp = Path(tempfile.mkdtemp(prefix="bench-master-"))
+    noop = build_noop(tmp)
     print(f"{n_fmus} trivial pythonfmu FMUs in a loop, {K} steps x {R} repeats, "
           f"median; per FMU-step = per FMU per step (set + doStep + get)")
     for width in args.width:
         fmu = build_fmu(width, tmp)
-        total = K * (R + 1)
+        total = K * (R + 1) + 5 * K * R
         doc = scenario(fmu, n_fmus, width, total, h)
         master = make_master(doc)
         _, fmus = raw_setup(doc)
@@ -183,6 +227,26 @@ def main(argv=None):
         q = statistics.quantiles([a - b for a, b in zip(ms, rs, strict=True)], n=4)
         print(f"  master overhead             {over:8.2f} us per FMU-step   "
               f"(median of paired repeats; quartiles {q[0]:.2f} .. {q[2]:.2f})")
+        if noop is None:
+            continue
+        # the same loops with every fmi2 function a C no-op: the master's own cost, precisely
+        nullify(master, fmus, noop)
+        nm, nr = [], []
+        KN = K * 5
+        for _r in range(R):
+            t0 = time.perf_counter()
+            master.loop(k, k + KN)
+            t1 = time.perf_counter()
+            raw_loop(fmus, k, k + KN, h)
+            t2 = time.perf_counter()
+            k += KN
+            nm.append((t1 - t0) / (KN * n_fmus) * 1e6)
+            nr.append((t2 - t1) / (KN * n_fmus) * 1e6)
+        dm, dr = statistics.median(nm), statistics.median(nr)
+        print(f"  with no-op C functions in place of the FMI calls ({KN} steps x {R}):")
+        print(f"    raw loop {dr:6.2f} us, master loop {dm:6.2f} us per FMU-step -> master "
+              f"overhead {statistics.median([a - b for a, b in zip(nm, nr, strict=True)]):.2f}"
+              f" us per FMU-step")
     return 0
 
 
