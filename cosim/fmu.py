@@ -206,9 +206,13 @@ except Exception as e:  # pragma: no cover - platform without the proxy library
 _EXTRACTED: dict[tuple, str] = {}
 
 
-def extracted_dir(path: Path) -> str:
+def extracted_dir(path: Path, shared: bool = True) -> str:
+    """Extraction directory of an FMU file; shared=False gives a private copy (for FMUs that
+    can be instantiated only once per process: a separate library copy per instance)."""
     st = path.stat()
     key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    if not shared:
+        key = key + (len(_EXTRACTED),)
     d = _EXTRACTED.get(key)
     if d is None or not os.path.isdir(d):
         d = tempfile.mkdtemp(prefix=f"cosim-{path.stem}-")
@@ -258,7 +262,8 @@ class Instance:
         self.messages: deque[tuple[int, str]] = deque(maxlen=self.LOG_KEEP)
         self.n_forwarded = 0
         self.n_warnings = 0
-        self.unzipdir = extracted_dir(info.path)
+        once = bool(info.capabilities.get("canBeInstantiatedOnlyOncePerProcess"))
+        self.unzipdir = extracted_dir(info.path, shared=not once)
         self.slave = FMU2Slave(
             guid=info.guid,
             unzipDirectory=self.unzipdir,

@@ -265,3 +265,11 @@ def test_default_records_all_outputs_and_writes_summary(master_scenario, tmp_pat
     assert len(s["scenario_sha256"]) == 64
     assert s["files"] == {"results": "results.csv", "plots": ["y.png"], "summary": "summary.json"}
     assert isinstance(s["wall_time_s"], float)
+
+
+def test_derived_order_breaks_cycles_by_declaration_order():
+    from cosim.checks import derive_order
+
+    assert derive_order(["b", "a", "c"], [("a", "b"), ("b", "c"), ("c", "a")]) == ["b", "c", "a"]
+    assert derive_order(["a", "b", "x"], [("a", "b"), ("b", "a"), ("x", "a")]) == ["x", "a", "b"]
+    assert derive_order(["p", "q"], [("q", "p"), ("p", "p")]) == ["q", "p"]
