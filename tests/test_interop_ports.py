@@ -1,0 +1,65 @@
+"""docs/ports.md holds the port tables of the built FMUs, generated from their model
+descriptions (cosim/porttable.py); this fails when it differs from what the FMUs give."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cosim.errors import BadInput
+from cosim.fmu import read_model_info
+from cosim.porttable import BEGIN, END, render_section, render_table, splice
+from models.build import build_all
+
+ROOT = Path(__file__).resolve().parent.parent
+DOC = ROOT / "docs" / "ports.md"
+ORDER = ("MaglevPlanarMotor", "PowerEstimator", "FalseGapController", "DesiredGapController")
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    dest = tmp_path_factory.mktemp("fmus")
+    build_all(dest, log=lambda *a: None)
+    return [dest / f"{n}.fmu" for n in ORDER]
+
+
+def test_docs_ports_md_equals_the_built_fmus(fmus):
+    doc = DOC.read_text(encoding="utf-8")
+    assert splice(doc, render_section(fmus)) == doc, (
+        "docs/ports.md is out of date: cosim build, then cosim ports "
+        + " ".join(f"fmus/{n}.fmu" for n in ORDER) + " --update docs/ports.md")
+
+
+def test_port_table_rows(fmus):
+    info = read_model_info(fmus[0])
+    table = render_table(fmus[0]).splitlines()
+    assert table[0] == "| variable | causality | type | unit | description |"
+    for name, rest in (("i_A1", "input | Real | A"), ("z", "output | Real | m"),
+                       ("contact", "output | Boolean | "), ("seed", "parameter | Integer | ")):
+        desc = info.variables[name].description
+        assert desc
+        assert f"| `{name}` | {rest} | {desc} |".replace("|  |", "| |").replace("  ", " ") in [
+            row.replace("|  |", "| |").replace("  ", " ") for row in table]
+    kinds = [row.split("|")[2].strip() for row in table[2:]]
+    assert kinds == sorted(kinds, key=["input", "output", "parameter"].index)
+
+
+def test_cli_check_and_update(fmus, tmp_path):
+    doc = tmp_path / "ports.md"
+    doc.write_text(f"# x\n\n{BEGIN}\nstale\n{END}\ntail\n")
+    base = [sys.executable, "-m", "cosim.cli", "ports", *map(str, fmus)]
+    r = subprocess.run([*base, "--check", str(doc)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 1 and "differs from the FMUs' model descriptions" in r.stderr
+    r = subprocess.run([*base, "--update", str(doc)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0
+    text = doc.read_text()
+    assert text.startswith(f"# x\n\n{BEGIN}\n## MaglevPlanarMotor") and text.endswith(
+        f"{END}\ntail\n")
+    r = subprocess.run([*base, "--check", str(doc)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0
+
+
+def test_missing_markers_is_bad_input():
+    with pytest.raises(BadInput, match="markers"):
+        splice("no markers here", "x", "doc.md")
