@@ -12,6 +12,8 @@ efficiency = T(1) / (2 T(2)) from the medians. Target: at least 80 %. Needs 2 id
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import statistics
 import sys
@@ -30,7 +32,8 @@ def one(workers: int, cases: int, stop: float, outdir: Path) -> tuple[float, lis
             "--stop-time", str(stop), "--metrics", "cosim.sweep_case:final_values",
             "--workers", str(workers), "-o", str(outdir), "-q", "--no-plots"]
     t0 = time.perf_counter()
-    rc = cosim(args)
+    with contextlib.redirect_stdout(io.StringIO()):
+        rc = cosim(args)
     dt = time.perf_counter() - t0
     if rc != 0:
         raise SystemExit(f"sweep failed with exit code {rc}")
