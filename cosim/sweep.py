@@ -242,10 +242,11 @@ def run_in_subprocess(spec: dict, timeout: float | None = None) -> dict:
     if extra:
         env["PYTHONPATH"] = os.pathsep.join([*extra, env.get("PYTHONPATH", "")]).rstrip(
             os.pathsep)
+    cwd = spec.get("cwd")       # the submitting directory, when it exists here too
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "cosim.sweep_case"], stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            cwd=spec.get("cwd") or None)
+                            cwd=cwd if cwd and os.path.isdir(cwd) else None)
     with _LIVE_LOCK:
         _LIVE.add(proc)
     try:
