@@ -62,16 +62,16 @@ class MaglevPlanarMotor(Fmi2Slave):
         self.parameter("n_sub", 1, None, "RK4 steps per communication step")
 
         self._i_cmd = self.input_group([f"i_{c}" for c in COILS], "A",
-                                       "commanded current of coil {name}")
+                                       [f"commanded current of coil {c}" for c in COILS])
         self._pose = self.output_group(DOFS, ("m",) * 3 + ("rad",) * 3,
                                        "mover pose (ZYX angles): {name}")
         self._rates = self.output_group(RATES, ("m/s",) * 3 + ("rad/s",) * 3,
                                         "mover velocity and angular velocity, world axes: "
                                         "{name}")
         self._u = self.output_group([f"u_{c}" for c in COILS], "V",
-                                    "terminal voltage of coil {name}")
+                                    [f"terminal voltage of coil {c}" for c in COILS])
         self._i = self.output_group([f"i_meas_{c}" for c in COILS], "A",
-                                    "delivered current of coil {name}")
+                                    [f"delivered current of coil {c}" for c in COILS])
         self._wrench = self.output_group(("Fx", "Fy", "Fz", "Tx", "Ty", "Tz"),
                                          ("N",) * 3 + ("N.m",) * 3,
                                          "coil wrench on the mover (world axes, torque about "

@@ -31,9 +31,9 @@ class PowerEstimator(Fmi2Slave):
         self.parameter("window", 1, None, "moving-average length in samples (1: none)")
         self.parameter("seed", 0, None, "seed of the measurement error sequence")
         self._u = self.input_group([f"u_{c}" for c in LIFT_COILS], "V",
-                                   "terminal voltage of coil {name}")
+                                   [f"terminal voltage of coil {c}" for c in LIFT_COILS])
         self._i = self.input_group([f"i_{c}" for c in LIFT_COILS], "A",
-                                   "current of coil {name}")
+                                   [f"current of coil {c}" for c in LIFT_COILS])
         self.output("P_z", 0.0, "W", "estimated mechanical output power of the lift coils")
         self.output("P_elec", 0.0, "W", "electrical input power of the lift coils, sum u i")
         self.output("P_R", 0.0, "W", "resistive loss of the lift coils, R_hat sum i^2")

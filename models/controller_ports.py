@@ -20,7 +20,7 @@ def declare(model):
     model.input("P_z", 0.0, "W", "measured mechanical output power of the lift coils")
     model.input("levitate", False, None, "true: go up and hover; false: go down")
     currents = model.output_group([f"i_{c}" for c in COILS], "A",
-                                  "commanded current of coil {name}")
+                                  [f"commanded current of coil {c}" for c in COILS])
     model.output("mode", 0, None, "0 landed, 1 rising, 2 hovering, 3 descending")
     model.output("z_cf", 0.0, "m", "false air-gap point (Eq 14)")
     model.output("t_run", 0.0, "s", "rise and descent time (Eq 15)")

@@ -57,17 +57,19 @@ class Model(Fmi2Slave):
         values = [0.0] * len(names)
         if isinstance(units, str):
             units = [units] * len(names)
+        if isinstance(description, str):
+            description = [description.format(name=n) for n in names]
         var = Fmi2Variability.continuous
-        for j, (name, unit) in enumerate(zip(names, units, strict=True)):
+        for j, (name, unit, desc) in enumerate(zip(names, units, description, strict=True)):
             setter = (lambda v, j=j: values.__setitem__(j, v)) \
                 if causality == Fmi2Causality.input else None
-            self._declare(name, 0.0, causality, var, unit, description.format(name=name),
+            self._declare(name, 0.0, causality, var, unit, desc,
                           getter=lambda j=j: values[j], setter=setter)
         return values
 
     def input_group(self, names, units, description) -> list:
-        """Real inputs backed by one list (read it whole in do_step); `description` may
-        hold {name}; `units` is one unit or one per name."""
+        """Real inputs backed by one list (read it whole in do_step); `description` is one
+        text (it may hold {name}) or one per name; `units` is one unit or one per name."""
         return self._group(names, Fmi2Causality.input, units, description)
 
     def output_group(self, names, units, description) -> list:

@@ -157,6 +157,29 @@ static void *sym(const char *name) {
     return ensure_loaded() ? NULL : dlsym(inner, name);
 }
 
+/* A host thread without a Python thread state (a C++ host's worker threads) gets one, kept
+ * for the thread's life: pythonfmu takes the GIL with PyGILState_Ensure/Release around every
+ * call, which on such a thread creates and destroys a thread state each time. Threads of a
+ * Python host have their own and are left alone. */
+typedef void *(*GetThisThreadStateFn)(void);
+typedef int (*GILEnsureFn)(void);
+static __thread int thread_primed = 0;
+static void prime_thread(void) {
+    static GetThisThreadStateFn this_state = NULL;
+    static GILEnsureFn ensure = NULL;
+    static SaveThreadFn save = NULL;
+    thread_primed = 1;
+    if (!this_state) {
+        this_state = (GetThisThreadStateFn)dlsym(RTLD_DEFAULT, "PyGILState_GetThisThreadState");
+        ensure = (GILEnsureFn)dlsym(RTLD_DEFAULT, "PyGILState_Ensure");
+        save = (SaveThreadFn)dlsym(RTLD_DEFAULT, "PyEval_SaveThread");
+    }
+    if (!this_state || !ensure || !save || this_state()) return;
+    ensure();   /* makes this thread's state (and takes the GIL) */
+    save();     /* releases the GIL, keeps the state */
+}
+#define PRIME() do { if (!thread_primed) prime_thread(); } while (0)
+
 static fmi2Status map_status(fmi2Status s) { return s == fmi2Fatal ? fmi2Error : s; }
 
 /* Per instance: the host's callbacks, and ours wrapping its logger. */
@@ -211,6 +234,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     env->ours = env->host;
     env->ours.logger = wrap_logger;
     env->ours.componentEnvironment = env;
+    PRIME();
     fmi2Component c = f(instanceName, fmuType, guid, resourceLocation, &env->ours, visible,
                         loggingOn);
     if (!c) { free(env); return NULL; }
@@ -224,6 +248,7 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
 
 FMI2_Export void fmi2FreeInstance(fmi2Component c) {
     fmi2FreeInstanceTYPE *f = (fmi2FreeInstanceTYPE *)sym("fmi2FreeInstance");
+    PRIME();
     if (f) f(c);
     pthread_mutex_lock(&env_lock);
     for (Env **p = &envs; *p; p = &(*p)->next) {
@@ -243,6 +268,7 @@ FMI2_Export void fmi2FreeInstance(fmi2Component c) {
         static name##TYPE *f = NULL;                                        \
         if (!f) f = (name##TYPE *)sym(#name);                               \
         if (!f) return fmi2Error;                                           \
+        PRIME();                                                            \
         return map_status(f args);                                          \
     }
 
