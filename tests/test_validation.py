@@ -33,7 +33,7 @@ def test_paper_is_reproduced_over_20_seeds(fmu_dir, tmp_path):
                      "P_z vs Eq 26, z_ce = 2 mm", "P_zmax, z_ce = 3 mm",
                      "height at the hover switch", "hover ripple",
                      "hover oscillation frequency", "last free fall", "touchdown speed",
-                     "naive cut-off landing", "rise: largest |z_sim - z_Eq9|"):
+                     "naive cut-off landing", "rise: largest abs(z_sim - z_Eq9)"):
         line = next((ln for ln in table.splitlines() if quantity in ln), None)
         assert line is not None, quantity
         assert line.rstrip().endswith("PASS"), line

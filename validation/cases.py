@@ -141,7 +141,7 @@ def case_error_free(fmus):
     err = tr["plant.z"][:k_hover] - reference_rise(t, 1e-3)
     worst = float(np.abs(err).max())
     land = metrics.landing(tr.t, tr["plant.z"], mode, tr["plant.v_impact"])
-    rows = [Row("error-free", "rise: largest |z_sim - z_Eq9|", "-", "0",
+    rows = [Row("error-free", "rise: largest abs(z_sim - z_Eq9)", "-", "0",
                 f"{worst * 1e9:.3f} nm", "0.1 um", worst <= 1e-7),
             Row("error-free", "touchdown speed", "-", "0", f"{land.touchdown_speed * 1e3:.3f} mm/s",
                 f"< {SOFT * 1e3:g} mm/s", land.touchdown_speed < SOFT)]

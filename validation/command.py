@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="folder of the built FMUs (default: the project's fmus/)")
     p.add_argument("--case", action="append", metavar="NAME",
                    help=f"run only these cases ({', '.join(cases.CASES)}); repeatable")
+    p.add_argument("--update-readme", metavar="FILE",
+                   help="with --report: put the table and figures into FILE between "
+                        "<!-- validation:begin --> and <!-- validation:end -->")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                    help="processes for the noisy seeds (default: 2 or the cores)")
 
@@ -44,6 +47,12 @@ def run(args: argparse.Namespace) -> int:
     except runs.MissingFMU as e:
         return _bad(str(e))
     outdir = Path(args.report) if args.report else None
+    readme = Path(args.update_readme) if args.update_readme else None
+    if readme is not None:
+        if outdir is None:
+            return _bad("--update-readme needs --report (the figures it links)")
+        if report.BEGIN not in (readme.read_text() if readme.is_file() else ""):
+            return _bad(f"--update-readme {readme}: no {report.BEGIN} block in that file")
     if outdir is not None:
         try:   # fail before hours of work, not after
             outdir.mkdir(parents=True, exist_ok=True)
@@ -67,6 +76,9 @@ def run(args: argparse.Namespace) -> int:
     if outdir is not None:
         files = report.write(rows, traces, outdir, args.seeds)
         print(f"report -> {outdir / 'README.md'} ({len(files)} files)")
+        if readme is not None:
+            report.update_readme(readme, rows, outdir, args.seeds)
+            print(f"table -> {readme}")
     return EXIT_OK if ok else EXIT_FAILED
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -123,6 +124,29 @@ def figures(traces: dict, outdir: Path) -> list[str]:
         fig.suptitle(f"Noisy paper run over {len(res)} seeds")
         save(fig, "seeds.png")
     return files
+
+
+BEGIN, END = "<!-- validation:begin -->", "<!-- validation:end -->"
+
+
+def update_readme(readme: Path, rows: list[Row], report_dir: Path, n_seeds: int) -> None:
+    """Replace the block between the validation markers of `readme` with the table and the
+    main figures (paths relative to the readme)."""
+    text = readme.read_text()
+    if BEGIN not in text or END not in text:
+        raise ValueError(f"{readme}: no {BEGIN} ... {END} block to update")
+    rel = Path(os.path.relpath(report_dir, readme.parent))
+    ok = sum(r.passed for r in rows)
+    figs = ["fig3_naive.png", "fig4_power.png", "fig6_height.png", "fig7_hover.png",
+            "fig8_speed.png", "seeds.png"]
+    block = [BEGIN, f"{ok}/{len(rows)} checks pass ({n_seeds} seeds for the noisy case; "
+             "regenerate with `cosim validate --report docs/validation --seeds "
+             f"{n_seeds} --update-readme README.md`).", "", markdown_table(rows), ""]
+    block += [f"![{f}]({(rel / f).as_posix()})" for f in figs if (report_dir / f).exists()]
+    block.append(END)
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    readme.write_text(head + "\n".join(block) + tail)
 
 
 def write(rows: list[Row], traces: dict, outdir: Path, n_seeds: int) -> list[str]:
