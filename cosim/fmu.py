@@ -231,10 +231,23 @@ def cleanup_extracted() -> None:
 atexit.register(cleanup_extracted)
 
 
+def fmu_libraries_loaded() -> list[str]:
+    """Shared libraries mapped into this process from an FMU's binaries/<platform>/ folder
+    (whoever loaded them: this master, fmpy.simulate_fmu, ...). Linux only (/proc)."""
+    marker = f"/binaries/{fmpy.platform}/"
+    try:
+        with open("/proc/self/maps", encoding="utf-8", errors="replace") as f:
+            paths = {ln.split(None, 5)[-1].strip() for ln in f if marker in ln}
+    except OSError:
+        return []
+    return sorted(p for p in paths if p.endswith(fmpy.sharedLibraryExtension) or
+                  p.endswith(fmpy.sharedLibraryExtension + " (deleted)"))
+
+
 def needs_hard_exit() -> bool:
-    """True when an FMU library with a known-bad exit-time destructor was loaded (PythonFMU:
+    """True when FMU libraries with a known-bad exit-time destructor may be loaded (PythonFMU:
     finalizePythonInterpreter reads freed memory at exit and can abort the process)."""
-    return bool(_LEAKED)
+    return bool(_LEAKED) or bool(fmu_libraries_loaded())
 
 
 def hard_exit(code: int) -> None:

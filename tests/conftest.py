@@ -43,21 +43,23 @@ def master_scenario(tmp_path, master_fmus):
     return write
 
 
-# --- master: PythonFMU runtimes run a destructor at process exit that reads freed memory
-# (seen with valgrind: finalizePythonInterpreter) and sometimes aborts the test process after
-# every test passed. When such an FMU was loaded, leave with pytest's exit status without
-# running C-level exit handlers. Set COSIM_TEST_HARD_EXIT=0 to disable.
+# --- master (applies to the whole session): PythonFMU runtimes run a destructor at process
+# exit that reads freed memory (seen with valgrind: finalizePythonInterpreter), and FMUs freed
+# and unloaded by fmpy.simulate_fmu leave dangling objects; either can abort the test process
+# after every test passed (pytest's unconfigure runs gc.collect()). When fmpy was used in the
+# session, leave with pytest's own exit status once the session finished and its summary was
+# printed, without running exit handlers. Set COSIM_TEST_HARD_EXIT=0 to disable.
 def pytest_sessionfinish(session, exitstatus):
     session.config._master_exitstatus = int(exitstatus)
 
 
-@pytest.hookimpl(trylast=True)
+@pytest.hookimpl(tryfirst=True)  # before pytest's own gc.collect() in its unconfigure hooks
 def pytest_unconfigure(config):
     import os
     import sys
 
-    if os.environ.get("COSIM_TEST_HARD_EXIT", "1") != "1":
+    if os.environ.get("COSIM_TEST_HARD_EXIT", "1") != "1" or "fmpy" not in sys.modules:
         return
-    fmu = sys.modules.get("cosim.fmu")
-    if fmu is not None and fmu.needs_hard_exit():
-        fmu.hard_exit(getattr(config, "_master_exitstatus", 0))
+    from cosim.fmu import hard_exit
+
+    hard_exit(getattr(config, "_master_exitstatus", 0))
