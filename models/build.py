@@ -150,7 +150,8 @@ def compile_loader(out: Path) -> Path | None:
         return None
     headers = Path(fmpy.__file__).parent / "c-code"
     cmd = [gcc, "-shared", "-fPIC", "-O2", "-Wall", "-Wno-format-truncation", f"-I{headers}",
-           str(NATIVE_DIR / "loader.c"), "-o", str(out), "-ldl", "-lpthread"]
+           str(NATIVE_DIR / "loader.c"), "-o", str(out), "-ldl", "-lpthread",
+           "-Wl,-z,nodelete"]  # never unmapped: pythonfmu objects keep its logger
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         raise BuildError(f"compiling {NATIVE_DIR / 'loader.c'} failed:\n{res.stderr}")

@@ -144,3 +144,18 @@ def plain_pythonfmu_copy(fmu, dest) -> Path:
                 data = zin.read(item.filename.replace(".so", ".pythonfmu.so"))
             zout.writestr(item, data)
     return out
+
+
+def build_fmus(dest) -> Path:
+    """models.build.build_all(dest) in a fresh interpreter. In this one, the build would
+    import the model scripts by module name, and after other tests ran FMUs in process
+    those names are the FMUs' own copies (pythonfmu puts them in sys.modules); the garbage
+    collector then crashed the test process."""
+    code = ("import sys; from pathlib import Path; from models.build import build_all; "
+            "build_all(Path(sys.argv[1]), log=lambda *a: None)")
+    root = Path(__file__).resolve().parent.parent
+    p = subprocess.run([sys.executable, "-c", code, str(dest)], capture_output=True,
+                       text=True, cwd=root)
+    if p.returncode != 0:
+        raise RuntimeError(f"building the FMUs failed:\n{p.stderr[-3000:]}")
+    return Path(dest)

@@ -10,21 +10,20 @@ from pathlib import Path
 import pytest
 
 from cosim.doctor import KIND_NATIVE, KIND_PYTHONFMU, KIND_SELF_LOADING, diagnose, read_elf
-from models.build import build_all
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
-import build as vendor  # noqa: E402
-from interop_ecos import plain_pythonfmu_copy  # noqa: E402
+import vendor_build as vendor  # noqa: E402
+from interop_ecos import build_fmus, plain_pythonfmu_copy  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     dest = tmp_path_factory.mktemp("fmus")
-    build_all(dest, log=lambda *a: None)
+    build_fmus(dest)
     return {"plant": dest / "MaglevPlanarMotor.fmu", "estimator": dest / "PowerEstimator.fmu"}
 
 

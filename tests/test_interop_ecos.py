@@ -21,7 +21,6 @@ import pytest
 
 from cosim.api import check, run_scenario
 from cosim.ssp import NS, PARAMETER_SET, export_ssp
-from models.build import build_all
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -29,8 +28,9 @@ SCENARIOS = ROOT / "scenarios"
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
-import build as vendor  # noqa: E402
+import vendor_build as vendor  # noqa: E402
 from interop_ecos import (  # noqa: E402
+    build_fmus,
     ecos_binary,
     ecos_env,
     plain_pythonfmu_copy,
@@ -57,7 +57,7 @@ N = round(STOP / H)
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     dest = tmp_path_factory.mktemp("fmus")
-    build_all(dest, log=lambda *a: None)
+    build_fmus(dest)
     return {"controller": dest / "FalseGapController.fmu",
             "plant": dest / "MaglevPlanarMotor.fmu",
             "estimator": dest / "PowerEstimator.fmu"}

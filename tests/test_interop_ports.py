@@ -10,9 +10,12 @@ import pytest
 from cosim.errors import BadInput
 from cosim.fmu import read_model_info
 from cosim.porttable import BEGIN, END, render_section, render_table, splice
-from models.build import build_all
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+from interop_ecos import build_fmus  # noqa: E402
+
 DOC = ROOT / "docs" / "ports.md"
 ORDER = ("MaglevPlanarMotor", "PowerEstimator", "FalseGapController", "DesiredGapController")
 
@@ -20,7 +23,7 @@ ORDER = ("MaglevPlanarMotor", "PowerEstimator", "FalseGapController", "DesiredGa
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     dest = tmp_path_factory.mktemp("fmus")
-    build_all(dest, log=lambda *a: None)
+    build_fmus(dest)
     return [dest / f"{n}.fmu" for n in ORDER]
 
 

@@ -15,14 +15,15 @@ from scipy.optimize import brentq
 from cosim.api import run_scenario
 from maglev.controller import Commutation
 from maglev.params import PAPER
-from models.build import build_all
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 NAIVE = ROOT / "scenarios" / "naive_desired_gap.json"
+sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
-import build as vendor  # noqa: E402
+import vendor_build as vendor  # noqa: E402
+from interop_ecos import build_fmus  # noqa: E402
 
 Z_CE = 1e-3
 
@@ -30,7 +31,7 @@ Z_CE = 1e-3
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     dest = tmp_path_factory.mktemp("fmus")
-    build_all(dest, log=lambda *a: None)
+    build_fmus(dest)
     return {"controller": dest / "DesiredGapController.fmu",
             "plant": dest / "MaglevPlanarMotor.fmu",
             "estimator": dest / "PowerEstimator.fmu"}

@@ -11,7 +11,9 @@
  *      binary beside it;
  *   2. it forwards every FMI call, and reports fmi2Error where pythonfmu says fmi2Fatal:
  *      pythonfmu turns every Python exception (a bad parameter, say) into fmi2Fatal, but an
- *      exception corrupts one instance only, which is what fmi2Error means.
+ *      exception corrupts one instance only, which is what fmi2Error means; such an
+ *      instance refuses further calls and is not handed back to pythonfmu on
+ *      fmi2FreeInstance (see there).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -182,15 +184,13 @@ static void prime_thread(void) {
 
 static fmi2Status map_status(fmi2Status s) { return s == fmi2Fatal ? fmi2Error : s; }
 
-/* Per instance: the host's callbacks, and ours wrapping its logger. */
+/* Per instance, the handle the host gets: the host's callbacks, ours wrapping its logger,
+ * pythonfmu's component, and whether pythonfmu reported fmi2Fatal for it. */
 typedef struct Env {
     fmi2CallbackFunctions host, ours;
     fmi2Component component;
-    struct Env *next;
+    int broken;
 } Env;
-
-static Env *envs = NULL;
-static pthread_mutex_t env_lock = PTHREAD_MUTEX_INITIALIZER;
 
 static void wrap_logger(fmi2ComponentEnvironment e, fmi2String name, fmi2Status status,
                         fmi2String category, fmi2String message, ...) {
@@ -239,37 +239,50 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
                         loggingOn);
     if (!c) { free(env); return NULL; }
     env->component = c;
-    pthread_mutex_lock(&env_lock);
-    env->next = envs;
-    envs = env;
-    pthread_mutex_unlock(&env_lock);
-    return c;
+    return env;
 }
 
+/* After a Python exception pythonfmu has already released the instance's Python objects
+ * (and reported fmi2Fatal); its fmi2FreeInstance would release them a second time, and
+ * the garbage collector of a Python host then crashes on the freed model class. So a
+ * broken instance is only forgotten here (a small leak), and any other call on it is
+ * refused with fmi2Error instead of touching the released objects. */
 FMI2_Export void fmi2FreeInstance(fmi2Component c) {
+    Env *env = (Env *)c;
+    if (!env) return;
     fmi2FreeInstanceTYPE *f = (fmi2FreeInstanceTYPE *)sym("fmi2FreeInstance");
     PRIME();
-    if (f) f(c);
-    pthread_mutex_lock(&env_lock);
-    for (Env **p = &envs; *p; p = &(*p)->next) {
-        if ((*p)->component == c) {
-            Env *dead = *p;
-            *p = dead->next;
-            free(dead);
-            break;
-        }
-    }
-    pthread_mutex_unlock(&env_lock);
+    if (f && !env->broken) f(env->component);
+    free(env);
 }
 
-/* Forward a status-returning call, fmi2Fatal reported as fmi2Error. */
+static fmi2Status checked(Env *env, fmi2Status s) {
+    if (s == fmi2Fatal) env->broken = 1;
+    return map_status(s);
+}
+
+/* Forward a status-returning call to pythonfmu's component (the inner `c` shadows the
+ * host's handle), fmi2Fatal reported as fmi2Error. */
 #define FORWARD(name, params, args)                                         \
     FMI2_Export fmi2Status name params {                                    \
         static name##TYPE *f = NULL;                                        \
+        Env *env = (Env *)c;                                                \
+        if (!env) return fmi2Error;                                         \
+        if (env->broken) {                                                  \
+            if (env->host.logger)                                           \
+                env->host.logger(env->host.componentEnvironment, "",        \
+                                 fmi2Error, "logStatusError",               \
+                                 "%s refused: the instance failed before",  \
+                                 #name);                                    \
+            return fmi2Error;                                               \
+        }                                                                   \
         if (!f) f = (name##TYPE *)sym(#name);                               \
         if (!f) return fmi2Error;                                           \
         PRIME();                                                            \
-        return map_status(f args);                                          \
+        {                                                                   \
+            fmi2Component c = env->component;                               \
+            return checked(env, f args);                                    \
+        }                                                                   \
     }
 
 FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]),
