@@ -63,3 +63,43 @@ def pytest_unconfigure(config):
     from cosim.fmu import hard_exit
 
     hard_exit(getattr(config, "_master_exitstatus", 0))
+
+
+# --- master (whole session): fmpy's FMU2Slave.freeInstance (used by fmpy.simulate_fmu) calls
+# fmi2FreeInstance and then dlclose()s the library. For PythonFMU FMUs hosted by this Python
+# process both corrupt the interpreter (crashes in the garbage collector much later, in an
+# unrelated test). During the test session, fmpy skips both for PythonFMU FMUs (recognised by
+# resources/slavemodule.txt); other FMUs are freed as usual. cosim's master does the same by
+# itself (cosim.fmu.Instance.safe_to_free). Set COSIM_TEST_FMPY_FREE=1 to keep fmpy's behaviour.
+def _master_is_pythonfmu(slave) -> bool:
+    import os
+
+    d = getattr(slave, "unzipDirectory", None)
+    return bool(d) and os.path.isfile(os.path.join(d, "resources", "slavemodule.txt"))
+
+
+def pytest_configure(config):
+    import os
+
+    if os.environ.get("COSIM_TEST_FMPY_FREE", "0") == "1":
+        return
+    from fmpy.fmi1 import _FMU
+    from fmpy.fmi2 import FMU2Slave
+
+    if getattr(FMU2Slave, "_master_patched", False):
+        return
+    orig_free_instance, orig_free_library = FMU2Slave.freeInstance, _FMU.freeLibrary
+
+    def freeInstance(self):
+        if _master_is_pythonfmu(self):
+            return
+        orig_free_instance(self)
+
+    def freeLibrary(self):
+        if _master_is_pythonfmu(self):
+            return
+        orig_free_library(self)
+
+    FMU2Slave.freeInstance = freeInstance
+    _FMU.freeLibrary = freeLibrary
+    FMU2Slave._master_patched = True
