@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import importlib.util
 import io
 import os
 import shutil
@@ -94,10 +95,17 @@ def source_hash(name: str) -> str:
 
 
 def _model_meta(name: str) -> dict:
-    """name -> (unit, description) of every variable, from an instance of the model class."""
+    """name -> (unit, description) of every variable, from an instance of the model class.
+
+    The script is loaded from its file under a private name: after FMUs have run in this
+    process, `import name` could return an FMU's own (possibly older) copy.
+    """
     if str(MODELS_DIR) not in sys.path:
         sys.path.insert(0, str(MODELS_DIR))
-    module = importlib.import_module(name)
+    spec = importlib.util.spec_from_file_location(f"_maglev_build_{name}",
+                                                  MODELS_DIR / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
     return getattr(module, name)(instance_name="build").meta
 
 
