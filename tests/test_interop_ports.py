@@ -66,3 +66,54 @@ def test_cli_check_and_update(fmus, tmp_path):
 def test_missing_markers_is_bad_input():
     with pytest.raises(BadInput, match="markers"):
         splice("no markers here", "x", "doc.md")
+
+
+# --- the README's port-contract table ---------------------------------------------------
+
+README = ROOT / "README.md"
+CONTRACT_ROWS = {"plant": "MaglevPlanarMotor", "power estimator": "PowerEstimator",
+                 "takeoff/landing controller": "FalseGapController"}
+
+
+def _contract_ports(cell: str):
+    """`name` [unit] groups of a README cell -> [(name, unit)], ranges `i_A1`..`i_D3`
+    expanded over the coils, names separated by spaces in one backtick group."""
+    import re
+
+    coils = [f"{u}{j}" for u in "ABCD" for j in (1, 2, 3)]
+    out = []
+    for group, unit in re.findall(r"((?:`[^`]+`(?:\.\.`[^`]+`)?(?:, )?)+)\s*\[([^\]]+)\]",
+                                  cell):
+        for a, b in re.findall(r"`([^`]+)`(?:\.\.`([^`]+)`)?", group):
+            if b:
+                prefix, lo, hi = a[:-2], a[-2:], b[-2:]
+                names = [prefix + c for c in coils[coils.index(lo):coils.index(hi) + 1]]
+            else:
+                names = a.split()
+            out += [(n, unit) for n in names]
+    return out
+
+
+def test_readme_contract_table_matches_the_built_fmus(fmus):
+    from fmpy import read_model_description
+
+    by_name = {f.stem: read_model_description(str(f)) for f in fmus}
+    lines = README.read_text(encoding="utf-8").splitlines()
+    start = lines.index("## Port contract (what a swapped-in FMU must offer)")
+    rows = [ln for ln in lines[start:] if ln.startswith("| ") and "---" not in ln][1:4]
+    assert len(rows) == 3
+    checked = 0
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        md = by_name[CONTRACT_ROWS[cells[0]]]
+        variables = {v.name: v for v in md.modelVariables}
+        for col, causality in ((1, "input"), (2, "output")):
+            for name, unit in _contract_ports(cells[col]):
+                v = variables.get(name)
+                assert v is not None, f"README names {name} for {cells[0]}: not in the FMU"
+                assert v.causality == causality, name
+                want = None if unit.split(":")[0] in ("Boolean", "Integer") else unit
+                assert (v.unit or (v.declaredType.unit if v.declaredType else None)) == want, \
+                    name
+                checked += 1
+    assert checked > 80
