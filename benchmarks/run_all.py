@@ -1,0 +1,503 @@
+"""All speed figures in one run: paired, alternated measurements (A B A B ...), each
+comparison reported as the median of its pairwise ratios with min and max.
+
+    .venv/bin/python benchmarks/run_all.py [--pairs 5] [--stop T] [--trivial-steps N]
+                                           [--json benchmarks/results.json] [--readme README.md]
+
+1. the paper scenario (scenarios/paper_takeoff_hover_landing.json, 3 FMUs): `cosim run`
+   (whole process, writing the CSV of the recorded variables; plots off) against ecos's CLI
+   running the SSP that `cosim export-ssp` makes of the same scenario (same FMUs, step, stop
+   time, events, and the same recorded variables through an ecos CSV config), and against
+   ecos's Python API (same SSP, same CSV); in process, cosim's loop against the time spent
+   inside the FMUs' own functions (the same call plan run from a C loop, native_host.py);
+2. three trivial pythonfmu FMUs (benchmarks/bench_master.py, with the project's native front
+   so that non-Python hosts can load them), per FMU-step: cosim's master loop, the same calls
+   from a raw Python ctypes loop, from the C loop, ecos's Python API, ecos's CLI;
+3. per FMU, the median time of one fmi2DoStep within the paper scenario (C loop, realistic
+   inputs: the scenario's own);
+4. the floor: the same physics as one monolithic loop (maglev.closed_loop.simulate), no FMI.
+
+Every round runs each command once, in a fixed order; ratios are taken within a round.
+Prints one table, writes the JSON (all samples) and, with --readme, the block between
+<!-- figures:begin --> and <!-- figures:end --> of that file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import io
+import json
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(HERE))
+
+import bench_master  # noqa: E402
+import numpy as np  # noqa: E402
+from interop_ecos import ecos_binary, ecos_env  # noqa: E402
+from native_host import NativePlan  # noqa: E402
+
+from cosim.api import check  # noqa: E402
+from cosim.ssp import PARAMETER_SET, export_ssp  # noqa: E402
+from cosim.stepping import Master  # noqa: E402
+
+PAPER = ROOT / "scenarios" / "paper_takeoff_hover_landing.json"
+BEGIN, END = "<!-- figures:begin -->", "<!-- figures:end -->"
+
+# ecos's Python API in a fresh process: the SSP, its events, a CSV of the given variables
+ECOS_PY = r'''
+import ctypes, json, sys, time
+from ecospy import EcosLib, EcosSimulation
+from ecospy.lib import dll
+
+ssp, h, n, events, parameter_set, out, csv = sys.argv[1:8]
+record = sys.argv[8:]
+h, n = float(h), int(n)
+EcosLib.set_log_level("warn")
+sim = EcosSimulation(h, ssp_path=ssp)
+if events:
+    load = dll.ecos_scenario_load
+    load.argtypes, load.restype = [ctypes.c_char_p], ctypes.c_void_p
+    sim._add_listener(sim.sim, b"scenario", load(events.encode()))
+if csv:
+    sim.add_csv_writer(csv, identifiers=record)
+t0 = time.perf_counter()
+if not sim.init(0.0, parameter_set):
+    raise SystemExit("ecos init failed: " + EcosLib.get_last_error())
+t1 = time.perf_counter()
+sim.step(n)
+t2 = time.perf_counter()
+sim.terminate()
+sim.free()
+t3 = time.perf_counter()
+json.dump({"init_s": t1 - t0, "loop_s": t2 - t1, "total_s": t3 - t0}, open(out, "w"))
+'''
+
+
+# -- small helpers ----------------------------------------------------------------------------
+
+def machine() -> dict:
+    import numpy
+
+    return {"platform": platform.platform(), "machine": platform.machine(),
+            "cpus": os.cpu_count(), "load_avg_start": list(os.getloadavg()),
+            "python": platform.python_version(), "numpy": numpy.__version__}
+
+
+def stats(xs):
+    return {"median": statistics.median(xs), "min": min(xs), "max": max(xs)}
+
+
+def ratios(a, b):
+    return [x / y for x, y in zip(a, b, strict=True)]
+
+
+def csv_config(ck) -> str:
+    """An ecos CSV config recording exactly the scenario's recorded variables."""
+    by: dict[str, list[str]] = {}
+    for inst, v in ck.record:
+        by.setdefault(inst, []).append(v.name)
+    comps = "".join(f'<ecos:component name="{i}">' +
+                    "".join(f'<ecos:variable name="{n}"/>' for n in names) +
+                    "</ecos:component>" for i, names in by.items())
+    return ('<ecos:CsvConfig xmlns:ecos="http://github.com/Ecos-platform/libecos/resources/'
+            f'schema/CsvConfig" decimationFactor="{ck.scenario.decimation}">'
+            f"<ecos:components>{comps}</ecos:components></ecos:CsvConfig>\n")
+
+
+class EcosRunner:
+    """ecos's CLI and Python API on the SSP of a checked scenario."""
+
+    def __init__(self, ck, tmp: Path, record: bool):
+        self.ck, self.tmp, self.record = ck, tmp, record
+        tmp.mkdir(parents=True, exist_ok=True)
+        self.files = export_ssp(ck, tmp / "system.ssp")
+        self.ids = [f"{i}::{v.name}" for i, v in ck.record]
+        if record:
+            (tmp / "csv.xml").write_text(csv_config(ck))
+
+    def cli(self) -> dict:
+        ck = self.ck
+        cmd = [str(ecos_binary()), "simulate", "--path", self.files["ssp"], "--stepSize",
+               repr(ck.scenario.step), "--stopTime", repr(ck.scenario.stop),
+               "--parameterSet", PARAMETER_SET, "-l", "info"]
+        cmd += ["--csvConfig", str(self.tmp / "csv.xml")] if self.record else ["--noCsv"]
+        if "events" in self.files:
+            cmd += ["--scenarioConfig", self.files["events"]]
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, cwd=self.tmp, env=ecos_env(), capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if p.returncode != 0:
+            raise RuntimeError(f"ecos CLI failed ({p.returncode}): {p.stderr[-2000:]}")
+        m = re.findall(r"simulated ([\d.e+-]+)s in ([\d.e+-]+)s", p.stdout + p.stderr)
+        return {"process_s": wall, "loop_s": float(m[-1][1]) if m else float("nan")}
+
+    def python(self) -> dict:
+        out = self.tmp / "ecos_py.json"
+        csv = str(self.tmp / "ecos_py.csv") if self.record else ""
+        cmd = [sys.executable, "-c", ECOS_PY, self.files["ssp"], repr(self.ck.scenario.step),
+               str(self.ck.n_steps), self.files.get("events", ""), PARAMETER_SET, str(out),
+               csv, *self.ids]
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True, env=ecos_env(), cwd=self.tmp)
+        wall = time.perf_counter() - t0
+        if p.returncode != 0:
+            raise RuntimeError(f"ecos Python API failed ({p.returncode}): {p.stderr[-2000:]}")
+        r = json.loads(out.read_text())
+        r["process_s"] = wall
+        return r
+
+
+def cosim_cli(scenario: Path, stop, outdir: Path) -> dict:
+    cmd = [sys.executable, "-m", "cosim.cli", "run", str(scenario), "-o", str(outdir),
+           "--no-plots", "-q"]
+    if stop is not None:
+        cmd += ["--stop-time", repr(stop)]
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise RuntimeError(f"cosim run failed ({p.returncode}): {p.stderr[-2000:]}")
+    s = json.loads((outdir / "summary.json").read_text())
+    return {"process_s": wall, "run_s": s["wall_time_s"], "steps": s["steps_done"]}
+
+
+def cosim_loop(ck) -> tuple[float, Master]:
+    """Instantiate and initialize (untimed), then time Master.loop over the whole run."""
+    m = Master(ck)
+    m.initialize()
+    t0 = time.perf_counter()
+    m.loop(0, ck.n_steps)
+    wall = time.perf_counter() - t0
+    return wall, m
+
+
+def native_loop(ck) -> tuple[float, NativePlan]:
+    m = Master(ck)
+    m.initialize()
+    plan = NativePlan(m)
+    wall = plan.run()
+    return wall, plan
+
+
+def floor_loop(ck) -> tuple[float, float]:
+    """maglev.closed_loop.simulate with the scenario's settings: (wall s, final z)."""
+    from maglev.closed_loop import paper_setup, simulate
+    from maglev.params import PAPER as P
+    from maglev.params import PAPER_SCENARIO
+
+    land = [e.time for e in ck.events if e.instance == "controller" and e.value is False]
+    t_land = land[0] if land else ck.scenario.stop + 1.0
+    ctl, plant, meter = paper_setup(P, PAPER_SCENARIO, plant_seed=1, meter_seed=2)
+    t0 = time.perf_counter()
+    out = simulate(ctl, plant, meter, ck.scenario.stop, ck.scenario.step, t_land)
+    return time.perf_counter() - t0, float(out["z"][-1])
+
+
+def trivial_fmu(dest: Path) -> Path:
+    """bench_master's trivial FMU (width 1) with the project's native front, so that the
+    ecos CLI loads it as it loads the project's FMUs."""
+    from models.build import HOST_FILE, PLATFORM, compile_loader, python_host_config
+
+    (dest / "raw").mkdir(parents=True, exist_ok=True)
+    raw = bench_master.build_fmu(1, dest / "raw")
+    loader = compile_loader(dest / "loader.so")
+    out = dest / raw.name
+    name = raw.stem
+    binary = f"binaries/{PLATFORM}/{name}.so"
+    buf = io.BytesIO()
+    with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == binary and loader is not None:
+                zout.writestr(f"binaries/{PLATFORM}/{name}.pythonfmu.so", data)
+                data = loader.read_bytes()
+            zout.writestr(item, data)
+        if loader is not None:
+            zout.writestr(HOST_FILE, python_host_config())
+    out.write_bytes(buf.getvalue())
+    return out
+
+
+# -- the two parts ----------------------------------------------------------------------------
+
+def paper_part(pairs: int, stop, tmp: Path, log) -> dict:
+    ck = check(PAPER, stop_time=stop)
+    n = ck.n_steps
+    ecos = EcosRunner(ck, tmp / "paper_ecos", record=True)
+    keys = ("cosim_run", "ecos_cli", "ecos_py", "cosim_loop", "native", "floor")
+    S: dict[str, list] = {k: [] for k in keys}
+    inside, per_fmu, medians, checks = [], [], [], []
+    for r in range(pairs):
+        log(f"paper round {r + 1}/{pairs}: cosim run")
+        S["cosim_run"].append(cosim_cli(PAPER, stop, tmp / f"paper_cosim_{r}"))
+        log("  ecos CLI")
+        S["ecos_cli"].append(ecos.cli())
+        log("  ecos Python API")
+        S["ecos_py"].append(ecos.python())
+        log("  cosim loop in process")
+        wall, m = cosim_loop(ck)
+        rec = m.recording()
+        z_cosim = float(rec.values[-1, rec.columns.index("plant.z")])
+        store_a = m.store_np["Real"].copy()
+        m.close()
+        S["cosim_loop"].append(wall)
+        log("  native C loop over the same plan")
+        wall, plan = native_loop(ck)
+        same = bool(np.array_equal(store_a, plan.m.store_np["Real"]))
+        plan.m.close()
+        S["native"].append(wall)
+        inside.append(plan.inside_s())
+        per_fmu.append(plan.per_fmu_inside_s())
+        medians.append(plan.step_median_us())
+        log("  floor (closed_loop.simulate)")
+        wall, z_floor = floor_loop(ck)
+        S["floor"].append(wall)
+        checks.append({"native_equals_cosim": same, "floor_z_equals_cosim": z_floor == z_cosim})
+    return {"steps": n, "stop": ck.scenario.stop, "step": ck.scenario.step, "samples": S,
+            "inside_fmu_s": inside, "inside_per_fmu_s": per_fmu, "dostep_median_us": medians,
+            "checks": checks, "recorded": [f"{i}.{v.name}" for i, v in ck.record]}
+
+
+def trivial_part(pairs: int, steps: int, tmp: Path, log) -> dict:
+    h = 1e-5
+    fmu = trivial_fmu(tmp / "trivial")
+    doc = bench_master.scenario(fmu, 3, 1, steps, h)
+    ck = check(doc)
+    ecos = EcosRunner(ck, tmp / "trivial_ecos", record=False)
+    keys = ("cosim_loop", "raw_ctypes", "native", "ecos_py", "ecos_cli")
+    S: dict[str, list] = {k: [] for k in keys}
+    for r in range(pairs):
+        log(f"trivial round {r + 1}/{pairs}")
+        wall, m = cosim_loop(ck)
+        m.close()
+        S["cosim_loop"].append(wall)
+        m, fmus = bench_master.raw_setup(doc)
+        t0 = time.perf_counter()
+        bench_master.raw_loop(fmus, 0, steps, h)
+        S["raw_ctypes"].append(time.perf_counter() - t0)
+        m.close()
+        wall, plan = native_loop(ck)
+        plan.m.close()
+        S["native"].append(wall)
+        S["ecos_py"].append(ecos.python())
+        S["ecos_cli"].append(ecos.cli())
+    return {"steps": steps, "fmus": 3, "samples": S}
+
+
+# -- the table --------------------------------------------------------------------------------
+
+def rows_of(P: dict, T: dict) -> list[dict]:
+    rows = []
+
+    def ratio_row(what, a_label, a, b_label, b, unit="s", target=None):
+        r = stats(ratios(a, b))
+        rows.append({"what": what, "A": a_label, "A_median": statistics.median(a),
+                     "B": b_label, "B_median": statistics.median(b), "unit": unit, **r,
+                     "target": target})
+
+    def value_row(what, label, xs, unit):
+        rows.append({"what": what, "A": label, "A_median": statistics.median(xs), "B": "",
+                     "B_median": None, "unit": unit, **stats(xs), "target": None})
+
+    if P:
+        S, n = P["samples"], P["steps"]
+        cr = [x["process_s"] for x in S["cosim_run"]]
+        ratio_row("1. paper, whole process", "cosim run", cr, "ecos CLI",
+                  [x["process_s"] for x in S["ecos_cli"]], target="< 1")
+        ratio_row("1. paper, stepping only", "cosim run (summary wall_time_s)",
+                  [x["run_s"] for x in S["cosim_run"]], "ecos CLI (its own loop time)",
+                  [x["loop_s"] for x in S["ecos_cli"]], target="< 1")
+        ratio_row("1. paper, whole process", "cosim run", cr, "ecos Python API",
+                  [x["process_s"] for x in S["ecos_py"]], target="< 1")
+        ratio_row("1. paper, stepping only", "cosim loop in process", S["cosim_loop"],
+                  "ecos Python API sim.step(n)", [x["loop_s"] for x in S["ecos_py"]],
+                  target="< 1")
+        ratio_row("1. paper, cosim / FMUs' own functions", "cosim loop in process",
+                  S["cosim_loop"], "time inside the FMI calls (C loop)", P["inside_fmu_s"],
+                  target="<= 1.3")
+        ratio_row("1. paper, native host", "C loop over cosim's plan (wall)", S["native"],
+                  "time inside the FMI calls", P["inside_fmu_s"])
+        for name in P["dostep_median_us"][0]:
+            value_row(f"3. {name} doStep, median per step", f"{name}",
+                      [d[name] for d in P["dostep_median_us"]], "us")
+        for name in P["inside_per_fmu_s"][0]:
+            value_row(f"3. {name}: set + doStep + get, mean per step", f"{name}",
+                      [d[name] / n * 1e6 for d in P["inside_per_fmu_s"]], "us")
+        ratio_row("4. FMI boundary: cosim / floor", "cosim loop in process", S["cosim_loop"],
+                  "closed_loop.simulate (no FMI)", S["floor"])
+        ratio_row("4. FMI boundary: FMUs / floor", "time inside the FMI calls",
+                  P["inside_fmu_s"], "closed_loop.simulate (no FMI)", S["floor"])
+    if T:
+        S, k = T["samples"], T["steps"] * T["fmus"]
+        us = {key: [x / k * 1e6 if not isinstance(x, dict) else x["loop_s"] / k * 1e6
+                    for x in v] for key, v in S.items()}
+        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop", us["cosim_loop"],
+                  "raw Python ctypes loop", us["raw_ctypes"], unit="us")
+        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop", us["cosim_loop"],
+                  "ecos Python API", us["ecos_py"], unit="us", target="< 1")
+        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop", us["cosim_loop"],
+                  "ecos CLI (its loop time)", us["ecos_cli"], unit="us", target="< 1")
+        ratio_row("2. trivial FMUs, per FMU-step", "raw Python ctypes loop", us["raw_ctypes"],
+                  "C loop (native host)", us["native"], unit="us")
+        over = [a - b for a, b in zip(us["cosim_loop"], us["raw_ctypes"], strict=True)]
+        value_row("2. master overhead over raw ctypes calls", "cosim - raw ctypes", over,
+                  "us per FMU-step")
+        over_n = [a - b for a, b in zip(us["cosim_loop"], us["native"], strict=True)]
+        value_row("2. master overhead over a native host", "cosim - C loop", over_n,
+                  "us per FMU-step")
+        proc = [x["process_s"] / k * 1e6 for x in S["ecos_cli"]]
+        value_row("2. ecos CLI whole process, per FMU-step", "ecos CLI", proc, "us")
+    return rows
+
+
+def targets(rows) -> list[tuple[str, bool, str]]:
+    def find(what, a, b):
+        return next((r for r in rows if r["what"] == what and r["A"] == a and r["B"] == b),
+                    None)
+
+    out = []
+    r = find("1. paper, cosim / FMUs' own functions", "cosim loop in process",
+             "time inside the FMI calls (C loop)")
+    if r:
+        out.append(("paper: cosim <= 1.3 x time inside the FMUs' functions",
+                    r["median"] <= 1.3, f"{r['median']:.3f} x"))
+    for b in ("ecos CLI", "ecos Python API"):
+        r = find("1. paper, whole process", "cosim run", b)
+        if r:
+            out.append((f"paper: cosim run below {b} (whole process)", r["median"] < 1,
+                        f"{r['median']:.3f} x"))
+    r = next((x for x in rows if x["what"] == "2. master overhead over raw ctypes calls"), None)
+    if r:
+        out.append(("trivial FMUs: master overhead <= 2 us per FMU-step above the raw calls",
+                    r["median"] <= 2.0, f"{r['median']:.2f} us"))
+    return out
+
+
+def fmt(x, unit):
+    if x is None:
+        return ""
+    if unit == "s":
+        return f"{x:.2f} s"
+    return f"{x:.2f} {unit}"
+
+
+def table_lines(rows, markdown: bool) -> list[str]:
+    head = ["what", "A", "B", "median", "min", "max"]
+    body = []
+    for r in rows:
+        a = f"{r['A']} {fmt(r['A_median'], r['unit'])}"
+        if r["B"]:
+            b = f"{r['B']} {fmt(r['B_median'], r['unit'])}"
+            nums = [f"{r['median']:.3f} x", f"{r['min']:.3f}", f"{r['max']:.3f}"]
+        else:
+            b = ""
+            nums = [fmt(r["median"], r["unit"]), f"{r['min']:.2f}", f"{r['max']:.2f}"]
+        body.append([r["what"], a, b, *nums])
+    if markdown:
+        return ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)] + [
+            "| " + " | ".join(c.replace("|", "/") for c in row) + " |" for row in body]
+    w = [max(len(row[i]) for row in [head] + body) for i in range(len(head))]
+    return ["  ".join(c.ljust(w[i]) for i, c in enumerate(row)) for row in [head] + body]
+
+
+def readme_block(res: dict, rows) -> str:
+    mc, cfg = res["machine"], res["config"]
+    P, T = res.get("paper"), res.get("trivial")
+    lines = [BEGIN, "",
+             f"Generated by `{cfg['command']}` on {res['date']} (UTC).",
+             f"Machine: `{mc['platform']}`, {mc['cpus']} CPUs (shared with other work), load "
+             f"average at start {mc['load_avg_start'][0]:.2f} / {mc['load_avg_start'][1]:.2f} "
+             f"/ {mc['load_avg_start'][2]:.2f} (1 / 5 / 15 min), Python {mc['python']}, "
+             f"numpy {mc['numpy']}.", ""]
+    if P:
+        lines.append(f"Paper scenario: stop {P['stop']} s, {P['steps']} steps of "
+                     f"{P['step'] * 1e6:g} µs, 3 FMUs, {cfg['pairs']} rounds, recorded "
+                     f"{len(P['recorded'])} variables every step (cosim and ecos alike).")
+    if T:
+        lines.append(f"Trivial FMUs: 3 pythonfmu FMUs of one Real in/out each, "
+                     f"{T['steps']} steps of 10 µs, {cfg['pairs']} rounds; cosim records "
+                     "every step, ecos records nothing.")
+    lines += ["",
+              "Each round runs every command once (A B A B ...); \"median\" is the median of "
+              "the per-round ratios A/B (or of the values), min and max over the rounds; "
+              "A and B columns show the medians.", ""]
+    lines += table_lines(rows, markdown=True)
+    lines += ["", "Targets:", ""]
+    for text, ok, val in targets(rows):
+        lines.append(f"- {'met' if ok else 'MISSED'}: {text} ({val})")
+    lines += ["", END]
+    return "\n".join(lines)
+
+
+def update_readme(path: Path, block: str) -> None:
+    text = path.read_text()
+    i, j = text.index(BEGIN), text.index(END) + len(END)
+    path.write_text(text[:i] + block + text[j:])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=5, help="rounds (pairs) per comparison")
+    ap.add_argument("--stop", type=float, default=None,
+                    help="stop time of the paper scenario (default: the scenario's, 1.0 s)")
+    ap.add_argument("--trivial-steps", type=int, default=110_000)
+    ap.add_argument("--skip", choices=["paper", "trivial"], action="append", default=[])
+    ap.add_argument("--json", default=str(HERE / "results.json"))
+    ap.add_argument("--readme", help="fill the figures block of this README")
+    a = ap.parse_args(argv)
+    res = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+           "machine": machine(),
+           "config": {"pairs": a.pairs, "stop": a.stop, "trivial_steps": a.trivial_steps,
+                      "command": "benchmarks/run_all.py " + " ".join(
+                          x for x in (argv if argv is not None else sys.argv[1:]))}}
+    t0 = time.perf_counter()
+
+    def log(msg):
+        print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    with tempfile.TemporaryDirectory(prefix="bench-all-") as tmp:
+        tmp = Path(tmp)
+        if "trivial" not in a.skip:
+            res["trivial"] = trivial_part(a.pairs, a.trivial_steps, tmp, log)
+        if "paper" not in a.skip:
+            res["paper"] = paper_part(a.pairs, a.stop, tmp, log)
+    res["machine"]["load_avg_end"] = list(os.getloadavg())
+    res["elapsed_s"] = time.perf_counter() - t0
+    rows = rows_of(res.get("paper"), res.get("trivial"))
+    res["rows"] = rows
+    res["targets"] = [{"target": t, "met": ok, "value": v} for t, ok, v in targets(rows)]
+    mc = res["machine"]
+    print(f"{res['date']}  {mc['platform']}  {mc['cpus']} CPUs  load at start "
+          f"{mc['load_avg_start'][0]:.2f}  Python {mc['python']}  numpy {mc['numpy']}")
+    print("\n".join(table_lines(rows, markdown=False)))
+    for text, ok, val in targets(rows):
+        print(f"{'met   ' if ok else 'MISSED'} {text}: {val}")
+    if res.get("paper"):
+        print("checks:", res["paper"]["checks"])
+    Path(a.json).write_text(json.dumps(res, indent=1) + "\n")
+    if a.readme:
+        update_readme(Path(a.readme), readme_block(res, rows))
+    return 0
+
+
+if __name__ == "__main__":
+    rc = main()
+    from cosim.fmu import hard_exit, needs_hard_exit
+
+    if needs_hard_exit():  # PythonFMU's exit-time destructor can abort the process
+        hard_exit(rc)
+    sys.exit(rc)
