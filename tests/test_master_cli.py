@@ -80,7 +80,7 @@ def test_build_calls_build_all_with_dest_and_force(capsys, monkeypatch, tmp_path
     assert main(["build", "--scenario", str(tmp_path / "scenarios" / "s.json")]) == 0
     assert calls == [(tmp_path / "fmus", False), (Path("elsewhere"), True),
                      (tmp_path / "fmus", False)]
-    assert capsys.readouterr().out.splitlines() == ["a.fmu"] * 3
+    assert capsys.readouterr().out == ""      # build_all reports each FMU itself
 
 
 def test_a_broken_command_module_does_not_break_the_cli(capsys, monkeypatch, master_fmus):

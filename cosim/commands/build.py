@@ -43,11 +43,8 @@ def run(args) -> int:
         print(f"cosim build: models.build has no usable build_all: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        out = build_all(dest, force=args.force)
+        build_all(dest, force=args.force)      # it reports each FMU (built / up to date)
     except Exception as e:
         print(f"cosim build: build_all failed: {type(e).__name__}: {e}", file=sys.stderr)
         return EXIT_RUN_FAILED
-    if out:
-        for item in out if isinstance(out, (list, tuple)) else [out]:
-            print(item)
     return 0
