@@ -250,14 +250,25 @@ def test_missing_scenario_exits_2(tmp_path, capsys):
 
 # --- Dask ------------------------------------------------------------------------------------
 
-def test_dask_local_cluster_gives_the_local_numbers_bit_for_bit(tmp_path):
-    distributed = pytest.importorskip("distributed")
-    fmus = ROOT / "fmus"
-    if not (fmus / "MaglevPlanarMotor.fmu").is_file():
-        pytest.skip("paper FMUs not built (cosim build)")
+@pytest.fixture(scope="module")
+def paper_fmus(tmp_path_factory):
+    """The project's FMUs, built for this module (a fresh checkout has none in fmus/)."""
+    from models.build import build_all
+
+    dest = tmp_path_factory.mktemp("paper_fmus")
+    build_all(dest, log=lambda *a: None)
+    return dest
+
+
+def test_dask_local_cluster_gives_the_local_numbers_bit_for_bit(tmp_path, paper_fmus):
+    import distributed
+
+    swap = [f"--fmu={inst}={paper_fmus / name}" for inst, name in (
+        ("controller", "FalseGapController.fmu"), ("plant", "MaglevPlanarMotor.fmu"),
+        ("estimator", "PowerEstimator.fmu"))]
     common = ["sweep", str(ROOT / "scenarios" / "paper_short_sweep.json"), "--stop-time",
               "0.005", "--seeds", "2", "--vary", "plant.amp_err=0.005,0.02", "--metrics",
-              "cosim.sweep_case:final_values", "-q", "--no-plots"]
+              "cosim.sweep_case:final_values", "-q", "--no-plots", *swap]
     assert main([*common, "-o", str(tmp_path / "local"), "--workers", "2"]) == 0
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:
@@ -277,7 +288,6 @@ def test_dask_local_cluster_gives_the_local_numbers_bit_for_bit(tmp_path):
 
 
 def test_bad_scheduler_address_exits_2(master_scenario, tmp_path, capsys):
-    pytest.importorskip("distributed")
     sc = master_scenario(noise_doc())
     rc = main(["sweep", str(sc), "-o", str(tmp_path / "o"), "-q", "--scheduler",
                "tcp://127.0.0.1:9"])
