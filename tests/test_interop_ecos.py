@@ -9,6 +9,7 @@ at every recorded time. The ecos CLI writes its CSV with 6 decimals ("%f"), so f
 plant.z, which writes every value it receives at full precision.
 """
 
+import functools
 import json
 import subprocess
 import sys
@@ -47,7 +48,19 @@ try:
 except (ImportError, OSError) as e:  # OSError: libecosc.so without libtbb12
     HAVE_ECOS = False
     ECOS_WHY = f"ecospy not usable ({e}); pip install ecospy and apt-get install libtbb12"
-needs_ecos = pytest.mark.skipif(not HAVE_ECOS, reason=ECOS_WHY)
+
+
+def needs_ecos(test):
+    """ecos is a test requirement (the `test` extra and .ci/run install it): without it the
+    test fails and says what to install, rather than skipping and hiding the gap."""
+    if HAVE_ECOS:
+        return test
+
+    @functools.wraps(test)
+    def missing(*args, **kwargs):
+        pytest.fail(ECOS_WHY)
+    return missing
+
 
 H = 1e-5
 STOP = 0.2
