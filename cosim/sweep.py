@@ -683,18 +683,23 @@ def write_plots(spec: SweepSpec, rows: list[dict], outdir: Path) -> list[str]:
     points = sorted({point_key(r, spec) for r in ok}, key=lambda k: tuple(map(str, k)))
     for m in numeric:
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        allv = np.array([r[m] for r in ok if r.get(m) is not None], float)
+        allv = allv[np.isfinite(allv)]
+        bins = np.histogram_bin_edges(allv, bins=40) if len(allv) else 10
         for key in points[:12]:
             vals = np.array([r[m] for r in ok if point_key(r, spec) == key
                              and r.get(m) is not None], float)
             vals = vals[np.isfinite(vals)]
             if len(vals):
+                shown = [(v, k) for v, k in zip(spec.varies, key, strict=True)
+                         if not spec.one_at_a_time or k != spec.base.get(v.name)]
                 label = ", ".join(f"{v.name}={k:g}" if isinstance(k, (int, float)) else
-                                  f"{v.name}={k}" for v, k in zip(spec.varies, key,
-                                                                  strict=True)) or "all"
-                ax.hist(vals, bins=30, histtype="step", label=label)
+                                  f"{v.name}={k}" for v, k in shown) or (
+                                      "base" if spec.one_at_a_time else "all")
+                ax.hist(vals, bins=bins, histtype="step", label=label)
         ax.set_xlabel(m)
         ax.set_ylabel("cases")
-        ax.set_title(f"{m}: {len(ok)} successful runs")
+        ax.set_title(f"{m}: {len(allv)} values from {len(ok)} completed runs")
         if len(points) > 1:
             ax.legend(fontsize=6)
         name = f"hist_{_safe(m)}.png"

@@ -1,6 +1,7 @@
 """Findings of the paper robustness study, computed from a `cosim sweep` table.
 
     .venv/bin/python -m validation.sweep_findings sweeps/paper_robustness [--soft 0.01]
+        [--columns all|landing|hover]
 
 Reads OUTDIR/results.csv (one row per case) and OUTDIR/sweep.json and prints a Markdown table,
 one row per grid point: the varied parameter and its value, cases, failed cases (with the
@@ -40,7 +41,7 @@ def _f(x) -> float:
     return float(x) if x not in ("", None) else math.nan
 
 
-def findings(outdir: Path, soft: float = 0.01) -> str:
+def findings(outdir: Path, soft: float = 0.01, columns: str = "all") -> str:
     desc = json.loads((outdir / "sweep.json").read_text())
     names = list(desc["values"])
     base = desc.get("base", {})
@@ -61,7 +62,14 @@ def findings(outdir: Path, soft: float = 0.01) -> str:
     head = ("| point | cases | failed | landed | touchdown < "
             f"{soft * 1e3:g} mm/s (95 % CI) | touchdown speed median / p95 / max [mm/s] | "
             "switch height - z_ce median / worst [µm] | hover ripple p95 / worst [µm] |")
-    out = [head, "|" + "---|" * 8]
+    keep = {"all": range(8), "landing": range(6),
+            "hover": (0, 1, 2, 6, 7)}[columns]
+
+    def pick(line: str) -> str:
+        cells = line.strip("|").split(" | ")
+        return "| " + " | ".join(cells[i].strip() for i in keep) + " |"
+
+    out = [pick(head), "|" + "---|" * len(keep)]
     notes = []
     for key, rs in points.items():
         n = len(rs)
@@ -77,13 +85,13 @@ def findings(outdir: Path, soft: float = 0.01) -> str:
         def stat(x, fn, scale):
             return f"{fn(x) * scale:.2f}" if len(x) else "-"
 
-        out.append(
+        out.append(pick(
             f"| {label(key)} | {n} | {n - len(ok)} | {len(landed)} | "
             f"{k_soft}/{n} = {k_soft / n * 100:.0f} % ({lo * 100:.0f}-{hi * 100:.0f} %) | "
             f"{stat(v, np.median, 1e3)} / {stat(v, lambda x: np.quantile(x, .95), 1e3)} / "
             f"{stat(v, np.max, 1e3)} | "
             f"{stat(dz, np.median, 1e6)} / {stat(dz, lambda x: x[np.argmax(abs(x))], 1e6)} | "
-            f"{stat(rip, lambda x: np.quantile(x, .95), 1e6)} / {stat(rip, np.max, 1e6)} |")
+            f"{stat(rip, lambda x: np.quantile(x, .95), 1e6)} / {stat(rip, np.max, 1e6)} |"))
         errs = sorted({r["error"] for r in rs if r["status"] != "ok"})
         if errs:
             notes.append(f"- {label(key)}: {len(rs) - len(ok)} failed: "
@@ -95,8 +103,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("outdir", type=Path)
     ap.add_argument("--soft", type=float, default=0.01, help="soft touchdown speed [m/s]")
+    ap.add_argument("--columns", choices=["all", "landing", "hover"], default="all",
+                    help="the landing columns, the hover columns, or both")
     a = ap.parse_args(argv)
-    sys.stdout.write(findings(a.outdir, a.soft))
+    sys.stdout.write(findings(a.outdir, a.soft, a.columns))
     return 0
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from maglev import metrics
-from maglev.controller import LANDED
+from maglev.controller import DESCENDING, HOVERING, LANDED, RISING
 
 NAN = math.nan
 
@@ -36,14 +36,19 @@ def paper(result) -> dict:
     z_ce = _z_ce(result)
     out = {"landed": False, "touchdown_speed": NAN, "fall_height": NAN, "switch_dz": NAN,
            "ripple_low": NAN, "ripple_high": NAN, "ripple": NAN, "hover_frequency": NAN}
-    try:
-        h = metrics.hover(t, z, mode, z_ce)
-        out.update(switch_dz=h.switch_height - z_ce, ripple_low=h.ripple_low,
-                   ripple_high=h.ripple_high,
-                   ripple=max(abs(h.ripple_low), abs(h.ripple_high)),
-                   hover_frequency=h.frequency)
-    except ValueError:
-        pass
+    # the switch height and the ripple do not need the frequency fit, which fails on short
+    # hovers: computed apart (the same definitions as maglev.metrics.hover)
+    k0 = metrics.switch_index(mode, RISING, HOVERING)
+    if k0 is not None:
+        k1 = metrics.switch_index(mode, HOVERING, DESCENDING, k0)
+        zh = z[k0:len(t) if k1 is None else k1]
+        lo, hi = float(zh.min() - z_ce), float(zh.max() - z_ce)
+        out.update(switch_dz=float(z[k0 - 1]) - z_ce, ripple_low=lo, ripple_high=hi,
+                   ripple=max(abs(lo), abs(hi)))
+        try:
+            out["hover_frequency"] = metrics.hover(t, z, mode, z_ce).frequency
+        except ValueError:
+            pass
     try:
         ld = metrics.landing(t, z, mode, v_imp)
         landed = int(mode[-1]) == LANDED and float(z[-1]) <= 1e-9
