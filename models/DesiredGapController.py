@@ -2,11 +2,9 @@
 
 import controller_ports as ports
 from fmu_glue import Model as Fmi2Slave
-from fmu_glue import fail
-from pythonfmu.default_experiment import DefaultExperiment
+from fmu_glue import fail, paper_experiment
 
 from maglev.controller import DesiredGapLogic
-from maglev.params import PAPER_SCENARIO
 
 
 class DesiredGapController(Fmi2Slave):
@@ -14,8 +12,7 @@ class DesiredGapController(Fmi2Slave):
     description = ("Naive baseline: the current for the desired gap z_ce as soon as "
                    "`levitate` rises, cut-off when it falls (the paper's Fig 3). Its z_cf "
                    "output is z_ce (the height it assumes) and t_run is 0")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0,
-                                           step_size=PAPER_SCENARIO.dt)
+    default_experiment = paper_experiment(1.0)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -2,8 +2,7 @@
 
 import controller_ports as ports
 from fmu_glue import Model as Fmi2Slave
-from fmu_glue import fail
-from pythonfmu.default_experiment import DefaultExperiment
+from fmu_glue import fail, paper_experiment
 
 from maglev.controller import FalseGapLogic
 from maglev.params import PAPER_SCENARIO
@@ -13,8 +12,7 @@ class FalseGapController(Fmi2Slave):
     author = "maglev-cosim"
     description = ("Sensorless takeoff and landing by the false air-gap point (Lu & Ruan "
                    "2017): z_cf current for t_run, switched by the zero-power window rule")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.1,
-                                           step_size=PAPER_SCENARIO.dt)
+    default_experiment = paper_experiment(1.1)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

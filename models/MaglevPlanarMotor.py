@@ -1,9 +1,8 @@
 """Plant FMU: the mover-plus-stator electromechanics (adapter over maglev.plant.Plant)."""
 
 import numpy as np
-from fmu_glue import COILS, fail
+from fmu_glue import COILS, fail, paper_experiment
 from fmu_glue import Model as Fmi2Slave
-from pythonfmu.default_experiment import DefaultExperiment
 
 from maglev.dynamics import Body
 from maglev.params import PAPER, PAPER_SCENARIO, MotorParams
@@ -35,8 +34,7 @@ class MaglevPlanarMotor(Fmi2Slave):
     description = ("Moving-coil maglev planar motor: 4 x 3 ironless coils over a 2D Halbach "
                    "array (first harmonic), 6-DOF mover with held DOFs, stator contact, "
                    "current amplifier with random relative error")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.1,
-                                           step_size=PAPER_SCENARIO.dt)
+    default_experiment = paper_experiment(1.1)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

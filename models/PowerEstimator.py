@@ -1,9 +1,8 @@
 """Power estimator FMU: P_z from the lift coils' terminal quantities (maglev.power)."""
 
 import numpy as np
-from fmu_glue import LIFT_COILS, fail
+from fmu_glue import LIFT_COILS, fail, paper_experiment
 from fmu_glue import Model as Fmi2Slave
-from pythonfmu.default_experiment import DefaultExperiment
 
 from maglev.params import PAPER, PAPER_SCENARIO
 from maglev.power import PowerMeter
@@ -13,8 +12,7 @@ class PowerEstimator(Fmi2Slave):
     author = "maglev-cosim"
     description = ("Mechanical output power of the lift coils (units A and C), "
                    "P_z = sum(u i - R_hat i^2) (Eqs 20-25), with measurement error models")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.1,
-                                           step_size=PAPER_SCENARIO.dt)
+    default_experiment = paper_experiment(1.1)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -9,10 +9,20 @@ build writes into modelDescription.xml (pythonfmu itself has no units).
 from __future__ import annotations
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.default_experiment import DefaultExperiment
+
+from maglev.params import PAPER_SCENARIO
 
 KINDS = {float: Real, int: Integer, bool: Boolean, str: String}
 COILS = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))   # the port contract's order
 LIFT_COILS = COILS[0:3] + COILS[6:9]                           # units A and C
+
+
+
+def paper_experiment(stop_time: float) -> DefaultExperiment:
+    """The DefaultExperiment of the project's FMUs: from 0, the paper's 10 us sample."""
+    return DefaultExperiment(start_time=0.0, stop_time=stop_time, step_size=PAPER_SCENARIO.dt)
+
 
 # pythonfmu's loader finds the model class with the regex `class X(Fmi2Slave):`, so each
 # model script imports this base class under that name.

@@ -27,6 +27,7 @@ from maglev.strategy import false_gap, max_power, rise_power, run_time, top_heig
 from . import runs
 
 TAU, G, M = PAPER.tau, PAPER.g, PAPER.m
+Z_CE = PAPER_SCENARIO.z_ce          # the section 4 gap, 1 mm
 GAPS = (0.5e-3, 1e-3, 2e-3, 3e-3)
 PAPER_ZCF = {0.5e-3: "0.2481 mm", 1e-3: "0.4926 mm", 2e-3: "0.9704 mm", 3e-3: "1.4335 mm"}
 PAPER_PZMAX = {0.5e-3: "~0.44 W", 1e-3: "~0.88 W", 2e-3: "~1.76 W", 3e-3: "~2.64 W"}
@@ -36,7 +37,8 @@ SOFT = 10e-3             # [m/s] a soft touchdown
 
 def p_zmin_for(z_ce: float) -> float:
     """The paper's 1 mW, unless condition 3 (0.1 % of P_zmax < P_zmin) forbids it."""
-    return 1e-3 if PAPER_SCENARIO.power_err * max_power(z_ce, TAU, M, G) < 1e-3 else 5e-3
+    p_zmin = PAPER_SCENARIO.P_zmin
+    return p_zmin if PAPER_SCENARIO.power_err * max_power(z_ce, TAU, M, G) < p_zmin else 5e-3
 
 
 @dataclass
@@ -69,7 +71,7 @@ def case_table(fmus):
         rows.append(Row("table", f"z_cf for z_ce = {z_ce * 1e3:g} mm", PAPER_ZCF[z_ce],
                         _mm(eq), _mm(z_cf), "1e-4 relative",
                         abs(z_cf / eq - 1) <= 1e-4))
-        if z_ce == 1e-3:
+        if z_ce == Z_CE:
             eq_t = run_time(z_ce, TAU, G)
             rows.append(Row("table", "t_run for z_ce = 1 mm", "0.0753 s", f"{eq_t:.5f} s",
                             f"{t_run:.5f} s", "0.1 %", abs(t_run / eq_t - 1) <= 1e-3
@@ -81,8 +83,8 @@ def case_table(fmus):
 
 def case_fig3(fmus):
     tr = runs.run(runs.naive_doc(stop=1.0), fmus, controller="naive")
-    osc = metrics.free_oscillation(tr.t, tr["plant.z"], min_height=1e-3)
-    top = top_height(1e-3, TAU)
+    osc = metrics.free_oscillation(tr.t, tr["plant.z"], min_height=Z_CE)
+    top = top_height(Z_CE, TAU)
     period = 2 * run_time(top, TAU, G)
     rows = [
         Row("fig3", "naive: peak height", "above 2 mm", _mm(top), _mm(osc.peak_height),
@@ -138,7 +140,7 @@ def case_error_free(fmus):
     k_hover = metrics.switch_index(mode, 1, 2)
     # z[k] for k < k_hover came from the z_cf current alone (see maglev.metrics)
     t = tr.t[:k_hover]
-    err = tr["plant.z"][:k_hover] - reference_rise(t, 1e-3)
+    err = tr["plant.z"][:k_hover] - reference_rise(t, Z_CE)
     worst = float(np.abs(err).max())
     land = metrics.landing(tr.t, tr["plant.z"], mode, tr["plant.v_impact"])
     rows = [Row("error-free", "rise: largest abs(z_sim - z_Eq9)", "-", "0",
@@ -155,9 +157,9 @@ def noisy_metrics(args) -> dict:
     fmus, seed = args
     doc = runs.paper_doc(plant_seed=seed[0], estimator_seed=seed[1], stop=1.0, land=LAND)
     tr = runs.run(doc, fmus)
-    h = metrics.hover(tr.t, tr["plant.z"], tr["controller.mode"], 1e-3)
+    h = metrics.hover(tr.t, tr["plant.z"], tr["controller.mode"], Z_CE)
     ld = metrics.landing(tr.t, tr["plant.z"], tr["controller.mode"], tr["plant.v_impact"])
-    return {"seed": seed, "switch_dz": h.switch_height - 1e-3, "ripple_low": h.ripple_low,
+    return {"seed": seed, "switch_dz": h.switch_height - Z_CE, "ripple_low": h.ripple_low,
             "ripple_high": h.ripple_high, "frequency": h.frequency,
             "fall_height": ld.fall_height, "touchdown_speed": ld.touchdown_speed,
             "trace": tr if seed == (1, 2) else None}
@@ -173,7 +175,7 @@ def case_noisy(fmus, n_seeds: int, workers: int = 2):
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         results = list(pool.map(noisy_metrics, jobs))
     f0 = math.sqrt(G * math.pi / TAU) / (2 * math.pi)
-    naive = runs.run(runs.naive_doc(stop=0.05, z0=1e-3, levitate=False), fmus,
+    naive = runs.run(runs.naive_doc(stop=0.05, z0=Z_CE, levitate=False), fmus,
                      controller="naive")
     v_naive = float(naive["plant.v_impact"][-1])
 
@@ -201,9 +203,9 @@ def case_noisy(fmus, n_seeds: int, workers: int = 2):
                     f"{math.sqrt(2 * G * 1.12e-6) * 1e3:.2f} mm/s for a 1.12 um fall", s,
                     f"< {SOFT * 1e3:g} mm/s", bool(np.all(v < SOFT))))
     rows.append(Row("figs6-8", "naive cut-off landing from 1 mm: touchdown speed",
-                    "about 0.14 m/s", f"{math.sqrt(2 * G * 1e-3):.4f} m/s",
+                    "about 0.14 m/s", f"{math.sqrt(2 * G * Z_CE):.4f} m/s",
                     f"{v_naive:.4f} m/s", "0.1 %",
-                    abs(v_naive / math.sqrt(2 * G * 1e-3) - 1) <= 1e-3))
+                    abs(v_naive / math.sqrt(2 * G * Z_CE) - 1) <= 1e-3))
     shipped = next(r["trace"] for r in results if r["trace"] is not None)
     for r in results:
         r.pop("trace")

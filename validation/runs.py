@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from maglev.params import PAPER_SCENARIO
+
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 PAPER_SCENARIO_FILE = SCENARIOS / "paper_takeoff_hover_landing.json"
@@ -34,15 +36,17 @@ def load(path: Path) -> dict:
     return json.loads(Path(path).read_text())
 
 
-def paper_doc(*, z_ce=1e-3, P_zmin=1e-3, errors=True, plant_seed=1, estimator_seed=2,
-              stop=None, land=None, record=RECORD) -> dict:
+def paper_doc(*, z_ce=PAPER_SCENARIO.z_ce, P_zmin=PAPER_SCENARIO.P_zmin, errors=True,
+              plant_seed=1, estimator_seed=2, stop=None, land=None, record=RECORD) -> dict:
     """The shipped paper scenario with the case's settings; land=None: no landing."""
     doc = copy.deepcopy(load(PAPER_SCENARIO_FILE))
     f = doc["fmus"]
     f["controller"]["parameters"].update(z_ce=z_ce, P_zmin=P_zmin)
-    f["plant"]["parameters"].update(seed=plant_seed, amp_err=0.005 if errors else 0.0)
+    f["plant"]["parameters"].update(seed=plant_seed,
+                                    amp_err=PAPER_SCENARIO.force_err if errors else 0.0)
     f["estimator"]["parameters"].update(seed=estimator_seed,
-                                        error_model="paper" if errors else "none")
+                                        error_model="paper" if errors else "none",
+                                        rel_err=PAPER_SCENARIO.power_err)
     if stop is not None:
         doc["experiment"]["stop"] = stop
     doc["events"] = [e for e in doc["events"] if e["value"] is True]
