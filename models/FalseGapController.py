@@ -1,31 +1,16 @@
-"""Takeoff/landing controller FMU: the paper's false air-gap strategy (section 3)."""
+"""Takeoff/landing controller FMU: the paper's false air-gap strategy (section 3).
+Its variables are declared in models/interface.py."""
 
 import controller_ports as ports
 from fmu_glue import Model as Fmi2Slave
-from fmu_glue import fail, paper_experiment
+from fmu_glue import fail
 
 from maglev.controller import FalseGapLogic
-from maglev.params import PAPER_SCENARIO
 
 
 class FalseGapController(Fmi2Slave):
-    author = "maglev-cosim"
-    description = ("Sensorless takeoff and landing by the false air-gap point (Lu & Ruan "
-                   "2017): z_cf current for t_run, switched by the zero-power window rule")
-    default_experiment = paper_experiment(1.1)
-
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._currents = ports.declare(self)
-        s = PAPER_SCENARIO
-        self.parameter("P_zmin", s.P_zmin, "W", "zero-power threshold of the window rule")
-        self.parameter("dT_frac", s.dT_frac, "1", "window half-width Delta T / t_run")
-        self.parameter("t_c", s.t_c, "s", "measurement computing time (condition 2)")
-        self.parameter("P_err_rel", s.power_err, "1",
-                       "relative accuracy of the power measurement (condition 3: "
-                       "P_zt = P_err_rel P_zmax)")
-        self.output("dT", 0.0, "s", "window half-width Delta T")
-        self.output("P_zmax", 0.0, "W", "largest output power while rising (Eq 27)")
         self.logic = None
 
     def exit_initialization_mode(self):

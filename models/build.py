@@ -17,8 +17,6 @@ For each model script in models/ (one FMU each) this
 from __future__ import annotations
 
 import hashlib
-import importlib
-import importlib.util
 import io
 import os
 import shutil
@@ -35,11 +33,12 @@ ROOT = Path(__file__).resolve().parent.parent
 MODELS_DIR = ROOT / "models"
 MAGLEV_DIR = ROOT / "src" / "maglev"
 NATIVE_DIR = MODELS_DIR / "native"
+GLUE = [MODELS_DIR / "fmu_glue.py", MODELS_DIR / "interface.py"]
 HASH_FILE = "resources/build_hash.txt"
 HOST_FILE = "resources/python_host.txt"
 PLATFORM = "linux64"
 
-# model name -> extra glue modules it needs besides fmu_glue.py
+# model name -> extra glue modules it needs besides fmu_glue.py and interface.py
 MODELS = {
     "MaglevPlanarMotor": [],
     "PowerEstimator": [],
@@ -77,8 +76,7 @@ def python_host_config() -> str:
 
 
 def _sources(name: str) -> list[Path]:
-    files = [MODELS_DIR / f"{name}.py", MODELS_DIR / "fmu_glue.py", Path(__file__),
-             NATIVE_DIR / "loader.c"]
+    files = [MODELS_DIR / f"{name}.py", *GLUE, Path(__file__), NATIVE_DIR / "loader.c"]
     files += [MODELS_DIR / f for f in MODELS[name]]
     files += sorted(MAGLEV_DIR.rglob("*.py"))
     return files
@@ -95,18 +93,10 @@ def source_hash(name: str) -> str:
 
 
 def _model_meta(name: str) -> dict:
-    """name -> (unit, description) of every variable, from an instance of the model class.
+    """name -> (unit, description) of every variable, from the interface declaration."""
+    from models.interface import INTERFACES
 
-    The script is loaded from its file under a private name: after FMUs have run in this
-    process, `import name` could return an FMU's own (possibly older) copy.
-    """
-    if str(MODELS_DIR) not in sys.path:
-        sys.path.insert(0, str(MODELS_DIR))
-    spec = importlib.util.spec_from_file_location(f"_maglev_build_{name}",
-                                                  MODELS_DIR / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return getattr(module, name)(instance_name="build").meta
+    return {v.name: (v.unit, v.description) for v in INTERFACES[name].variables}
 
 
 def fix_model_description(xml: bytes, meta: dict, guid: str) -> bytes:
@@ -188,7 +178,7 @@ def build_one(name: str, dest: Path, force: bool = False, log=print,
         tmp = Path(tmp)
         stage = tmp / "maglev"
         shutil.copytree(MAGLEV_DIR, stage, ignore=shutil.ignore_patterns("__pycache__"))
-        extra = [MODELS_DIR / "fmu_glue.py"] + [MODELS_DIR / f for f in MODELS[name]]
+        extra = GLUE + [MODELS_DIR / f for f in MODELS[name]]
         raw = FmuBuilder.build_FMU(MODELS_DIR / f"{name}.py", dest=tmp / "raw",
                                    project_files=[stage, *extra])
         meta = _model_meta(name)

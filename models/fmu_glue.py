@@ -1,90 +1,63 @@
-"""Shared FMI glue for the project's pythonfmu models: variable declaration with units
-and descriptions, grouped array ports, and lean get/set. No physics here.
+"""Shared FMI glue for the project's pythonfmu models: variables registered from the one
+declaration (models/interface.py), grouped array ports, and lean get/set. No physics here.
 
-Each model declares its variables through `parameter`, `input`, `output` (or the *_group
-forms for the 12 coil channels); `self.meta` keeps name -> (unit, description), which the
-build writes into modelDescription.xml (pythonfmu itself has no units).
+A model script subclasses `Model` under the name `Fmi2Slave` (pythonfmu's loader finds the
+class with the regex `class X(Fmi2Slave):`); its class name picks its interface. Plain
+variables become attributes; each group of consecutive Reals (the 12 coil channels, the
+pose, ...) becomes one list `self._<group>`, to be read or written whole in do_step.
 """
 
 from __future__ import annotations
 
+from interface import AUTHOR, INTERFACES
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 
-from maglev.params import PAPER_SCENARIO
-
-KINDS = {float: Real, int: Integer, bool: Boolean, str: String}
-COILS = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))   # the port contract's order
-LIFT_COILS = COILS[0:3] + COILS[6:9]                           # units A and C
-
-
-
-def paper_experiment(stop_time: float) -> DefaultExperiment:
-    """The DefaultExperiment of the project's FMUs: from 0, the paper's 10 us sample."""
-    return DefaultExperiment(start_time=0.0, stop_time=stop_time, step_size=PAPER_SCENARIO.dt)
-
-
-# pythonfmu's loader finds the model class with the regex `class X(Fmi2Slave):`, so each
-# model script imports this base class under that name.
+KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+CAUSALITIES = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+               "output": Fmi2Causality.output}
+VARIABILITIES = {"fixed": Fmi2Variability.fixed, "continuous": Fmi2Variability.continuous,
+                 "discrete": Fmi2Variability.discrete}
 
 
 class Model(Fmi2Slave):
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        iface = INTERFACES[cls.__name__]
+        cls.author = AUTHOR
+        cls.description = iface.description
+        cls.default_experiment = DefaultExperiment(start_time=0.0, stop_time=iface.stop_time,
+                                                   step_size=iface.step_size)
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.meta: dict[str, tuple[str | None, str]] = {}
         self._get = {Real: {}, Integer: {}, Boolean: {}, String: {}}
         self._set = {Real: {}, Integer: {}, Boolean: {}, String: {}}
+        lists = {g: [0.0] * len(vs) for g, vs in INTERFACES[type(self).__name__].groups().items()}
+        index = dict.fromkeys(lists, 0)
+        for v in INTERFACES[type(self).__name__].variables:
+            getter = setter = None
+            if v.group:
+                values, j = lists[v.group], index[v.group]
+                index[v.group] += 1
+                getter = lambda values=values, j=j: values[j]  # noqa: E731
+                if v.causality == "input":
+                    setter = lambda x, values=values, j=j: values.__setitem__(j, x)  # noqa: E731
+            else:
+                setattr(self, v.name, v.start)
+            self._register(v, getter, setter)
+        for g, values in lists.items():
+            setattr(self, f"_{g}", values)
 
-    # --- declaration ----------------------------------------------------------------
-    def _declare(self, name, start, causality, variability, unit, description,
-                 getter=None, setter=None):
-        kind = KINDS[type(start)]
-        if getter is None:
-            setattr(self, name, start)
-        var = kind(name, causality=causality, variability=variability,
-                   description=description, getter=getter, setter=setter)
+    def _register(self, v, getter, setter):
+        kind = KINDS[v.type]
+        var = kind(v.name, causality=CAUSALITIES[v.causality],
+                   variability=VARIABILITIES[v.variability], description=v.description,
+                   getter=getter, setter=setter)
         self.register_variable(var)
-        self.meta[name] = (unit if kind is Real else None, description)
         self._get[kind][var.value_reference] = var.getter
         if var.setter is not None:
             self._set[kind][var.value_reference] = var.setter
-
-    def parameter(self, name, start, unit, description):
-        self._declare(name, start, Fmi2Causality.parameter, Fmi2Variability.fixed, unit,
-                      description)
-
-    def input(self, name, start, unit, description):
-        var = Fmi2Variability.continuous if isinstance(start, float) else \
-            Fmi2Variability.discrete
-        self._declare(name, start, Fmi2Causality.input, var, unit, description)
-
-    def output(self, name, start, unit, description):
-        var = Fmi2Variability.continuous if isinstance(start, float) else \
-            Fmi2Variability.discrete
-        self._declare(name, start, Fmi2Causality.output, var, unit, description)
-
-    def _group(self, names, causality, units, description):
-        values = [0.0] * len(names)
-        if isinstance(units, str):
-            units = [units] * len(names)
-        if isinstance(description, str):
-            description = [description.format(name=n) for n in names]
-        var = Fmi2Variability.continuous
-        for j, (name, unit, desc) in enumerate(zip(names, units, description, strict=True)):
-            setter = (lambda v, j=j: values.__setitem__(j, v)) \
-                if causality == Fmi2Causality.input else None
-            self._declare(name, 0.0, causality, var, unit, desc,
-                          getter=lambda j=j: values[j], setter=setter)
-        return values
-
-    def input_group(self, names, units, description) -> list:
-        """Real inputs backed by one list (read it whole in do_step); `description` is one
-        text (it may hold {name}) or one per name; `units` is one unit or one per name."""
-        return self._group(names, Fmi2Causality.input, units, description)
-
-    def output_group(self, names, units, description) -> list:
-        """Real outputs backed by one list (write it with lst[:] = values)."""
-        return self._group(names, Fmi2Causality.output, units, description)
 
     # --- lean get/set (pythonfmu's loop type-checks every variable) -----------------------
     def get_real(self, vrs):

@@ -1,0 +1,210 @@
+"""The four FMUs' interfaces, declared once: names, causalities, start values, units and
+descriptions, in value-reference order.
+
+Both flavours are built from this: the pythonfmu scripts register their variables from it
+(models/fmu_glue.py), the native build writes variables.h and modelDescription.xml from it
+(models/build_native.py). Start values come from maglev.params, where each default lives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from maglev.params import PAPER, PAPER_SCENARIO
+
+COILS = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))   # the port contract's order
+LIFT_COILS = COILS[0:3] + COILS[6:9]                           # units A and C
+AUTHOR = "maglev-cosim"
+TYPES = {float: "Real", int: "Integer", bool: "Boolean", str: "String"}
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    causality: str                      # parameter | input | output
+    start: float | int | bool | str     # its Python type gives the FMI type
+    unit: str | None                    # Reals only
+    description: str
+    group: str | None = None            # consecutive Reals read/written as one array
+
+    @property
+    def type(self) -> str:
+        return TYPES[type(self.start)]
+
+    @property
+    def variability(self) -> str:
+        if self.causality == "parameter":
+            return "fixed"
+        return "continuous" if self.type == "Real" else "discrete"
+
+
+@dataclass(frozen=True)
+class Interface:
+    name: str
+    description: str
+    stop_time: float                    # DefaultExperiment (from 0, the paper's sample)
+    variables: tuple[Variable, ...]
+
+    @property
+    def step_size(self) -> float:
+        return PAPER_SCENARIO.dt
+
+    def groups(self) -> dict[str, list[Variable]]:
+        out: dict[str, list[Variable]] = {}
+        for v in self.variables:
+            if v.group:
+                out.setdefault(v.group, []).append(v)
+        return out
+
+
+def _param(name, start, unit, description):
+    return Variable(name, "parameter", start, unit, description)
+
+
+def _group(group, causality, names, unit, descriptions):
+    units = unit if isinstance(unit, tuple) else (unit,) * len(names)
+    return [Variable(n, causality, 0.0, u, d, group)
+            for n, u, d in zip(names, units, descriptions, strict=True)]
+
+
+def _coil_group(group, causality, prefix, coils, what):
+    return _group(group, causality, [f"{prefix}{c}" for c in coils],
+                  "V" if prefix.startswith("u_") else "A", [f"{what} {c}" for c in coils])
+
+
+# --- plant ---------------------------------------------------------------------------------
+GEOMETRY = {  # MotorParams field -> (unit, description)
+    "tau": ("m", "pole pitch tau_n of the Halbach array"),
+    "K_f0": ("N/A", "coil force constant at zero gap (negative: counter-clockwise current)"),
+    "m": ("kg", "mover mass"),
+    "g": ("m/s2", "gravitational acceleration"),
+    "R": ("Ohm", "coil resistance"),
+    "h_coil": ("m", "coil thickness"),
+    "L_side": ("m", "length of a coil's straight sides (a multiple of 2 tau keeps end turns "
+                    "neutral)"),
+    "c_bundle": ("m", "bundle width of one coil side"),
+    "side_spacing": ("m", "centre distance of a coil's two sides"),
+    "Y0": ("m", "units A and C sit at (0, +Y0) and (0, -Y0) in the mover frame"),
+    "X0": ("m", "units B and D sit at (+X0, 0) and (-X0, 0) in the mover frame"),
+    "Ixx": ("kg.m2", "mover principal moment of inertia about its x axis"),
+    "Iyy": ("kg.m2", "mover principal moment of inertia about its y axis"),
+    "Izz": ("kg.m2", "mover principal moment of inertia about its z axis"),
+}
+DOFS = ("x", "y", "z", "roll", "pitch", "yaw")
+RATES = ("vx", "vy", "vz", "wx", "wy", "wz")
+WRENCH = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
+
+
+def _plant() -> Interface:
+    v = [_param(n, float(getattr(PAPER, n)), u, d) for n, (u, d) in GEOMETRY.items()]
+    v.append(_param("n_turns", PAPER.n_turns, None, "turns per coil"))
+    v += [_param(f"{d}0", 0.0, u, f"initial {d}")
+          for d, u in zip(DOFS, ("m",) * 3 + ("rad",) * 3, strict=True)]
+    v += [_param(f"free_{d}", d == "z", None, f"true: {d} moves freely; false: held at its "
+                 "initial value by an ideal servo") for d in DOFS]
+    v += [_param("restitution", 0.0, "1", "coefficient of restitution at touchdown"),
+          _param("L_coil", 0.0, "H", "coil inductance (0 in the paper)"),
+          _param("amp_err", PAPER_SCENARIO.force_err, "1",
+                 "size of the amplifier's relative current error (uniform: half-width; "
+                 "gaussian: standard deviation); 0 turns it off"),
+          _param("amp_err_dist", "uniform", None, "uniform or gaussian"),
+          _param("amp_err_per_coil", False, None,
+                 "false: one error for all coils per sample (the paper's levitation-force "
+                 "error); true: one per coil"),
+          _param("seed", 0, None, "seed of the amplifier error sequence"),
+          _param("n_sub", 1, None, "RK4 steps per communication step")]
+    v += _coil_group("i_cmd", "input", "i_", COILS, "commanded current of coil")
+    v += _group("pose", "output", DOFS, ("m",) * 3 + ("rad",) * 3,
+                [f"mover pose (ZYX angles): {d}" for d in DOFS])
+    v += _group("rates", "output", RATES, ("m/s",) * 3 + ("rad/s",) * 3,
+                [f"mover velocity and angular velocity, world axes: {r}" for r in RATES])
+    v += _coil_group("u", "output", "u_", COILS, "terminal voltage of coil")
+    v += _coil_group("i", "output", "i_meas_", COILS, "delivered current of coil")
+    v += _group("wrench", "output", WRENCH, ("N",) * 3 + ("N.m",) * 3,
+                [f"coil wrench on the mover (world axes, torque about the mover origin): {w}"
+                 for w in WRENCH])
+    v += [Variable("contact", "output", True, None, "the mover rests on the stator surface"),
+          Variable("v_impact", "output", 0.0, "m/s", "speed at the last touchdown")]
+    return Interface(
+        "MaglevPlanarMotor",
+        "Moving-coil maglev planar motor: 4 x 3 ironless coils over a 2D Halbach array (first "
+        "harmonic), 6-DOF mover with held DOFs, stator contact, current amplifier with random "
+        "relative error", 1.1, tuple(v))
+
+
+# --- estimator -----------------------------------------------------------------------------
+def _estimator() -> Interface:
+    v = [_param("R_hat", PAPER.R, "Ohm", "coil resistance the estimator assumes"),
+         _param("error_model", "paper", None,
+                "none; paper: relative zero-mean uniform error on P_z every sample; sensor: "
+                "gaussian noise on each u and i channel, then ADC quantisation"),
+         _param("rel_err", PAPER_SCENARIO.power_err, "1",
+                "paper model: half-width of the relative error of P_z"),
+         _param("sigma_u", 0.0, "V", "sensor model: noise standard deviation on u"),
+         _param("sigma_i", 0.0, "A", "sensor model: noise standard deviation on i"),
+         _param("lsb_u", 0.0, "V", "sensor model: ADC step of u (0: none)"),
+         _param("lsb_i", 0.0, "A", "sensor model: ADC step of i (0: none)"),
+         _param("window", 1, None, "moving-average length in samples (1: none)"),
+         _param("seed", 0, None, "seed of the measurement error sequence")]
+    v += _coil_group("u", "input", "u_", LIFT_COILS, "terminal voltage of coil")
+    v += _coil_group("i", "input", "i_", LIFT_COILS, "current of coil")
+    v += [Variable("P_z", "output", 0.0, "W",
+                   "estimated mechanical output power of the lift coils"),
+          Variable("P_elec", "output", 0.0, "W", "electrical input power of the lift coils, "
+                   "sum u i"),
+          Variable("P_R", "output", 0.0, "W", "resistive loss of the lift coils, R_hat sum i^2")]
+    return Interface(
+        "PowerEstimator",
+        "Mechanical output power of the lift coils (units A and C), P_z = sum(u i - R_hat i^2) "
+        "(Eqs 20-25), with measurement error models", 1.1, tuple(v))
+
+
+# --- controllers ---------------------------------------------------------------------------
+def _controller_ports() -> list[Variable]:
+    """The takeoff/landing controller's contract and commutation parameters (both)."""
+    v = [_param("z_ce", PAPER_SCENARIO.z_ce, "m", "desired air gap"),
+         _param("m", PAPER.m, "kg", "mover mass the controller assumes"),
+         _param("g", PAPER.g, "m/s2", "gravitational acceleration"),
+         _param("tau", PAPER.tau, "m", "pole pitch tau_n"),
+         _param("K_f0", PAPER.K_f0, "N/A", "force constant at zero gap (Eq 4)"),
+         _param("K2", PAPER.K2, "1", "torque coefficient K2 / K_t (Eq 4)"),
+         _param("K3", PAPER.K3, "1", "torque coefficient K3 / K_t (Eq 4)"),
+         _param("x_hat", 0.0, "m", "in-plane position x the commutation uses"),
+         _param("y_hat", 0.0, "m", "in-plane position y the commutation uses"),
+         Variable("P_z", "input", 0.0, "W", "measured mechanical output power of the lift coils"),
+         Variable("levitate", "input", False, None, "true: go up and hover; false: go down")]
+    v += _coil_group("currents", "output", "i_", COILS, "commanded current of coil")
+    v += [Variable("mode", "output", 0, None, "0 landed, 1 rising, 2 hovering, 3 descending"),
+          Variable("z_cf", "output", 0.0, "m", "false air-gap point (Eq 14)"),
+          Variable("t_run", "output", 0.0, "s", "rise and descent time (Eq 15)"),
+          Variable("F_z_cmd", "output", 0.0, "N",
+                   "lift force the current distribution is computed for")]
+    return v
+
+
+def _false_gap() -> Interface:
+    s = PAPER_SCENARIO
+    v = _controller_ports()
+    v += [_param("P_zmin", s.P_zmin, "W", "zero-power threshold of the window rule"),
+          _param("dT_frac", s.dT_frac, "1", "window half-width Delta T / t_run"),
+          _param("t_c", s.t_c, "s", "measurement computing time (condition 2)"),
+          _param("P_err_rel", s.power_err, "1", "relative accuracy of the power measurement "
+                 "(condition 3: P_zt = P_err_rel P_zmax)"),
+          Variable("dT", "output", 0.0, "s", "window half-width Delta T"),
+          Variable("P_zmax", "output", 0.0, "W", "largest output power while rising (Eq 27)")]
+    return Interface(
+        "FalseGapController",
+        "Sensorless takeoff and landing by the false air-gap point (Lu & Ruan 2017): z_cf "
+        "current for t_run, switched by the zero-power window rule", 1.1, tuple(v))
+
+
+def _desired_gap() -> Interface:
+    return Interface(
+        "DesiredGapController",
+        "Naive baseline: the current for the desired gap z_ce as soon as `levitate` rises, "
+        "cut-off when it falls (the paper's Fig 3). Its z_cf output is z_ce (the height it "
+        "assumes) and t_run is 0", 1.0, tuple(_controller_ports()))
+
+
+INTERFACES: dict[str, Interface] = {i.name: i for i in (
+    _plant(), _estimator(), _false_gap(), _desired_gap())}
