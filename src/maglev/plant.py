@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .dynamics import Body, Mover
-from .noise import ErrorStream
+from .noise import STREAMS, ErrorStream
 from .params import MotorParams
 
 
@@ -26,7 +26,8 @@ class Plant:
         self.params = params
         self.mover = Mover(params, body, q0, n_sub=n_sub)
         self.L = float(inductance)
-        self.amp = ErrorStream(amp_err, amp_dist, seed, width=12 if amp_per_coil else 1)
+        self.amp = ErrorStream(amp_err, amp_dist, seed, width=12 if amp_per_coil else 1,
+                               stream=STREAMS["amplifier"])
         self.i = np.zeros(12)
         self.u = np.zeros(12)
         self.wrench = np.zeros(6)

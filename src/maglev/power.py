@@ -10,7 +10,7 @@ from collections import deque
 
 import numpy as np
 
-from .noise import ErrorStream
+from .noise import STREAMS, ErrorStream
 
 ERROR_MODELS = ("none", "paper", "sensor")
 
@@ -48,14 +48,12 @@ class PowerMeter:
             raise ValueError(f"parameter window = {window!r} must be >= 1")
         self.R_hat, self.model, self.window = R_hat, model, int(window)
         self.lsb_u, self.lsb_i = lsb_u, lsb_i
-        seq = np.random.SeedSequence(int(seed))
-        s_rel, s_u, s_i = seq.spawn(3)
-        self.rel = ErrorStream(rel_err if model == "paper" else 0.0, "uniform",
-                               s_rel.generate_state(1)[0])
-        self.noise_u = ErrorStream(sigma_u if model == "sensor" else 0.0, "gaussian",
-                                   s_u.generate_state(1)[0], width=channels)
-        self.noise_i = ErrorStream(sigma_i if model == "sensor" else 0.0, "gaussian",
-                                   s_i.generate_state(1)[0], width=channels)
+        self.rel = ErrorStream(rel_err if model == "paper" else 0.0, "uniform", seed,
+                               stream=STREAMS["power"])
+        self.noise_u = ErrorStream(sigma_u if model == "sensor" else 0.0, "gaussian", seed,
+                                   width=channels, stream=STREAMS["noise_u"])
+        self.noise_i = ErrorStream(sigma_i if model == "sensor" else 0.0, "gaussian", seed,
+                                   width=channels, stream=STREAMS["noise_i"])
         self._hist: deque = deque(maxlen=self.window)
 
     def measure(self, u: np.ndarray, i: np.ndarray) -> tuple[float, float, float]:

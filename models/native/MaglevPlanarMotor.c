@@ -1,0 +1,60 @@
+/* Plant FMU, native flavour: FMI variables <-> the plant of src/plant.c (no physics here).
+ * Its variables are declared in models/interface.py (generated into variables.h). */
+#include <stdio.h>
+#include <string.h>
+
+#include "model.h"
+#include "plant.h"
+
+typedef struct { Plant plant; } State;
+const size_t MODEL_STATE_SIZE = sizeof(State);
+
+static void publish(Values *v, Plant *pl) {
+    double twist[6];
+    mover_twist(&pl->mover, twist);
+    memcpy(&v->r[GROUP_pose], pl->mover.q, sizeof pl->mover.q);
+    memcpy(&v->r[GROUP_rates], twist, sizeof twist);
+    memcpy(&v->r[GROUP_u], pl->u, sizeof pl->u);
+    memcpy(&v->r[GROUP_i], pl->i, sizeof pl->i);
+    memcpy(&v->r[GROUP_wrench], pl->wrench, sizeof pl->wrench);
+    v->i[VR_contact] = pl->mover.contact;
+    v->r[VR_v_impact] = pl->mover.v_impact;
+}
+
+int model_initialize(Values *v, void *state, char *msg) {
+    State *s = state;
+    MotorParams p;
+    Body b;
+    PlantOptions o;
+    char why[MESSAGE_MAX] = "";
+    int j;
+    p.tau = v->r[VR_tau]; p.K_f0 = v->r[VR_K_f0]; p.K2 = PAPER_K2; p.K3 = PAPER_K3;   /* not plant parameters: the defaults */
+    p.m = v->r[VR_m]; p.g = v->r[VR_g]; p.R = v->r[VR_R]; p.n_turns = v->i[VR_n_turns];
+    p.h_coil = v->r[VR_h_coil]; p.L_side = v->r[VR_L_side]; p.c_bundle = v->r[VR_c_bundle];
+    p.side_spacing = v->r[VR_side_spacing]; p.Y0 = v->r[VR_Y0]; p.X0 = v->r[VR_X0];
+    p.Ixx = v->r[VR_Ixx]; p.Iyy = v->r[VR_Iyy]; p.Izz = v->r[VR_Izz];
+    b.m = p.m; b.g = p.g;
+    b.inertia[0] = p.Ixx; b.inertia[1] = p.Iyy; b.inertia[2] = p.Izz;
+    for (j = 0; j < 6; j++) b.free[j] = v->i[VR_free_x + j] != 0;
+    b.restitution = v->r[VR_restitution];
+    o.inductance = v->r[VR_L_coil];
+    o.amp_err = v->r[VR_amp_err];
+    o.amp_dist = v->s[SLOT_amp_err_dist];
+    o.amp_per_coil = v->i[VR_amp_err_per_coil];
+    o.seed = v->i[VR_seed];
+    o.n_sub = v->i[VR_n_sub];
+    if (motor_params_check(&p, why) || plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why)) {
+        snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
+        return 1;
+    }
+    publish(v, &s->plant);
+    return 0;
+}
+
+int model_do_step(Values *v, void *state, double t, double h, char *msg) {
+    State *s = state;
+    (void)t; (void)msg;
+    plant_step(&s->plant, &v->r[GROUP_i_cmd], h);
+    publish(v, &s->plant);
+    return 0;
+}

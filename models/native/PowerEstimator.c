@@ -1,0 +1,40 @@
+/* Power estimator FMU, native flavour: FMI variables <-> the meter of src/power.c.
+ * Its variables are declared in models/interface.py (generated into variables.h). */
+#include <stdio.h>
+
+#include "model.h"
+#include "power.h"
+
+typedef struct { PowerMeter meter; } State;
+const size_t MODEL_STATE_SIZE = sizeof(State);
+
+int model_initialize(Values *v, void *state, char *msg) {
+    State *s = state;
+    MeterOptions o;
+    char why[MESSAGE_MAX] = "";
+    o.R_hat = v->r[VR_R_hat];
+    o.model = v->s[SLOT_error_model];
+    o.rel_err = v->r[VR_rel_err];
+    o.sigma_u = v->r[VR_sigma_u];
+    o.sigma_i = v->r[VR_sigma_i];
+    o.lsb_u = v->r[VR_lsb_u];
+    o.lsb_i = v->r[VR_lsb_i];
+    o.window = v->i[VR_window];
+    o.seed = v->i[VR_seed];
+    if (power_meter_init(&s->meter, &o, why)) {
+        snprintf(msg, MESSAGE_MAX, "PowerEstimator: %s", why);
+        return 1;
+    }
+    return 0;
+}
+
+int model_do_step(Values *v, void *state, double t, double h, char *msg) {
+    State *s = state;
+    double P[3];
+    (void)t; (void)h; (void)msg;
+    power_meter_measure(&s->meter, &v->r[GROUP_u], &v->r[GROUP_i], P);
+    v->r[VR_P_z] = P[0];
+    v->r[VR_P_elec] = P[1];
+    v->r[VR_P_R] = P[2];
+    return 0;
+}

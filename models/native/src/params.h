@@ -1,0 +1,25 @@
+/* The motor's parameters and what follows from them (mirrors src/maglev/params.py). */
+#ifndef PARAMS_H
+#define PARAMS_H
+
+#define PI 3.141592653589793
+
+typedef struct {
+    double tau, K_f0, K2, K3, m, g, R;
+    int n_turns;
+    double h_coil, L_side, c_bundle, side_spacing, Y0, X0, Ixx, Iyy, Izz;
+} MotorParams;
+
+/* 0 if valid, else non-zero with a message naming the parameter (msg: MESSAGE_MAX bytes). */
+int motor_params_check(const MotorParams *p, char *msg);
+double motor_k(const MotorParams *p);               /* pi / tau [1/m] */
+double motor_bundle_factor(const MotorParams *p);   /* sinc(kc/2) (1 - e^{-kh})/(kh) */
+double motor_B0(const MotorParams *p);              /* field amplitude giving K(0) = K_f0 [T] */
+
+/* the checks every model file shares */
+int check_finite(const char *name, double v, char *msg);
+int check_positive(const char *name, double v, char *msg);          /* finite and > 0 */
+int check_non_negative(const char *name, double v, char *msg);      /* finite and >= 0 */
+int check_non_zero(const char *name, double v, char *msg);          /* finite and != 0 */
+
+#endif

@@ -1,0 +1,28 @@
+/* Seeded random errors, the same bit for bit as src/maglev/noise.py (see there for the
+ * generator, its seeding and the transforms). */
+#ifndef RNG_H
+#define RNG_H
+
+#include <stdint.h>
+
+enum { STREAM_AMPLIFIER = 0, STREAM_POWER = 1, STREAM_NOISE_U = 2, STREAM_NOISE_I = 3 };
+
+typedef struct { uint64_t a, b, c, w; } Sfc64;
+
+void sfc64_seed(Sfc64 *g, int64_t seed, uint32_t stream);   /* includes the 12 discards */
+uint64_t sfc64_next(Sfc64 *g);
+double sfc64_uniform(Sfc64 *g);                                /* [0, 1) from the top 53 bits */
+
+typedef struct {
+    double size;      /* 0: zeros, nothing drawn */
+    int gaussian;     /* 0: uniform on [-size, size]; 1: gaussian, standard deviation size */
+    int width;        /* values per draw */
+    Sfc64 gen;
+} ErrorStream;
+
+/* distribution: "uniform" or "gaussian". 0 ok, else non-zero with a message. */
+int error_stream_init(ErrorStream *s, double size, const char *distribution, int64_t seed,
+                      int width, uint32_t stream, char *msg);
+void error_stream_draw(ErrorStream *s, double *out);           /* width values */
+
+#endif

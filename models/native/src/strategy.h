@@ -1,0 +1,22 @@
+/* The false air-gap strategy: z_cf (Eq 14), t_run (Eq 15), P_z(z) (Eq 26), P_zmax (Eq 27)
+ * and the four parameter conditions of section 3 (mirrors src/maglev/strategy.py). */
+#ifndef STRATEGY_H
+#define STRATEGY_H
+
+#define MUCH_SMALLER 0.1   /* "Delta T << t_run" read as Delta T <= 0.1 t_run */
+
+typedef struct { double z_cf, t_run, dT, P_zmax; } Plan;
+
+double false_gap(double z_ce, double tau);
+double run_time(double z_ce, double tau, double g);
+double rise_speed(double z, double z_ce, double tau, double g);
+double rise_power(double z, double z_ce, double tau, double m, double g);
+double max_power(double z_ce, double tau, double m, double g);
+Plan plan(double z_ce, double dT_frac, double tau, double m, double g);
+
+/* Writes the violated conditions, "; "-separated, into msg (MESSAGE_MAX bytes); returns how
+ * many are violated (0: all hold). */
+int check_conditions(double t_run, double dT, double t_c, double P_zt, double P_zmin,
+                     double P_zmax, char *msg);
+
+#endif

@@ -1,0 +1,173 @@
+#include "wrench.h"
+
+#include <math.h>
+
+#define SERIES 0.1   /* |u d| below which sinh(x)/x and its derivative use their series */
+
+void rotation(double roll, double pitch, double yaw, double R[3][3]) {
+    double cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch);
+    double cy = cos(yaw), sy = sin(yaw);
+    R[0][0] = cy * cp; R[0][1] = cy * sp * sr - sy * cr; R[0][2] = cy * sp * cr + sy * sr;
+    R[1][0] = sy * cp; R[1][1] = sy * sp * sr + cy * cr; R[1][2] = sy * sp * cr - cy * sr;
+    R[2][0] = -sp;     R[2][1] = cp * sr;                R[2][2] = cp * cr;
+}
+
+static void add_bar(Geometry *geo, int *n, double bx, double by, double hx, double hy,
+                    double dx, double dy, double h) {
+    double *c = geo->centre[*n], *hh = geo->half[*n], *d = geo->direction[*n];
+    c[0] = bx; c[1] = by; c[2] = h / 2;
+    hh[0] = hx; hh[1] = hy; hh[2] = h / 2;
+    d[0] = dx; d[1] = dy; d[2] = 0.0;
+    (*n)++;
+}
+
+/* 4 units x 3 coils x 4 bars, coil-major; the layout of src/maglev/geometry.py */
+void geometry_init(Geometry *geo, const MotorParams *p) {
+    const double ux[4] = {0.0, p->X0, 0.0, -p->X0}, uy[4] = {p->Y0, 0.0, -p->Y0, 0.0};
+    double tau = p->tau, L = p->L_side, c = p->c_bundle, s = p->side_spacing, h = p->h_coil;
+    double pitch = 4 * tau / 3, k = motor_k(p), B0 = motor_B0(p);
+    int unit, j, n = 0;
+    for (unit = 0; unit < 4; unit++) {
+        int along_y = unit == 0 || unit == 2;      /* A and C: straight sides along y */
+        for (j = 1; j <= 3; j++) {
+            double off = (j - 2) * pitch;
+            if (along_y) {
+                double xc = ux[unit] + off, yc = uy[unit];
+                add_bar(geo, &n, xc + s / 2, yc, c / 2, L / 2, 0, 1, h);     /* right side */
+                add_bar(geo, &n, xc, yc + L / 2, s / 2, c / 2, -1, 0, h);    /* far end */
+                add_bar(geo, &n, xc - s / 2, yc, c / 2, L / 2, 0, -1, h);    /* left side */
+                add_bar(geo, &n, xc, yc - L / 2, s / 2, c / 2, 1, 0, h);     /* near end */
+            } else {
+                double xc = ux[unit], yc = uy[unit] + off;
+                add_bar(geo, &n, xc, yc - s / 2, L / 2, c / 2, 1, 0, h);     /* near side */
+                add_bar(geo, &n, xc + L / 2, yc, c / 2, s / 2, 0, 1, h);     /* right end */
+                add_bar(geo, &n, xc, yc + s / 2, L / 2, c / 2, -1, 0, h);    /* far side */
+                add_bar(geo, &n, xc - L / 2, yc, c / 2, s / 2, 0, -1, h);    /* left end */
+            }
+        }
+    }
+    geo->scale = p->n_turns / (c * h);
+    geo->k = k;
+    /* w_0 = (ik, 0, -k), w_1 = (0, ik, -k); b_0 = B0 (-i, 0, 1), b_1 = B0 (0, -i, 1) */
+    geo->w[0][0] = c_make(0, k); geo->w[0][1] = c_make(0, 0); geo->w[0][2] = c_make(-k, 0);
+    geo->w[1][0] = c_make(0, 0); geo->w[1][1] = c_make(0, k); geo->w[1][2] = c_make(-k, 0);
+    geo->b[0][0] = c_make(0, -B0); geo->b[0][1] = c_make(0, 0); geo->b[0][2] = c_make(B0, 0);
+    geo->b[1][0] = c_make(0, 0); geo->b[1][1] = c_make(0, -B0); geo->b[1][2] = c_make(B0, 0);
+}
+
+/* Integrals over [c - d, c + d] of e^{u s} (j0) and s e^{u s} (j1), complex u. Near u d = 0
+ * the Taylor series of sinh(x)/x and its derivative, which do not cancel. */
+static void box_moments(cplx u, double c, double d, cplx *j0, cplx *j1) {
+    cplx x = c_scale(d, u);
+    if (c_abs(x) < SERIES) {
+        cplx x2 = c_mul(x, x), one = c_make(1, 0), f, g, e;
+        /* f = 1 + x2/6 (1 + x2/20 (1 + x2/42 (1 + x2/72 (1 + x2/110)))) */
+        f = c_add(one, c_scale(1.0 / 110, x2));
+        f = c_add(one, c_mul(c_scale(1.0 / 72, x2), f));
+        f = c_add(one, c_mul(c_scale(1.0 / 42, x2), f));
+        f = c_add(one, c_mul(c_scale(1.0 / 20, x2), f));
+        f = c_add(one, c_mul(c_scale(1.0 / 6, x2), f));
+        /* g = x/3 (1 + x2/10 (1 + x2/28 (1 + x2/54 (1 + x2/88)))) */
+        g = c_add(one, c_scale(1.0 / 88, x2));
+        g = c_add(one, c_mul(c_scale(1.0 / 54, x2), g));
+        g = c_add(one, c_mul(c_scale(1.0 / 28, x2), g));
+        g = c_add(one, c_mul(c_scale(1.0 / 10, x2), g));
+        g = c_mul(c_scale(1.0 / 3, x), g);
+        e = c_scale(2 * d, c_exp(c_scale(c, u)));
+        *j0 = c_mul(e, f);
+        *j1 = c_mul(e, c_add(c_scale(c, f), c_scale(d, g)));
+    } else {
+        double cp = c + d, cm = c - d;
+        cplx ep = c_exp(c_scale(cp, u)), em = c_exp(c_scale(cm, u));
+        *j0 = c_div(c_sub(ep, em), u);
+        *j1 = c_div(c_sub(c_sub(c_scale(cp, ep), c_scale(cm, em)), *j0), u);
+    }
+}
+
+void wrench_basis(const Geometry *geo, double R[3][3], cplx G[2][6][N_COILS]) {
+    int m, bar, a, i, k;
+    for (m = 0; m < 2; m++) {
+        cplx u[3], bR[3];               /* u = R^T w_m, bR = R^T b_m */
+        const cplx *b = geo->b[m];
+        for (a = 0; a < 3; a++) {
+            u[a] = bR[a] = c_make(0, 0);
+            for (i = 0; i < 3; i++) {
+                u[a] = c_add(u[a], c_scale(R[i][a], geo->w[m][i]));
+                bR[a] = c_add(bR[a], c_scale(R[i][a], b[i]));
+            }
+        }
+        for (k = 0; k < 6; k++)
+            for (i = 0; i < N_COILS; i++) G[m][k][i] = c_make(0, 0);
+        for (bar = 0; bar < N_BARS; bar++) {
+            const double *d = geo->direction[bar];
+            cplx j0[3], j1[3], i0, i1[3], r_dot_b, out[6];
+            double dw[3], s_dot_d_re = 0, s_dot_d_im = 0;
+            for (a = 0; a < 3; a++)
+                box_moments(u[a], geo->centre[bar][a], geo->half[bar][a], &j0[a], &j1[a]);
+            i0 = c_mul(c_mul(j0[0], j0[1]), j0[2]);               /* int e^{u.s} ds */
+            i1[0] = c_mul(c_mul(j1[0], j0[1]), j0[2]);            /* int s e^{u.s} ds */
+            i1[1] = c_mul(c_mul(j0[0], j1[1]), j0[2]);
+            i1[2] = c_mul(c_mul(j0[0], j0[1]), j1[2]);
+            for (a = 0; a < 3; a++) dw[a] = R[a][0] * d[0] + R[a][1] * d[1] + R[a][2] * d[2];
+            /* force: scale i0 (R d) x b_m */
+            {
+                cplx sc = c_scale(geo->scale, i0);
+                out[0] = c_mul(sc, c_sub(c_scale(dw[1], b[2]), c_scale(dw[2], b[1])));
+                out[1] = c_mul(sc, c_sub(c_scale(dw[2], b[0]), c_scale(dw[0], b[2])));
+                out[2] = c_mul(sc, c_sub(c_scale(dw[0], b[1]), c_scale(dw[1], b[0])));
+            }
+            /* torque about the origin: scale ((R d) int (R s).b - b int (s.d)) */
+            r_dot_b = c_add(c_add(c_mul(i1[0], bR[0]), c_mul(i1[1], bR[1])),
+                            c_mul(i1[2], bR[2]));
+            for (a = 0; a < 3; a++) {
+                s_dot_d_re += i1[a].re * d[a];
+                s_dot_d_im += i1[a].im * d[a];
+            }
+            for (a = 0; a < 3; a++) {
+                cplx t = c_sub(c_scale(dw[a], r_dot_b),
+                               c_mul(b[a], c_make(s_dot_d_re, s_dot_d_im)));
+                out[3 + a] = c_scale(geo->scale, t);
+            }
+            for (k = 0; k < 6; k++) G[m][k][bar / 4] = c_add(G[m][k][bar / 4], out[k]);
+        }
+    }
+}
+
+void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
+    geometry_init(&wm->geo, p);
+    wm->cached = 0;
+}
+
+void wrench_model_basis(WrenchModel *wm, const double attitude[3]) {
+    double R[3][3];
+    int m, k, i;
+    if (wm->cached && attitude[0] == wm->attitude[0] && attitude[1] == wm->attitude[1] &&
+        attitude[2] == wm->attitude[2])
+        return;
+    rotation(attitude[0], attitude[1], attitude[2], R);
+    wrench_basis(&wm->geo, R, wm->G);
+    /* Re(e G) = Re(e) Re(G) - Im(e) Im(G): one real product per evaluation */
+    for (m = 0; m < 2; m++)
+        for (k = 0; k < 6; k++)
+            for (i = 0; i < N_COILS; i++) {
+                wm->Gr[2 * m][k * N_COILS + i] = wm->G[m][k][i].re;
+                wm->Gr[2 * m + 1][k * N_COILS + i] = -wm->G[m][k][i].im;
+            }
+    for (m = 0; m < 3; m++) wm->attitude[m] = attitude[m];
+    wm->cached = 1;
+}
+
+void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]) {
+    double k = wm->geo.k, ez, kx, ky, ph[4];
+    int j, r;
+    wrench_model_basis(wm, q + 3);
+    ez = exp(-k * q[2]);
+    kx = k * q[0];
+    ky = k * q[1];
+    ph[0] = ez * cos(kx); ph[1] = ez * sin(kx); ph[2] = ez * cos(ky); ph[3] = ez * sin(ky);
+    for (j = 0; j < 6 * N_COILS; j++) {
+        double s = 0.0;
+        for (r = 0; r < 4; r++) s += ph[r] * wm->Gr[r][j];
+        gamma[j / N_COILS][j % N_COILS] = s;
+    }
+}
