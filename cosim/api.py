@@ -76,21 +76,23 @@ class RunResult:
         return out
 
 
-def make_overrides(sets=None, fmus=None, stop_time=None, step=None, algorithm=None) -> Overrides:
-    """sets: {"inst.var": value} or ["inst.var=value", ...]; fmus: {"inst": "path.fmu"}."""
+def make_overrides(sets=None, fmus=None, stop_time=None, step=None, algorithm=None,
+                   fmu_dir=None) -> Overrides:
+    """sets: {"inst.var": value} or ["inst.var=value", ...]; fmus: {"inst": "path.fmu"};
+    fmu_dir: load every FMU not in `fmus` from this folder (by its file name)."""
     if sets is None:
         sets = {}
     elif not isinstance(sets, dict):
         sets = Overrides.from_cli(set_args=list(sets)).set
     fmus = {k: str(v) for k, v in (fmus or {}).items()}
     return Overrides(set=dict(sets), fmu=fmus, stop_time=stop_time, step=step,
-                     algorithm=algorithm)
+                     algorithm=algorithm, fmu_dir=None if fmu_dir is None else str(fmu_dir))
 
 
 def check(source, *, sets=None, fmus=None, stop_time=None, step=None, algorithm=None,
-          base_dir=None) -> Checked:
+          base_dir=None, fmu_dir=None) -> Checked:
     """Load and check a scenario (path or dict) without stepping; raise BadInput on problems."""
-    ov = make_overrides(sets, fmus, stop_time, step, algorithm)
+    ov = make_overrides(sets, fmus, stop_time, step, algorithm, fmu_dir)
     return check_scenario(load_scenario(source, ov, base_dir=base_dir))
 
 
@@ -113,6 +115,7 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
             "stop_time": sc.overrides.stop_time,
             "step": sc.overrides.step,
             "algorithm": sc.overrides.algorithm,
+            "fmu_dir": sc.overrides.fmu_dir,
         },
         "started": started,
         "wall_time_s": out.wall_time,
@@ -163,7 +166,7 @@ def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
 
 def run_scenario(source, *, sets=None, fmus=None, stop_time=None, step=None, algorithm=None,
                  outdir=None, base_dir=None, progress: bool = False, plots: bool = True,
-                 raise_on_failure: bool = True) -> RunResult:
+                 raise_on_failure: bool = True, fmu_dir=None) -> RunResult:
     """Check and run a scenario (path or dict).
 
     Raises BadInput (nothing stepped, nothing written) when a check fails. When an FMU fails
@@ -172,7 +175,7 @@ def run_scenario(source, *, sets=None, fmus=None, stop_time=None, step=None, alg
     returned result has complete == False and .failure set).
     """
     ck = check(source, sets=sets, fmus=fmus, stop_time=stop_time, step=step,
-               algorithm=algorithm, base_dir=base_dir)
+               algorithm=algorithm, base_dir=base_dir, fmu_dir=fmu_dir)
     res = run_checked_scenario(ck, outdir=outdir, progress=progress, plots=plots)
     if res.failure is not None and raise_on_failure:
         res.failure.result = res

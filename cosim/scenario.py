@@ -48,9 +48,11 @@ class Overrides:
     stop_time: float | None = None
     step: float | None = None
     algorithm: str | None = None
+    fmu_dir: str | None = None  # load every FMU not swapped by --fmu from this folder
 
     @classmethod
-    def from_cli(cls, set_args=(), fmu_args=(), stop_time=None, step=None, algorithm=None):
+    def from_cli(cls, set_args=(), fmu_args=(), stop_time=None, step=None, algorithm=None,
+                 fmu_dir=None):
         issues = []
         sets: dict[str, Any] = {}
         for s in set_args or ():
@@ -69,7 +71,8 @@ class Overrides:
             fmus[name.strip()] = path.strip()
         if issues:
             raise BadInput(issues)
-        return cls(set=sets, fmu=fmus, stop_time=stop_time, step=step, algorithm=algorithm)
+        return cls(set=sets, fmu=fmus, stop_time=stop_time, step=step, algorithm=algorithm,
+                   fmu_dir=fmu_dir)
 
 
 def parse_value(text: str):
@@ -215,6 +218,16 @@ def load_scenario(source, overrides: Overrides | None = None, base_dir=None) -> 
         instances[name] = InstanceSpec(name, (base / spec["path"]).resolve(),
                                        json_path(["fmus", name, "path"]), params)
     bad = []
+    if overrides.fmu_dir is not None:
+        folder = Path(overrides.fmu_dir).resolve()
+        if not folder.is_dir():
+            raise BadInput(Issue(f"--fmu-dir {overrides.fmu_dir}: not a directory",
+                                 json_path="--fmu-dir"))
+        for name, inst in instances.items():
+            inst.path = folder / inst.path.name
+            inst.path_origin = f"--fmu-dir {overrides.fmu_dir} (file name from " \
+                               f"{inst.path_origin})"
+            doc["fmus"][name]["path"] = str(inst.path)
     for name, path in overrides.fmu.items():
         if name not in instances:
             bad.append(Issue(f"--fmu names unknown instance {name!r}; instances: "

@@ -13,6 +13,9 @@ def add_override_arguments(p) -> None:
     p.add_argument("--fmu", dest="fmus", action="append", default=[], metavar="INST=PATH.fmu",
                    help="use another FMU for an instance (path relative to the current "
                         "directory; repeatable)")
+    p.add_argument("--fmu-dir", metavar="DIR",
+                   help="load every FMU from DIR, by the file name the scenario gives it "
+                        "(e.g. fmus/native for the native flavour); --fmu still wins")
     p.add_argument("--stop-time", type=float, metavar="T", help="override experiment.stop")
     p.add_argument("--step", type=float, metavar="H", help="override experiment.step")
     p.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"],
@@ -22,7 +25,8 @@ def add_override_arguments(p) -> None:
 def overrides_from_args(args):
     from ..scenario import Overrides
 
-    return Overrides.from_cli(args.sets, args.fmus, args.stop_time, args.step, args.algorithm)
+    return Overrides.from_cli(args.sets, args.fmus, args.stop_time, args.step, args.algorithm,
+                              args.fmu_dir)
 
 
 def project_root(start: Path) -> Path:

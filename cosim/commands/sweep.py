@@ -107,6 +107,12 @@ def build_spec(args):
         raise BadInput(issues)
     ov = overrides_from_args(args)
     fmus = {k: str(Path(v).resolve()) for k, v in ov.fmu.items()}
+    if ov.fmu_dir is not None:          # every other FMU from that folder, by its file name
+        if not Path(ov.fmu_dir).is_dir():
+            raise BadInput(Issue(f"--fmu-dir {ov.fmu_dir}: not a directory",
+                                 json_path="--fmu-dir"))
+        for name, f in doc.get("fmus", {}).items():
+            fmus.setdefault(name, str((Path(ov.fmu_dir) / Path(f["path"]).name).resolve()))
     seed_params = (args.seed_params if args.seed_params is not None
                    else list(defaults.get("seed_params", [])))
     if args.seeds > 1 and not seed_params:

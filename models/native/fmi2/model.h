@@ -19,11 +19,12 @@
 
 #include <stddef.h>
 
+#include "message.h"   /* MESSAGE_MAX */
+
 enum { TYPE_REAL, TYPE_INTEGER, TYPE_BOOLEAN, TYPE_STRING };
 enum { CAUSALITY_PARAMETER, CAUSALITY_INPUT, CAUSALITY_OUTPUT };
 
 #define STRING_MAX 128      /* longest String value + 1; longer values are refused */
-#define MESSAGE_MAX 1024    /* a model's error message */
 
 typedef struct {
     const char *name;
