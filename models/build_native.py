@@ -43,7 +43,7 @@ DEST = ROOT / "fmus" / "native"
 # the physics files each model needs besides its own file and the glue
 PHYSICS_FILES = {
     "MaglevPlanarMotor": ["params.c", "rng.c", "wrench.c", "dynamics.c", "plant.c"],
-    "PowerEstimator": ["rng.c", "power.c"],
+    "PowerEstimator": ["params.c", "rng.c", "power.c"],
     "FalseGapController": ["params.c", "commutation.c", "strategy.c", "controller.c",
                            "../controller_ports.c"],
     "DesiredGapController": ["params.c", "commutation.c", "strategy.c", "controller.c",

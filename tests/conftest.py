@@ -103,3 +103,25 @@ def pytest_configure(config):
     FMU2Slave.freeInstance = freeInstance
     _FMU.freeLibrary = freeLibrary
     FMU2Slave._master_patched = True
+
+
+# --- the project's FMUs, built once per session ------------------------------------------
+@pytest.fixture(scope="session")
+def python_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The pythonfmu flavour (models/build.py): model name -> .fmu path."""
+    from models.build import MODELS, build_all
+
+    dest = tmp_path_factory.mktemp("fmus_python")
+    build_all(dest, log=lambda *a: None)
+    return {name: dest / f"{name}.fmu" for name in MODELS}
+
+
+@pytest.fixture(scope="session")
+def native_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The native C flavour (models/build_native.py): model name -> .fmu path."""
+    from models.build_native import build_all
+    from models.interface import INTERFACES
+
+    dest = tmp_path_factory.mktemp("fmus_native")
+    build_all(dest, log=lambda *a: None)
+    return {name: dest / f"{name}.fmu" for name in INTERFACES}

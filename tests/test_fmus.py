@@ -1,4 +1,5 @@
-"""The four FMUs: standard-clean, each alone equal to src/maglev, robust in a host."""
+"""The four FMUs of both flavours (pythonfmu and native C): standard-clean, each alone equal
+to src/maglev, robust in a host."""
 
 import math
 import os
@@ -27,25 +28,30 @@ from maglev.commutation import coil_currents
 from maglev.dynamics import Body, Mover
 from maglev.params import PAPER, PAPER_SCENARIO
 from maglev.strategy import false_gap, max_power, run_time
-from models.build import MODELS, build_all
+from models import build, build_native
+from models.build import MODELS
 
 COILS = [f"{u}{j}" for u in "ABCD" for j in (1, 2, 3)]
 LIFT = COILS[0:3] + COILS[6:9]
 
 
+@pytest.fixture(scope="module", params=["python", "native"])
+def flavour(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    dest = tmp_path_factory.mktemp("fmus")
-    build_all(dest, log=lambda *a: None)
-    return {name: dest / f"{name}.fmu" for name in MODELS}
+def fmus(request, flavour):
+    return request.getfixturevalue(f"{flavour}_fmus")
 
 
 # --- build and model description -------------------------------------------------------
 
-def test_build_is_idempotent(fmus):
+def test_build_is_idempotent(fmus, flavour):
     before = {n: p.read_bytes() for n, p in fmus.items()}
     lines = []
-    build_all(next(iter(fmus.values())).parent, log=lines.append)
+    module = build_native if flavour == "native" else build
+    module.build_all(next(iter(fmus.values())).parent, log=lines.append)
     assert all(line.endswith("up to date") for line in lines) and len(lines) == 4
     assert {n: p.read_bytes() for n, p in fmus.items()} == before
 
@@ -56,7 +62,7 @@ def test_fmpy_validate_finds_no_problem(fmus, name):
 
 
 @pytest.mark.parametrize("name", MODELS)
-def test_every_variable_has_unit_and_description(fmus, name):
+def test_every_variable_has_unit_and_description(fmus, flavour, name):
     with zipfile.ZipFile(fmus[name]) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
     units = {u.get("name") for u in root.iter("Unit")}
@@ -68,8 +74,9 @@ def test_every_variable_has_unit_and_description(fmus, name):
             assert real.get("unit") in units, sv.get("name")
     cs = root.find("CoSimulation")
     assert cs.get("canBeInstantiatedOnlyOncePerProcess") == "false"
-    assert cs.get("needsExecutionTool") == "true"       # it needs a Python installation
-    assert cs.get("canGetAndSetFMUstate") == "false"
+    python = flavour == "python"
+    assert cs.get("needsExecutionTool") == str(python).lower()   # Python installation
+    assert cs.get("canGetAndSetFMUstate") == str(not python).lower()
 
 
 @pytest.mark.parametrize("name, inputs, outputs", [
@@ -175,7 +182,9 @@ def test_controller_reports_paper_table(fmus, z_ce):
                        output=["z_cf", "t_run", "P_zmax"],
                        start_values={"z_ce": z_ce, "P_zmin": 0.005})
     assert res["z_cf"][0] == false_gap(z_ce, PAPER.tau)
-    assert res["t_run"][0] == run_time(z_ce, PAPER.tau, PAPER.g)
+    # the native flavour integrates Eq 15 by Gauss-Legendre, scipy by adaptive quad: both
+    # converge to ~1e-15 relative
+    assert res["t_run"][0] == pytest.approx(run_time(z_ce, PAPER.tau, PAPER.g), rel=1e-13)
     assert res["P_zmax"][0] == max_power(z_ce, PAPER.tau, PAPER.m, PAPER.g)
 
 
@@ -264,6 +273,7 @@ class Host:
         self.fmu.instantiate(callbacks=cb, loggingOn=True)
 
     def init(self, **values):
+        self.t = 0.0
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         for k, v in values.items():
@@ -277,8 +287,10 @@ class Host:
         return self.fmu.getReal([self.vr[name].valueReference])[0]
 
     def run(self, n, h=1e-5):
-        for k in range(n):
-            self.fmu.doStep(k * h, h)
+        """n steps on from where the instance is (the native glue refuses other times)."""
+        for _ in range(n):
+            self.fmu.doStep(self.t, h)
+            self.t += h
 
 
 def test_two_instances_are_independent(fmus):
@@ -333,7 +345,7 @@ def test_invalid_parameter_gives_fmi2error_with_message(fmus, name, values, text
     h.fmu.freeInstance()
 
 
-def test_fmu_runs_without_the_project_installed(fmus, tmp_path):
+def test_fmu_runs_without_the_project_installed(python_fmus, tmp_path):
     # a Python with numpy, scipy, fmpy and pythonfmu only: no site processing, so the
     # project's editable install is invisible; maglev must come from the FMU's resources
     site = sysconfig.get_paths()["purelib"]
@@ -341,7 +353,7 @@ def test_fmu_runs_without_the_project_installed(fmus, tmp_path):
         "import importlib.util, sys\n"
         "assert importlib.util.find_spec('maglev') is None, 'maglev visible'\n"
         "from fmpy import simulate_fmu\n"
-        f"r = simulate_fmu({str(fmus['FalseGapController'])!r}, stop_time=1e-4,"
+        f"r = simulate_fmu({str(python_fmus['FalseGapController'])!r}, stop_time=1e-4,"
         " output=['z_cf'])\n"
         "print(repr(float(r['z_cf'][0])))\n")
     env = {**os.environ, "PYTHONPATH": site}
@@ -351,8 +363,8 @@ def test_fmu_runs_without_the_project_installed(fmus, tmp_path):
     assert float(out.stdout.strip()) == false_gap(1e-3, PAPER.tau)
 
 
-def test_native_loader_is_in_front(fmus):
-    with zipfile.ZipFile(fmus["PowerEstimator"]) as z:
+def test_native_loader_is_in_front(python_fmus):
+    with zipfile.ZipFile(python_fmus["PowerEstimator"]) as z:
         names = set(z.namelist())
         host = z.read("resources/python_host.txt").decode()
     assert "binaries/linux64/PowerEstimator.so" in names

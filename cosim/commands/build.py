@@ -2,21 +2,28 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
 from pathlib import Path
 
 from ._common import project_root
 
 NAME = "build"
-HELP = "build the project's FMUs (calls models.build.build_all)"
-DESCRIPTION = """Build the project's FMUs by calling models.build.build_all(dest, force=...).
-The default destination is fmus/ under the project root (the nearest directory holding
-pyproject.toml, searched from --scenario's directory or the current directory)."""
+HELP = "build the project's FMUs (pythonfmu flavour; --native: the portable C flavour)"
+DESCRIPTION = """Build the project's FMUs by calling build_all(dest, force=...) of
+models.build (the pythonfmu flavour, into fmus/) or, with --native, of models.build_native
+(Python-free C FMUs with sources, linux64 and win64 binaries, into fmus/native/). The
+project root is the nearest directory holding pyproject.toml, searched from --scenario's
+directory or the current directory."""
 
 
 def add_arguments(p) -> None:
     p.add_argument("--dest", metavar="DIR",
-                   help="where to put the .fmu files (default: <project root>/fmus)")
+                   help="where to put the .fmu files (default: <project root>/fmus, or "
+                        "<project root>/fmus/native with --native)")
+    p.add_argument("--native", action="store_true",
+                   help="build the native C flavour (needs a C compiler; mingw-w64 for the "
+                        "win64 binaries)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("--scenario", metavar="SCENARIO",
                    help="find the project root from this scenario file's directory")
@@ -27,20 +34,21 @@ def run(args) -> int:
 
     start = Path(args.scenario).resolve().parent if args.scenario else Path.cwd()
     root = project_root(start)
-    dest = Path(args.dest) if args.dest else root / "fmus"
+    dest = Path(args.dest) if args.dest else root / "fmus" / ("native" if args.native else "")
     if str(root) not in sys.path:
         sys.path.insert(0, str(root))
+    module = "models.build_native" if args.native else "models.build"
     try:
-        from models.build import build_all
+        build_all = importlib.import_module(module).build_all
     except ModuleNotFoundError as e:
-        if e.name in ("models", "models.build"):
-            print(f"cosim build: models.build is not available (yet): {e}. It must define "
+        if e.name in ("models", module):
+            print(f"cosim build: {module} is not available (yet): {e}. It must define "
                   f"build_all(dest, force=False).", file=sys.stderr)
         else:
-            print(f"cosim build: importing models.build failed: {e}", file=sys.stderr)
+            print(f"cosim build: importing {module} failed: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except ImportError as e:
-        print(f"cosim build: models.build has no usable build_all: {e}", file=sys.stderr)
+        print(f"cosim build: {module} has no usable build_all: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         build_all(dest, force=args.force)      # it reports each FMU (built / up to date)

@@ -5,13 +5,15 @@
 #include <string.h>
 
 #include "message.h"
+#include "params.h"
 
 int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q0[6],
                int n_sub, char *msg) {
     int j;
     if (!(body->restitution >= 0.0 && body->restitution <= 1.0)) {
-        snprintf(msg, MESSAGE_MAX, "parameter restitution = %.17g must be in [0, 1]",
-                 body->restitution);
+        char r[32];
+        snprintf(msg, MESSAGE_MAX, "parameter restitution = %s must be in [0, 1]",
+                 repr_double(body->restitution, r));
         return 1;
     }
     if (n_sub < 1) {
@@ -25,8 +27,9 @@ int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q
             return 1;
         }
     if (q0[2] < 0) {
-        snprintf(msg, MESSAGE_MAX, "initial z = %.17g m is below the stator surface (z >= 0)",
-                 q0[2]);
+        char r[32];
+        snprintf(msg, MESSAGE_MAX, "initial z = %s m is below the stator surface (z >= 0)",
+                 repr_double(q0[2], r));
         return 1;
     }
     memset(mv, 0, sizeof *mv);

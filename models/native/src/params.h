@@ -16,7 +16,11 @@ double motor_k(const MotorParams *p);               /* pi / tau [1/m] */
 double motor_bundle_factor(const MotorParams *p);   /* sinc(kc/2) (1 - e^{-kh})/(kh) */
 double motor_B0(const MotorParams *p);              /* field amplitude giving K(0) = K_f0 [T] */
 
-/* the checks every model file shares */
+/* v as Python's repr() writes it (shortest round trip), so that both flavours' messages
+ * read alike; out: at least 32 bytes */
+const char *repr_double(double v, char *out);
+
+/* the checks the physics files share; each writes "parameter <name> = <v> ..." */
 int check_finite(const char *name, double v, char *msg);
 int check_positive(const char *name, double v, char *msg);          /* finite and > 0 */
 int check_non_negative(const char *name, double v, char *msg);      /* finite and >= 0 */

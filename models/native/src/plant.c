@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "message.h"
+#include "params.h"
 
 static void update_outputs(Plant *pl, const double i_prev[N_COILS], double h) {
     double emf[N_COILS];
@@ -21,8 +22,9 @@ int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q
                const PlantOptions *opt, char *msg) {
     double zeros[N_COILS] = {0};
     if (!(isfinite(opt->inductance) && opt->inductance >= 0)) {
-        snprintf(msg, MESSAGE_MAX, "parameter L_coil = %.17g must be a finite number >= 0",
-                 opt->inductance);
+        char r[32];
+        snprintf(msg, MESSAGE_MAX, "parameter L_coil = %s must be a finite number >= 0",
+                 repr_double(opt->inductance, r));
         return 1;
     }
     memset(pl, 0, sizeof *pl);

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "message.h"
+#include "params.h"
 
 void lift_power(const double u[N_LIFT], const double i[N_LIFT], double R_hat, double out[3]) {
     double P_elec = 0.0, ii = 0.0;
@@ -34,14 +35,14 @@ int power_meter_init(PowerMeter *pm, const MeterOptions *o, char *msg) {
         return 1;
     }
     for (j = 0; j < 6; j++)
-        if (!(isfinite(vals[j]) && vals[j] >= 0)) {
-            snprintf(msg, MESSAGE_MAX, "parameter %s = %.17g must be a finite number >= 0",
-                     names[j], vals[j]);
-            return 1;
-        }
-    if (o->window < 1 || o->window > WINDOW_MAX) {
-        snprintf(msg, MESSAGE_MAX, "parameter window = %d must be in [1, %d]", o->window,
-                 WINDOW_MAX);
+        if (check_non_negative(names[j], vals[j], msg)) return 1;
+    if (o->window < 1) {
+        snprintf(msg, MESSAGE_MAX, "parameter window = %d must be >= 1", o->window);
+        return 1;
+    }
+    if (o->window > WINDOW_MAX) {
+        snprintf(msg, MESSAGE_MAX, "parameter window = %d must be <= %d (the native "
+                 "flavour's longest moving average)", o->window, WINDOW_MAX);
         return 1;
     }
     memset(pm, 0, sizeof *pm);

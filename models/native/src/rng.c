@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "message.h"
+#include "params.h"
 
 #define TWO_PI 6.283185307179586   /* 2 math.pi, rounded as Python rounds it */
 
@@ -38,7 +39,9 @@ double sfc64_uniform(Sfc64 *g) { return (double)(sfc64_next(g) >> 11) * (1.0 / 9
 int error_stream_init(ErrorStream *s, double size, const char *distribution, int64_t seed,
                       int width, uint32_t stream, char *msg) {
     if (!(isfinite(size) && size >= 0)) {
-        snprintf(msg, MESSAGE_MAX, "error size = %.17g must be a finite number >= 0", size);
+        char r[32];
+        snprintf(msg, MESSAGE_MAX, "error size = %s must be a finite number >= 0",
+                 repr_double(size, r));
         return 1;
     }
     if (strcmp(distribution, "uniform") != 0 && strcmp(distribution, "gaussian") != 0) {
