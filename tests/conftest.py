@@ -108,11 +108,12 @@ def pytest_configure(config):
 # --- the project's FMUs, built once per session ------------------------------------------
 @pytest.fixture(scope="session")
 def python_fmus(tmp_path_factory) -> dict[str, Path]:
-    """The pythonfmu flavour (models/build.py): model name -> .fmu path."""
-    from models.build import MODELS, build_all
+    """The pythonfmu flavour (models/build.py): model name -> .fmu path. Built in a fresh
+    interpreter (see interop_ecos.build_fmus)."""
+    from interop_ecos import build_fmus
+    from models.build import MODELS
 
-    dest = tmp_path_factory.mktemp("fmus_python")
-    build_all(dest, log=lambda *a: None)
+    dest = build_fmus(tmp_path_factory.mktemp("fmus_python"))
     return {name: dest / f"{name}.fmu" for name in MODELS}
 
 

@@ -100,3 +100,41 @@ def test_a_broken_command_module_does_not_break_the_cli(capsys, monkeypatch, mas
     with pytest.raises(SystemExit) as ei:
         main(["check", "--help"])
     assert ei.value.code == 0
+
+
+def test_build_native_dispatches_to_models_build_native(monkeypatch, tmp_path):
+    calls = []
+    fake = types.ModuleType("models.build_native")
+    fake.build_all = lambda dest, force=False: calls.append((dest, force))
+    monkeypatch.setitem(sys.modules, "models.build_native", fake)
+    (tmp_path / "pyproject.toml").write_text("")
+    monkeypatch.chdir(tmp_path)
+    assert main(["build", "--native"]) == 0
+    assert calls == [(tmp_path / "fmus" / "native", False)]
+
+
+def test_fmu_dir_takes_every_fmu_from_one_folder(capsys, master_scenario, master_fmus,
+                                                 tmp_path):
+    doc = {"format": "1.0",
+           "fmus": {"src": {"path": "nowhere/Ramp.fmu"}, "g": {"path": "nowhere/Gain.fmu",
+                                                               "parameters": {"v": 0.0,
+                                                                              "w": 0.0}}},
+           "connections": [{"from": "src.y", "to": "g.u"}, {"from": "src.count", "to": "g.n"},
+                           {"from": "src.high", "to": "g.b"}],
+           "experiment": {"start": 0.0, "stop": 0.01, "step": 0.001,
+                          "unconnected_inputs": "use-start"}}
+    sc = master_scenario(doc)
+    folder = master_fmus["Gain"].parent
+    assert main(["check", str(sc)]) == 2                       # the scenario's own paths
+    capsys.readouterr()
+    assert main(["check", str(sc), "--fmu-dir", str(folder), "-q"]) == 0
+    out = tmp_path / "out"
+    assert main(["run", str(sc), "--fmu-dir", str(folder), "--fmu",
+                 f"g={master_fmus['Gain']}", "-o", str(out), "-q", "--no-plots"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["fmus"]["src"]["path"] == str(folder / "Ramp.fmu")
+    assert summary["overrides"]["fmu_dir"] == str(folder)
+    capsys.readouterr()
+    assert main(["check", str(sc), "--fmu-dir", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err
+    assert "--fmu-dir" in err and "not a directory" in err

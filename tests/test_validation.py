@@ -6,16 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from models.build import build_all
-
 COSIM = [sys.executable, "-m", "cosim.cli"]
 
 
 @pytest.fixture(scope="module")
-def fmu_dir(tmp_path_factory):
-    dest = tmp_path_factory.mktemp("fmus")
-    build_all(dest, log=lambda *a: None)
-    return dest
+def fmu_dir(python_fmus):
+    return next(iter(python_fmus.values())).parent
 
 
 def _validate(*args, timeout=1800):
@@ -23,9 +19,19 @@ def _validate(*args, timeout=1800):
                           timeout=timeout)
 
 
-def test_paper_is_reproduced_over_20_seeds(fmu_dir, tmp_path):
-    report = tmp_path / "report"
+@pytest.fixture(scope="module")
+def validation(fmu_dir, tmp_path_factory):
+    report = tmp_path_factory.mktemp("report")
     out = _validate("--fmus", str(fmu_dir), "--seeds", "20", "--report", str(report))
+    return out, report
+
+
+def table_rows(stdout: str) -> list[str]:
+    return [ln for ln in stdout.splitlines() if ln.rstrip().endswith(("PASS", "FAIL"))]
+
+
+def test_paper_is_reproduced_over_20_seeds(validation):
+    out, report = validation
     assert out.returncode == 0, out.stdout + out.stderr
     table = out.stdout
     for quantity in ("z_cf for z_ce = 0.5 mm", "z_cf for z_ce = 3 mm", "t_run for z_ce = 1 mm",
@@ -44,6 +50,16 @@ def test_paper_is_reproduced_over_20_seeds(fmu_dir, tmp_path):
         assert (report / png).stat().st_size > 10_000
         assert f"]({png})" in md
     assert "min/median/max" in md
+
+
+def test_native_flavour_passes_the_same_checks_with_the_same_numbers(validation, native_fmus):
+    """Same seeds, one portable generator: the native FMUs give the pythonfmu table, row by
+    row (every simulated figure printed to its shown precision)."""
+    out = _validate("--fmus", str(next(iter(native_fmus.values())).parent), "--seeds", "20")
+    assert out.returncode == 0, out.stdout + out.stderr
+    rows = table_rows(out.stdout)
+    assert len(rows) == 24 and "FAIL" not in out.stdout
+    assert rows == table_rows(validation[0].stdout)
 
 
 @pytest.mark.parametrize("args, text", [
