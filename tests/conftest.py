@@ -111,6 +111,7 @@ def python_fmus(tmp_path_factory) -> dict[str, Path]:
     """The pythonfmu flavour (models/build.py): model name -> .fmu path. Built in a fresh
     interpreter (see interop_ecos.build_fmus)."""
     from interop_ecos import build_fmus
+
     from models.build import MODELS
 
     dest = build_fmus(tmp_path_factory.mktemp("fmus_python"))
