@@ -152,7 +152,7 @@ class Scenario:
     overrides: Overrides
 
 
-def _read(source, base_dir) -> tuple[dict, str, Path, str]:
+def _read(source, base_dir, step=None, stop=None) -> tuple[dict, str, Path, str]:
     if isinstance(source, dict):
         doc = copy.deepcopy(source)
         text = json.dumps(doc, sort_keys=True, separators=(",", ":"))
@@ -160,6 +160,11 @@ def _read(source, base_dir) -> tuple[dict, str, Path, str]:
         return doc, "<dict>", base.resolve(), hashlib.sha256(text.encode()).hexdigest()
     path = Path(source)
     label = str(path)
+    if path.suffix.lower() == ".ssp":             # an SSP package: the same document
+        from .ssp_import import scenario_from_ssp
+
+        doc, folder, sha = scenario_from_ssp(path, step=step, stop=stop)
+        return doc, label, Path(base_dir) if base_dir is not None else folder, sha
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
@@ -187,13 +192,14 @@ def validate_schema(doc, label: str) -> list[Issue]:
 
 
 def load_scenario(source, overrides: Overrides | None = None, base_dir=None) -> Scenario:
-    """Read a scenario (path or dict), validate it against the schema and apply overrides.
+    """Read a scenario (JSON path, SSP package path or dict), validate it against the schema
+    and apply overrides.
 
     FMU paths are relative to the scenario file's directory (or base_dir, default cwd, for
     dicts); --fmu paths are relative to the current directory.
     """
     overrides = overrides or Overrides()
-    doc, label, base, sha = _read(source, base_dir)
+    doc, label, base, sha = _read(source, base_dir, overrides.step, overrides.stop_time)
     issues = validate_schema(doc, label)
     if issues:
         raise BadInput(issues)
