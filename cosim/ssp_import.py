@@ -195,17 +195,17 @@ def scenario_from_ssp(path, parameter_set: str | None = None,
         for c in comp.iter(_q("ssd", "Connector")):
             real = c.find(_q("ssc", "Real"))
             if real is not None and real.get("unit"):
-                units_of[name][c.get("name")] = (
-                    real.get("unit"), f"{where}/ssd:Connectors/ssd:Connector[@name='{c.get('name')}']")
+                cw = f"{where}/ssd:Connectors/ssd:Connector[@name='{c.get('name')}']"
+                units_of[name][c.get("name")] = (real.get("unit"), cw)
         params: dict = {}
         for binding in comp.iter(_q("ssd", "ParameterBinding")):
             prefix = binding.get("prefix", "")
             sets = _parameter_sets(binding, folder, ssd_label, f"{where}/ssd:ParameterBinding")
-            names = [n for n, _ in sets]
-            chosen = [s for s in sets if wanted is None or s[0] == wanted] or \
-                ([] if wanted else sets[:1])
-            if wanted is not None and not chosen and sets:
-                issues.append(Issue(f"no parameter set {wanted!r} (have: {', '.join(map(str, names))})",
+            # the set cosim's annotation names, else the binding's first
+            chosen = sets[:1] if wanted is None else [s for s in sets if s[0] == wanted]
+            if sets and not chosen:
+                have = ", ".join(str(n) for n, _ in sets)
+                issues.append(Issue(f"no parameter set {wanted!r} (have: {have})",
                                     file=ssd_label, json_path=f"{where}/ssd:ParameterBinding"))
             for _, values in chosen[:1]:
                 for pname, value, unit, pw in values:

@@ -62,7 +62,8 @@ SSD = """<?xml version="1.0" encoding="UTF-8"?>
     name="chain" version="1.0" generationTool="handwritten">
   <ssd:System name="root">
     <ssd:Elements>
-      <ssd:Component name="src" type="application/x-fmu-sharedlibrary" source="resources/0001_src.fmu">
+      <ssd:Component name="src" type="application/x-fmu-sharedlibrary"
+                     source="resources/0001_src.fmu">
         <ssd:Connectors>
           <ssd:Connector name="y" kind="output"><ssc:Real unit="{y_unit}"/></ssd:Connector>
           <ssd:Connector name="count" kind="output"><ssc:Integer/></ssd:Connector>
@@ -82,7 +83,8 @@ SSD = """<?xml version="1.0" encoding="UTF-8"?>
           </ssd:ParameterBinding>
         </ssd:ParameterBindings>
       </ssd:Component>
-      <ssd:Component name="g" type="application/x-fmu-sharedlibrary" source="resources/0002_g.fmu">
+      <ssd:Component name="g" type="application/x-fmu-sharedlibrary"
+                     source="resources/0002_g.fmu">
         <ssd:Connectors>
           <ssd:Connector name="u" kind="input"><ssc:Real unit="m"/></ssd:Connector>
           <ssd:Connector name="y" kind="output"><ssc:Real unit="m"/></ssd:Connector>
