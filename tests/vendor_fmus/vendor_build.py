@@ -188,3 +188,15 @@ def naive_controller(dest: Path, z_ce: float, currents, F_hover: float,
     return build_c_fmu("NaiveController", vs, dest,
                        "Naive desired-gap controller in C (a non-pythonfmu vendor FMU)",
                        defines=defines, fmu_name=fmu_name)
+
+
+def stopper(dest: Path, behaviour: int, t_event: float, fmu_name: str = "Stopper") -> Path:
+    """A Stopper FMU (see Stopper.c): from t_event on, behaviour 0 asks to terminate,
+    1 discards, 2 warns, 3 returns fmi2Pending."""
+    return build_c_fmu("Stopper", [
+        Var("t_event", "Real", "parameter", float(t_event), "s", "when the behaviour starts"),
+        Var("behaviour", "Integer", "parameter", int(behaviour), None,
+            "0 terminate, 1 discard, 2 warning, 3 pending"),
+        Var("y", "Real", "output", 0.0, "s", "the time reached"),
+    ], dest, "Answers fmi2DoStep with Discard/terminate, Discard, Warning or Pending",
+        fmu_name=fmu_name)

@@ -1,0 +1,55 @@
+"""Our SSP and our FMUs (both flavours) in OSP's libcosim (PyPI libcosimpy), a third
+independent master beside ecos. libcosim steps Jacobi with its time as integer nanoseconds
+and the step passed as a difference of doubles (t_{k+1} - t_k), which differs from h in the
+last bits: z(t) is compared with `cosim run --algorithm jacobi` within 1e-15 m, a thousand
+times what that rounding gives over the run (seen: 7e-18 m) and a million times below the
+0.1 um that the validation resolves. Errors off, so that each run is deterministic.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.api import check, run_scenario
+from cosim.ssp import export_ssp
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from interop_libcosim import run_libcosim  # noqa: E402
+
+STOP, H = 0.2, 1e-5
+N = round(STOP / H)
+
+
+def short_paper(fmus) -> dict:
+    doc = json.loads((HERE.parent / "scenarios" / "paper_takeoff_hover_landing.json").read_text())
+    doc["experiment"].update(stop=STOP, algorithm="jacobi")
+    doc["events"][1]["time"] = 0.1
+    doc["outputs"] = {"variables": ["plant.z", "estimator.P_z"]}
+    doc["fmus"]["plant"]["parameters"]["amp_err"] = 0.0
+    doc["fmus"]["estimator"]["parameters"]["error_model"] = "none"
+    for inst, model in (("controller", "FalseGapController"), ("plant", "MaglevPlanarMotor"),
+                        ("estimator", "PowerEstimator")):
+        doc["fmus"][inst]["path"] = str(fmus[model])
+    return doc
+
+
+@pytest.mark.parametrize("flavour", ["native", "python"])
+def test_libcosim_runs_our_ssp_like_cosim_jacobi(request, flavour, tmp_path):
+    fmus = request.getfixturevalue(f"{flavour}_fmus")
+    doc = short_paper(fmus)
+    ck = check(doc)
+    ref = run_scenario(doc, plots=False)
+    files = export_ssp(ck, tmp_path / "system.ssp")
+    events = [(e.step, f"{e.instance}.{e.var.name}", e.value) for e in ck.events]
+    r = run_libcosim(files["ssp"], H, N, events, record=["plant.z", "estimator.P_z"],
+                     tmp=tmp_path)
+    got = np.array(r["rows"])
+    assert got.shape == (N + 1, 2)
+    assert np.max(np.abs(got[:, 0] - ref["plant.z"])) <= 1e-15
+    assert np.max(np.abs(got[:, 1] - ref["estimator.P_z"])) <= 1e-9   # W, of ~1 W
+    assert ref["plant.z"].max() == pytest.approx(1e-3, rel=1e-2) and ref["plant.z"][-1] == 0
