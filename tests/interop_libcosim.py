@@ -23,8 +23,8 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimManipulator import CosimManipulator
 from libcosimpy.CosimObserver import CosimObserver
 
-ssp, h_ns, n, events, out = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5]
-record = sys.argv[6:]
+ssp, h_ns, n, events, out = sys.argv[1:6]
+h_ns, n, record = int(h_ns), int(n), sys.argv[6:]
 log_output_level(CosimLogLevel.WARNING)
 ex = CosimExecution.from_ssp_file(ssp, step_size=h_ns)
 index = {i.name.decode(): i.index for i in ex.slave_infos()}
