@@ -2,7 +2,12 @@
 comparison reported as the median of its pairwise ratios with min and max.
 
     .venv/bin/python benchmarks/run_all.py [--pairs 5] [--stop T] [--trivial-steps N]
+                                           [--only paper|trivial|native] [--skip ...]
                                            [--json benchmarks/results.json] [--readme README.md]
+
+Both flavours of the FMUs are built into temporary folders first (the pythonfmu flavour by
+models.build.build_all in a fresh interpreter, the native C flavour by
+models.build_native.build_all); fmus/ is not used.
 
 1. the paper scenario (scenarios/paper_takeoff_hover_landing.json, 3 FMUs): `cosim run`
    (whole process, writing the CSV of the recorded variables; plots off) against ecos's CLI
@@ -15,7 +20,14 @@ comparison reported as the median of its pairwise ratios with min and max.
    from a raw Python ctypes loop, from the C loop, ecos's Python API, ecos's CLI;
 3. per FMU, the median time of one fmi2DoStep within the paper scenario (C loop, realistic
    inputs: the scenario's own);
-4. the floor: the same physics as one monolithic loop (maglev.closed_loop.simulate), no FMI.
+4. the floor: the same physics as one monolithic loop (maglev.closed_loop.simulate), no FMI;
+5. the native flavour (Python-free C FMUs, same interface): per FMU the median fmi2DoStep
+   (as in 3, next to the pythonfmu flavour's, measured in the same round), and the paper
+   scenario through `cosim run --fmu-dir <native>` (whole process, CSV, plots off) against
+   `cosim run` on the pythonfmu set and against ecos's CLI on the native SSP (`cosim
+   export-ssp --fmu-dir <native>`), whole process and stepping only.
+
+`--only native` measures item 5 alone (with the pythonfmu runs it is compared with).
 
 Every round runs each command once, in a fixed order; ratios are taken within a round.
 Prints one table, writes the JSON (all samples) and, with --readme, the block between
@@ -47,7 +59,7 @@ sys.path.insert(0, str(HERE))
 
 import bench_master  # noqa: E402
 import numpy as np  # noqa: E402
-from interop_ecos import ecos_binary, ecos_env  # noqa: E402
+from interop_ecos import build_fmus, ecos_binary, ecos_env  # noqa: E402
 from native_host import NativePlan  # noqa: E402
 
 from cosim.api import check  # noqa: E402
@@ -55,7 +67,10 @@ from cosim.ssp import PARAMETER_SET, export_ssp  # noqa: E402
 from cosim.stepping import Master  # noqa: E402
 
 PAPER = ROOT / "scenarios" / "paper_takeoff_hover_landing.json"
+# item 5: median fmi2DoStep of the native flavour, per FMU [us]
+NATIVE_TARGETS_US = {"plant": 2.0, "estimator": 0.3, "controller": 0.3}
 BEGIN, END = "<!-- figures:begin -->", "<!-- figures:end -->"
+PARTS = ["paper", "trivial", "native"]
 
 # ecos's Python API in a fresh process: the SSP, its events, a CSV of the given variables
 ECOS_PY = r'''
@@ -161,18 +176,43 @@ class EcosRunner:
         return r
 
 
-def cosim_cli(scenario: Path, stop, outdir: Path) -> dict:
+def cosim_cli(scenario: Path, stop, outdir: Path, fmu_dir=None) -> dict:
     cmd = [sys.executable, "-m", "cosim.cli", "run", str(scenario), "-o", str(outdir),
            "--no-plots", "-q"]
     if stop is not None:
         cmd += ["--stop-time", repr(stop)]
+    if fmu_dir is not None:
+        cmd += ["--fmu-dir", str(fmu_dir)]
     t0 = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
     if p.returncode != 0:
         raise RuntimeError(f"cosim run failed ({p.returncode}): {p.stderr[-2000:]}")
     s = json.loads((outdir / "summary.json").read_text())
-    return {"process_s": wall, "run_s": s["wall_time_s"], "steps": s["steps_done"]}
+    return {"process_s": wall, "run_s": s["wall_time_s"], "steps": s["steps_done"],
+            "csv": str(outdir / s["files"]["results"]),
+            "generation_tools": sorted({f["generation_tool"] for f in s["fmus"].values()})}
+
+
+def last_value(csv, column: str) -> float:
+    """The last row's value of one column of a CSV written by cosim run."""
+    with open(csv, "rb") as f:
+        head = f.readline().decode().strip().split(",")
+        f.seek(0, os.SEEK_END)
+        f.seek(max(0, f.tell() - 8192))
+        last = f.read().decode().strip().splitlines()[-1].split(",")
+    return float(last[head.index(column)])
+
+
+def build_flavours(dest: Path, log) -> dict[str, Path]:
+    """Both flavours of the FMUs, built from the sources into dest/python and dest/native."""
+    from models.build_native import build_all as build_native
+
+    log("building the pythonfmu FMUs (fresh interpreter)")
+    py = build_fmus(dest / "python")
+    log("building the native FMUs")
+    build_native(dest / "native", force=True, log=lambda *a: None)
+    return {"python": py, "native": dest / "native"}
 
 
 def cosim_loop(ck) -> tuple[float, Master]:
@@ -234,42 +274,85 @@ def trivial_fmu(dest: Path) -> Path:
 
 # -- the two parts ----------------------------------------------------------------------------
 
-def paper_part(pairs: int, stop, tmp: Path, log) -> dict:
-    ck = check(PAPER, stop_time=stop)
+def paper_part(pairs: int, stop, tmp: Path, log, fmus: dict[str, Path],
+               parts: set[str]) -> dict:
+    """Items 1, 3, 4 ("paper" in parts) and 5 ("native" in parts), all in the same rounds:
+    each round runs every command of both once, so the pythonfmu `cosim run` and the
+    pythonfmu per-FMU doStep medians that item 5 compares with are the same samples."""
+    full, nat = "paper" in parts, "native" in parts
+    ck = check(PAPER, stop_time=stop, fmu_dir=fmus["python"])
+    ck_n = check(PAPER, stop_time=stop, fmu_dir=fmus["native"]) if nat else None
     n = ck.n_steps
-    ecos = EcosRunner(ck, tmp / "paper_ecos", record=True)
-    keys = ("cosim_run", "ecos_cli", "ecos_py", "cosim_loop", "native", "floor")
+    ecos = EcosRunner(ck, tmp / "paper_ecos", record=True) if full else None
+    ecos_n = EcosRunner(ck_n, tmp / "paper_ecos_native", record=True) if nat else None
+    keys = ("cosim_run", "ecos_cli", "ecos_py", "cosim_loop", "native", "floor",
+            "cosim_run_native", "ecos_cli_native", "native_plan_native")
     S: dict[str, list] = {k: [] for k in keys}
     inside, per_fmu, medians, checks = [], [], [], []
+    inside_n, per_fmu_n, medians_n = [], [], []
     for r in range(pairs):
-        log(f"paper round {r + 1}/{pairs}: cosim run")
-        S["cosim_run"].append(cosim_cli(PAPER, stop, tmp / f"paper_cosim_{r}"))
-        log("  ecos CLI")
-        S["ecos_cli"].append(ecos.cli())
-        log("  ecos Python API")
-        S["ecos_py"].append(ecos.python())
-        log("  cosim loop in process")
-        wall, m = cosim_loop(ck)
-        rec = m.recording()
-        z_cosim = float(rec.values[-1, rec.columns.index("plant.z")])
-        store_a = m.store_np["Real"].copy()
-        m.close()
-        S["cosim_loop"].append(wall)
-        log("  native C loop over the same plan")
+        chk: dict = {}
+        log(f"paper round {r + 1}/{pairs}: cosim run (pythonfmu)")
+        S["cosim_run"].append(cosim_cli(PAPER, stop, tmp / f"paper_cosim_{r}",
+                                        fmus["python"]))
+        if nat:
+            log("  cosim run (native)")
+            S["cosim_run_native"].append(cosim_cli(PAPER, stop, tmp / f"paper_native_{r}",
+                                                   fmus["native"]))
+        if full:
+            log("  ecos CLI")
+            S["ecos_cli"].append(ecos.cli())
+        if nat:
+            log("  ecos CLI (native SSP)")
+            S["ecos_cli_native"].append(ecos_n.cli())
+        if full:
+            log("  ecos Python API")
+            S["ecos_py"].append(ecos.python())
+            log("  cosim loop in process")
+            wall, m = cosim_loop(ck)
+            rec = m.recording()
+            z_cosim = float(rec.values[-1, rec.columns.index("plant.z")])
+            store_a = m.store_np["Real"].copy()
+            m.close()
+            S["cosim_loop"].append(wall)
+        log("  native C loop over the same plan (pythonfmu FMUs)")
         wall, plan = native_loop(ck)
-        same = bool(np.array_equal(store_a, plan.m.store_np["Real"]))
+        if full:
+            chk["native_equals_cosim"] = bool(np.array_equal(store_a,
+                                                             plan.m.store_np["Real"]))
         plan.m.close()
         S["native"].append(wall)
         inside.append(plan.inside_s())
         per_fmu.append(plan.per_fmu_inside_s())
         medians.append(plan.step_median_us())
-        log("  floor (closed_loop.simulate)")
-        wall, z_floor = floor_loop(ck)
-        S["floor"].append(wall)
-        checks.append({"native_equals_cosim": same, "floor_z_equals_cosim": z_floor == z_cosim})
-    return {"steps": n, "stop": ck.scenario.stop, "step": ck.scenario.step, "samples": S,
-            "inside_fmu_s": inside, "inside_per_fmu_s": per_fmu, "dostep_median_us": medians,
-            "checks": checks, "recorded": [f"{i}.{v.name}" for i, v in ck.record]}
+        if nat:
+            log("  native C loop over the plan (native FMUs)")
+            wall, plan = native_loop(ck_n)
+            plan.m.close()
+            S["native_plan_native"].append(wall)
+            inside_n.append(plan.inside_s())
+            per_fmu_n.append(plan.per_fmu_inside_s())
+            medians_n.append(plan.step_median_us())
+        if full:
+            log("  floor (closed_loop.simulate)")
+            wall, z_floor = floor_loop(ck)
+            S["floor"].append(wall)
+            chk["floor_z_equals_cosim"] = z_floor == z_cosim
+        if nat:
+            a, b = S["cosim_run"][-1], S["cosim_run_native"][-1]
+            chk["steps_done"] = [a["steps"], b["steps"]]
+            chk["native_run_tools"] = b["generation_tools"]
+            chk["final_z_native_minus_pythonfmu_m"] = (last_value(b["csv"], "plant.z")
+                                                       - last_value(a["csv"], "plant.z"))
+        checks.append(chk)
+    out = {"steps": n, "stop": ck.scenario.stop, "step": ck.scenario.step,
+           "parts": sorted(parts & {"paper", "native"}), "samples": S,
+           "inside_fmu_s": inside, "inside_per_fmu_s": per_fmu, "dostep_median_us": medians,
+           "checks": checks, "recorded": [f"{i}.{v.name}" for i, v in ck.record]}
+    if nat:
+        out["native_flavour"] = {"inside_fmu_s": inside_n, "inside_per_fmu_s": per_fmu_n,
+                                 "dostep_median_us": medians_n}
+    return out
 
 
 def trivial_part(pairs: int, steps: int, tmp: Path, log) -> dict:
@@ -309,11 +392,11 @@ def rows_of(P: dict, T: dict) -> list[dict]:
                      "B": b_label, "B_median": statistics.median(b), "unit": unit, **r,
                      "target": target})
 
-    def value_row(what, label, xs, unit):
+    def value_row(what, label, xs, unit, target=None):
         rows.append({"what": what, "A": label, "A_median": statistics.median(xs), "B": "",
-                     "B_median": None, "unit": unit, **stats(xs), "target": None})
+                     "B_median": None, "unit": unit, **stats(xs), "target": target})
 
-    if P:
+    if P and P["samples"].get("ecos_cli", True):
         S, n = P["samples"], P["steps"]
         cr = [x["process_s"] for x in S["cosim_run"]]
         ratio_row("1. paper, whole process", "cosim run", cr, "ecos CLI",
@@ -361,6 +444,24 @@ def rows_of(P: dict, T: dict) -> list[dict]:
                   "us per FMU-step")
         proc = [x["process_s"] / k * 1e6 for x in S["ecos_cli"]]
         value_row("2. ecos CLI whole process, per FMU-step", "ecos CLI", proc, "us")
+    if P and P.get("native_flavour"):
+        S, NF = P["samples"], P["native_flavour"]
+        for name in NF["dostep_median_us"][0]:
+            ratio_row(f"5. {name} doStep, median per step", f"native {name}",
+                      [d[name] for d in NF["dostep_median_us"]], f"pythonfmu {name}",
+                      [d[name] for d in P["dostep_median_us"]], unit="us",
+                      target=f"<= {NATIVE_TARGETS_US[name]:g} us")
+        for key, label in (("process_s", "whole process"), ("run_s", "stepping only")):
+            ratio_row(f"5. paper, {label}", "cosim run native",
+                      [x[key] for x in S["cosim_run_native"]], "cosim run pythonfmu",
+                      [x[key] for x in S["cosim_run"]])
+        ratio_row("5. paper, whole process", "cosim run native",
+                  [x["process_s"] for x in S["cosim_run_native"]], "ecos CLI native SSP",
+                  [x["process_s"] for x in S["ecos_cli_native"]])
+        ratio_row("5. paper, stepping only", "cosim run native (summary wall_time_s)",
+                  [x["run_s"] for x in S["cosim_run_native"]],
+                  "ecos CLI native SSP (its own loop time)",
+                  [x["loop_s"] for x in S["ecos_cli_native"]])
     return rows
 
 
@@ -380,6 +481,12 @@ def targets(rows) -> list[tuple[str, bool, str]]:
         if r:
             out.append((f"paper: cosim run below {b} (whole process)", r["median"] < 1,
                         f"{r['median']:.3f} x"))
+    for r in rows:
+        m = re.fullmatch(r"5\. (\w+) doStep, median per step", r["what"])
+        if m and m.group(1) in NATIVE_TARGETS_US:
+            lim = NATIVE_TARGETS_US[m.group(1)]
+            out.append((f"native flavour: {m.group(1)} doStep median <= {lim:g} µs",
+                        r["A_median"] <= lim, f"{r['A_median']:.3f} µs"))
     r = next((x for x in rows if x["what"] == "2. master overhead over raw ctypes calls"), None)
     if r:
         out.append(("trivial FMUs: master overhead <= 2 us per FMU-step above the raw calls",
@@ -387,16 +494,18 @@ def targets(rows) -> list[tuple[str, bool, str]]:
     return out
 
 
+def num(x) -> str:
+    return f"{x:.3f}" if abs(x) < 1 else f"{x:.2f}"
+
+
 def fmt(x, unit):
     if x is None:
         return ""
-    if unit == "s":
-        return f"{x:.2f} s"
-    return f"{x:.2f} {unit}"
+    return f"{num(x)} {unit.replace('us', 'µs')}"
 
 
 def table_lines(rows, markdown: bool) -> list[str]:
-    head = ["what", "A", "B", "median", "min", "max"]
+    head = ["what", "A", "B", "median", "min", "max", "target"]
     body = []
     for r in rows:
         a = f"{r['A']} {fmt(r['A_median'], r['unit'])}"
@@ -405,8 +514,8 @@ def table_lines(rows, markdown: bool) -> list[str]:
             nums = [f"{r['median']:.3f} x", f"{r['min']:.3f}", f"{r['max']:.3f}"]
         else:
             b = ""
-            nums = [fmt(r["median"], r["unit"]), f"{r['min']:.2f}", f"{r['max']:.2f}"]
-        body.append([r["what"], a, b, *nums])
+            nums = [fmt(r["median"], r["unit"]), num(r["min"]), num(r["max"])]
+        body.append([r["what"], a, b, *nums, (r.get("target") or "").replace("us", "µs")])
     if markdown:
         return ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)] + [
             "| " + " | ".join(c.replace("|", "/") for c in row) + " |" for row in body]
@@ -429,6 +538,12 @@ def readme_block(res: dict, rows) -> str:
         lines.append(f"Paper scenario: stop {P['stop']} s, {P['steps']} steps of "
                      f"{P['step'] * 1e6:g} µs, 3 FMUs, {cfg['pairs']} rounds, recorded "
                      f"{len(P['recorded'])} variables every step (cosim and ecos alike).")
+    if P and P.get("native_flavour"):
+        lines.append("Native flavour (5.): the same scenario with the Python-free C FMUs "
+                     "(`cosim build --native`; `cosim run --fmu-dir`, ecos CLI on the SSP of "
+                     "`cosim export-ssp --fmu-dir`), in the same rounds as the pythonfmu runs "
+                     "it is compared with; doStep medians as in 3. (C loop, one "
+                     "clock_gettime pair per call), A = native, B = pythonfmu.")
     if T:
         lines.append(f"Trivial FMUs: 3 pythonfmu FMUs of one Real in/out each, "
                      f"{T['steps']} steps of 10 µs, {cfg['pairs']} rounds; cosim records "
@@ -457,7 +572,10 @@ def main(argv=None) -> int:
     ap.add_argument("--stop", type=float, default=None,
                     help="stop time of the paper scenario (default: the scenario's, 1.0 s)")
     ap.add_argument("--trivial-steps", type=int, default=110_000)
-    ap.add_argument("--skip", choices=["paper", "trivial"], action="append", default=[])
+    ap.add_argument("--skip", choices=PARTS, action="append", default=[])
+    ap.add_argument("--only", choices=PARTS, action="append", default=[],
+                    help="measure only these parts (repeatable): paper = items 1, 3, 4; "
+                         "trivial = item 2; native = item 5 (the native flavour)")
     ap.add_argument("--json", default=str(HERE / "results.json"))
     ap.add_argument("--readme", help="fill the figures block of this README")
     ap.add_argument("--render", metavar="JSON",
@@ -481,12 +599,15 @@ def main(argv=None) -> int:
     def log(msg):
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
+    parts = (set(a.only) or set(PARTS)) - set(a.skip)
+    res["config"]["parts"] = sorted(parts)
     with tempfile.TemporaryDirectory(prefix="bench-all-") as tmp:
         tmp = Path(tmp)
-        if "trivial" not in a.skip:
+        fmus = build_flavours(tmp / "fmus", log) if parts & {"paper", "native"} else None
+        if "trivial" in parts:
             res["trivial"] = trivial_part(a.pairs, a.trivial_steps, tmp, log)
-        if "paper" not in a.skip:
-            res["paper"] = paper_part(a.pairs, a.stop, tmp, log)
+        if parts & {"paper", "native"}:
+            res["paper"] = paper_part(a.pairs, a.stop, tmp, log, fmus, parts)
     res["machine"]["load_avg_end"] = list(os.getloadavg())
     res["elapsed_s"] = time.perf_counter() - t0
     rows = rows_of(res.get("paper"), res.get("trivial"))
