@@ -167,16 +167,18 @@ def nullify(master, fmus, noop):
         f = ctypes.CFUNCTYPE(ctypes.c_int, *fn.argtypes)(("noop_io", noop))
         return f
 
+    from dataclasses import replace
+
     step_t = None
+    plan = master.plan
     for name, inst in master.instances.items():
         ds = inst.raw("fmi2DoStep")
         step_t = ctypes.CFUNCTYPE(ctypes.c_int, *ds.argtypes)(("noop_step", noop))
         inst.slave._functions = dict(inst.slave._functions, fmi2DoStep=step_t)
-        master.sets[name] = [(mm, io(fn), vr, n, ptr, lab)
-                             for mm, fn, vr, n, ptr, lab in master.sets[name]]
-        master.gets[name] = [(io(fn), vr, n, ptr, lab) for fn, vr, n, ptr, lab in
-                             master.gets[name]]
-    master._loop_fn = None  # recompile with the no-ops
+        plan.steps[name] = replace(plan.steps[name], fn=step_t)
+        plan.sets[name] = [replace(tr, fn=io(tr.fn)) for tr in plan.sets[name]]
+        plan.gets[name] = [replace(tr, fn=io(tr.fn)) for tr in plan.gets[name]]
+    master._loop_fn = None  # rebuild the loop with the no-ops
     for f in fmus:
         f["set"], f["get"], f["step"] = io(f["set"]), io(f["get"]), step_t
 

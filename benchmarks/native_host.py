@@ -133,32 +133,23 @@ class NativePlan:
             descr.append(Op(kind, f, _addr(fn), _addr(comp), _addr(vr), n, _addr(buf),
                             len(mm), ctypes.addressof(arr)))
 
-        def sets(f, name):
-            comp = master.instances[name].component
-            for mm, fn, vr, n, ptr, label in master.sets[name]:
-                add(0, f, fn, comp, vr, n, ptr, mm)
-                ops.append((0, f, f"{name}.{label}"))
+        from cosim.plan import DoStep, Move
 
-        def step(f, name):
-            inst = master.instances[name]
-            add(1, f, inst.raw("fmi2DoStep"), inst.component)
-            ops.append((1, f, f"{name}.fmi2DoStep"))
-
-        def gets(f, name):
-            comp = master.instances[name].component
-            for fn, vr, n, ptr, label in master.gets[name]:
-                add(2, f, fn, comp, vr, n, ptr)
-                ops.append((2, f, f"{name}.{label}"))
-
-        if master.sc.algorithm == "jacobi":
-            for phase in (sets, step, gets):
-                for f, name in enumerate(order):
-                    phase(f, name)
-        else:
-            for f, name in enumerate(order):
-                sets(f, name)
-                step(f, name)
-                gets(f, name)
+        index = {name: f for f, name in enumerate(order)}
+        for op in master.plan.ops():       # the same calls, in the same order, as cosim
+            if isinstance(op, Move):
+                continue                    # carried by the Transfer they precede
+            f = index[op.instance]
+            if isinstance(op, DoStep):
+                add(1, f, op.fn, op.component)
+                ops.append((1, f, f"{op.instance}.fmi2DoStep"))
+            elif op.is_set:
+                add(0, f, op.fn, op.component, op.vrs, op.n, op.ptr,
+                    [(mv.dst, mv.src, mv.nbytes) for mv in op.moves])
+                ops.append((0, f, f"{op.instance}.{op.function}"))
+            else:
+                add(2, f, op.fn, op.component, op.vrs, op.n, op.ptr)
+                ops.append((2, f, f"{op.instance}.{op.function}"))
         self.ops = ops
         self.c_ops = (Op * len(descr))(*descr)
         self.op_ns = np.zeros(len(descr))

@@ -117,6 +117,12 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
             "algorithm": sc.overrides.algorithm,
             "fmu_dir": sc.overrides.fmu_dir,
         },
+        "ended_by": {
+            "instance": out.ended_by.instance, "time": out.ended_by.time,
+            "step": out.ended_by.step,
+            "last_successful_time": out.ended_by.last_successful_time,
+            "reason": "fmi2DoStep returned Discard with fmi2Terminated = true",
+        } if out.ended_by is not None else None,
         "started": started,
         "wall_time_s": out.wall_time,
         "steps_total": out.n_steps,
@@ -138,7 +144,7 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
         "files": files,
         "warnings": [w.format() for w in ck.warnings] + out.warnings,
         "master": {"cosim": __version__, "python": platform.python_version(),
-                   "platform": platform.platform()},
+                   "platform": platform.platform(), "loop": out.loop},
     }
 
 

@@ -19,7 +19,9 @@ from .errors import EXIT_BAD_INPUT, EXIT_RUN_FAILED, BadInput, CosimError, RunFa
 EPILOG = "exit codes: 0 ok, 1 run failed (an FMU failed or the run was interrupted), 2 bad input"
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with `command`, only that subcommand's options are built (another's
+    add_arguments may import heavy packages: `cosim run` must not pay for `cosim validate`)."""
     from . import __version__
 
     parser = argparse.ArgumentParser(
@@ -35,7 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION",
                            mod.HELP), epilog=EPILOG,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
-        mod.add_arguments(p)
+        if command is None or command == mod.NAME:
+            mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
 
@@ -61,8 +64,14 @@ def main(argv=None) -> int:
     return rc
 
 
+def _command_of(argv) -> str | None:
+    """The subcommand named on the command line (the first word that is not an option)."""
+    words = sys.argv[1:] if argv is None else list(argv)
+    return next((w for w in words if not w.startswith("-")), None)
+
+
 def _main(argv=None) -> int:
-    parser = build_parser()
+    parser = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     setup_logging(args.verbose)
     try:

@@ -10,11 +10,16 @@ Everything is prepared before the first step so that the loop only makes ctypes 
 * value-reference arrays and buffer pointers are ctypes objects made once;
 * events are a schedule of step indices; recording copies the store's get-region into a
   preallocated numpy row (one memmove per kind) every `decimation` steps;
-* the loop itself is Python source generated for the plan (see Master._compile): calls
-  unrolled, every object a local, one status test per call;
+* the calls of one macro step are a named plan (cosim/plan.py), executed by the C loop
+  (cosim/native/loop.c, compiled on first use) or, without a C compiler, by Python source
+  generated for the plan (Master._compile): calls unrolled, every object a local, one
+  status test per call. Both make the same calls in the same order: the same bits;
 * the time grid is t_k = start + k * h with integer k (no accumulation).
 
-A status > Warning stops the run with a RunFailure carrying the FMU's recent log messages.
+Statuses as FMI 2.0 says: fmi2Warning is logged and the run goes on; fmi2Discard from
+fmi2DoStep with fmi2GetBooleanStatus(fmi2Terminated) true ends the run cleanly at t_k (the
+FMU asked for it: Terminated); any other Discard, fmi2Error, fmi2Fatal and fmi2Pending (no
+asynchronous steps here) stop it with a RunFailure carrying the FMU's recent log messages.
 """
 
 from __future__ import annotations
@@ -27,9 +32,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import native_loop
 from .checks import Checked
 from .errors import STATUS_NAMES, RunFailure
 from .fmu import CTYPES, Instance
+from .plan import DoStep, Move, Plan, RecordRow, Transfer
 
 log = logging.getLogger("cosim")
 
@@ -39,6 +46,21 @@ C_TYPE = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_
 SET_FN = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean"}
 GET_FN = {"Real": "fmi2GetReal", "Integer": "fmi2GetInteger", "Boolean": "fmi2GetBoolean"}
 WARN_LOG_LIMIT = 10  # master-side warning lines per instance
+FMI2_TERMINATED, FMI2_LAST_SUCCESSFUL_TIME = 3, 2   # fmi2StatusKind
+
+
+@dataclass
+class Terminated(Exception):
+    """An FMU asked to end the simulation (fmi2Discard from fmi2DoStep, fmi2Terminated)."""
+
+    instance: str
+    time: float          # t_k: the last grid point every FMU reached
+    step: int
+    last_successful_time: float | None
+
+    def __str__(self):
+        return (f"{self.instance} ended the simulation at t={self.time!r} (step {self.step}): "
+                "fmi2DoStep returned Discard with fmi2Terminated = true")
 
 
 @dataclass
@@ -62,6 +84,8 @@ class Outcome:
     wall_time: float
     failure: Exception | None = None
     warnings: list[str] = field(default_factory=list)
+    ended_by: Terminated | None = None    # an FMU ended the run early, cleanly
+    loop: str = "python"                  # which loop stepped: "c" or "python"
 
 
 def _vr_array(vrs):
@@ -71,7 +95,12 @@ def _vr_array(vrs):
 class Master:
     """Builds the call plan for a checked scenario and runs it."""
 
-    def __init__(self, checked: Checked):
+    def __init__(self, checked: Checked, loop: str | None = None):
+        """loop: "c", "python", or None for the C loop when it can be had."""
+        if loop not in (None, "c", "python"):
+            raise ValueError(f"loop must be 'c' or 'python', not {loop!r}")
+        self.loop_wanted = loop
+        self.loop_kind = None       # what stepped: "c" or "python"
         self.ck = checked
         self.sc = checked.scenario
         self.instances: dict[str, Instance] = {}
@@ -96,7 +125,29 @@ class Master:
                 log.warning("%s: further warnings are counted, not shown", inst)
             return
         msgs = inst_obj.failure_messages() if inst_obj else []
+        if st == 2 and fname == "fmi2DoStep" and inst_obj is not None:
+            if self._asks_to_terminate(inst_obj):
+                raise Terminated(inst, t, k, self._last_successful_time(inst_obj))
+            msgs = msgs + ["(fmi2Discard from fmi2DoStep without fmi2Terminated: the FMU could "
+                           "not take the step; cosim does not retry or shorten steps)"]
+        elif st == 5:
+            msgs = msgs + ["(fmi2Pending: asynchronous steps are not supported; cosim calls "
+                           "fmi2DoStep synchronously and never asked for one)"]
         raise RunFailure(inst, fname, st, t, k, msgs)
+
+    @staticmethod
+    def _asks_to_terminate(inst: Instance) -> bool:
+        flag = ctypes.c_int(0)
+        st = inst.raw("fmi2GetBooleanStatus")(inst.component, FMI2_TERMINATED,
+                                               ctypes.byref(flag))
+        return st == 0 and bool(flag.value)
+
+    @staticmethod
+    def _last_successful_time(inst: Instance) -> float | None:
+        t = ctypes.c_double(0.0)
+        st = inst.raw("fmi2GetRealStatus")(inst.component, FMI2_LAST_SUCCESSFUL_TIME,
+                                            ctypes.byref(t))
+        return t.value if st == 0 else None
 
     # -- setup --------------------------------------------------------------------------------
     def _instantiate(self):
@@ -137,8 +188,11 @@ class Master:
         self.store_np = {}
         self.n_get = {}
         self.slot: dict[tuple[str, str], tuple[str, int]] = {}  # (inst, var) -> (kind, index)
-        gets = {n: [] for n in order}  # inst -> [(fn, vr_arr, n, ptr, label)]
-        sets = {n: [] for n in order}  # inst -> [(memmoves, fn, vr_arr, n, ptr, label)]
+        plan = Plan(list(order), self.sc.algorithm,
+                    sets={n: [] for n in order}, gets={n: [] for n in order})
+        for name in order:
+            inst = self.instances[name]
+            plan.steps[name] = DoStep(name, inst.raw("fmi2DoStep"), inst.component)
         for K in KINDS:
             conns = conns_by_kind[K]
             # what each instance must get, in store order
@@ -196,24 +250,26 @@ class Master:
                 if gl:
                     inst = self.instances[f]
                     start = index[(f, gl[0].name)]
-                    gets[f].append((inst.raw(GET_FN[K]), _vr_array([v.vr for v in gl]), len(gl),
-                                    ctypes.cast(base + start * esz, ptype), GET_FN[K]))
+                    plan.gets[f].append(Transfer(
+                        f, GET_FN[K], inst.raw(GET_FN[K]), inst.component,
+                        _vr_array([v.vr for v in gl]), len(gl),
+                        ctypes.cast(base + start * esz, ptype)))
             for d, (cs, runs, buf_off) in in_plan.items():
                 inst = self.instances[d]
                 vrs = _vr_array([c.dst_var.vr for c in cs])
                 if buf_off is None:
-                    mm = ()
+                    moves = ()
                     ptr = ctypes.cast(base + runs[0][1] * esz, ptype)
                 else:
-                    mm = tuple((base + (buf_off + j) * esz, base + s * esz, L * esz)
-                               for j, s, L in runs)
+                    moves = tuple(Move(base + (buf_off + j) * esz, base + s * esz, L * esz)
+                                  for j, s, L in runs)
                     ptr = ctypes.cast(base + buf_off * esz, ptype)
-                sets[d].append((mm, inst.raw(SET_FN[K]), vrs, len(cs), ptr, SET_FN[K]))
+                plan.sets[d].append(Transfer(d, SET_FN[K], inst.raw(SET_FN[K]), inst.component,
+                                             vrs, len(cs), ptr, moves))
             for (d, var), c in connected_inputs.items():
                 if c.src_var.kind == K:
                     self.slot[(d, var)] = (K, index[(c.src, c.src_var.name)])
-        self.gets = gets
-        self.sets = sets
+        self.plan = plan
 
     def _prepare_events(self):
         sched: dict[int, list] = {}
@@ -240,25 +296,27 @@ class Master:
         for K in KINDS:
             if self.n_get[K]:
                 self.rec[K] = np.zeros((self.n_rows, self.n_get[K]), dtype=NP_DTYPE[K])
+                arr = self.rec[K]
+                self.plan.records.append(RecordRow(arr.ctypes.data, arr.strides[0],
+                                                   ctypes.addressof(self.stores[K])))
         self.rows_done = 0
 
     # -- per-step helpers ---------------------------------------------------------------------
     def _propagate(self, inst_names, k, do_get=True, do_set=True):
         memmove = ctypes.memmove
         for name in inst_names:
-            comp = self.instances[name].component
             if do_set:
-                for mm, fn, vr, n, ptr, label in self.sets[name]:
-                    for a in mm:
-                        memmove(*a)
-                    st = fn(comp, vr, n, ptr)
+                for tr in self.plan.sets[name]:
+                    for mv in tr.moves:
+                        memmove(mv.dst, mv.src, mv.nbytes)
+                    st = tr.fn(tr.component, tr.vrs, tr.n, tr.ptr)
                     if st:
-                        self._status(st, name, label, k)
+                        self._status(st, name, tr.function, k)
             if do_get:
-                for fn, vr, n, ptr, label in self.gets[name]:
-                    st = fn(comp, vr, n, ptr)
+                for tr in self.plan.gets[name]:
+                    st = tr.fn(tr.component, tr.vrs, tr.n, tr.ptr)
                     if st:
-                        self._status(st, name, label, k)
+                        self._status(st, name, tr.function, k)
 
     def _apply_events(self, k):
         for fn, comp, vr, buf, store_np, idx, value, name, label in self.event_sched.get(k, ()):
@@ -307,53 +365,24 @@ class Master:
             env[f"o{n}"] = obj
             return f"o{n}"
 
-        def call(indent, fn, args, inst, label):
-            f = bind(fn)
-            lines.append(f"{indent}st = {f}({', '.join(args)})")
-            lines.append(f"{indent}if st:")
-            lines.append(f"{indent}    status(st, {inst!r}, {label!r}, k)")
-
         comps = {name: bind(ctypes.c_void_p(self.instances[name].component))
                  for name in self.ck.order}
-
-        def sets(indent, name):
-            comp = comps[name]
-            for mm, fn, vr, cnt, ptr, label in self.sets[name]:
-                for a in mm:
-                    lines.append(f"{indent}memmove({a[0]}, {a[1]}, {a[2]})")
-                call(indent, fn, [comp, bind(vr), str(cnt), bind(ptr)], name, label)
-
-        def step(indent, name):
-            inst = self.instances[name]
-            call(indent, inst.raw("fmi2DoStep"), [comps[name], "t", "h", "1"], name,
-                 "fmi2DoStep")
-
-        def gets(indent, name):
-            comp = comps[name]
-            for fn, vr, cnt, ptr, label in self.gets[name]:
-                call(indent, fn, [comp, bind(vr), str(cnt), bind(ptr)], name, label)
-
         ind = " " * 12
-        order = self.ck.order
-        if self.sc.algorithm == "jacobi":
-            for name in order:
-                sets(ind, name)
-            for name in order:
-                step(ind, name)
-            for name in order:
-                gets(ind, name)
-        else:
-            for name in order:
-                sets(ind, name)
-                step(ind, name)
-                gets(ind, name)
+        for op in self.plan.ops():
+            if isinstance(op, Move):
+                lines.append(f"{ind}memmove({op.dst}, {op.src}, {op.nbytes})")
+                continue
+            if isinstance(op, DoStep):
+                args = [comps[op.instance], "t", "h", "1"]
+            else:
+                args = [comps[op.instance], bind(op.vrs), str(op.n), bind(op.ptr)]
+            lines.append(f"{ind}st = {bind(op.fn)}({', '.join(args)})")
+            lines.append(f"{ind}if st:")
+            lines.append(f"{ind}    status(st, {op.instance!r}, {op.function!r}, k)")
         body = lines
         lines = []
-        rec = []
-        for K, arr in self.rec.items():
-            rb = arr.strides[0]
-            rec.append(f"                memmove({arr.ctypes.data} + row * {rb}, "
-                       f"{ctypes.addressof(self.stores[K])}, {rb})")
+        rec = [f"                memmove({r.base} + row * {r.row_bytes}, {r.src}, {r.row_bytes})"
+               for r in self.plan.records]
         bound = ", ".join(f"{k}={k}" for k in env)  # defaults: locals, not globals
         head = [
             f"def loop(k0, k1, start, h, dec, row, next_rec, nxt, special, finish, {bound}):",
@@ -379,10 +408,65 @@ class Master:
         self.loop_source = src
         return env["loop"]
 
+    def _c_runner(self, lib):
+        """The C loop behind the generated loop's signature: it runs the plan between the
+        points where Python has work (events, progress ticks, a failing call)."""
+        nl = native_loop
+        ops = self.plan.ops()
+        c_ops = (nl.Op * max(len(ops), 1))()
+        for o, op in zip(c_ops, ops, strict=False):
+            if isinstance(op, Move):
+                o.kind, o.ptr, o.src, o.bytes = nl.OP_MOVE, op.dst, op.src, op.nbytes
+                continue
+            o.fn = ctypes.cast(op.fn, ctypes.c_void_p).value
+            o.component = op.component
+            if isinstance(op, DoStep):
+                o.kind = nl.OP_STEP
+            else:
+                o.kind = nl.OP_SET if op.is_set else nl.OP_GET
+                o.vr, o.n = ctypes.addressof(op.vrs), op.n
+                o.ptr = ctypes.cast(op.ptr, ctypes.c_void_p).value
+        recs = (nl.RecordCopy * max(len(self.plan.records), 1))(
+            *[nl.RecordCopy(r.base, r.row_bytes, r.src) for r in self.plan.records])
+        n_ops, n_recs = len(ops), len(self.plan.records)
+        state = nl.LoopState()
+        fn = lib.cosim_loop
+
+        def run(k0, k1, start, h, dec, row, next_rec, nxt, special, finish):
+            state.k, state.row, state.next_rec = k0, row, next_rec
+            try:
+                while state.k < k1:
+                    if state.k == nxt:
+                        nxt = special(state.k)
+                    st = fn(c_ops, n_ops, recs, n_recs, min(nxt, k1), start, h, dec,
+                            ctypes.byref(state))
+                    for j in range(min(state.n_warnings, nl.MAX_WARNINGS)):
+                        op = ops[state.warning_op[j]]
+                        self._status(1, op.instance, op.function, state.warning_k[j])
+                    if state.n_warnings > nl.MAX_WARNINGS:     # counted, not located
+                        last = ops[state.warning_op[nl.MAX_WARNINGS - 1]].instance
+                        self._warn_count[last] = self._warn_count.get(last, 0) + \
+                            state.n_warnings - nl.MAX_WARNINGS
+                    if st:
+                        op = ops[state.op]
+                        self._status(st, op.instance, op.function, state.k)
+            finally:
+                finish(state.k, state.row, state.next_rec)
+
+        return run
+
+    def _runner(self):
+        lib = None if self.loop_wanted == "python" else native_loop.library()
+        if lib is None and self.loop_wanted == "c":
+            raise RuntimeError("the C loop was asked for but is not available (no C compiler, "
+                               "or COSIM_LOOP=python)")
+        self.loop_kind = "c" if lib is not None else "python"
+        return self._c_runner(lib) if lib is not None else self._compile()
+
     def loop(self, k0: int, n_steps: int, on_tick=None, tick: int = 0):
         """Step from grid point k0 to n_steps (events, recording and progress included)."""
         if getattr(self, "_loop_fn", None) is None:
-            self._loop_fn = self._compile()
+            self._loop_fn = self._runner()
             self._next_rec = 0
         dec = self.sc.decimation
         ev_steps = sorted(s for s in self.event_sched if s >= k0)
@@ -442,12 +526,14 @@ class Master:
         self.instances = {}
 
 
-def run_checked(checked: Checked, progress: bool = False) -> Outcome:
-    """Initialize, step and terminate; never raises for FMU failures (see Outcome.failure)."""
-    m = Master(checked)
+def run_checked(checked: Checked, progress: bool = False, loop: str | None = None) -> Outcome:
+    """Initialize, step and terminate; never raises for FMU failures (see Outcome.failure).
+    loop: "c", "python" or None (the C loop when it can be had)."""
+    m = Master(checked, loop)
     n = checked.n_steps
     t0 = _time.perf_counter()
     failure = None
+    ended = None
     bar = None
     try:
         m.initialize()
@@ -465,6 +551,8 @@ def run_checked(checked: Checked, progress: bool = False) -> Outcome:
         m.loop(0, n, on_tick if bar else None, tick if bar else 0)
         if bar:
             bar.update(n - bar.n)
+    except Terminated as e:             # the FMU asked for it: a complete, shorter run
+        ended = e
     except RunFailure as e:
         failure = e
     except KeyboardInterrupt:
@@ -486,8 +574,9 @@ def run_checked(checked: Checked, progress: bool = False) -> Outcome:
         np.zeros(0, np.int64), np.zeros(0), [f"{i}.{v.name}" for i, v in checked.record],
         [v.unit for _, v in checked.record], [v.type for _, v in checked.record],
         np.zeros((0, len(checked.record))))
-    steps_done = n if failure is None else m.k
-    return Outcome(rec, failure is None, steps_done, n, wall, failure, m.warnings)
+    steps_done = n if failure is None and ended is None else m.k
+    return Outcome(rec, failure is None, steps_done, n, wall, failure, m.warnings, ended,
+                   m.loop_kind or "python")
 
 
-__all__ = ["Master", "Outcome", "Recording", "run_checked", "STATUS_NAMES"]
+__all__ = ["Master", "Outcome", "Recording", "Terminated", "run_checked", "STATUS_NAMES"]

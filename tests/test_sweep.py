@@ -140,15 +140,15 @@ def test_failing_cases_are_recorded_and_the_sweep_goes_on(master_scenario, tmp_p
     doc["outputs"]["variables"] += ["gain.y", "faulty.y"]
     sc = master_scenario(doc)
     out = tmp_path / "out"
-    rc = main(["sweep", str(sc), "--vary", "faulty.fail_at=-1,4", "--vary", "gain.k=1,nan",
+    rc = main(["sweep", str(sc), "--vary", "faulty.raise_at=-1,4", "--vary", "gain.k=1,nan",
                "-o", str(out), "-q", "--workers", "2", "--metrics",
                "cosim.sweep_case:final_values"])
     assert rc == 0
     assert "3 failed" in capsys.readouterr().out
-    rows = {(r["faulty.fail_at"], r["gain.k"]): r for r in read_table(out / "results.csv")}
+    rows = {(r["faulty.raise_at"], r["gain.k"]): r for r in read_table(out / "results.csv")}
     assert rows[("-1", "1")]["status"] == "ok"
     boom = rows[("4", "1")]
-    assert boom["status"] == "failed" and "boom: cannot step" in boom["error"]
+    assert boom["status"] == "failed" and "exploded inside do_step" in boom["error"]
     assert "fmi2DoStep" in boom["error"]
     nan = rows[("-1", "nan")]
     assert nan["status"] == "failed" and "non-finite value nan in gain.y" in nan["error"]

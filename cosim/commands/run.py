@@ -48,9 +48,13 @@ def run(args) -> int:
         print(f"partial results ({s['rows']} rows, {s['steps_done']} of {s['steps_total']} "
               f"steps) in {outdir / res.files['results']}", file=sys.stderr)
         return EXIT_RUN_FAILED
+    if s["ended_by"] is not None:
+        e = s["ended_by"]
+        print(f"{e['instance']} ended the simulation at t={e['time']!r} (step {e['step']} of "
+              f"{s['steps_total']}): {e['reason']}", file=sys.stderr)
     if not args.quiet:
-        print(f"{s['steps_done']} steps in {s['wall_time_s']:.3f} s; "
-              f"{s['rows']} rows -> {outdir / res.files['results']}")
+        print(f"{s['steps_done']} steps in {s['wall_time_s']:.3f} s ({s['master']['loop']} "
+              f"loop); {s['rows']} rows -> {outdir / res.files['results']}")
         for p in res.files.get("plots", []):
             print(f"plot -> {outdir / p}")
         print(f"summary -> {outdir / res.files['summary']}")
