@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import datetime
 import platform
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -155,16 +156,22 @@ def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     out = run_checked(ck, progress=progress)
     files: dict[str, str] = {}
+    timings = {"stepping_s": out.wall_time}
     outdir_p = Path(outdir) if outdir is not None else None
     if outdir_p is not None:
         outdir_p.mkdir(parents=True, exist_ok=True)
         name = csv_name(sc.results_file, out.complete)
+        t0 = time.perf_counter()
         write_csv(outdir_p / name, out.recording)
+        timings["csv_s"] = time.perf_counter() - t0
         files["results"] = name
         if plots and sc.plots:
+            t0 = time.perf_counter()
             files["plots"] = write_plots(outdir_p, sc.plots, out.recording, out.complete)
+            timings["plots_s"] = time.perf_counter() - t0
         files["summary"] = SUMMARY_FILE
     summary = summary_of(sc, ck, out, files, started)
+    summary["timings"] = timings
     if outdir_p is not None:
         write_summary(outdir_p / SUMMARY_FILE, summary)
     return RunResult(out.complete, out.recording, summary, ck, outdir_p, files, out.failure)
