@@ -30,9 +30,12 @@ import fmpy
 from .errors import BadInput, Issue
 from .fmu import FmuReadError, read_model_info
 
+# The contract of a native front that loads Python by itself (the project's models/native
+# loader follows it): beside binaries/<platform>/<id>.so, pythonfmu's own binary as
+# <id>.pythonfmu.so, and HOST_FILE with lines libpython=, pythonhome=, pythonpath= and
+# override_env= (the environment variable that, when set, names another libpython).
 HOST_FILE = "resources/python_host.txt"
 INNER_SUFFIX = ".pythonfmu.so"
-OVERRIDE_VAR = "MAGLEV_LIBPYTHON"  # the loader's libpython override (see models/native)
 
 KIND_NATIVE = "native"  # plain compiled FMU, no Python
 KIND_PYTHONFMU = "pythonfmu"  # pythonfmu's binary: needs Python in the process
@@ -272,9 +275,10 @@ def diagnose(path: str | os.PathLike) -> Diagnosis:
                   " the FMU's Python code needs the packages below there")
     else:
         host, source = {}, ""
-    if os.environ.get(OVERRIDE_VAR) and kind == KIND_SELF_LOADING:
-        host = dict(host, libpython=os.environ[OVERRIDE_VAR])
-        source += f" (libpython overridden by ${OVERRIDE_VAR})"
+    override = host.get("override_env")
+    if override and os.environ.get(override) and kind == KIND_SELF_LOADING:
+        host = dict(host, libpython=os.environ[override])
+        source += f" (libpython overridden by ${override})"
     d = Diagnosis(path, info.model_name, info.generation_tool, binary, kind, elf, host, source,
                   packages, checks)
     for label, blob in ((binary, so), (inner_name, inner)):
@@ -360,8 +364,9 @@ def report(d: Diagnosis) -> str:
     elif d.kind == KIND_SELF_LOADING:
         lines.append("  a non-Python host (ecos, Simulink, OpenModelica): nothing needed; the "
                      "FMU loads the libpython above with global scope and sets PYTHONHOME and "
-                     "PYTHONPATH unless the environment sets them (override the library with "
-                     f"${OVERRIDE_VAR})")
+                     "PYTHONPATH unless the environment sets them" + (
+                         f" (override the library with ${d.host['override_env']})"
+                         if d.host.get("override_env") else ""))
     elif d.kind == KIND_LINKS_PYTHON:
         lines.append("  a non-Python host: the libpython above on the library path, and "
                      "PYTHONHOME / PYTHONPATH as above")

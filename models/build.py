@@ -29,13 +29,15 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from cosim.doctor import HOST_FILE, INNER_SUFFIX  # the native front's contract, written once
+
 ROOT = Path(__file__).resolve().parent.parent
 MODELS_DIR = ROOT / "models"
 MAGLEV_DIR = ROOT / "src" / "maglev"
 NATIVE_DIR = MODELS_DIR / "native"
 GLUE = [MODELS_DIR / "fmu_glue.py", MODELS_DIR / "interface.py"]
 HASH_FILE = "resources/build_hash.txt"
-HOST_FILE = "resources/python_host.txt"
+OVERRIDE_ENV = "MAGLEV_LIBPYTHON"  # the loader reads it from the host file, doctor too
 PLATFORM = "linux64"
 
 # model name -> extra glue modules it needs besides fmu_glue.py and interface.py
@@ -72,7 +74,8 @@ def python_host_config() -> str:
         else ""
     paths = sysconfig.get_paths()
     site = os.pathsep.join(dict.fromkeys([paths["purelib"], paths["platlib"]]))
-    return f"libpython={libpython}\npythonhome={sys.base_prefix}\npythonpath={site}\n"
+    return (f"libpython={libpython}\npythonhome={sys.base_prefix}\npythonpath={site}\n"
+            f"override_env={OVERRIDE_ENV}\n")
 
 
 def _sources(name: str) -> list[Path]:
@@ -148,6 +151,7 @@ def compile_loader(out: Path) -> Path | None:
         return None
     headers = Path(fmpy.__file__).parent / "c-code"
     cmd = [gcc, "-shared", "-fPIC", "-O2", "-Wall", "-Wno-format-truncation", f"-I{headers}",
+           f'-DHOST_FILE_NAME="{Path(HOST_FILE).name}"', f'-DINNER_SUFFIX="{INNER_SUFFIX}"',
            str(NATIVE_DIR / "loader.c"), "-o", str(out), "-ldl", "-lpthread",
            "-Wl,-z,nodelete"]  # never unmapped: pythonfmu objects keep its logger
     res = subprocess.run(cmd, capture_output=True, text=True)
@@ -191,7 +195,7 @@ def build_one(name: str, dest: Path, force: bool = False, log=print,
                 if item.filename == "modelDescription.xml":
                     data = fix_model_description(data, meta, guid)
                 if item.filename == binary and loader is not None:
-                    zout.writestr(f"binaries/{PLATFORM}/{name}.pythonfmu.so", data)
+                    zout.writestr(f"binaries/{PLATFORM}/{name}{INNER_SUFFIX}", data)
                     data = loader.read_bytes()
                 zout.writestr(item, data)
             zout.writestr(HASH_FILE, digest + "\n")

@@ -18,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from models.build import OVERRIDE_ENV
+
 RUNNER = r'''
 import ctypes, json, sys, time
 from ecospy import EcosLib, EcosSimulation
@@ -71,7 +73,7 @@ def ecos_binary() -> Path:
 def ecos_env(**extra) -> dict[str, str]:
     """This environment without anything that would hand Python to the host."""
     env = {k: v for k, v in os.environ.items()
-           if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", "MAGLEV_LIBPYTHON")}
+           if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", OVERRIDE_ENV)}
     env.update(extra)
     return env
 

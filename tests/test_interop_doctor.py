@@ -124,3 +124,16 @@ def test_doctor_bad_input(tmp_path):
     assert r.returncode == 2 and "not an FMU (not a zip archive)" in r.stderr
     r = doctor(tmp_path / "missing.ssp")
     assert r.returncode == 2 and "SSP file not found" in r.stderr
+
+
+def test_override_variable_comes_from_the_fmu(fmus):
+    """The native front's contract is read from the FMU: the host file names the variable
+    that overrides libpython (cosim knows no project's name for it)."""
+    var = host_file(fmus["plant"])["override_env"]
+    assert var and var.isupper()
+    out = doctor(fmus["plant"]).stdout
+    assert f"override the library with ${var}" in out
+    env = {**os.environ, var: "/nonexistent/libpython3.99.so"}
+    r = doctor(fmus["plant"], env=env)
+    assert f"(libpython overridden by ${var})" in r.stdout
+    assert "/nonexistent/libpython3.99.so" in r.stdout and r.returncode == 1

@@ -38,9 +38,16 @@ static void *inner = NULL;
 static char load_error[2048] = "";
 static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
 
-static void read_config(const char *resources, char *libpython, char *home, char *path) {
+#ifndef HOST_FILE_NAME
+#define HOST_FILE_NAME "python_host.txt"   /* in resources/; models/build.py passes it */
+#endif
+
+/* The host file: libpython=, pythonhome=, pythonpath= and override_env= (the environment
+ * variable that, when set, names another libpython; written by models/build.py). */
+static void read_config(const char *resources, char *libpython, char *home, char *path,
+                        char *override_env) {
     char file[PATH_MAX];
-    snprintf(file, sizeof file, "%s/python_host.txt", resources);
+    snprintf(file, sizeof file, "%s/" HOST_FILE_NAME, resources);
     FILE *f = fopen(file, "r");
     if (!f) return;
     char line[PATH_MAX + 32];
@@ -53,6 +60,7 @@ static void read_config(const char *resources, char *libpython, char *home, char
         if (!strcmp(line, "libpython")) snprintf(libpython, PATH_MAX, "%s", v);
         else if (!strcmp(line, "pythonhome")) snprintf(home, PATH_MAX, "%s", v);
         else if (!strcmp(line, "pythonpath")) snprintf(path, PATH_MAX, "%s", v);
+        else if (!strcmp(line, "override_env")) snprintf(override_env, 128, "%s", v);
     }
     fclose(f);
 }
@@ -115,32 +123,37 @@ static int ensure_loaded(void) {
     if (!probe) {
         /* no Python in the process: load the recorded one, with global scope (Python's
            extension modules, numpy's say, resolve their Py* symbols against it) */
-        read_config(resources, libpython, home, path);
-        const char *override = getenv("MAGLEV_LIBPYTHON");
+        char override_env[128] = "";
+        read_config(resources, libpython, home, path, override_env);
+        const char *override = override_env[0] ? getenv(override_env) : NULL;
         if (override && *override) snprintf(libpython, sizeof libpython, "%s", override);
         if (!libpython[0]) {
             snprintf(load_error, sizeof load_error,
-                     "the host has no Python and %s/python_host.txt names no libpython",
+                     "the host has no Python and %s/" HOST_FILE_NAME " names no libpython",
                      resources);
             goto done;
         }
         py = dlopen(libpython, RTLD_NOW | RTLD_GLOBAL);
         if (!py) {
             snprintf(load_error, sizeof load_error, "cannot load libpython %s: %s "
-                     "(set MAGLEV_LIBPYTHON to a libpython3.x.so)", libpython, dlerror());
+                     "(set %s to a libpython3.x.so)", libpython, dlerror(),
+                     override_env[0] ? override_env : "the host file's override_env");
             goto done;
         }
         probe = dlsym(py, "Py_IsInitialized");
     }
     if (!probe || !((IsInitializedFn)probe)()) {
         /* Python is loaded (by us, or preloaded into the host) but not running: its home
-           and path come from the environment, else from python_host.txt */
+           and path come from the environment, else from the host file */
         Dl_info pyinfo;
         if (!probe || !dladdr(probe, &pyinfo) || !pyinfo.dli_fname) {
             snprintf(load_error, sizeof load_error, "cannot locate libpython in the process");
             goto done;
         }
-        if (!home[0] && !path[0]) read_config(resources, libpython, home, path);
+        if (!home[0] && !path[0]) {
+            char unused[128];
+            read_config(resources, libpython, home, path, unused);
+        }
         if (home[0]) setenv("PYTHONHOME", home, 0);
         if (path[0]) setenv("PYTHONPATH", path, 0);
         char where[PATH_MAX];
