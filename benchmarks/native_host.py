@@ -10,6 +10,9 @@ stop on Error/Fatal). So
   * the sum of the per-call times is the time spent inside the FMUs' own functions;
 
 per FMU the doStep durations of every step are kept (medians of item 3 in run_all.py).
+`NativePlan(master, timed=False)` makes the same calls without the clocks (run_plan_bare):
+the bare C loop that cosim's own loop is compared with in run_all.py (item 6, no-op FMI
+functions in place of the FMUs').
 Events are applied between segments by the master's own event code.
 """
 
@@ -72,6 +75,24 @@ long run_plan(const op_t *ops, long n_ops, long k0, long k1, double start, doubl
     }
     return k1;
 }
+
+/* The same calls without the clocks: a bare native host (no timing, no recording). */
+long run_plan_bare(const op_t *ops, long n_ops, long k0, long k1, double start, double h,
+                   int *status) {
+    for (long k = k0; k < k1; k++) {
+        double t = start + k * h;
+        for (long i = 0; i < n_ops; i++) {
+            const op_t *o = &ops[i];
+            for (long j = 0; j < o->n_mm; j++)
+                memmove((void *)o->mm[3 * j], (const void *)o->mm[3 * j + 1],
+                        (size_t)o->mm[3 * j + 2]);
+            int st = o->kind == 1 ? ((step_fn)o->fn)(o->comp, t, h, 1)
+                                  : ((io_fn)o->fn)(o->comp, o->vr, o->n, o->buf);
+            if (st > 1) { *status = st; return k; }
+        }
+    }
+    return k1;
+}
 """
 
 
@@ -101,6 +122,10 @@ def library(dest: Path | None = None):
     lib.run_plan.argtypes = [ctypes.POINTER(Op), ctypes.c_long, ctypes.c_long, ctypes.c_long,
                              ctypes.c_double, ctypes.c_double, ctypes.c_void_p,
                              ctypes.c_void_p, ctypes.c_long, ctypes.POINTER(ctypes.c_int)]
+    lib.run_plan_bare.restype = ctypes.c_long
+    lib.run_plan_bare.argtypes = [ctypes.POINTER(Op), ctypes.c_long, ctypes.c_long,
+                                  ctypes.c_long, ctypes.c_double, ctypes.c_double,
+                                  ctypes.POINTER(ctypes.c_int)]
     _LIB = lib
     return lib
 
@@ -118,8 +143,12 @@ def _addr(obj) -> int:
 class NativePlan:
     """The master's plan (after master.initialize()) as an array of C call descriptors."""
 
-    def __init__(self, master, samples: bool = True):
+    def __init__(self, master, samples: bool = True, timed: bool = True):
+        """timed=False: run the calls bare (run_plan_bare: no clocks, so no per-call
+        times and no doStep samples), the wall time of a zero-overhead native host."""
         self.m = master
+        self.timed = timed
+        samples = samples and timed
         order = list(master.ck.order)
         self.names = order
         self._keep = []
@@ -172,8 +201,13 @@ class NativePlan:
             if a in m.event_sched:
                 m._apply_events(a)
             t0 = time.perf_counter()
-            k = lib.run_plan(self.c_ops, len(self.ops), a, b, m.sc.start, m.sc.step,
-                             self.op_ns.ctypes.data, sp, len(self.names), ctypes.byref(st))
+            if self.timed:
+                k = lib.run_plan(self.c_ops, len(self.ops), a, b, m.sc.start, m.sc.step,
+                                 self.op_ns.ctypes.data, sp, len(self.names),
+                                 ctypes.byref(st))
+            else:
+                k = lib.run_plan_bare(self.c_ops, len(self.ops), a, b, m.sc.start,
+                                      m.sc.step, ctypes.byref(st))
             wall += time.perf_counter() - t0
             if k != b:
                 raise RuntimeError(f"{self.ops[0][2]}..: a call returned status {st.value} "

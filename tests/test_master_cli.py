@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import json
-import sys
-import types
-from pathlib import Path
 
 import pytest
 
 from cosim.cli import main
 
 
-@pytest.mark.parametrize("cmd", [[], ["run"], ["check"], ["info"], ["build"]])
+@pytest.mark.parametrize("cmd", [[], ["run"], ["check"], ["info"], ["build"], ["validate"]])
 def test_help_for_every_command(capsys, cmd):
     with pytest.raises(SystemExit) as ei:
         main([*cmd, "--help"])
@@ -59,30 +56,6 @@ def test_info_on_a_bad_file(capsys, tmp_path):
     assert "FMU file not found" in capsys.readouterr().err
 
 
-def test_build_without_models_build(capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "models.build", None)
-    assert main(["build"]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cosim build: models.build is not available (yet)")
-    assert "build_all(dest, force=False)" in err
-
-
-def test_build_calls_build_all_with_dest_and_force(capsys, monkeypatch, tmp_path):
-    calls = []
-    fake = types.ModuleType("models.build")
-    fake.build_all = lambda dest, force=False: calls.append((dest, force)) or ["a.fmu"]
-    monkeypatch.setitem(sys.modules, "models.build", fake)
-    (tmp_path / "pyproject.toml").write_text("")
-    (tmp_path / "scenarios").mkdir()
-    monkeypatch.chdir(tmp_path / "scenarios")
-    assert main(["build"]) == 0
-    assert main(["build", "--force", "--dest", "elsewhere"]) == 0
-    assert main(["build", "--scenario", str(tmp_path / "scenarios" / "s.json")]) == 0
-    assert calls == [(tmp_path / "fmus", False), (Path("elsewhere"), True),
-                     (tmp_path / "fmus", False)]
-    assert capsys.readouterr().out == ""      # build_all reports each FMU itself
-
-
 def test_a_broken_command_module_does_not_break_the_cli(capsys, monkeypatch, master_fmus):
     import cosim.commands as commands
 
@@ -100,17 +73,6 @@ def test_a_broken_command_module_does_not_break_the_cli(capsys, monkeypatch, mas
     with pytest.raises(SystemExit) as ei:
         main(["check", "--help"])
     assert ei.value.code == 0
-
-
-def test_build_native_dispatches_to_models_build_native(monkeypatch, tmp_path):
-    calls = []
-    fake = types.ModuleType("models.build_native")
-    fake.build_all = lambda dest, force=False: calls.append((dest, force))
-    monkeypatch.setitem(sys.modules, "models.build_native", fake)
-    (tmp_path / "pyproject.toml").write_text("")
-    monkeypatch.chdir(tmp_path)
-    assert main(["build", "--native"]) == 0
-    assert calls == [(tmp_path / "fmus" / "native", False)]
 
 
 def test_fmu_dir_takes_every_fmu_from_one_folder(capsys, master_scenario, master_fmus,

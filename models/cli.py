@@ -1,4 +1,6 @@
-"""cosim build: build the project's FMUs via models.build.build_all (written elsewhere)."""
+"""`cosim build`: build the project's FMUs (models.build, or models.build_native with
+--native). A command of the project, plugged into the generic `cosim` CLI through the
+entry-point group `cosim.commands` (pyproject.toml)."""
 
 from __future__ import annotations
 
@@ -6,7 +8,7 @@ import importlib
 import sys
 from pathlib import Path
 
-from ._common import project_root
+from cosim.commands._common import project_root
 
 NAME = "build"
 HELP = "build the project's FMUs (pythonfmu flavour; --native: the portable C flavour)"
@@ -30,7 +32,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..errors import EXIT_BAD_INPUT, EXIT_RUN_FAILED
+    from cosim.errors import EXIT_BAD_INPUT, EXIT_RUN_FAILED
 
     start = Path(args.scenario).resolve().parent if args.scenario else Path.cwd()
     root = project_root(start)

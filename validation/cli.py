@@ -1,7 +1,7 @@
-"""cosim validate: the paper's results through the FMUs and the master (validation package).
+"""`cosim validate`: the paper's results through the FMUs and the master.
 
-The master stays free of maglev physics: this module only forwards to validation/, which
-knows the paper.
+A command of the project, plugged into the generic `cosim` CLI through the entry-point group
+`cosim.commands` (pyproject.toml). Light on import: the cases load when the command runs.
 """
 
 from __future__ import annotations
@@ -17,12 +17,12 @@ unwritable report directory)."""
 
 
 def add_arguments(p) -> None:
-    from validation.command import add_arguments as add
+    from .command import add_arguments as add
 
     add(p)
 
 
 def run(args) -> int:
-    from validation.command import run as run_validation
+    from .command import run as run_validation
 
     return run_validation(args)
