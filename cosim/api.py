@@ -21,7 +21,14 @@ from . import __version__
 from .checks import Checked, check_scenario
 from .errors import RunFailure
 from .plots import write_plots
-from .results import SUMMARY_FILE, csv_name, write_csv, write_summary
+from .results import (
+    SUMMARY_FILE,
+    CsvStream,
+    marked,
+    prepare_outdir,
+    remove_stale,
+    write_summary,
+)
 from .scenario import Overrides, Scenario, load_scenario, parse_value
 from .stepping import Outcome, Recording, run_checked
 
@@ -97,6 +104,12 @@ def check(source, *, sets=None, fmus=None, stop_time=None, step=None, algorithm=
     return check_scenario(load_scenario(source, ov, base_dir=base_dir))
 
 
+def signal_name(signum) -> str | None:
+    import signal
+
+    return signal.Signals(signum).name if signum else None
+
+
 def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: str) -> dict:
     fail = out.failure
     return {
@@ -118,6 +131,7 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
             "algorithm": sc.overrides.algorithm,
             "fmu_dir": sc.overrides.fmu_dir,
         },
+        "interrupted_by": signal_name(out.signum),
         "ended_by": {
             "instance": out.ended_by.instance, "time": out.ended_by.time,
             "step": out.ended_by.step,
@@ -151,29 +165,35 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
 
 def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
                          plots: bool = True) -> RunResult:
-    """Step an already checked scenario; write results to outdir (if given)."""
+    """Step an already checked scenario; write results to outdir (if given). The rows stream
+    to disk as the run goes; a run that does not complete writes only '.incomplete' files."""
     sc = ck.scenario
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    out = run_checked(ck, progress=progress)
+    outdir_p = Path(outdir) if outdir is not None else None
+    stream = None
+    if outdir_p is not None:
+        prepare_outdir(outdir_p)
+        stream = CsvStream(outdir_p, sc.results_file)
+    out = run_checked(ck, progress=progress, sink=stream.flush if stream else None)
     files: dict[str, str] = {}
     timings = {"stepping_s": out.wall_time}
-    outdir_p = Path(outdir) if outdir is not None else None
     if outdir_p is not None:
-        outdir_p.mkdir(parents=True, exist_ok=True)
-        name = csv_name(sc.results_file, out.complete)
         t0 = time.perf_counter()
-        write_csv(outdir_p / name, out.recording)
+        files["results"] = stream.finish(out.recording, out.complete)
         timings["csv_s"] = time.perf_counter() - t0
-        files["results"] = name
-        if plots and sc.plots:
+        stepped = len(out.recording.time) > 1
+        if plots and sc.plots and (out.complete or stepped):
             t0 = time.perf_counter()
             files["plots"] = write_plots(outdir_p, sc.plots, out.recording, out.complete)
             timings["plots_s"] = time.perf_counter() - t0
-        files["summary"] = SUMMARY_FILE
+        files["summary"] = marked(SUMMARY_FILE, out.complete)
+        if out.complete:
+            remove_stale(outdir_p, [sc.results_file, SUMMARY_FILE,
+                                    *(p.file for p in sc.plots)])
     summary = summary_of(sc, ck, out, files, started)
     summary["timings"] = timings
     if outdir_p is not None:
-        write_summary(outdir_p / SUMMARY_FILE, summary)
+        write_summary(outdir_p / files["summary"], summary)
     return RunResult(out.complete, out.recording, summary, ck, outdir_p, files, out.failure)
 
 

@@ -159,17 +159,21 @@ class _Checker:
 
     def check_experiment(self) -> int | None:
         sc = self.sc
+        ov = sc.overrides
+        # an error caused by the command line names the option, not the file's value
+        stop_at = "--stop-time" if ov.stop_time is not None else "$.experiment.stop"
+        step_at = "--step" if ov.step is not None else "$.experiment.step"
         span = sc.stop - sc.start
         if span <= 0:
-            self.err(f"stop ({sc.stop!r}) must be greater than start ({sc.start!r})",
-                     "$.experiment.stop")
+            self.err(f"stop ({sc.stop!r}) must be greater than start ({sc.start!r})", stop_at)
             return None
         x = span / sc.step
         n = round(x)
         if n < 1 or abs(x - n) > GRID_TOL:
             self.err(f"stop - start = {span!r} is not a whole number of steps of {sc.step!r} "
                      f"({x!r} steps); choose stop = {sc.start + max(n, 1) * sc.step!r} "
-                     f"or another step", "$.experiment.step")
+                     f"or another step", step_at if ov.step is not None or
+                     ov.stop_time is None else stop_at)
             return None
         return n
 
@@ -334,7 +338,12 @@ class _Checker:
                     origin = self.sc.instances[inst].parameters[v.name][1]
                     self.err(f"input fed twice: connected from {c.src}.{c.src_var.name} "
                              f"({c.origin}) and given a value here", origin, inst, v.name)
+        unread = set(self.sc.instances) - set(self.infos)
+        fed_by_unread = {c.dst.split(".", 1)[0] for c in self.sc.connections
+                         if c.src.split(".", 1)[0] in unread}
         for inst, info in self.infos.items():
+            if inst in fed_by_unread:
+                continue    # fed by an FMU that could not be read: that error says it all
             given = {v.name for v, _ in start_values.get(inst, [])}
             given |= set(self.sc.instances[inst].parameters)  # bad ones were reported already
             loose = [v.name for v in info.by_causality("input")

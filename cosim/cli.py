@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import re
 import sys
 
 from .commands import discover
@@ -70,7 +71,24 @@ def _command_of(argv) -> str | None:
     return next((w for w in words if not w.startswith("-")), None)
 
 
+_NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+def _glue_negative_values(argv: list[str]) -> list[str]:
+    """`--step -1e-5` -> `--step=-1e-5`: argparse takes "-1e-5" for an option (its own test
+    for negative numbers knows no exponents), so the value would be lost with a usage error
+    instead of reaching the check that says what is wrong with it."""
+    out: list[str] = []
+    for word in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE.match(word):
+            out[-1] = f"{out[-1]}={word}"
+        else:
+            out.append(word)
+    return out
+
+
 def _main(argv=None) -> int:
+    argv = _glue_negative_values(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     setup_logging(args.verbose)

@@ -97,4 +97,13 @@ class RunFailure(CosimError):
         return msg
 
 
+@dataclass
+class RunInterrupted(RunFailure):
+    """SIGINT or SIGTERM stopped the run between two steps (function: the signal's name)."""
+
+    def report(self) -> str:
+        return (f"interrupted by {self.function} at t={self.time!r} (step {self.step}): "
+                "stopped between two steps, the FMUs terminated")
+
+
 STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}

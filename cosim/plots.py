@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .results import marked
 from .scenario import PlotSpec
 from .stepping import Recording
 
@@ -33,9 +34,10 @@ def write_plots(outdir: Path, plots: list[PlotSpec], rec: Recording, complete: b
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
         fig.tight_layout()
-        path = outdir / p.file
+        name = marked(p.file, complete)             # never over a complete run's plot
+        path = outdir / name
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path)
         plt.close(fig)
-        written.append(p.file)
+        written.append(name)
     return written

@@ -12,8 +12,12 @@ two-line CSV (names, then units; 's' for time). Reals are written with repr() (s
 round-trip form, so identical runs give byte-identical files), Integer and Boolean values as
 integers.
 
-A run that failed writes '<stem>.incomplete.csv' instead of '<stem>.csv' (earlier complete
-results of the same name stay untouched) and "complete": false in the summary.
+Nothing a complete run wrote is damaged by a later run that does not complete: such a run
+writes only files marked '.incomplete' ('<stem>.incomplete.csv' and its units,
+'summary.incomplete.json', plots '<name>.incomplete.png', and plots only when it stepped).
+While a run goes, its rows stream to '<stem>.incomplete.csv' (CsvStream, flushed every
+tick), so a killed run keeps what it had computed; a complete run renames that file to
+'<stem>.csv' and removes stale '.incomplete' files of the same names.
 """
 
 from __future__ import annotations
@@ -30,11 +34,30 @@ SUMMARY_FILE = "summary.json"
 INCOMPLETE_SUFFIX = ".incomplete"
 
 
-def csv_name(results_file: str, complete: bool) -> str:
+def marked(name: str, complete: bool) -> str:
+    """The file name a run writes: as given when complete, else with '.incomplete'."""
     if complete:
-        return results_file
-    stem, ext = os.path.splitext(results_file)
+        return name
+    stem, ext = os.path.splitext(name)
     return stem + INCOMPLETE_SUFFIX + ext
+
+
+csv_name = marked
+
+
+def prepare_outdir(outdir: Path) -> None:
+    """Create the output directory and make sure files can be written there, before the
+    run, so that a bad -o costs nothing and says so (BadInput, exit 2)."""
+    from .errors import BadInput, Issue
+
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+        probe = outdir / f".cosim-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise BadInput(Issue(f"cannot write results there: {e.strerror or e}",
+                             file=str(outdir), json_path="-o/--outdir")) from None
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -45,7 +68,11 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def format_csv(rec: Recording) -> str:
+def csv_header(rec: Recording) -> str:
+    return ",".join(["time", *rec.columns]) + "\n"
+
+
+def format_rows(rec: Recording) -> str:
     cols = [list(map(repr, rec.time.tolist()))]
     for j, typ in enumerate(rec.types):
         col = rec.values[:, j]
@@ -53,16 +80,67 @@ def format_csv(rec: Recording) -> str:
             cols.append(list(map(repr, col.tolist())))
         else:
             cols.append(list(map(str, col.astype(np.int64).tolist())))
-    lines = [",".join(["time", *rec.columns])]
-    lines += [",".join(row) for row in zip(*cols, strict=True)]
-    return "\n".join(lines) + "\n"
+    return "".join(",".join(row) + "\n" for row in zip(*cols, strict=True))
+
+
+def format_csv(rec: Recording) -> str:
+    return csv_header(rec) + format_rows(rec)
+
+
+def units_path(csv: Path) -> Path:
+    return csv.with_suffix(".units.csv")
+
+
+def write_units(path: Path, rec: Recording) -> None:
+    units = ["s"] + [u or "" for u in rec.units]
+    _write_atomic(units_path(path), csv_header(rec) + ",".join(units) + "\n")
 
 
 def write_csv(path: Path, rec: Recording) -> None:
     _write_atomic(path, format_csv(rec))
-    units = ["s"] + [u or "" for u in rec.units]
-    _write_atomic(path.with_suffix(".units.csv"),
-                  ",".join(["time", *rec.columns]) + "\n" + ",".join(units) + "\n")
+    write_units(path, rec)
+
+
+class CsvStream:
+    """A running run's rows, appended to '<stem>.incomplete.csv' at every flush."""
+
+    def __init__(self, outdir: Path, results_file: str):
+        self.path = outdir / marked(results_file, False)
+        self.final = outdir / results_file
+        self.rows = 0
+        self.f = None
+
+    def flush(self, master) -> None:
+        rec = master.recording(first=self.rows)
+        if self.f is None:
+            self.f = open(self.path, "w", encoding="utf-8", newline="\n")
+            self.f.write(csv_header(rec))
+            write_units(self.path, rec)
+        if len(rec.time):
+            self.f.write(format_rows(rec))
+            self.rows += len(rec.time)
+        self.f.flush()              # now the kernel's: a killed process keeps it
+
+    def finish(self, rec: Recording, complete: bool) -> str:
+        """Close; a complete run's file takes the final name. Returns the name written."""
+        if self.f is None:           # the run never reached its first row
+            write_csv(self.path, rec)
+        else:
+            self.f.close()
+        if not complete:
+            return self.path.name
+        os.replace(self.path, self.final)
+        os.replace(units_path(self.path), units_path(self.final))
+        return self.final.name
+
+
+def remove_stale(outdir: Path, names: list[str]) -> None:
+    """After a complete run: the '.incomplete' files an earlier failed run left beside it."""
+    for name in names:
+        stale = outdir / marked(name, False)
+        for p in (stale, units_path(stale)) if name.endswith(".csv") else (stale,):
+            if p.exists():
+                p.unlink()
 
 
 def write_summary(path: Path, summary: dict) -> None:

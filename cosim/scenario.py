@@ -172,14 +172,33 @@ def _read(source, base_dir, step=None, stop=None) -> tuple[dict, str, Path, str]
     except OSError as e:
         raise BadInput(Issue(f"cannot read scenario file: {e.strerror}", file=label)) from None
     try:
-        doc = json.loads(raw.decode("utf-8"))
+        doc = json.loads(raw.decode("utf-8"), parse_constant=_NonFinite)
     except UnicodeDecodeError as e:
         raise BadInput(Issue(f"not UTF-8 text: {e}", file=label)) from None
     except json.JSONDecodeError as e:
         raise BadInput(Issue(f"invalid JSON at line {e.lineno} column {e.colno}: {e.msg}",
                              file=label)) from None
+    bad = [Issue(f"{v} is not a number JSON allows (write a finite number)", file=label,
+                 json_path=json_path(where)) for where, v in _non_finite(doc)]
+    if bad:
+        raise BadInput(bad)
     base = Path(base_dir) if base_dir is not None else path.resolve().parent
     return doc, label, base, hashlib.sha256(raw).hexdigest()
+
+
+class _NonFinite(str):
+    """NaN, Infinity or -Infinity as Python's json module reads them (JSON has none)."""
+
+
+def _non_finite(node, where=()):
+    if isinstance(node, _NonFinite):
+        yield list(where), str(node)
+    elif isinstance(node, dict):
+        for k, v in node.items():
+            yield from _non_finite(v, (*where, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _non_finite(v, (*where, i))
 
 
 def validate_schema(doc, label: str) -> list[Issue]:

@@ -24,9 +24,12 @@ asynchronous steps here) stop it with a RunFailure carrying the FMU's recent log
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import logging
+import signal
 import sys
+import threading
 import time as _time
 from dataclasses import dataclass, field
 
@@ -34,7 +37,7 @@ import numpy as np
 
 from . import native_loop
 from .checks import Checked
-from .errors import STATUS_NAMES, RunFailure
+from .errors import STATUS_NAMES, RunFailure, RunInterrupted
 from .fmu import CTYPES, Instance
 from .plan import DoStep, Move, Plan, RecordRow, Transfer
 
@@ -86,6 +89,7 @@ class Outcome:
     warnings: list[str] = field(default_factory=list)
     ended_by: Terminated | None = None    # an FMU ended the run early, cleanly
     loop: str = "python"                  # which loop stepped: "c" or "python"
+    signum: int | None = None             # SIGINT/SIGTERM that stopped the run
 
 
 def _vr_array(vrs):
@@ -390,7 +394,7 @@ class Master:
             "    try:",
             "        for k in range(k0, k1):",
             "            if k == nxt:",
-            "                nxt = special(k)",
+            "                nxt = special(k, row)",
             "            if k == next_rec:",
             *(rec or ["                pass"]),
             "                row += 1",
@@ -437,7 +441,7 @@ class Master:
             try:
                 while state.k < k1:
                     if state.k == nxt:
-                        nxt = special(state.k)
+                        nxt = special(state.k, state.row)
                     st = fn(c_ops, n_ops, recs, n_recs, min(nxt, k1), start, h, dec,
                             ctypes.byref(state))
                     for j in range(min(state.n_warnings, nl.MAX_WARNINGS)):
@@ -464,26 +468,29 @@ class Master:
         return self._c_runner(lib) if lib is not None else self._compile()
 
     def loop(self, k0: int, n_steps: int, on_tick=None, tick: int = 0):
-        """Step from grid point k0 to n_steps (events, recording and progress included)."""
+        """Step from grid point k0 to n_steps (events, recording and progress included).
+        on_tick(k) is called every `tick` steps, before step k; it may return the number of
+        steps to its next call."""
         if getattr(self, "_loop_fn", None) is None:
             self._loop_fn = self._runner()
             self._next_rec = 0
         dec = self.sc.decimation
         ev_steps = sorted(s for s in self.event_sched if s >= k0)
-        state = {"ev_i": 0, "next_tick": k0 + tick if tick else n_steps + 1}
+        state = {"ev_i": 0, "next_tick": k0 + tick if tick else n_steps + 1, "tick": tick}
         never = n_steps + 1
 
         def next_special():
             e = ev_steps[state["ev_i"]] if state["ev_i"] < len(ev_steps) else never
             return min(e, state["next_tick"])
 
-        def special(k):
+        def special(k, row):
+            self.k, self.rows_done = k, row      # where the run is (for on_tick's readers)
             if state["ev_i"] < len(ev_steps) and ev_steps[state["ev_i"]] == k:
                 self._apply_events(k)
                 state["ev_i"] += 1
             if k == state["next_tick"]:
-                on_tick(k)
-                state["next_tick"] += tick
+                state["tick"] = on_tick(k) or state["tick"]   # it may say when to call next
+                state["next_tick"] += state["tick"]
             return next_special()
 
         def finish(k, row, next_rec):
@@ -504,17 +511,18 @@ class Master:
             self._record(k // dec)
             self._next_rec = k + dec
 
-    def recording(self) -> Recording:
+    def recording(self, first: int = 0) -> Recording:
+        """The rows recorded so far, from row `first` on."""
         ck = self.ck
         rows = self.rows_done
         dec = self.sc.decimation
-        steps = np.arange(rows, dtype=np.int64) * dec
+        steps = np.arange(first, max(rows, first), dtype=np.int64) * dec
         times = np.array([self.sc.start + int(k) * self.sc.step for k in steps], dtype=float)
         cols, units, types = [], [], []
-        values = np.empty((rows, len(ck.record)), dtype=np.float64)
+        values = np.empty((len(steps), len(ck.record)), dtype=np.float64)
         for j, (inst, v) in enumerate(ck.record):
             K, idx = self.slot[(inst, v.name)]
-            values[:, j] = self.rec[K][:rows, idx]
+            values[:, j] = self.rec[K][first:rows, idx]
             cols.append(f"{inst}.{v.name}")
             units.append(v.unit)
             types.append(v.type)
@@ -526,57 +534,111 @@ class Master:
         self.instances = {}
 
 
-def run_checked(checked: Checked, progress: bool = False, loop: str | None = None) -> Outcome:
+FLUSH_S = 0.25   # wall seconds between ticks: progress, streamed rows, signals
+SIGNALS = ("SIGINT", "SIGTERM")
+
+
+@dataclass
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived; the run stops between two steps."""
+
+    signum: int
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name
+
+
+@contextlib.contextmanager
+def stop_on_signals(flag: dict):
+    """SIGINT and SIGTERM only set flag["signum"] (a handler that raised would land inside an
+    FMU's own Python code); the loop looks at it every tick. Main thread only."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {}
+    for name in SIGNALS:
+        sig = getattr(signal, name)
+        old[sig] = signal.signal(sig, lambda signum, frame: flag.__setitem__("signum", signum))
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
+def run_checked(checked: Checked, progress: bool = False, loop: str | None = None,
+                sink=None) -> Outcome:
     """Initialize, step and terminate; never raises for FMU failures (see Outcome.failure).
-    loop: "c", "python" or None (the C loop when it can be had)."""
+    loop: "c", "python" or None (the C loop when it can be had). sink(master), if given, is
+    called about every FLUSH_S seconds and at the end: the rows recorded so far can be
+    streamed out (a killed run keeps them)."""
     m = Master(checked, loop)
     n = checked.n_steps
     t0 = _time.perf_counter()
     failure = None
     ended = None
+    interrupted = None
     bar = None
-    try:
-        m.initialize()
-        tick = 0
-        if progress:
-            from tqdm import tqdm
+    flag: dict = {}
+    with stop_on_signals(flag):
+        try:
+            m.initialize()
+            if progress:
+                from tqdm import tqdm
 
-            bar = tqdm(total=n, unit="step", file=sys.stderr, delay=1.0, mininterval=0.5,
-                       dynamic_ncols=True, leave=False)
-            tick = max(n // 200, 1)
+                bar = tqdm(total=n, unit="step", file=sys.stderr, delay=1.0, mininterval=0.5,
+                           dynamic_ncols=True, leave=False)
+            clock = {"t": _time.perf_counter(), "k": 0}
 
-        def on_tick(k):
-            bar.update(k - bar.n)
+            def on_tick(k):
+                if "signum" in flag:
+                    raise Interrupted(flag["signum"])
+                if bar is not None:
+                    bar.update(k - bar.n)
+                if sink is not None:
+                    sink(m)
+                # next tick after about FLUSH_S of wall time at the pace so far
+                now = _time.perf_counter()
+                rate = (k - clock["k"]) / max(now - clock["t"], 1e-6)
+                clock.update(t=now, k=k)
+                return int(min(max(rate * FLUSH_S, 16), 10**7))
 
-        m.loop(0, n, on_tick if bar else None, tick if bar else 0)
-        if bar:
-            bar.update(n - bar.n)
-    except Terminated as e:             # the FMU asked for it: a complete, shorter run
-        ended = e
-    except RunFailure as e:
-        failure = e
-    except KeyboardInterrupt:
-        failure = RunFailure("master", "interrupted by user", 4,
-                             checked.time_of(m.k), m.k, [])
-    except Exception as e:  # a bug or an FMU crashing the call: still keep what we have
-        import traceback
+            if "signum" in flag:
+                raise Interrupted(flag["signum"])
+            m.loop(0, n, on_tick, min(256, max(n, 1)))
+            if bar:
+                bar.update(n - bar.n)
+        except Terminated as e:             # the FMU asked for it: a complete, shorter run
+            ended = e
+        except RunFailure as e:
+            failure = e
+        except (Interrupted, KeyboardInterrupt) as e:
+            interrupted = e.signum if isinstance(e, Interrupted) else signal.SIGINT
+            failure = RunInterrupted("master", signal.Signals(interrupted).name, 0,
+                                     checked.time_of(m.k), m.k, [])
+        except Exception as e:  # a bug or an FMU crashing the call: still keep what we have
+            import traceback
 
-        failure = RunFailure("master", f"internal error: {type(e).__name__}: {e}", 4,
-                             checked.time_of(m.k), m.k, traceback.format_exc().splitlines())
-    finally:
-        if bar is not None:
-            bar.close()
-        # Error/Fatal: do not call fmi2Terminate; Discard still allows it
-        status = failure.status if isinstance(failure, RunFailure) else 0
-        m.close(failed=status >= 3)
+            failure = RunFailure("master", f"internal error: {type(e).__name__}: {e}", 4,
+                                 checked.time_of(m.k), m.k,
+                                 traceback.format_exc().splitlines())
+        finally:
+            if bar is not None:
+                bar.close()
+            # Error/Fatal: do not call fmi2Terminate; Discard and interruptions still allow it
+            status = failure.status if isinstance(failure, RunFailure) else 0
+            m.close(failed=status >= 3 and interrupted is None)
     wall = _time.perf_counter() - t0
+    if sink is not None and hasattr(m, "rec"):
+        sink(m)
     rec = m.recording() if hasattr(m, "rec") else Recording(
         np.zeros(0, np.int64), np.zeros(0), [f"{i}.{v.name}" for i, v in checked.record],
         [v.unit for _, v in checked.record], [v.type for _, v in checked.record],
         np.zeros((0, len(checked.record))))
     steps_done = n if failure is None and ended is None else m.k
     return Outcome(rec, failure is None, steps_done, n, wall, failure, m.warnings, ended,
-                   m.loop_kind or "python")
+                   m.loop_kind or "python", interrupted)
 
 
 __all__ = ["Master", "Outcome", "Recording", "Terminated", "run_checked", "STATUS_NAMES"]

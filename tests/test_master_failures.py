@@ -64,10 +64,13 @@ def test_discard_stops_the_run_with_the_fmu_message(capsys, master_scenario, sto
     assert traj["time"].tolist() == [0.0, 0.1, 0.2, 0.30000000000000004]
     assert traj["f.y"].tolist() == [0.0, 0.1, 0.2, 0.30000000000000004]
     assert traj["src.y"].tolist() == [0.0, 1.0, 2.0, 3.0]
-    s = json.loads((out / "summary.json").read_text())
+    # a failed run marks what it writes and leaves a complete run's files alone
+    assert not (out / "summary.json").exists()
+    s = json.loads((out / "summary.incomplete.json").read_text())
     assert s["complete"] is False and s["status"] == "failed" and s["ended_by"] is None
     assert s["steps_done"] == 3 and s["steps_total"] == 10 and s["rows"] == 4
     assert s["files"]["results"] == "results.incomplete.csv"
+    assert s["files"]["summary"] == "summary.incomplete.json"
     assert s["failure"]["instance"] == "f" and s["failure"]["status"] == 2
     assert s["failure"]["step"] == 3 and s["failure"]["function"] == "fmi2DoStep"
 

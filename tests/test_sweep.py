@@ -210,7 +210,7 @@ def test_interrupted_sweep_exits_1(master_scenario, tmp_path, monkeypatch, capsy
         calls.append(1)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sweep, "run_in_subprocess", interrupt)
+    monkeypatch.setattr(sweep.execute, "run_in_subprocess", interrupt)
     rc = main(["sweep", str(sc), "--seeds", "2", "--seed-param", "noise.seed", "-o",
                str(tmp_path / "o"), "-q", "--workers", "1"])
     assert rc == 1 and calls

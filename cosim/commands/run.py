@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 
@@ -13,9 +14,12 @@ DESCRIPTION = """Run a co-simulation scenario.
 
 Every check of `cosim check` runs first; nothing is written when one fails (exit 2).
 Results go to OUTDIR (default: results/<scenario name>): the CSV (outputs.file, default
-results.csv), <name>.units.csv, one PNG per plot, summary.json. If an FMU fails, the values
-recorded so far are written to <name>.incomplete.csv, summary.json says "complete": false,
-and the exit code is 1."""
+results.csv), <name>.units.csv, one PNG per plot, summary.json; the rows stream to disk as
+the run goes. A run that does not complete (an FMU failed, SIGINT, SIGTERM) leaves a complete
+run's files alone: it writes <name>.incomplete.csv, summary.incomplete.json ("complete":
+false) and plots marked .incomplete; exit code 1 (an FMU failed) or 128 + the signal
+(130 SIGINT, 143 SIGTERM). An FMU that asks to end the simulation early (fmi2Discard with
+fmi2Terminated) ends it cleanly: complete results up to there, exit 0."""
 
 
 def add_arguments(p) -> None:
@@ -46,7 +50,10 @@ def run(args) -> int:
     if res.failure is not None:
         print(str(res.failure), file=sys.stderr)
         print(f"partial results ({s['rows']} rows, {s['steps_done']} of {s['steps_total']} "
-              f"steps) in {outdir / res.files['results']}", file=sys.stderr)
+              f"steps) in {outdir / res.files['results']}, summary in "
+              f"{outdir / res.files['summary']}", file=sys.stderr)
+        if s["interrupted_by"]:      # the shell's convention: 128 + the signal's number
+            return 128 + int(getattr(signal, s["interrupted_by"]))
         return EXIT_RUN_FAILED
     if s["ended_by"] is not None:
         e = s["ended_by"]

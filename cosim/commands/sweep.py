@@ -1,4 +1,4 @@
-"""cosim sweep: many runs of a scenario over seeds and parameter grids (see cosim/sweep.py)."""
+"""cosim sweep: many runs of a scenario over seeds and parameter grids (see cosim/sweep/)."""
 
 from __future__ import annotations
 

@@ -200,3 +200,14 @@ def stopper(dest: Path, behaviour: int, t_event: float, fmu_name: str = "Stopper
         Var("y", "Real", "output", 0.0, "s", "the time reached"),
     ], dest, "Answers fmi2DoStep with Discard/terminate, Discard, Warning or Pending",
         fmu_name=fmu_name)
+
+
+def sleeper(dest: Path, fmu_name: str = "Sleeper") -> Path:
+    """A Sleeper FMU (see Sleeper.c): slow steps, an optional crash, a marker at the end."""
+    return build_c_fmu("Sleeper", [
+        Var("sleep_us", "Real", "parameter", 1000.0, None, "microseconds of sleep per step"),
+        Var("crash_at", "Integer", "parameter", -1, None, "crash at this step (-1: never)"),
+        Var("marker", "String", "parameter", "", None, "file written at fmi2Terminate"),
+        Var("y", "Real", "output", 0.0, "s", "the time reached"),
+    ], dest, "Slow steps, an optional crash, a marker file at fmi2Terminate",
+        fmu_name=fmu_name)

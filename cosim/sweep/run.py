@@ -1,0 +1,132 @@
+"""A sweep from start to end: write sweep.json, skip the cases already in cases.jsonl, run
+the others (progress bar, Ctrl-C or SIGTERM stops it), then write the tables and figures."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .execute import kill_live, run_dask, run_local, sigterm_as_interrupt
+from .figures import write_plots
+from .store import CASES_FILE, Appender, read_records
+from .tables import (
+    PARQUET_FILE,
+    POINTS_FILE,
+    TABLE_FILE,
+    point_rows,
+    table_rows,
+    write_csv_rows,
+    write_parquet,
+)
+
+if TYPE_CHECKING:
+    from .cases import Case
+    from .spec import SweepSpec
+
+SWEEP_FILE = "sweep.json"
+
+
+@dataclass
+class SweepOutcome:
+    cases: list[Case]
+    records: dict[str, dict]     # id -> record, for the cases of this sweep
+    ran: int                     # cases run by this invocation
+    skipped: int                 # cases found finished in the results file
+    interrupted: bool
+    wall_time_s: float
+    files: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def failed(self) -> int:
+        return sum(1 for r in self.records.values() if r.get("status") != "ok")
+
+    def rows(self, spec: SweepSpec) -> list[dict]:
+        return table_rows(spec, self.cases, self.records)
+
+
+def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
+              scheduler: str | None = None, progress: bool = True,
+              retry_failed: bool = False, plots: bool = True,
+              report_only: bool = False) -> SweepOutcome:
+    """Run the cases not yet in OUTDIR/cases.jsonl; write the table and figures.
+    report_only: run nothing, only write the table and figures of the finished cases (also
+    while another invocation is still running the sweep)."""
+    t0 = time.perf_counter()
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    cases = spec.cases()
+    (outdir / SWEEP_FILE).write_text(json.dumps(spec.describe(), indent=2) + "\n")
+    if report_only:
+        done = read_records(outdir / CASES_FILE)
+        records = {c.id: done[c.id] for c in cases if c.id in done}
+        out = SweepOutcome(cases, records, 0, len(records), False, time.perf_counter() - t0)
+        out.files = write_outputs(spec, out, outdir, plots=plots)
+        return out
+    path = outdir / CASES_FILE
+    done = read_records(path)
+    if retry_failed:
+        done = {k: v for k, v in done.items() if v.get("status") == "ok"}
+    todo = [c for c in cases if c.id not in done]
+    skipped = len(cases) - len(todo)
+    records = {c.id: done[c.id] for c in cases if c.id in done}
+    interrupted = False
+    app = Appender(path)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(cases), initial=skipped, desc="sweep", unit="case",
+                   file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+    n_failed = sum(1 for r in records.values() if r.get("status") != "ok")
+
+    def finish(case: Case, rec: dict, where: str) -> None:
+        nonlocal n_failed
+        full = {**case.as_record(), **rec, "worker": where}
+        app.write(full)
+        records[case.id] = full
+        if full.get("status") != "ok":
+            n_failed += 1
+        if bar is not None:
+            bar.set_postfix(failed=n_failed, refresh=False)
+            bar.update(1)
+
+    old_term = sigterm_as_interrupt()
+    try:
+        if todo and scheduler:
+            run_dask(spec, todo, scheduler, finish)
+        elif todo:
+            run_local(spec, todo, workers or os.cpu_count() or 1, finish)
+    except KeyboardInterrupt:
+        interrupted = True
+        kill_live()
+    finally:
+        app.close()
+        if bar is not None:
+            bar.close()
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+    out = SweepOutcome(cases, records, len(records) - skipped, skipped, interrupted,
+                       time.perf_counter() - t0)
+    out.files = write_outputs(spec, out, outdir, plots=plots)
+    return out
+
+
+def write_outputs(spec: SweepSpec, out: SweepOutcome, outdir: Path, plots: bool = True) -> dict:
+    rows = out.rows(spec)
+    files = {"cases": CASES_FILE, "sweep": SWEEP_FILE}
+    write_csv_rows(outdir / TABLE_FILE, rows)
+    files["table"] = TABLE_FILE
+    if write_parquet(outdir / PARQUET_FILE, rows):
+        files["parquet"] = PARQUET_FILE
+    if rows:
+        write_csv_rows(outdir / POINTS_FILE, point_rows(spec, rows))
+        files["points"] = POINTS_FILE
+    if plots and rows:
+        files["plots"] = ",".join(write_plots(spec, rows, outdir))
+    return files

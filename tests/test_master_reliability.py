@@ -1,0 +1,192 @@
+"""A run never loses or damages work: complete results survive a later failing run, bad input
+says what and where before anything steps, and SIGINT, SIGTERM, SIGKILL or a crashing FMU
+still leave the rows computed so far on disk."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from fmpy.util import read_csv
+
+from cosim.cli import main
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE / "vendor_fmus"))
+import vendor_build as vendor  # noqa: E402
+
+COSIM = [sys.executable, "-m", "cosim.cli"]
+
+
+@pytest.fixture(scope="module")
+def sleeper(tmp_path_factory):
+    return vendor.sleeper(tmp_path_factory.mktemp("sleeper"))
+
+
+def slow_doc(sleeper, marker, stop=5.0, crash_at=-1, sleep_us=1000.0):
+    """5000 steps of ~1 ms: a run of ~5 s to interrupt."""
+    return {"format": "1.0",
+            "fmus": {"s": {"path": str(sleeper),
+                           "parameters": {"sleep_us": sleep_us, "crash_at": crash_at,
+                                          "marker": str(marker)}}},
+            "experiment": {"stop": stop, "step": 0.001},
+            "outputs": {"variables": ["s.y"],
+                        "plots": [{"file": "y.png", "variables": ["s.y"]}]}}
+
+
+def start(doc, tmp_path):
+    sc = tmp_path / "slow.json"
+    sc.write_text(json.dumps(doc))
+    return subprocess.Popen([*COSIM, "run", str(sc), "-o", str(tmp_path / "out"), "-q"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def rows_on_disk(out: Path) -> int:
+    return len(read_csv(str(out / "results.incomplete.csv")))
+
+
+def wait_for_rows(out: Path, timeout=30.0) -> None:
+    """Until the run has streamed some rows (the first flush comes after ~0.25 s)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        f = out / "results.incomplete.csv"
+        if f.is_file() and f.read_text().count("\n") > 2:
+            return
+        time.sleep(0.05)
+    raise AssertionError("the run streamed no rows")
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_sigint_and_sigterm_stop_cleanly_between_steps(sleeper, tmp_path, sig, code):
+    marker = tmp_path / "terminated.txt"
+    p = start(slow_doc(sleeper, marker), tmp_path)
+    out = tmp_path / "out"
+    wait_for_rows(out)
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == code, err
+    name = signal.Signals(sig).name
+    assert f"interrupted by {name} at t=" in err and "stopped between two steps" in err
+    assert "Traceback" not in err and "returned" not in err
+    s = json.loads((out / "summary.incomplete.json").read_text())
+    assert s["complete"] is False and s["interrupted_by"] == name
+    assert 0 < s["rows"] < 5001 and rows_on_disk(out) == s["rows"]
+    assert marker.read_text() == "ended\n"              # the FMU was terminated
+    assert (out / "y.incomplete.png").is_file() and not (out / "y.png").exists()
+
+
+def test_sigkill_keeps_the_rows_streamed_so_far(sleeper, tmp_path):
+    p = start(slow_doc(sleeper, tmp_path / "m.txt"), tmp_path)
+    out = tmp_path / "out"
+    wait_for_rows(out)
+    time.sleep(0.6)
+    p.kill()
+    p.communicate(timeout=60)
+    n = rows_on_disk(out)
+    assert 100 < n < 5001
+    assert read_csv(str(out / "results.incomplete.csv"))["s.y"][-1] > 0
+
+
+def test_an_fmu_that_crashes_the_process_leaves_the_rows_before(sleeper, tmp_path):
+    p = start(slow_doc(sleeper, tmp_path / "m.txt", crash_at=1500), tmp_path)
+    p.communicate(timeout=60)
+    assert p.returncode == -signal.SIGSEGV
+    n = rows_on_disk(tmp_path / "out")
+    assert 500 < n <= 1501                # flushed about every 0.25 s of ~1.5 s
+
+
+# --- complete results are never damaged ----------------------------------------------------
+def test_a_failing_run_leaves_a_complete_run_alone(sleeper, tmp_path, capsys):
+    out = tmp_path / "out"
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(slow_doc(sleeper, "", stop=0.02, sleep_us=0.0)))
+    assert main(["run", str(good), "-o", str(out), "-q"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert set(before) == {"results.csv", "results.units.csv", "y.png", "summary.json"}
+    bad = slow_doc(sleeper, "", stop=0.02, sleep_us=0.0)
+    bad["fmus"]["s"]["path"] = str(HERE / "master_fmus" / "none.fmu")   # cannot load
+    bad_doc = tmp_path / "bad.json"
+    bad_doc.write_text(json.dumps(bad))
+    assert main(["run", str(bad_doc), "-o", str(out), "-q"]) == 2
+    capsys.readouterr()
+    for p in out.iterdir():
+        if p.name in before:
+            assert p.read_bytes() == before[p.name], p.name
+    assert main(["run", str(good), "-o", str(out), "-q"]) == 0
+    assert not [p for p in out.iterdir() if ".incomplete" in p.name]
+
+
+def test_a_run_that_fails_at_initialisation_writes_no_empty_plots(tmp_path, master_scenario,
+                                                                  capsys):
+    doc = {"format": "1.0",
+           "fmus": {"f": {"path": "Faulty", "parameters": {"raise_at": 1}}},
+           "experiment": {"stop": 0.5, "step": 0.1},
+           "outputs": {"variables": ["f.y"], "plots": [{"file": "f.png", "variables": ["f.y"]}]}}
+    out = tmp_path / "out"
+    assert main(["run", str(master_scenario(doc)), "-o", str(out), "-q"]) == 1
+    names = sorted(p.name for p in out.iterdir())
+    assert "f.png" not in names and "f.incomplete.png" not in names
+    assert "summary.incomplete.json" in names and "results.incomplete.csv" in names
+
+
+# --- bad input: what and where, before anything steps ------------------------------------------
+def test_bad_output_directory_is_exit_2_before_stepping(sleeper, tmp_path, capsys):
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=10.0)))   # would take 10 s
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    t0 = time.monotonic()
+    assert main(["run", str(sc), "-o", str(blocker / "out"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert f"{blocker / 'out'}: -o/--outdir: cannot write results there" in err
+    assert "Traceback" not in err and time.monotonic() - t0 < 5
+
+
+def test_negative_step_is_a_value_with_a_message_naming_the_option(sleeper, tmp_path, capsys):
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.01)))
+    assert main(["run", str(sc), "--step", "-1e-5", "-q"]) == 2
+    assert "--step: step size must be > 0" in capsys.readouterr().err
+    assert main(["run", str(sc), "--stop-time", "-2", "-q"]) == 2
+    assert "--stop-time: stop (-2.0) must be greater than start" in capsys.readouterr().err
+    assert main(["run", str(sc), "--stop-time", "0.0105", "-q"]) == 2
+    assert "--stop-time: stop - start = 0.0105 is not a whole number" in \
+        capsys.readouterr().err
+
+
+def test_nan_and_infinity_in_the_json_are_refused_with_their_path(tmp_path, capsys):
+    sc = tmp_path / "s.json"
+    sc.write_text('{"format": "1.0", "fmus": {"a": {"path": "a.fmu", "parameters": '
+                  '{"k": NaN, "v": [1, -Infinity]}}}, "experiment": {"stop": 1, "step": 0.1}}')
+    assert main(["check", str(sc)]) == 2
+    err = capsys.readouterr().err
+    assert "$.fmus.a.parameters.k: NaN is not a number JSON allows" in err
+    assert "$.fmus.a.parameters.v[1]: -Infinity is not a number JSON allows" in err
+
+
+def test_a_missing_fmu_gives_one_error_not_a_cascade(sleeper, tmp_path, capsys):
+    doc = {"format": "1.0",
+           "fmus": {"src": {"path": str(tmp_path / "missing.fmu")},
+                    "s": {"path": str(sleeper)}},
+           "connections": [{"from": "src.y", "to": "s.sleep_us"}],
+           "experiment": {"stop": 0.01, "step": 0.001}}
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(doc))
+    assert main(["check", str(sc)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("error:") == 1 and "FMU file not found" in err, err
+
+
+def test_progress_shows_only_on_a_terminal(sleeper, tmp_path):
+    """The bar goes to stderr when it is a terminal; in a pipe (CI, logs) nothing."""
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.05, sleep_us=0.0)))
+    r = subprocess.run([*COSIM, "run", str(sc), "-o", str(tmp_path / "o")], capture_output=True,
+                       text=True, env={**os.environ, "COLUMNS": "80"})
+    assert r.returncode == 0 and r.stderr == ""
