@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import re
 import sys
 
 from .commands import discover
-from .errors import EXIT_BAD_INPUT, EXIT_RUN_FAILED, BadInput, CosimError, RunFailure
+from .errors import EXIT_BAD_INPUT, EXIT_OK, EXIT_RUN_FAILED, BadInput, CosimError, RunFailure
 
 EPILOG = "exit codes: 0 ok, 1 run failed (an FMU failed or the run was interrupted), 2 bad input"
 
@@ -106,6 +107,10 @@ def _main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_RUN_FAILED
+    except BrokenPipeError:         # `cosim check ... | head`: the reader has had enough
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_OK
 
 
 if __name__ == "__main__":  # pragma: no cover

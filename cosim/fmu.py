@@ -289,7 +289,7 @@ class Instance:
     # -- logging ------------------------------------------------------------------------------
     def _on_log(self, status: int, category, text: str) -> None:
         self.messages.append((status, text))
-        if status >= 1:
+        if 1 <= status <= 2:    # Error and worse: shown once, in the failure's report
             self.n_warnings += 1
             if self.n_forwarded < self.LOG_FORWARD:
                 self.n_forwarded += 1

@@ -534,6 +534,20 @@ class Master:
         self.instances = {}
 
 
+def initialise_only(checked: Checked) -> RunFailure | None:
+    """Instantiate and initialise every FMU with the scenario's values, then free them: what
+    `cosim check` does so that an FMU refusing a parameter says so before any run."""
+    m = Master(checked)
+    failure = None
+    try:
+        m.initialize()
+    except RunFailure as e:
+        failure = e
+    finally:
+        m.close(failed=failure is not None and failure.status >= 3)
+    return failure
+
+
 FLUSH_S = 0.25   # wall seconds between ticks: progress, streamed rows, signals
 SIGNALS = ("SIGINT", "SIGTERM")
 

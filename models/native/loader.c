@@ -205,6 +205,30 @@ typedef struct Env {
     int broken;
 } Env;
 
+/* pythonfmu reports an exception as "Fatal py exception encountered: [<call>] <C call>\n
+ * <Type>('<text>')": say "<text> (Python <Type> in <call>)" instead, the FMU's own words
+ * first. Anything else is left as it is. */
+static void tidy_exception(char *buf, size_t size) {
+    static const char head[] = "Fatal py exception encountered: [";
+    char call[128], type[128], text[8192];
+    const char *end_call, *last, *open;
+    size_t n;
+    if (strncmp(buf, head, sizeof head - 1) != 0) return;
+    end_call = strchr(buf + sizeof head - 1, ']');
+    last = strrchr(buf, '\n');
+    if (!end_call || !last) return;
+    last++;
+    open = strchr(last, '(');
+    n = strlen(last);
+    if (!open || n < 4 || last[n - 1] != ')' || (open[1] != '\'' && open[1] != '"')) return;
+    if (last[n - 2] != open[1] || open + 2 > last + n - 2) return;
+    snprintf(call, sizeof call, "%.*s", (int)(end_call - buf - (sizeof head - 1)),
+             buf + sizeof head - 1);
+    snprintf(type, sizeof type, "%.*s", (int)(open - last), last);
+    snprintf(text, sizeof text, "%.*s", (int)(last + n - 2 - (open + 2)), open + 2);
+    snprintf(buf, size, "%s (Python %s in %s)", text, type, call);
+}
+
 static void wrap_logger(fmi2ComponentEnvironment e, fmi2String name, fmi2Status status,
                         fmi2String category, fmi2String message, ...) {
     Env *env = (Env *)e;
@@ -214,6 +238,7 @@ static void wrap_logger(fmi2ComponentEnvironment e, fmi2String name, fmi2Status 
     va_start(ap, message);
     vsnprintf(buf, sizeof buf, message ? message : "", ap);
     va_end(ap);
+    tidy_exception(buf, sizeof buf);
     /* hand on the formatted text as the message itself (hosts written in Python do not
        apply varargs), with % doubled for hosts that format it again */
     char out[2 * sizeof buf];
