@@ -11,6 +11,7 @@ standalone `ecos` binary. These helpers use it the way docs/interop.md tells use
 
 from __future__ import annotations
 
+import ctypes
 import json
 import os
 import stat
@@ -70,10 +71,38 @@ def ecos_binary() -> Path:
     return exe
 
 
+def tbb_dir() -> str | None:
+    """The folder of libtbb.so.12 from PyPI's `tbb` wheel (<prefix>/lib), which ecos's
+    binaries need; None when only the system's (Debian libtbb12) can give it."""
+    for d in (Path(sys.prefix) / "lib", Path(sys.base_prefix) / "lib"):
+        if (d / "libtbb.so.12").is_file():
+            return str(d)
+    return None
+
+
+def preload_tbb() -> None:
+    """Load PyPI's libtbb.so.12 into this process (global scope), so that importing ecospy
+    finds it without the system's; a no-op without the wheel."""
+    d = tbb_dir()
+    if d:
+        ctypes.CDLL(os.path.join(d, "libtbb.so.12"), mode=ctypes.RTLD_GLOBAL)
+
+
+def ecos_lib_env() -> dict[str, str]:
+    """What an ecos process needs in its environment for its own libraries: the wheel's
+    libtbb folder on LD_LIBRARY_PATH (nothing when the system has libtbb12)."""
+    d = tbb_dir()
+    if not d:
+        return {}
+    old = os.environ.get("LD_LIBRARY_PATH")
+    return {"LD_LIBRARY_PATH": d + (os.pathsep + old if old else "")}
+
+
 def ecos_env(**extra) -> dict[str, str]:
     """This environment without anything that would hand Python to the host."""
     env = {k: v for k, v in os.environ.items()
            if k not in ("PYTHONHOME", "PYTHONPATH", "LD_PRELOAD", OVERRIDE_ENV)}
+    env.update(ecos_lib_env())
     env.update(extra)
     return env
 

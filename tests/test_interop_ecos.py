@@ -35,6 +35,7 @@ from interop_ecos import (  # noqa: E402
     ecos_binary,
     ecos_env,
     plain_pythonfmu_copy,
+    preload_tbb,
     read_ecos_csv,
     read_recorder,
     run_ecos_cli,
@@ -42,12 +43,13 @@ from interop_ecos import (  # noqa: E402
 )
 
 try:
+    preload_tbb()                       # PyPI's libtbb.so.12 (the test extra's tbb wheel)
     import ecospy  # noqa: F401
     HAVE_ECOS = True
     ECOS_WHY = ""
 except (ImportError, OSError) as e:  # OSError: libecosc.so without libtbb12
     HAVE_ECOS = False
-    ECOS_WHY = f"ecospy not usable ({e}); pip install ecospy and apt-get install libtbb12"
+    ECOS_WHY = f"ecospy not usable ({e}); pip install ecospy tbb (the test extra)"
 
 
 def needs_ecos(test):

@@ -34,7 +34,12 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
 import vendor_build as vendor  # noqa: E402
-from interop_ecos import read_recorder, run_ecos_cli, run_ecos_python  # noqa: E402
+from interop_ecos import (  # noqa: E402
+    ecos_lib_env,
+    read_recorder,
+    run_ecos_cli,
+    run_ecos_python,
+)
 from test_fmus import Host  # noqa: E402
 
 MODELS = list(INTERFACES)
@@ -271,7 +276,8 @@ def test_ecos_cli_runs_the_native_ssp_in_an_empty_environment(native_fmus, tmp_p
     rec = tmp_path / "ecos_probe.txt"
     files = export_ssp(check(short_native_paper(native_fmus, recorder, rec)),
                        tmp_path / "system.ssp")
-    p = run_ecos_cli(files["ssp"], 1e-5, 0.2, tmp_path, files["events"], env={})  # env -i
+    # env -i, but for ecos's own libtbb when it comes from PyPI's wheel: nothing of Python
+    p = run_ecos_cli(files["ssp"], 1e-5, 0.2, tmp_path, files["events"], env=ecos_lib_env())
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     values, _ = read_recorder(rec)
     done = len(values)
