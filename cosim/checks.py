@@ -13,6 +13,7 @@ Policies (documented in docs/master.md):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from .errors import BadInput, Issue
@@ -26,6 +27,7 @@ from .scenario import (
     substitute,
     wildcard_count,
 )
+from .units import display_scale
 
 GRID_TOL = 1e-6  # tolerance, in steps, for a time to count as a grid point
 
@@ -460,17 +462,41 @@ class _Checker:
                 continue
             add(inst, v)
         for p in self.sc.plots:
-            for i, q in enumerate(p.variables):
-                inst, var = split_name(q)
-                v = self.variable(inst, var, f"{p.origin}.variables[{i}]")
+            for i, series in enumerate(p.series):
+                where = f"{p.origin}.variables[{i}]"
+                inst, var = split_name(series.variable)
+                v = self.variable(inst, var, where)
                 if v is None:
                     continue
                 if v.type not in CONNECTABLE:
-                    self.err(f"{v.type} variables cannot be plotted",
-                             f"{p.origin}.variables[{i}]", inst, var)
+                    self.err(f"{v.type} variables cannot be plotted", where, inst, var)
                     continue
+                self.check_series(series, v, where, inst)
                 add(inst, v)
+            for i, w in enumerate(p.zoom):
+                if not self.sc.start <= w.start < w.stop <= self.sc.stop:
+                    self.err(f"zoom window {w.start!r} .. {w.stop!r} s must lie inside the run "
+                             f"({self.sc.start!r} .. {self.sc.stop!r} s) with start < stop",
+                             f"{p.origin}.zoom[{i}]", severity="warning"
+                             if w.start < w.stop else "error")
         return rec
+
+    def check_series(self, series, v, where, inst) -> None:
+        """A display unit needs a scale: from an SI prefix of the FMU's unit, or given."""
+        if series.scale is not None:
+            if not (math.isfinite(series.scale) and series.scale != 0):
+                self.err(f"scale {series.scale!r} must be a finite non-zero number",
+                         f"{where}.scale", inst, v.name)
+            return
+        if series.unit is None or series.unit == v.unit:
+            series.scale = 1.0
+            return
+        scale = display_scale(v.unit, series.unit)
+        if scale is None:
+            self.err(f"display unit {series.unit!r} is not an SI prefix of the variable's unit "
+                     f"{v.unit!r}: give a scale", f"{where}.unit", inst, v.name)
+            return
+        series.scale = scale
 
     def report_swaps(self):
         for inst, missing in self.swap_missing.items():

@@ -17,7 +17,7 @@ class FalseGapController(Fmi2Slave):
         try:
             self.logic = FalseGapLogic(self.z_ce, self.P_zmin, self.dT_frac, self.m, self.g,
                                        ports.commutation(self), t_c=self.t_c,
-                                       P_err_rel=self.P_err_rel)
+                                       power_err=self.power_err)
         except ValueError as e:
             fail("FalseGapController", str(e))
         if self.logic.violations:

@@ -15,7 +15,7 @@ class PowerEstimator(Fmi2Slave):
 
     def exit_initialization_mode(self):
         try:
-            self.meter = PowerMeter(self.R_hat, self.error_model, self.rel_err, self.sigma_u,
+            self.meter = PowerMeter(self.R_hat, self.error_model, self.power_err, self.sigma_u,
                                     self.sigma_i, self.lsb_u, self.lsb_i, self.window,
                                     self.seed)
         except ValueError as e:

@@ -104,7 +104,7 @@ def _plant() -> Interface:
                  "initial value by an ideal servo") for d in DOFS]
     v += [_param("restitution", 0.0, "1", "coefficient of restitution at touchdown"),
           _param("L_coil", 0.0, "H", "coil inductance (0 in the paper)"),
-          _param("amp_err", PAPER_SCENARIO.force_err, "1",
+          _param("amp_err", PAPER_SCENARIO.amp_err, "1",
                  "size of the amplifier's relative current error (uniform: half-width; "
                  "gaussian: standard deviation); 0 turns it off"),
           _param("amp_err_dist", "uniform", None, "uniform or gaussian"),
@@ -138,7 +138,7 @@ def _estimator() -> Interface:
          _param("error_model", "paper", None,
                 "none; paper: relative zero-mean uniform error on P_z every sample; sensor: "
                 "gaussian noise on each u and i channel, then ADC quantisation"),
-         _param("rel_err", PAPER_SCENARIO.power_err, "1",
+         _param("power_err", PAPER_SCENARIO.power_err, "1",
                 "paper model: half-width of the relative error of P_z"),
          _param("sigma_u", 0.0, "V", "sensor model: noise standard deviation on u"),
          _param("sigma_i", 0.0, "A", "sensor model: noise standard deviation on i"),
@@ -188,8 +188,8 @@ def _false_gap() -> Interface:
     v += [_param("P_zmin", s.P_zmin, "W", "zero-power threshold of the window rule"),
           _param("dT_frac", s.dT_frac, "1", "window half-width Delta T / t_run"),
           _param("t_c", s.t_c, "s", "measurement computing time (condition 2)"),
-          _param("P_err_rel", s.power_err, "1", "relative accuracy of the power measurement "
-                 "(condition 3: P_zt = P_err_rel P_zmax)"),
+          _param("power_err", s.power_err, "1", "relative accuracy of the power measurement "
+                 "(condition 3: P_zt = power_err P_zmax)"),
           Variable("dT", "output", 0.0, "s", "window half-width Delta T"),
           Variable("P_zmax", "output", 0.0, "W", "largest output power while rising (Eq 27)")]
     return Interface(

@@ -131,7 +131,7 @@ def test_plant_amplifier_error_is_seeded(fmus):
                                           "free_z": False})["i_meas_A1"][1:]
     a, b, c = run(7), run(7), run(8)
     assert np.array_equal(a, b) and not np.array_equal(a, c)
-    assert np.abs(a - 1).max() <= PAPER_SCENARIO.force_err
+    assert np.abs(a - 1).max() <= PAPER_SCENARIO.amp_err
 
 
 def test_estimator_alone_equals_lift_power(fmus):
@@ -330,7 +330,7 @@ def test_reset_runs_again_identically(fmus):
     ("FalseGapController", {"P_zmin": 0.5}, "condition 4 (P_zmin < P_zmax / 10) violated"),
     ("FalseGapController", {"dT_frac": 0.5}, "condition 1"),
     ("FalseGapController", {"t_c": 1e-3}, "condition 2 (t_c < 2/5 Delta T)"),
-    ("FalseGapController", {"P_err_rel": 0.01}, "condition 3 (P_zt < P_zmin)"),
+    ("FalseGapController", {"power_err": 0.01}, "condition 3 (P_zt < P_zmin)"),
     ("DesiredGapController", {"z_ce": -1e-3}, "parameter z_ce = -0.001"),
     ("PowerEstimator", {"error_model": "magic"}, "error model 'magic' is not one of"),
     ("PowerEstimator", {"R_hat": -1.0}, "parameter R_hat = -1.0"),

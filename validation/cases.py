@@ -22,7 +22,14 @@ from scipy.integrate import solve_ivp
 
 from maglev import metrics
 from maglev.params import PAPER, PAPER_SCENARIO
-from maglev.strategy import false_gap, max_power, rise_power, run_time, top_height
+from maglev.strategy import (
+    false_gap,
+    max_power,
+    rise_power,
+    run_time,
+    top_height,
+    zero_power_threshold,
+)
 
 from . import runs
 
@@ -31,14 +38,14 @@ Z_CE = PAPER_SCENARIO.z_ce          # the section 4 gap, 1 mm
 GAPS = (0.5e-3, 1e-3, 2e-3, 3e-3)
 PAPER_ZCF = {0.5e-3: "0.2481 mm", 1e-3: "0.4926 mm", 2e-3: "0.9704 mm", 3e-3: "1.4335 mm"}
 PAPER_PZMAX = {0.5e-3: "~0.44 W", 1e-3: "~0.88 W", 2e-3: "~1.76 W", 3e-3: "~2.64 W"}
-LAND = 0.8753            # the shipped scenario's landing command: 0.8 s after the rise
+LAND = runs.landing_time()   # the shipped scenario's landing command (after the hover)
 SOFT = 10e-3             # [m/s] a soft touchdown
 
 
 def p_zmin_for(z_ce: float) -> float:
-    """The paper's 1 mW, unless condition 3 (0.1 % of P_zmax < P_zmin) forbids it."""
-    p_zmin = PAPER_SCENARIO.P_zmin
-    return p_zmin if PAPER_SCENARIO.power_err * max_power(z_ce, TAU, M, G) < p_zmin else 5e-3
+    """The paper's 1 mW, unless condition 3 (P_zt = 0.1 % of P_zmax < P_zmin) forbids it."""
+    return zero_power_threshold(max_power(z_ce, TAU, M, G), PAPER_SCENARIO.power_err,
+                                PAPER_SCENARIO.P_zmin)
 
 
 @dataclass
@@ -82,7 +89,7 @@ def case_table(fmus):
 # --- Fig 3: the naive controller ------------------------------------------------------------
 
 def case_fig3(fmus):
-    tr = runs.run(runs.naive_doc(stop=1.0), fmus, controller="naive")
+    tr = runs.run(runs.naive_doc(z_ce=Z_CE, stop=1.0), fmus, controller="naive")
     osc = metrics.free_oscillation(tr.t, tr["plant.z"], min_height=Z_CE)
     top = top_height(Z_CE, TAU)
     period = 2 * run_time(top, TAU, G)
@@ -175,7 +182,7 @@ def case_noisy(fmus, n_seeds: int, workers: int = 2):
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         results = list(pool.map(noisy_metrics, jobs))
     f0 = math.sqrt(G * math.pi / TAU) / (2 * math.pi)
-    naive = runs.run(runs.naive_doc(stop=0.05, z0=Z_CE, levitate=False), fmus,
+    naive = runs.run(runs.naive_doc(z_ce=Z_CE, stop=0.05, z0=Z_CE, levitate=False), fmus,
                      controller="naive")
     v_naive = float(naive["plant.v_impact"][-1])
 

@@ -43,10 +43,10 @@ def paper_doc(*, z_ce=PAPER_SCENARIO.z_ce, P_zmin=PAPER_SCENARIO.P_zmin, errors=
     f = doc["fmus"]
     f["controller"]["parameters"].update(z_ce=z_ce, P_zmin=P_zmin)
     f["plant"]["parameters"].update(seed=plant_seed,
-                                    amp_err=PAPER_SCENARIO.force_err if errors else 0.0)
+                                    amp_err=PAPER_SCENARIO.amp_err if errors else 0.0)
     f["estimator"]["parameters"].update(seed=estimator_seed,
                                         error_model="paper" if errors else "none",
-                                        rel_err=PAPER_SCENARIO.power_err)
+                                        power_err=PAPER_SCENARIO.power_err)
     if stop is not None:
         doc["experiment"]["stop"] = stop
     doc["events"] = [e for e in doc["events"] if e["value"] is True]
@@ -57,9 +57,11 @@ def paper_doc(*, z_ce=PAPER_SCENARIO.z_ce, P_zmin=PAPER_SCENARIO.P_zmin, errors=
     return doc
 
 
-def naive_doc(*, stop=None, z0=0.0, levitate=True) -> dict:
+def naive_doc(*, z_ce=PAPER_SCENARIO.z_ce, stop=None, z0=0.0, levitate=True) -> dict:
+    """The shipped naive scenario with the case's settings (the current for z_ce)."""
     doc = copy.deepcopy(load(NAIVE_SCENARIO_FILE))
-    doc["fmus"]["plant"]["parameters"]["z0"] = z0
+    doc["fmus"]["controller"].setdefault("parameters", {})["z_ce"] = z_ce
+    doc["fmus"]["plant"].setdefault("parameters", {})["z0"] = z0
     if stop is not None:
         doc["experiment"]["stop"] = stop
     if not levitate:
@@ -67,6 +69,15 @@ def naive_doc(*, stop=None, z0=0.0, levitate=True) -> dict:
     doc["outputs"] = {"variables": ["plant.z", "plant.vz", "plant.v_impact",
                                     "plant.contact"], "decimation": 1, "plots": []}
     return doc
+
+
+def landing_time(path: Path = PAPER_SCENARIO_FILE) -> float:
+    """The time of the scenario's landing command (controller.levitate set false)."""
+    times = [e["time"] for e in load(path)["events"]
+             if e["variable"] == "controller.levitate" and e["value"] is False]
+    if len(times) != 1:
+        raise ValueError(f"{path}: expected one landing command, found {len(times)}")
+    return float(times[0])
 
 
 def controller_doc(z_ce: float, P_zmin: float) -> dict:

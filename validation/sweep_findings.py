@@ -24,7 +24,7 @@ import numpy as np
 LABELS = {"controller.P_zmin": ("P_zmin", 1e3, "mW"),
           "controller.dT_frac": ("dT_frac = ΔT/t_run", 1.0, ""),
           "plant.amp_err": ("force (current) error amp_err", 1e2, "%"),
-          "estimator.rel_err": ("power error rel_err", 1e2, "%")}
+          "estimator.power_err": ("power error power_err", 1e2, "%")}
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:

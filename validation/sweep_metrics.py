@@ -19,15 +19,34 @@ from __future__ import annotations
 import math
 
 from maglev import metrics
-from maglev.controller import DESCENDING, HOVERING, LANDED, RISING
+from maglev.controller import LANDED
+from models.interface import INTERFACES
 
 NAN = math.nan
+CONTROLLER = "controller"       # the instance name of the shipped scenarios
+
+
+def _own_start(name: str) -> float:
+    """The start value of the FalseGapController FMU built here (models.interface)."""
+    return float(next(v.start for v in INTERFACES["FalseGapController"].variables
+                      if v.name == name))
 
 
 def _z_ce(result) -> float:
-    doc = result.checked.scenario.doc
-    params = (doc.get("fmus", {}).get("controller") or {}).get("parameters") or {}
-    return float(params.get("z_ce", 1e-3))
+    """The desired gap the controller ran with: as the scenario or a --set gave it, else the
+    controller FMU's own start value."""
+    ck = result.checked
+    given = {v.name: value for v, value in getattr(ck, "start_values", {}).get(CONTROLLER, ())}
+    if not given:           # a result that holds only its scenario document
+        doc = ck.scenario.doc
+        given = (doc.get("fmus", {}).get(CONTROLLER) or {}).get("parameters") or {}
+    if "z_ce" in given:
+        return float(given["z_ce"])
+    info = getattr(ck, "infos", {}).get(CONTROLLER)
+    var = info.variables.get("z_ce") if info is not None else None
+    if var is not None and var.start is not None:
+        return float(var.start)
+    return _own_start("z_ce")
 
 
 def paper(result) -> dict:
@@ -36,19 +55,15 @@ def paper(result) -> dict:
     z_ce = _z_ce(result)
     out = {"landed": False, "touchdown_speed": NAN, "fall_height": NAN, "switch_dz": NAN,
            "ripple_low": NAN, "ripple_high": NAN, "ripple": NAN, "hover_frequency": NAN}
-    # the switch height and the ripple do not need the frequency fit, which fails on short
-    # hovers: computed apart (the same definitions as maglev.metrics.hover)
-    k0 = metrics.switch_index(mode, RISING, HOVERING)
-    if k0 is not None:
-        k1 = metrics.switch_index(mode, HOVERING, DESCENDING, k0)
-        zh = z[k0:len(t) if k1 is None else k1]
-        lo, hi = float(zh.min() - z_ce), float(zh.max() - z_ce)
-        out.update(switch_dz=float(z[k0 - 1]) - z_ce, ripple_low=lo, ripple_high=hi,
-                   ripple=max(abs(lo), abs(hi)))
-        try:
-            out["hover_frequency"] = metrics.hover(t, z, mode, z_ce).frequency
-        except ValueError:
-            pass
+    try:
+        # not strict: the frequency fit fails on short hovers (then NaN), the rest does not
+        h = metrics.hover(t, z, mode, z_ce, strict=False)
+        out.update(switch_dz=h.switch_height - z_ce, ripple_low=h.ripple_low,
+                   ripple_high=h.ripple_high,
+                   ripple=max(abs(h.ripple_low), abs(h.ripple_high)),
+                   hover_frequency=h.frequency)
+    except ValueError:      # never hovered
+        pass
     try:
         ld = metrics.landing(t, z, mode, v_imp)
         landed = int(mode[-1]) == LANDED and float(z[-1]) <= 1e-9

@@ -14,7 +14,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     char why[MESSAGE_MAX] = "";
     o.R_hat = v->r[VR_R_hat];
     o.model = v->s[SLOT_error_model];
-    o.rel_err = v->r[VR_rel_err];
+    o.power_err = v->r[VR_power_err];
     o.sigma_u = v->r[VR_sigma_u];
     o.sigma_i = v->r[VR_sigma_i];
     o.lsb_u = v->r[VR_lsb_u];

@@ -56,9 +56,9 @@ def paper_setup(params, scenario, plant_seed: int = 1, meter_seed: int = 2,
 
     com = Commutation(params.tau, params.K_f0, params.K2, params.K3, 0.0, 0.0)
     ctl = FalseGapLogic(scenario.z_ce, scenario.P_zmin, scenario.dT_frac, params.m, params.g,
-                        com, t_c=scenario.t_c, P_err_rel=scenario.power_err)
+                        com, t_c=scenario.t_c, power_err=scenario.power_err)
     plant = Plant(params, Body.from_params(params), np.zeros(6), n_sub=n_sub,
-                  amp_err=scenario.force_err if errors else 0.0, seed=plant_seed)
+                  amp_err=scenario.amp_err if errors else 0.0, seed=plant_seed)
     meter = PowerMeter(params.R, "paper" if errors else "none", scenario.power_err,
                        seed=meter_seed)
     return ctl, plant, meter

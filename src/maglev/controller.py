@@ -15,7 +15,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .commutation import coil_currents
-from .strategy import Plan, Violation, check_conditions, plan
+from .params import PAPER_SCENARIO
+from .strategy import Plan, Violation, check_conditions, plan, power_accuracy
 
 LANDED, RISING, HOVERING, DESCENDING = 0, 1, 2, 3
 MODE_NAMES = {LANDED: "landed", RISING: "rising", HOVERING: "hovering", DESCENDING: "descending"}
@@ -52,9 +53,10 @@ class FalseGapLogic:
     """
 
     def __init__(self, z_ce: float, P_zmin: float, dT_frac: float, m: float, g: float,
-                 com: Commutation, t_c: float = 10e-6, P_err_rel: float = 0.001):
+                 com: Commutation, t_c: float = PAPER_SCENARIO.t_c,
+                 power_err: float = PAPER_SCENARIO.power_err):
         _positive(z_ce=z_ce, P_zmin=P_zmin, dT_frac=dT_frac, m=m, g=g, tau=com.tau)
-        for name, v in (("t_c", t_c), ("P_err_rel", P_err_rel)):
+        for name, v in (("t_c", t_c), ("power_err", power_err)):
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"parameter {name} = {v!r} must be a finite number >= 0")
         if not (math.isfinite(com.K_f0) and com.K_f0 != 0):
@@ -63,8 +65,7 @@ class FalseGapLogic:
             raise ValueError(f"parameter K3 = {com.K3!r} must be finite and non-zero")
         self.z_ce, self.P_zmin, self.m, self.g = z_ce, P_zmin, m, g
         self.plan: Plan = plan(z_ce, dT_frac, com.tau, m, g)
-        # P_zt: absolute accuracy of the measured power near its largest value
-        self.P_zt = P_err_rel * self.plan.P_zmax
+        self.P_zt = power_accuracy(power_err, self.plan.P_zmax)
         self.violations: list[Violation] = check_conditions(
             self.plan.t_run, self.plan.dT, t_c, self.P_zt, P_zmin, self.plan.P_zmax)
         self.F_z = m * g

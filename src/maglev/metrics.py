@@ -45,8 +45,13 @@ class Hover(NamedTuple):
     frequency: float       # fitted oscillation frequency [Hz]
 
 
-def hover(t, z, mode, z_ce: float) -> Hover:
-    """Metrics of the hover phase (from the rise's end to the landing command)."""
+def hover(t, z, mode, z_ce: float, strict: bool = True) -> Hover:
+    """Metrics of the hover phase (from the rise's end to the landing command).
+
+    Raises ValueError when the trajectory never switches from rising to hovering, and, if
+    strict, when the hover is too short to fit its oscillation (strict=False: frequency NaN;
+    the fit needs about a period, 0.16 s).
+    """
     t, z, mode = map(np.asarray, (t, z, mode))
     k0 = switch_index(mode, RISING, HOVERING)
     if k0 is None:
@@ -54,8 +59,14 @@ def hover(t, z, mode, z_ce: float) -> Hover:
     k1 = switch_index(mode, HOVERING, DESCENDING, k0)
     k1 = len(t) if k1 is None else k1
     zh = z[k0:k1]
+    try:
+        f = oscillation_frequency(t[k0:k1], zh)
+    except ValueError:
+        if strict:
+            raise
+        f = math.nan
     return Hover(float(t[k0 - 1]), float(z[k0 - 1]), float(zh.min() - z_ce),
-                 float(zh.max() - z_ce), oscillation_frequency(t[k0:k1], zh))
+                 float(zh.max() - z_ce), f)
 
 
 def oscillation_frequency(t, z, lag_time: float = 5e-3) -> float:

@@ -100,7 +100,7 @@ class PaperScenario:
     hover_time: float = 0.8     # [s]
     dT_frac: float = 0.005      # Delta T = dT_frac * t_run
     P_zmin: float = 0.001       # zero-power threshold [W]
-    force_err: float = 0.005    # relative levitation-force (current amplifier) error
+    amp_err: float = 0.005      # relative current-amplifier error (the levitation-force error)
     power_err: float = 0.001    # relative power-measurement error
     dt: float = 10e-6           # sampling period [s]
     t_c: float = 10e-6          # measurement computing time [s] (one sample)
@@ -113,7 +113,7 @@ class PaperScenario:
         for name in ("z_ce", "dT_frac", "P_zmin", "dt"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be > 0")
-        for name in ("hover_time", "force_err", "power_err", "t_c"):
+        for name in ("hover_time", "amp_err", "power_err", "t_c"):
             if getattr(self, name) < 0:
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r} must be >= 0")
 

@@ -11,6 +11,7 @@ from collections import deque
 import numpy as np
 
 from .noise import STREAMS, ErrorStream
+from .params import PAPER_SCENARIO
 
 ERROR_MODELS = ("none", "paper", "sensor")
 
@@ -30,17 +31,18 @@ def quantise(x: np.ndarray, lsb: float) -> np.ndarray:
 class PowerMeter:
     """The estimator's measurement chain: error model, then an optional moving average.
 
-    paper:  P_z (1 + eps), eps uniform on +-rel_err, drawn every sample;
+    paper:  P_z (1 + eps), eps uniform on +-power_err, drawn every sample;
     sensor: u + N(0, sigma_u), i + N(0, sigma_i) per channel, then ADC quantisation;
     none:   exact.
     """
 
-    def __init__(self, R_hat: float, model: str = "paper", rel_err: float = 0.001,
+    def __init__(self, R_hat: float, model: str = "paper",
+                 power_err: float = PAPER_SCENARIO.power_err,
                  sigma_u: float = 0.0, sigma_i: float = 0.0, lsb_u: float = 0.0,
                  lsb_i: float = 0.0, window: int = 1, seed: int = 0, channels: int = 6):
         if model not in ERROR_MODELS:
             raise ValueError(f"error model {model!r} is not one of {', '.join(ERROR_MODELS)}")
-        for name, v in (("R_hat", R_hat), ("rel_err", rel_err), ("sigma_u", sigma_u),
+        for name, v in (("R_hat", R_hat), ("power_err", power_err), ("sigma_u", sigma_u),
                         ("sigma_i", sigma_i), ("lsb_u", lsb_u), ("lsb_i", lsb_i)):
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"parameter {name} = {v!r} must be a finite number >= 0")
@@ -48,7 +50,7 @@ class PowerMeter:
             raise ValueError(f"parameter window = {window!r} must be >= 1")
         self.R_hat, self.model, self.window = R_hat, model, int(window)
         self.lsb_u, self.lsb_i = lsb_u, lsb_i
-        self.rel = ErrorStream(rel_err if model == "paper" else 0.0, "uniform", seed,
+        self.rel = ErrorStream(power_err if model == "paper" else 0.0, "uniform", seed,
                                stream=STREAMS["power"])
         self.noise_u = ErrorStream(sigma_u if model == "sensor" else 0.0, "gaussian", seed,
                                    width=channels, stream=STREAMS["noise_u"])

@@ -82,16 +82,27 @@ def rise_speed(z, z_ce: float, tau: float, g: float):
     return np.sqrt(2 * g * np.maximum(_energy(z, z_ce, tau), 0.0))
 
 
-def rise_power(z, z_ce: float, tau: float, m: float, g: float):
-    """P_z(z) = F_z v_z [W] while rising, Eq (26): m g e^{k(z_cf - z)} v_z(z)."""
+def rise_power(z, z_ce: float, tau: float, m: float, g: float, *, z_cf: float | None = None):
+    """P_z(z) = F_z v_z [W] while rising, Eq (26): m g e^{k(z_cf - z)} v_z(z).
+
+    z_cf: false_gap(z_ce, tau) when already derived (None: derived here).
+    """
     k = math.pi / tau
     z = np.asarray(z, float)
-    return m * g * np.exp(k * (false_gap(z_ce, tau) - z)) * rise_speed(z, z_ce, tau, g)
+    if z_cf is None:
+        z_cf = false_gap(z_ce, tau)
+    return m * g * np.exp(k * (z_cf - z)) * rise_speed(z, z_ce, tau, g)
 
 
-def max_power(z_ce: float, tau: float, m: float, g: float) -> float:
-    """P_zmax [W], Eq (27): the power at z = z_cf, where F_z = m g and the speed peaks."""
-    return float(rise_power(false_gap(z_ce, tau), z_ce, tau, m, g))
+def max_power(z_ce: float, tau: float, m: float, g: float, *,
+              z_cf: float | None = None) -> float:
+    """P_zmax [W], Eq (27): the power at z = z_cf, where F_z = m g and the speed peaks.
+
+    z_cf: false_gap(z_ce, tau) when already derived (None: derived here).
+    """
+    if z_cf is None:
+        z_cf = false_gap(z_ce, tau)
+    return float(rise_power(z_cf, z_ce, tau, m, g, z_cf=z_cf))
 
 
 class Plan(NamedTuple):
@@ -104,8 +115,27 @@ class Plan(NamedTuple):
 
 
 def plan(z_ce: float, dT_frac: float, tau: float, m: float, g: float) -> Plan:
+    """z_cf (derived once), t_run, Delta T = dT_frac t_run and P_zmax."""
+    z_cf = false_gap(z_ce, tau)
     t_run = run_time(z_ce, tau, g)
-    return Plan(false_gap(z_ce, tau), t_run, dT_frac * t_run, max_power(z_ce, tau, m, g))
+    return Plan(z_cf, t_run, dT_frac * t_run, max_power(z_ce, tau, m, g, z_cf=z_cf))
+
+
+def power_accuracy(power_err: float, P_zmax: float) -> float:
+    """P_zt [W] of condition 3: the absolute accuracy of the measured power near its largest
+    value, power_err x P_zmax (power_err the relative power-measurement error)."""
+    return power_err * P_zmax
+
+
+# The zero-power threshold used where condition 3 forbids the paper's 1 mW: with 0.1 % power
+# error that is z_ce above 1.14 mm (the 2 and 3 mm gaps of the paper's table and Fig 4).
+P_ZMIN_FALLBACK = 5e-3
+
+
+def zero_power_threshold(P_zmax: float, power_err: float, P_zmin: float,
+                         fallback: float = P_ZMIN_FALLBACK) -> float:
+    """P_zmin when condition 3 (P_zt < P_zmin) holds with it, else the fallback [W]."""
+    return P_zmin if power_accuracy(power_err, P_zmax) < P_zmin else fallback
 
 
 # "Delta T << t_run" read as Delta T at most a tenth of t_run (the factor of condition 4).

@@ -125,14 +125,14 @@ API int t_plant_run(const double *p, const int *free_, double restitution, const
     return 0;
 }
 
-/* opt = (R_hat, rel_err, sigma_u, sigma_i, lsb_u, lsb_i, window, seed); u, i (n, 6);
+/* opt = (R_hat, power_err, sigma_u, sigma_i, lsb_u, lsb_i, window, seed); u, i (n, 6);
  * out (n, 3) */
 API int t_meter_run(const double *opt, const char *model, const double *u, const double *i,
                     int n, double *out, char *msg) {
     static PowerMeter pm;
     MeterOptions o;
     int k;
-    o.R_hat = opt[0]; o.rel_err = opt[1]; o.sigma_u = opt[2]; o.sigma_i = opt[3];
+    o.R_hat = opt[0]; o.power_err = opt[1]; o.sigma_u = opt[2]; o.sigma_i = opt[3];
     o.lsb_u = opt[4]; o.lsb_i = opt[5]; o.window = (int)opt[6]; o.seed = (long long)opt[7];
     o.model = model;
     if (power_meter_init(&pm, &o, msg)) return 1;

@@ -13,17 +13,17 @@ static int check_commutation(const Commutation *com, char *msg) {
 }
 
 int false_gap_init(Logic *lg, double z_ce, double P_zmin, double dT_frac, double m, double g,
-                   const Commutation *com, double t_c, double P_err_rel, char *msg) {
+                   const Commutation *com, double t_c, double power_err, char *msg) {
     if (check_positive("z_ce", z_ce, msg) || check_positive("P_zmin", P_zmin, msg) ||
         check_positive("dT_frac", dT_frac, msg) || check_positive("m", m, msg) ||
         check_positive("g", g, msg) || check_non_negative("t_c", t_c, msg) ||
-        check_non_negative("P_err_rel", P_err_rel, msg) || check_commutation(com, msg))
+        check_non_negative("power_err", power_err, msg) || check_commutation(com, msg))
         return 1;
     memset(lg, 0, sizeof *lg);
     lg->z_ce = z_ce;
     lg->P_zmin = P_zmin;
     lg->plan = plan(z_ce, dT_frac, com->tau, m, g);
-    lg->P_zt = P_err_rel * lg->plan.P_zmax;   /* absolute accuracy near the largest power */
+    lg->P_zt = power_accuracy(power_err, lg->plan.P_zmax);
     lg->F_z = m * g;
     coil_currents(com, lg->F_z, lg->plan.z_cf, lg->i_rise);
     coil_currents(com, lg->F_z, z_ce, lg->i_hover);

@@ -19,7 +19,7 @@ typedef struct {
 /* 0 ok, else non-zero with a message naming the parameter; a violated condition of
  * section 3 is an error too (the message lists every violated one). */
 int false_gap_init(Logic *lg, double z_ce, double P_zmin, double dT_frac, double m, double g,
-                   const Commutation *com, double t_c, double P_err_rel, char *msg);
+                   const Commutation *com, double t_c, double power_err, char *msg);
 int desired_gap_init(Logic *lg, double z_ce, double m, double g, const Commutation *com,
                      char *msg);
 /* sample the inputs at time t; returns the mode that holds over the next sample */

@@ -23,8 +23,8 @@ void lift_power(const double u[N_LIFT], const double i[N_LIFT], double R_hat, do
 double quantise(double x, double lsb) { return lsb <= 0 ? x : nearbyint(x / lsb) * lsb; }
 
 int power_meter_init(PowerMeter *pm, const MeterOptions *o, char *msg) {
-    const char *names[] = {"R_hat", "rel_err", "sigma_u", "sigma_i", "lsb_u", "lsb_i"};
-    const double vals[] = {o->R_hat, o->rel_err, o->sigma_u, o->sigma_i, o->lsb_u, o->lsb_i};
+    const char *names[] = {"R_hat", "power_err", "sigma_u", "sigma_i", "lsb_u", "lsb_i"};
+    const double vals[] = {o->R_hat, o->power_err, o->sigma_u, o->sigma_i, o->lsb_u, o->lsb_i};
     int model, j;
     if (strcmp(o->model, "none") == 0) model = METER_NONE;
     else if (strcmp(o->model, "paper") == 0) model = METER_PAPER;
@@ -51,7 +51,7 @@ int power_meter_init(PowerMeter *pm, const MeterOptions *o, char *msg) {
     pm->window = o->window;
     pm->lsb_u = o->lsb_u;
     pm->lsb_i = o->lsb_i;
-    error_stream_init(&pm->rel, model == METER_PAPER ? o->rel_err : 0.0, "uniform", o->seed, 1,
+    error_stream_init(&pm->rel, model == METER_PAPER ? o->power_err : 0.0, "uniform", o->seed, 1,
                       STREAM_POWER, msg);
     error_stream_init(&pm->noise_u, model == METER_SENSOR ? o->sigma_u : 0.0, "gaussian",
                       o->seed, N_LIFT, STREAM_NOISE_U, msg);

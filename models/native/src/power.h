@@ -24,7 +24,7 @@ void lift_power(const double u[N_LIFT], const double i[N_LIFT], double R_hat, do
 double quantise(double x, double lsb);
 
 typedef struct {
-    double R_hat, rel_err, sigma_u, sigma_i, lsb_u, lsb_i;
+    double R_hat, power_err, sigma_u, sigma_i, lsb_u, lsb_i;
     const char *model;   /* none | paper | sensor */
     int window;
     int64_t seed;

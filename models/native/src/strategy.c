@@ -65,23 +65,35 @@ double rise_speed(double z, double z_ce, double tau, double g) {
     return sqrt(2 * g * fmax(energy(z, z_ce, tau), 0.0));
 }
 
-double rise_power(double z, double z_ce, double tau, double m, double g) {
+/* Eq 26 with z_cf = false_gap(z_ce, tau) already derived */
+static double power_at(double z, double z_ce, double z_cf, double tau, double m, double g) {
     double k = PI / tau;
-    return m * g * exp(k * (false_gap(z_ce, tau) - z)) * rise_speed(z, z_ce, tau, g);
+    return m * g * exp(k * (z_cf - z)) * rise_speed(z, z_ce, tau, g);
+}
+
+/* Eq 27 with z_cf already derived */
+static double max_power_at(double z_ce, double z_cf, double tau, double m, double g) {
+    return power_at(z_cf, z_ce, z_cf, tau, m, g);
+}
+
+double rise_power(double z, double z_ce, double tau, double m, double g) {
+    return power_at(z, z_ce, false_gap(z_ce, tau), tau, m, g);
 }
 
 double max_power(double z_ce, double tau, double m, double g) {
-    return rise_power(false_gap(z_ce, tau), z_ce, tau, m, g);
+    return max_power_at(z_ce, false_gap(z_ce, tau), tau, m, g);
 }
 
 Plan plan(double z_ce, double dT_frac, double tau, double m, double g) {
     Plan p;
+    p.z_cf = false_gap(z_ce, tau);          /* derived once */
     p.t_run = run_time(z_ce, tau, g);
-    p.z_cf = false_gap(z_ce, tau);
     p.dT = dT_frac * p.t_run;
-    p.P_zmax = max_power(z_ce, tau, m, g);
+    p.P_zmax = max_power_at(z_ce, p.z_cf, tau, m, g);
     return p;
 }
+
+double power_accuracy(double power_err, double P_zmax) { return power_err * P_zmax; }
 
 static void append(char *msg, int *count, const char *text) {
     size_t len = strlen(msg);

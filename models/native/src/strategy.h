@@ -12,7 +12,11 @@ double run_time(double z_ce, double tau, double g);
 double rise_speed(double z, double z_ce, double tau, double g);
 double rise_power(double z, double z_ce, double tau, double m, double g);
 double max_power(double z_ce, double tau, double m, double g);
+/* z_cf derived once, t_run, Delta T = dT_frac t_run, P_zmax */
 Plan plan(double z_ce, double dT_frac, double tau, double m, double g);
+/* P_zt [W] of condition 3: the absolute accuracy of the measured power near its largest
+ * value, power_err x P_zmax */
+double power_accuracy(double power_err, double P_zmax);
 
 /* Writes the violated conditions, "; "-separated, into msg (MESSAGE_MAX bytes); returns how
  * many are violated (0: all hold). */
