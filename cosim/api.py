@@ -10,6 +10,8 @@
 from __future__ import annotations
 
 import datetime
+import json
+import logging
 import platform
 import time
 from dataclasses import dataclass, field
@@ -31,6 +33,8 @@ from .results import (
 )
 from .scenario import Overrides, Scenario, load_scenario, parse_value
 from .stepping import Outcome, Recording, run_checked
+
+log = logging.getLogger("cosim")
 
 
 @dataclass
@@ -192,9 +196,25 @@ def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
                                     *(p.file for p in sc.plots)])
     summary = summary_of(sc, ck, out, files, started)
     summary["timings"] = timings
+    res = RunResult(out.complete, out.recording, summary, ck, outdir_p, files, out.failure)
+    if sc.doc.get("metrics") and out.complete:
+        summary["metrics"] = run_metrics(sc.doc["metrics"], res)
     if outdir_p is not None:
         write_summary(outdir_p / files["summary"], summary)
-    return RunResult(out.complete, out.recording, summary, ck, outdir_p, files, out.failure)
+    return res
+
+
+def run_metrics(spec: str, res: RunResult) -> dict:
+    """The scenario's metrics function on a complete run: its results, JSON-ready; a failing
+    function gives {"error": ...} (the run itself stays good)."""
+    from .sweep_case import load_function
+
+    try:
+        raw = load_function(spec)(res)
+        return json.loads(json.dumps(raw, default=float))
+    except Exception as e:  # noqa: BLE001 - a metrics bug must not lose the run
+        log.warning("metrics %s failed: %s: %s", spec, type(e).__name__, e)
+        return {"error": f"{spec}: {type(e).__name__}: {e}"}
 
 
 def run_scenario(source, *, sets=None, fmus=None, stop_time=None, step=None, algorithm=None,

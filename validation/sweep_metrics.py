@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from maglev import metrics
-from maglev.controller import LANDED
+from maglev.controller import DESCENDING, HOVERING, LANDED, RISING
 from models.interface import INTERFACES
 
 NAN = math.nan
@@ -71,4 +71,53 @@ def paper(result) -> dict:
                    touchdown_speed=ld.touchdown_speed if landed else NAN)
     except ValueError:
         pass
+    return out
+
+
+def _controller_value(result, name: str) -> float:
+    """A controller parameter as the run used it (scenario, --set, else the FMU's start)."""
+    ck = result.checked
+    given = {v.name: value for v, value in getattr(ck, "start_values", {}).get(CONTROLLER, ())}
+    if name in given:
+        return float(given[name])
+    info = getattr(ck, "infos", {}).get(CONTROLLER)
+    var = info.variables.get(name) if info is not None else None
+    if var is not None and var.start is not None:
+        return float(var.start)
+    return _own_start(name)
+
+
+def paper_run(result) -> dict:
+    """What a run of the paper scenario prints and keeps in summary.json ("metrics" of the
+    shipped scenarios), in the units engineers read: landed, touchdown speed, the hover's
+    mean and ripple, and both switches of the window rule with how each happened (zero
+    power inside the window, or the window's end)."""
+    from maglev.strategy import plan
+
+    m = paper(result)
+    t, z, mode = result.time, result["plant.z"], result["controller.mode"]
+    out = {"landed": bool(m["landed"]),
+           "touchdown speed [mm/s]": m["touchdown_speed"] * 1e3,
+           "last free fall [um]": m["fall_height"] * 1e6,
+           "hover switch height - z_ce [um]": m["switch_dz"] * 1e6,
+           "hover ripple low / high [um]": [m["ripple_low"] * 1e6, m["ripple_high"] * 1e6]}
+    z_ce = _z_ce(result)
+    k0 = metrics.switch_index(mode, RISING, HOVERING)
+    k1 = metrics.switch_index(mode, HOVERING, DESCENDING, k0 or 0)
+    if k0 is not None:
+        out["hover mean - z_ce [um]"] = float(z[k0:k1].mean() - z_ce) * 1e6
+    try:
+        p = plan(z_ce, _controller_value(result, "dT_frac"), _controller_value(result, "tau"),
+                 _controller_value(result, "m"), _controller_value(result, "g"))
+    except (KeyError, StopIteration, ValueError):      # not the false air-gap controller
+        return out
+    for label, before, after in (("hover", RISING, HOVERING),
+                                 ("landing", DESCENDING, LANDED)):
+        t0 = metrics.start_time(t, mode, before)
+        k = metrics.switch_index(mode, before, after, 1)
+        if t0 is None or k is None:
+            continue
+        t_switch = float(t[k - 1])
+        out[f"{label} switch at [s]"] = t_switch
+        out[f"{label} switch by"] = metrics.switch_cause(t0, t_switch, p.t_run, p.dT)
     return out

@@ -32,6 +32,14 @@ def add_arguments(p) -> None:
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
 
 
+def format_value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return " / ".join(format_value(x) for x in v)
+    return str(v)
+
+
 def run(args) -> int:
     from .. import api
     from ..checks import check_scenario
@@ -62,6 +70,8 @@ def run(args) -> int:
     if not args.quiet:
         print(f"{s['steps_done']} steps in {s['wall_time_s']:.3f} s ({s['master']['loop']} "
               f"loop); {s['rows']} rows -> {outdir / res.files['results']}")
+        for name, value in (s.get("metrics") or {}).items():
+            print(f"  {name}: {format_value(value)}")
         for p in res.files.get("plots", []):
             print(f"plot -> {outdir / p}")
         print(f"summary -> {outdir / res.files['summary']}")

@@ -126,7 +126,8 @@ def build_spec(args):
         seed_params=seed_params, one_at_a_time=args.one_at_a_time, base=base,
         sets=dict(ov.set), fmus=fmus, stop_time=ov.stop_time, step=ov.step,
         algorithm=ov.algorithm,
-        metrics=args.metrics or defaults.get("metrics") or sweep.DEFAULT_METRICS,
+        metrics=(args.metrics or defaults.get("metrics") or doc.get("metrics")
+                 or sweep.DEFAULT_METRICS),
         success=success, timeout=args.timeout)
     sweep.check_spec(spec)
     return spec

@@ -109,6 +109,26 @@ def landing(t, z, mode, v_impact) -> Landing:
     return Landing(float(t[k - 1]), float(z[k - 1]), float(v_impact[-1]))
 
 
+ZERO_POWER, WINDOW_END = "zero power", "window end"
+
+
+def switch_cause(start_time: float, decision_time: float, t_run: float, dT: float) -> str:
+    """How the window rule of section 3 switched: ZERO_POWER when |P_z| fell below P_zmin
+    inside [t_run - dT, t_run + dT] after the start, WINDOW_END when the window closed
+    (decision_time - start_time >= t_run + dT). Times are the controller's sample times."""
+    s = decision_time - start_time
+    return WINDOW_END if s >= t_run + dT - 1e-12 else ZERO_POWER
+
+
+def start_time(t, mode, after: int, start: int = 0) -> float | None:
+    """The sample time at which the controller decided to enter mode `after` (first from
+    `start`): mode[k] holds over the interval ending at t[k], so the decision was at t[k-1]."""
+    m = np.asarray(mode)
+    hits = np.flatnonzero(m[1:] == after) + 1
+    hits = hits[(hits >= start) & (m[hits - 1] != after)]
+    return float(np.asarray(t)[hits[0] - 1]) if len(hits) else None
+
+
 class Oscillation(NamedTuple):
     peak_height: float   # largest z [m]
     peaks: int           # maxima in the record
