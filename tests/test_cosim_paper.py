@@ -10,16 +10,14 @@ import pytest
 from cosim.api import run_scenario
 from maglev.closed_loop import paper_setup, simulate
 from maglev.params import PAPER, PAPER_SCENARIO
-from models.build import build_all
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    dest = tmp_path_factory.mktemp("fmus")
-    build_all(dest, log=lambda *a: None)
+def fmus(python_fmus):
+    dest = next(iter(python_fmus.values())).parent      # built once per session (conftest)
     return {"controller": dest / "FalseGapController.fmu",
             "plant": dest / "MaglevPlanarMotor.fmu",
             "estimator": dest / "PowerEstimator.fmu",

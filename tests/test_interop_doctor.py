@@ -17,13 +17,12 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
 import vendor_build as vendor  # noqa: E402
-from interop_ecos import build_fmus, plain_pythonfmu_copy  # noqa: E402
+from interop_ecos import plain_pythonfmu_copy  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    dest = tmp_path_factory.mktemp("fmus")
-    build_fmus(dest)
+def fmus(python_fmus):
+    dest = next(iter(python_fmus.values())).parent      # built once per session (conftest)
     return {"plant": dest / "MaglevPlanarMotor.fmu", "estimator": dest / "PowerEstimator.fmu"}
 
 

@@ -31,7 +31,6 @@ sys.path.insert(0, str(HERE / "vendor_fmus"))
 
 import vendor_build as vendor  # noqa: E402
 from interop_ecos import (  # noqa: E402
-    build_fmus,
     ecos_binary,
     ecos_env,
     plain_pythonfmu_copy,
@@ -70,9 +69,8 @@ N = round(STOP / H)
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    dest = tmp_path_factory.mktemp("fmus")
-    build_fmus(dest)
+def fmus(python_fmus):
+    dest = next(iter(python_fmus.values())).parent      # built once per session (conftest)
     return {"controller": dest / "FalseGapController.fmu",
             "plant": dest / "MaglevPlanarMotor.fmu",
             "estimator": dest / "PowerEstimator.fmu"}

@@ -14,16 +14,14 @@ from cosim.porttable import BEGIN, END, render_section, render_table, splice
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
-from interop_ecos import build_fmus  # noqa: E402
 
 DOC = ROOT / "docs" / "ports.md"
 ORDER = ("MaglevPlanarMotor", "PowerEstimator", "FalseGapController", "DesiredGapController")
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    dest = tmp_path_factory.mktemp("fmus")
-    build_fmus(dest)
+def fmus(python_fmus):
+    dest = next(iter(python_fmus.values())).parent      # built once per session (conftest)
     return [dest / f"{n}.fmu" for n in ORDER]
 
 

@@ -23,15 +23,13 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
 import vendor_build as vendor  # noqa: E402
-from interop_ecos import build_fmus  # noqa: E402
 
 Z_CE = 1e-3
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    dest = tmp_path_factory.mktemp("fmus")
-    build_fmus(dest)
+def fmus(python_fmus):
+    dest = next(iter(python_fmus.values())).parent      # built once per session (conftest)
     return {"controller": dest / "DesiredGapController.fmu",
             "plant": dest / "MaglevPlanarMotor.fmu",
             "estimator": dest / "PowerEstimator.fmu"}

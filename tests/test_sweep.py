@@ -251,13 +251,9 @@ def test_missing_scenario_exits_2(tmp_path, capsys):
 # --- Dask ------------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def paper_fmus(tmp_path_factory):
-    """The project's FMUs, built for this module (a fresh checkout has none in fmus/)."""
-    from models.build import build_all
-
-    dest = tmp_path_factory.mktemp("paper_fmus")
-    build_all(dest, log=lambda *a: None)
-    return dest
+def paper_fmus(python_fmus):
+    """The project's FMUs, built once per session (a fresh checkout has none in fmus/)."""
+    return next(iter(python_fmus.values())).parent
 
 
 def test_dask_local_cluster_gives_the_local_numbers_bit_for_bit(tmp_path, paper_fmus):

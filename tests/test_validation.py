@@ -30,6 +30,7 @@ def table_rows(stdout: str) -> list[str]:
     return [ln for ln in stdout.splitlines() if ln.rstrip().endswith(("PASS", "FAIL"))]
 
 
+@pytest.mark.slow
 def test_paper_is_reproduced_over_20_seeds(validation):
     out, report = validation
     assert out.returncode == 0, out.stdout + out.stderr
@@ -52,6 +53,7 @@ def test_paper_is_reproduced_over_20_seeds(validation):
     assert "min/median/max" in md
 
 
+@pytest.mark.slow
 def test_native_flavour_passes_the_same_checks_with_the_same_numbers(validation, native_fmus):
     """Same seeds, one portable generator: the native FMUs give the pythonfmu table, row by
     row (every simulated figure printed to its shown precision)."""
