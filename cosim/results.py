@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import json
 import os
+import queue
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -102,31 +104,52 @@ def write_csv(path: Path, rec: Recording) -> None:
 
 
 class CsvStream:
-    """A running run's rows, appended to '<stem>.incomplete.csv' at every flush."""
+    """A running run's rows, appended to '<stem>.incomplete.csv' at every flush.
+
+    The rows are formatted and written by a thread of their own: the C loop releases the
+    GIL in its long runs, so on a second core the CSV costs the stepping nothing. flush()
+    only copies the new rows out of the recording."""
 
     def __init__(self, outdir: Path, results_file: str):
         self.path = outdir / marked(results_file, False)
         self.final = outdir / results_file
         self.rows = 0
         self.f = None
+        self.queue: queue.Queue = queue.Queue()
+        self.writer = threading.Thread(target=self._write, name="cosim-csv", daemon=True)
+        self.error: BaseException | None = None
+
+    def _write(self) -> None:
+        while (rec := self.queue.get()) is not None:
+            try:
+                self.f.write(format_rows(rec))
+                self.f.flush()      # now the kernel's: a killed process keeps it
+            except BaseException as e:  # noqa: BLE001 - reported by finish()
+                self.error = e
 
     def flush(self, master) -> None:
         rec = master.recording(first=self.rows)
         if self.f is None:
             self.f = open(self.path, "w", encoding="utf-8", newline="\n")
             self.f.write(csv_header(rec))
+            self.f.flush()
             write_units(self.path, rec)
+            self.writer.start()
         if len(rec.time):
-            self.f.write(format_rows(rec))
             self.rows += len(rec.time)
-        self.f.flush()              # now the kernel's: a killed process keeps it
+            self.queue.put(rec)
 
     def finish(self, rec: Recording, complete: bool) -> str:
-        """Close; a complete run's file takes the final name. Returns the name written."""
+        """Wait for the writer, close; a complete run's file takes the final name. Returns
+        the name written."""
         if self.f is None:           # the run never reached its first row
             write_csv(self.path, rec)
         else:
+            self.queue.put(None)
+            self.writer.join()
             self.f.close()
+            if self.error is not None:
+                raise self.error
         if not complete:
             return self.path.name
         os.replace(self.path, self.final)

@@ -8,6 +8,12 @@ from pathlib import Path
 
 import pytest
 
+# The installed pythonfmu, imported before any pythonfmu FMU runs in this process: such an
+# FMU puts its own bundled copy of pythonfmu (without the builder's binaries) on sys.path,
+# and a later first import of pythonfmu.builder would take that copy and build FMUs with no
+# binaries/ folder.
+import pythonfmu.builder  # noqa: F401
+
 MASTER_FMU_SOURCES = Path(__file__).parent / "master_fmus"
 
 

@@ -106,11 +106,16 @@ def paper_run(result) -> dict:
     k1 = metrics.switch_index(mode, HOVERING, DESCENDING, k0 or 0)
     if k0 is not None:
         out["hover mean - z_ce [um]"] = float(z[k0:k1].mean() - z_ce) * 1e6
-    try:
-        p = plan(z_ce, _controller_value(result, "dT_frac"), _controller_value(result, "tau"),
-                 _controller_value(result, "m"), _controller_value(result, "g"))
-    except (KeyError, StopIteration, ValueError):      # not the false air-gap controller
-        return out
+    if "controller.t_run" in result and "controller.dT" in result:   # the controller's own
+        t_run, dT = float(result["controller.t_run"][-1]), float(result["controller.dT"][-1])
+    else:
+        try:
+            p = plan(z_ce, _controller_value(result, "dT_frac"),
+                     _controller_value(result, "tau"), _controller_value(result, "m"),
+                     _controller_value(result, "g"))
+        except (KeyError, StopIteration, ValueError):  # not the false air-gap controller
+            return out
+        t_run, dT = p.t_run, p.dT
     for label, before, after in (("hover", RISING, HOVERING),
                                  ("landing", DESCENDING, LANDED)):
         t0 = metrics.start_time(t, mode, before)
@@ -119,5 +124,5 @@ def paper_run(result) -> dict:
             continue
         t_switch = float(t[k - 1])
         out[f"{label} switch at [s]"] = t_switch
-        out[f"{label} switch by"] = metrics.switch_cause(t0, t_switch, p.t_run, p.dT)
+        out[f"{label} switch by"] = metrics.switch_cause(t0, t_switch, t_run, dT)
     return out

@@ -13,7 +13,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from .controller import DESCENDING, HOVERING, LANDED, RISING
 
@@ -139,6 +138,8 @@ def free_oscillation(t, z, min_height: float) -> Oscillation:
     """Peaks above min_height of an undamped bounce (Fig 3), a peak cut by the record's
     end included; maxima located to sub-sample by a parabola."""
     t, z = np.asarray(t, float), np.asarray(z, float)
+    from scipy.signal import find_peaks  # here: scipy.signal takes ~0.3 s to import
+
     idx, _ = find_peaks(z, height=min_height, prominence=min_height / 10)
     times = []
     for i in idx:

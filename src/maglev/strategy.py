@@ -12,8 +12,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.integrate import quad
-from scipy.special import lambertw
 
 
 def _check_gap(z_ce: float, tau: float) -> None:
@@ -39,6 +37,8 @@ def top_height(z_hat: float, tau: float) -> float:
     """
     _check_gap(z_hat, tau)
     k = math.pi / tau
+    from scipy.special import lambertw  # here: scipy imports cost a run's start-up
+
     s = math.exp(k * z_hat)
     return float((s + lambertw(-s * math.exp(-s), 0).real) / k)
 
@@ -72,6 +72,8 @@ def run_time(z_ce: float, tau: float, g: float) -> float:
         z = z_ce * (1 - math.cos(th)) / 2
         zz = z * (z_ce - z)
         return math.sqrt(zz / (2 * g * float(_energy(z, z_ce, tau))))
+
+    from scipy.integrate import quad  # here: scipy imports cost a run's start-up
 
     val, _ = quad(integrand, 0.0, math.pi, epsabs=0.0, epsrel=1e-12, limit=200)
     return val
