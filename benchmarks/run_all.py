@@ -2,7 +2,8 @@
 comparison reported as the median of its pairwise ratios with min and max.
 
     .venv/bin/python benchmarks/run_all.py [--pairs 5] [--stop T] [--trivial-steps N]
-                                           [--only paper|trivial|native] [--skip ...]
+                                           [--overhead-steps N]
+                                           [--only paper|trivial|native|overhead] [--skip ...]
                                            [--json benchmarks/results.json] [--readme README.md]
 
 Both flavours of the FMUs are built into temporary folders first (the pythonfmu flavour by
@@ -13,19 +14,28 @@ models.build_native.build_all); fmus/ is not used.
    (whole process, writing the CSV of the recorded variables; plots off) against ecos's CLI
    running the SSP that `cosim export-ssp` makes of the same scenario (same FMUs, step, stop
    time, events, and the same recorded variables through an ecos CSV config), and against
-   ecos's Python API (same SSP, same CSV); in process, cosim's loop against the time spent
-   inside the FMUs' own functions (the same call plan run from a C loop, native_host.py);
+   ecos's Python API (same SSP, same CSV); in process, cosim's loop (its C loop, and its
+   Python loop) against the time spent inside the FMUs' own functions (the same call plan run
+   from a C loop that clocks every call, native_host.py);
 2. three trivial pythonfmu FMUs (benchmarks/bench_master.py, with the project's native front
-   so that non-Python hosts can load them), per FMU-step: cosim's master loop, the same calls
-   from a raw Python ctypes loop, from the C loop, ecos's Python API, ecos's CLI;
+   so that non-Python hosts can load them), per FMU-step: cosim's master loop (C loop and
+   Python loop), the same calls from a raw Python ctypes loop, from a bare C loop
+   (native_host.py, timed=False), ecos's Python API, ecos's CLI;
 3. per FMU, the median time of one fmi2DoStep within the paper scenario (C loop, realistic
    inputs: the scenario's own);
 4. the floor: the same physics as one monolithic loop (maglev.closed_loop.simulate), no FMI;
 5. the native flavour (Python-free C FMUs, same interface): per FMU the median fmi2DoStep
    (as in 3, next to the pythonfmu flavour's, measured in the same round), and the paper
    scenario through `cosim run --fmu-dir <native>` (whole process, CSV, plots off) against
-   `cosim run` on the pythonfmu set and against ecos's CLI on the native SSP (`cosim
-   export-ssp --fmu-dir <native>`), whole process and stepping only.
+   `cosim run` on the pythonfmu set and, side by side on the native SSP (`cosim export-ssp
+   --fmu-dir <native>`), against ecos's CLI, ecos's Python API and OSP's libcosim
+   (libcosimpy, in a process of its own; it steps Jacobi), whole process and stepping only;
+   cosim's own figures: timings.stepping_s of summary.json per simulated second, the whole
+   `cosim run` process (CSV, --no-plots), and plots' own time (timings.plots_s of a run
+   with plots);
+6. the master's own cost per FMU-step: bench_master.nullify() swaps every FMI function of
+   the plan for a no-op C function; cosim's Master.loop with its C loop and with its Python
+   loop against a bare C loop over the same (nullified) plan (native_host.py, timed=False).
 
 `--only native` measures item 5 alone (with the pythonfmu runs it is compared with).
 
@@ -69,8 +79,12 @@ from cosim.stepping import Master  # noqa: E402
 PAPER = ROOT / "scenarios" / "paper_takeoff_hover_landing.json"
 # item 5: median fmi2DoStep of the native flavour, per FMU [us]
 NATIVE_TARGETS_US = {"plant": 2.0, "estimator": 0.3, "controller": 0.3}
+STEPPING_PER_SIM_S = 0.1      # item 5: cosim run's stepping_s per simulated second, native
+NATIVE_PROCESS_S = 1.5        # item 5: the whole `cosim run` process (CSV, no plots), native
+INSIDE_RATIO = 1.02           # item 1: cosim (C loop) / time inside the FMUs' functions
+OVERHEAD_C_US = 0.05          # item 6: C loop minus the bare C loop, per FMU-step
 BEGIN, END = "<!-- figures:begin -->", "<!-- figures:end -->"
-PARTS = ["paper", "trivial", "native"]
+PARTS = ["paper", "trivial", "native", "overhead"]
 
 # ecos's Python API in a fresh process: the SSP, its events, a CSV of the given variables
 ECOS_PY = r'''
@@ -97,6 +111,61 @@ sim.step(n)
 t2 = time.perf_counter()
 sim.terminate()
 sim.free()
+t3 = time.perf_counter()
+json.dump({"init_s": t1 - t0, "loop_s": t2 - t1, "total_s": t3 - t0}, open(out, "w"))
+'''
+
+# OSP's libcosim (libcosimpy) in a fresh process, as tests/interop_libcosim.py runs it (step in
+# integer ns, events through the override manipulator before the step at their grid point),
+# but stepping whole segments between events (ex.step(n)) rather than one ex.step(1) per step
+# from Python, and recording through libcosim's own file observer (a LogConfig.xml of the
+# scenario's recorded variables, every step): its loop runs in C++ as cosim's runs in C.
+LIBCOSIM_PY = r'''
+import json, sys, time
+from ctypes import POINTER, c_char_p
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimManipulator import CosimManipulator
+from libcosimpy.CosimObserver import CosimObserver
+from libcosimpy._internal import libcosimc, wrap_function
+
+ssp, h_ns, n, events, out, logdir, cfg = sys.argv[1:8]
+h_ns, n = int(h_ns), int(n)
+log_output_level(CosimLogLevel.WARNING)
+obs = None
+t0 = time.perf_counter()
+ex = CosimExecution.from_ssp_file(ssp, step_size=h_ns)
+index = {i.name.decode(): i.index for i in ex.slave_infos()}
+refs = {(inst, v.name.decode()): v.reference
+        for inst, i in index.items() for v in ex.slave_variables(i)}
+if logdir:   # libcosimpy 0.0.6 does not wrap the config variant of the file observer
+    create = wrap_function(lib=libcosimc(), funcname="cosim_file_observer_create_from_cfg",
+                           argtypes=[c_char_p, c_char_p], restype=POINTER(CosimObserver))
+    obs = CosimObserver(CosimObserver._CosimObserver__create_key,
+                        create(logdir.encode(), cfg.encode()))
+    ex.add_observer(obs)
+man = CosimManipulator.create_override()
+ex.add_manipulator(man)
+setters = {bool: man.slave_boolean_values, int: man.slave_integer_values,
+           float: man.slave_real_values}
+by_step = {}
+for step, qname, value in json.loads(events):
+    by_step.setdefault(step, []).append(qname.split(".", 1) + [value])
+
+def apply(k):
+    for inst, var, value in by_step.get(k, ()):
+        setters[type(value)](index[inst], [refs[(inst, var)]], [value])
+
+apply(0)
+t1 = time.perf_counter()
+k = 0
+for cut in sorted({s for s in by_step if 0 < s < n} | {n}):
+    if not ex.step(cut - k):
+        raise SystemExit("libcosim: step failed")
+    k = cut
+    apply(k)
+t2 = time.perf_counter()
+del ex, obs, man
 t3 = time.perf_counter()
 json.dump({"init_s": t1 - t0, "loop_s": t2 - t1, "total_s": t3 - t0}, open(out, "w"))
 '''
@@ -133,6 +202,25 @@ def csv_config(ck) -> str:
             f"<ecos:components>{comps}</ecos:components></ecos:CsvConfig>\n")
 
 
+CRASHES: list[dict] = []   # other masters' runs killed by a signal, then run again
+
+
+def run_timed(cmd, label: str, retries: int = 2, **kw):
+    """subprocess.run(cmd) timed; a run killed by a signal (ecos's Python API segfaults about
+    once in ten runs of the trivial pythonfmu FMUs) is logged in CRASHES and run again, up
+    to `retries` times. Returns (completed process, wall seconds of the run that counted)."""
+    for attempt in range(retries + 1):
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True, **kw)
+        wall = time.perf_counter() - t0
+        if p.returncode >= 0 or attempt == retries:
+            return p, wall
+        CRASHES.append({"run": label, "returncode": p.returncode, "after_s": wall})
+        print(f"  {label}: killed by signal {-p.returncode}; running it again",
+              file=sys.stderr, flush=True)
+    raise AssertionError("unreachable")
+
+
 class EcosRunner:
     """ecos's CLI and Python API on the SSP of a checked scenario."""
 
@@ -152,9 +240,7 @@ class EcosRunner:
         cmd += ["--csvConfig", str(self.tmp / "csv.xml")] if self.record else ["--noCsv"]
         if "events" in self.files:
             cmd += ["--scenarioConfig", self.files["events"]]
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, cwd=self.tmp, env=ecos_env(), capture_output=True, text=True)
-        wall = time.perf_counter() - t0
+        p, wall = run_timed(cmd, "ecos CLI", cwd=self.tmp, env=ecos_env())
         if p.returncode != 0:
             raise RuntimeError(f"ecos CLI failed ({p.returncode}): {p.stderr[-2000:]}")
         m = re.findall(r"simulated ([\d.e+-]+)s in ([\d.e+-]+)s", p.stdout + p.stderr)
@@ -166,9 +252,7 @@ class EcosRunner:
         cmd = [sys.executable, "-c", ECOS_PY, self.files["ssp"], repr(self.ck.scenario.step),
                str(self.ck.n_steps), self.files.get("events", ""), PARAMETER_SET, str(out),
                csv, *self.ids]
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, capture_output=True, text=True, env=ecos_env(), cwd=self.tmp)
-        wall = time.perf_counter() - t0
+        p, wall = run_timed(cmd, "ecos Python API", env=ecos_env(), cwd=self.tmp)
         if p.returncode != 0:
             raise RuntimeError(f"ecos Python API failed ({p.returncode}): {p.stderr[-2000:]}")
         r = json.loads(out.read_text())
@@ -176,9 +260,55 @@ class EcosRunner:
         return r
 
 
-def cosim_cli(scenario: Path, stop, outdir: Path, fmu_dir=None) -> dict:
-    cmd = [sys.executable, "-m", "cosim.cli", "run", str(scenario), "-o", str(outdir),
-           "--no-plots", "-q"]
+class LibcosimRunner:
+    """OSP's libcosim on an SSP exported by cosim (LIBCOSIM_PY, a process of its own),
+    recording the scenario's recorded variables every step with its file observer."""
+
+    def __init__(self, ck, ssp: str, tmp: Path):
+        self.ck, self.ssp, self.tmp = ck, ssp, tmp
+        tmp.mkdir(parents=True, exist_ok=True)
+        self.h_ns = round(ck.scenario.step * 1e9)
+        if abs(self.h_ns * 1e-9 - ck.scenario.step) > 1e-15:
+            raise ValueError(f"libcosim steps in whole nanoseconds; {ck.scenario.step} s "
+                             "is not one")
+        self.events = json.dumps([[e.step, f"{e.instance}.{e.var.name}", e.value]
+                                  for e in ck.events])
+        by: dict[str, list[str]] = {}
+        for inst, v in ck.record:
+            by.setdefault(inst, []).append(v.name)
+        dec = ck.scenario.decimation
+        (tmp / "LogConfig.xml").write_text(
+            "<simulators>" + "".join(
+                f'<simulator name="{i}" decimationFactor="{dec}">'
+                + "".join(f'<variable name="{n}"/>' for n in names) + "</simulator>"
+                for i, names in by.items()) + "</simulators>\n")
+        self.runs = 0
+
+    def run(self) -> dict:
+        import shutil
+
+        out, logdir = self.tmp / "libcosim.json", self.tmp / f"log{self.runs}"
+        self.runs += 1
+        cmd = [sys.executable, "-c", LIBCOSIM_PY, self.ssp, str(self.h_ns),
+               str(self.ck.n_steps), self.events, str(out), str(logdir),
+               str(self.tmp / "LogConfig.xml")]
+        p, wall = run_timed(cmd, "libcosim", cwd=self.tmp)
+        if p.returncode != 0:
+            raise RuntimeError(f"libcosim failed ({p.returncode}): {p.stderr[-2000:]}")
+        r = json.loads(out.read_text())
+        r["process_s"] = wall
+        plant = sorted(logdir.glob("plant_*.csv"))
+        r["final_z"] = last_value(plant[0], "z") if plant else float("nan")
+        with open(plant[0] if plant else os.devnull) as f:
+            r["rows"] = max(sum(1 for _ in f) - 1, 0)
+        shutil.rmtree(logdir, ignore_errors=True)
+        return r
+
+
+def cosim_cli(scenario: Path, stop, outdir: Path, fmu_dir=None, plots=False) -> dict:
+    cmd = [sys.executable, "-m", "cosim.cli", "run", str(scenario), "-o", str(outdir), "-q"]
+    if not plots:
+        cmd.append("--no-plots")
     if stop is not None:
         cmd += ["--stop-time", repr(stop)]
     if fmu_dir is not None:
@@ -189,8 +319,10 @@ def cosim_cli(scenario: Path, stop, outdir: Path, fmu_dir=None) -> dict:
     if p.returncode != 0:
         raise RuntimeError(f"cosim run failed ({p.returncode}): {p.stderr[-2000:]}")
     s = json.loads((outdir / "summary.json").read_text())
-    return {"process_s": wall, "run_s": s["wall_time_s"], "steps": s["steps_done"],
-            "csv": str(outdir / s["files"]["results"]),
+    tm = s["timings"]
+    return {"process_s": wall, "run_s": tm["stepping_s"], "csv_s": tm.get("csv_s"),
+            "plots_s": tm.get("plots_s"), "loop": s["master"]["loop"],
+            "steps": s["steps_done"], "csv": str(outdir / s["files"]["results"]),
             "generation_tools": sorted({f["generation_tool"] for f in s["fmus"].values()})}
 
 
@@ -215,20 +347,22 @@ def build_flavours(dest: Path, log) -> dict[str, Path]:
     return {"python": py, "native": dest / "native"}
 
 
-def cosim_loop(ck) -> tuple[float, Master]:
+def cosim_loop(ck, loop: str = "c") -> tuple[float, Master]:
     """Instantiate and initialize (untimed), then time Master.loop over the whole run."""
-    m = Master(ck)
+    m = Master(ck, loop=loop)
     m.initialize()
     t0 = time.perf_counter()
     m.loop(0, ck.n_steps)
     wall = time.perf_counter() - t0
+    if m.loop_kind != loop:
+        raise RuntimeError(f"asked for cosim's {loop} loop, it stepped with {m.loop_kind}")
     return wall, m
 
 
-def native_loop(ck) -> tuple[float, NativePlan]:
+def native_loop(ck, timed: bool = True) -> tuple[float, NativePlan]:
     m = Master(ck)
     m.initialize()
-    plan = NativePlan(m)
+    plan = NativePlan(m, timed=timed)
     wall = plan.run()
     return wall, plan
 
@@ -285,8 +419,12 @@ def paper_part(pairs: int, stop, tmp: Path, log, fmus: dict[str, Path],
     n = ck.n_steps
     ecos = EcosRunner(ck, tmp / "paper_ecos", record=True) if full else None
     ecos_n = EcosRunner(ck_n, tmp / "paper_ecos_native", record=True) if nat else None
-    keys = ("cosim_run", "ecos_cli", "ecos_py", "cosim_loop", "native", "floor",
-            "cosim_run_native", "ecos_cli_native", "native_plan_native")
+    lc_n = (LibcosimRunner(ck_n, ecos_n.files["ssp"], tmp / "paper_libcosim_native")
+            if nat else None)
+    keys = ("cosim_run", "ecos_cli", "ecos_py", "cosim_loop", "cosim_loop_py", "native",
+            "floor", "cosim_run_native", "ecos_cli_native", "ecos_py_native",
+            "libcosim_native", "cosim_run_native_plots", "native_plan_native",
+            "cosim_loop_native")
     S: dict[str, list] = {k: [] for k in keys}
     inside, per_fmu, medians, checks = [], [], [], []
     inside_n, per_fmu_n, medians_n = [], [], []
@@ -308,24 +446,60 @@ def paper_part(pairs: int, stop, tmp: Path, log, fmus: dict[str, Path],
         if full:
             log("  ecos Python API")
             S["ecos_py"].append(ecos.python())
-            log("  cosim loop in process")
-            wall, m = cosim_loop(ck)
+        if nat:
+            log("  ecos Python API (native SSP)")
+            S["ecos_py_native"].append(ecos_n.python())
+            log("  libcosim (native SSP)")
+            S["libcosim_native"].append(lc_n.run())
+            log("  cosim run (native, with plots)")
+            S["cosim_run_native_plots"].append(cosim_cli(
+                PAPER, stop, tmp / f"paper_native_plots_{r}", fmus["native"], plots=True))
+        def host():
+            log("  native C loop over the same plan (pythonfmu FMUs)")
+            wall, plan = native_loop(ck)
+            store = plan.m.store_np["Real"].copy()
+            plan.m.close()
+            S["native"].append(wall)
+            inside.append(plan.inside_s())
+            per_fmu.append(plan.per_fmu_inside_s())
+            medians.append(plan.step_median_us())
+            return store
+
+        # cosim's C loop and the clocked C host on the pythonfmu FMUs: back to back, in
+        # alternating order (odd rounds host first), so that drift does not favour either
+        if full and r % 2 == 0:
+            log("  cosim loop in process (C loop)")
+            wall, m = cosim_loop(ck, "c")
             rec = m.recording()
             z_cosim = float(rec.values[-1, rec.columns.index("plant.z")])
             store_a = m.store_np["Real"].copy()
             m.close()
             S["cosim_loop"].append(wall)
-        log("  native C loop over the same plan (pythonfmu FMUs)")
-        wall, plan = native_loop(ck)
+            store_h = host()
+        elif full:
+            store_h = host()
+            log("  cosim loop in process (C loop)")
+            wall, m = cosim_loop(ck, "c")
+            rec = m.recording()
+            z_cosim = float(rec.values[-1, rec.columns.index("plant.z")])
+            store_a = m.store_np["Real"].copy()
+            m.close()
+            S["cosim_loop"].append(wall)
+        else:
+            store_h = host()
         if full:
-            chk["native_equals_cosim"] = bool(np.array_equal(store_a,
-                                                             plan.m.store_np["Real"]))
-        plan.m.close()
-        S["native"].append(wall)
-        inside.append(plan.inside_s())
-        per_fmu.append(plan.per_fmu_inside_s())
-        medians.append(plan.step_median_us())
+            chk["native_equals_cosim"] = bool(np.array_equal(store_a, store_h))
+            log("  cosim loop in process (Python loop)")
+            wall, m = cosim_loop(ck, "python")
+            chk["python_loop_equals_c_loop"] = bool(np.array_equal(store_a,
+                                                                   m.store_np["Real"]))
+            m.close()
+            S["cosim_loop_py"].append(wall)
         if nat:
+            log("  cosim loop in process (C loop, native FMUs)")
+            wall, m = cosim_loop(ck_n, "c")
+            m.close()
+            S["cosim_loop_native"].append(wall)
             log("  native C loop over the plan (native FMUs)")
             wall, plan = native_loop(ck_n)
             plan.m.close()
@@ -338,12 +512,19 @@ def paper_part(pairs: int, stop, tmp: Path, log, fmus: dict[str, Path],
             wall, z_floor = floor_loop(ck)
             S["floor"].append(wall)
             chk["floor_z_equals_cosim"] = z_floor == z_cosim
+        chk["cosim_run_loops"] = sorted({x["loop"] for k in ("cosim_run", "cosim_run_native",
+                                                              "cosim_run_native_plots")
+                                         for x in S[k][-1:]})
         if nat:
             a, b = S["cosim_run"][-1], S["cosim_run_native"][-1]
+            lc = S["libcosim_native"][-1]
             chk["steps_done"] = [a["steps"], b["steps"]]
             chk["native_run_tools"] = b["generation_tools"]
-            chk["final_z_native_minus_pythonfmu_m"] = (last_value(b["csv"], "plant.z")
-                                                       - last_value(a["csv"], "plant.z"))
+            z_native = last_value(b["csv"], "plant.z")
+            chk["final_z_native_minus_pythonfmu_m"] = z_native - last_value(a["csv"],
+                                                                            "plant.z")
+            chk["libcosim_rows"] = lc["rows"]
+            chk["final_z_libcosim_minus_cosim_native_m"] = lc["final_z"] - z_native
         checks.append(chk)
     out = {"steps": n, "stop": ck.scenario.stop, "step": ck.scenario.step,
            "parts": sorted(parts & {"paper", "native"}), "samples": S,
@@ -361,19 +542,22 @@ def trivial_part(pairs: int, steps: int, tmp: Path, log) -> dict:
     doc = bench_master.scenario(fmu, 3, 1, steps, h)
     ck = check(doc)
     ecos = EcosRunner(ck, tmp / "trivial_ecos", record=False)
-    keys = ("cosim_loop", "raw_ctypes", "native", "ecos_py", "ecos_cli")
+    keys = ("cosim_loop", "cosim_loop_py", "raw_ctypes", "native", "ecos_py", "ecos_cli")
     S: dict[str, list] = {k: [] for k in keys}
     for r in range(pairs):
         log(f"trivial round {r + 1}/{pairs}")
-        wall, m = cosim_loop(ck)
+        wall, m = cosim_loop(ck, "c")
         m.close()
         S["cosim_loop"].append(wall)
+        wall, m = cosim_loop(ck, "python")
+        m.close()
+        S["cosim_loop_py"].append(wall)
         m, fmus = bench_master.raw_setup(doc)
         t0 = time.perf_counter()
         bench_master.raw_loop(fmus, 0, steps, h)
         S["raw_ctypes"].append(time.perf_counter() - t0)
         m.close()
-        wall, plan = native_loop(ck)
+        wall, plan = native_loop(ck, timed=False)
         plan.m.close()
         S["native"].append(wall)
         S["ecos_py"].append(ecos.python())
@@ -381,9 +565,56 @@ def trivial_part(pairs: int, steps: int, tmp: Path, log) -> dict:
     return {"steps": steps, "fmus": 3, "samples": S}
 
 
+def overhead_part(pairs: int, steps: int, tmp: Path, log) -> dict:
+    """Item 6: the master's own cost. Three trivial pythonfmu FMUs (instantiated and
+    initialized for real), then every FMI function of the plan swapped for a no-op C function
+    (bench_master.nullify): cosim's Master.loop with the C loop (`steps` steps) and with the
+    Python loop (steps // 10) against a bare C loop over the C master's nullified plan
+    (NativePlan(timed=False)), each once per round. Every run restarts at step 0 and
+    records every step into the same (already touched) recording rows."""
+    h = 1e-5
+    dest = tmp / "overhead"
+    dest.mkdir(parents=True, exist_ok=True)
+    noop = bench_master.build_noop(dest)
+    if noop is None:
+        raise RuntimeError("no C compiler for the no-op functions")
+    fmu = bench_master.build_fmu(1, dest)
+    k_py = max(steps // 10, 1)
+
+    def master(n, loop):
+        m = Master(check(bench_master.scenario(fmu, 3, 1, n, h)), loop=loop)
+        m.initialize()
+        bench_master.nullify(m, [], noop)
+        return m
+
+    def timed(m, n):
+        m._next_rec = 0                  # record from row 0 again (same rows every run)
+        t0 = time.perf_counter()
+        m.loop(0, n)
+        return time.perf_counter() - t0
+
+    m_c, m_py = master(steps, "c"), master(k_py, "python")
+    bare = NativePlan(m_c, samples=False, timed=False)
+    log("overhead: warm-up (no-op FMI functions)")
+    timed(m_c, steps), timed(m_py, k_py), bare.run(0, steps)
+    if (m_c.loop_kind, m_py.loop_kind) != ("c", "python"):
+        raise RuntimeError(f"loops: {m_c.loop_kind}, {m_py.loop_kind}")
+    S: dict[str, list] = {"bare_c": [], "cosim_c": [], "cosim_py": []}
+    for r in range(pairs):
+        log(f"overhead round {r + 1}/{pairs}")
+        S["bare_c"].append(bare.run(0, steps))
+        S["cosim_c"].append(timed(m_c, steps))
+        S["cosim_py"].append(timed(m_py, k_py))
+    ops = [type(op).__name__ for op in m_c.plan.ops()]
+    m_c.close()
+    m_py.close()
+    return {"steps_c": steps, "steps_py": k_py, "fmus": 3, "samples": S,
+            "ops_per_step": len(ops), "plan": ops}
+
+
 # -- the table --------------------------------------------------------------------------------
 
-def rows_of(P: dict, T: dict) -> list[dict]:
+def rows_of(P: dict, T: dict, O: dict | None = None) -> list[dict]:
     rows = []
 
     def ratio_row(what, a_label, a, b_label, b, unit="s", target=None):
@@ -401,7 +632,7 @@ def rows_of(P: dict, T: dict) -> list[dict]:
         cr = [x["process_s"] for x in S["cosim_run"]]
         ratio_row("1. paper, whole process", "cosim run", cr, "ecos CLI",
                   [x["process_s"] for x in S["ecos_cli"]], target="< 1")
-        ratio_row("1. paper, stepping only", "cosim run (summary wall_time_s)",
+        ratio_row("1. paper, stepping only", "cosim run (timings.stepping_s)",
                   [x["run_s"] for x in S["cosim_run"]], "ecos CLI (its own loop time)",
                   [x["loop_s"] for x in S["ecos_cli"]], target="< 1")
         ratio_row("1. paper, whole process", "cosim run", cr, "ecos Python API",
@@ -411,7 +642,11 @@ def rows_of(P: dict, T: dict) -> list[dict]:
                   target="< 1")
         ratio_row("1. paper, cosim / FMUs' own functions", "cosim loop in process",
                   S["cosim_loop"], "time inside the FMI calls (C loop)", P["inside_fmu_s"],
-                  target="<= 1.3")
+                  target=f"<= {INSIDE_RATIO:g}")
+        if S.get("cosim_loop_py"):
+            ratio_row("1. paper, cosim / FMUs' own functions", "cosim Python loop in process",
+                      S["cosim_loop_py"], "time inside the FMI calls (C loop)",
+                      P["inside_fmu_s"])
         ratio_row("1. paper, native host", "C loop over cosim's plan (wall)", S["native"],
                   "time inside the FMI calls", P["inside_fmu_s"])
         for name in P["dostep_median_us"][0]:
@@ -428,20 +663,26 @@ def rows_of(P: dict, T: dict) -> list[dict]:
         S, k = T["samples"], T["steps"] * T["fmus"]
         us = {key: [x / k * 1e6 if not isinstance(x, dict) else x["loop_s"] / k * 1e6
                     for x in v] for key, v in S.items()}
-        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop", us["cosim_loop"],
+        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop (C)", us["cosim_loop"],
                   "raw Python ctypes loop", us["raw_ctypes"], unit="us")
-        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop", us["cosim_loop"],
+        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop (C)", us["cosim_loop"],
                   "ecos Python API", us["ecos_py"], unit="us", target="< 1")
-        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop", us["cosim_loop"],
+        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop (C)", us["cosim_loop"],
                   "ecos CLI (its loop time)", us["ecos_cli"], unit="us", target="< 1")
+        ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop (C)", us["cosim_loop"],
+                  "bare C loop (native host)", us["native"], unit="us")
         ratio_row("2. trivial FMUs, per FMU-step", "raw Python ctypes loop", us["raw_ctypes"],
-                  "C loop (native host)", us["native"], unit="us")
-        over = [a - b for a, b in zip(us["cosim_loop"], us["raw_ctypes"], strict=True)]
-        value_row("2. master overhead over raw ctypes calls", "cosim - raw ctypes", over,
-                  "us per FMU-step")
+                  "bare C loop (native host)", us["native"], unit="us")
+        if us.get("cosim_loop_py"):
+            ratio_row("2. trivial FMUs, per FMU-step", "cosim master loop (Python)",
+                      us["cosim_loop_py"], "raw Python ctypes loop", us["raw_ctypes"],
+                      unit="us")
+            over = [a - b for a, b in zip(us["cosim_loop_py"], us["raw_ctypes"], strict=True)]
+            value_row("2. master overhead over raw ctypes calls", "cosim Python loop - raw "
+                      "ctypes", over, "us per FMU-step", target="<= 2 us")
         over_n = [a - b for a, b in zip(us["cosim_loop"], us["native"], strict=True)]
-        value_row("2. master overhead over a native host", "cosim - C loop", over_n,
-                  "us per FMU-step")
+        value_row("2. master overhead over a native host", "cosim C loop - bare C loop",
+                  over_n, "us per FMU-step")
         proc = [x["process_s"] / k * 1e6 for x in S["ecos_cli"]]
         value_row("2. ecos CLI whole process, per FMU-step", "ecos CLI", proc, "us")
     if P and P.get("native_flavour"):
@@ -455,13 +696,58 @@ def rows_of(P: dict, T: dict) -> list[dict]:
             ratio_row(f"5. paper, {label}", "cosim run native",
                       [x[key] for x in S["cosim_run_native"]], "cosim run pythonfmu",
                       [x[key] for x in S["cosim_run"]])
-        ratio_row("5. paper, whole process", "cosim run native",
-                  [x["process_s"] for x in S["cosim_run_native"]], "ecos CLI native SSP",
-                  [x["process_s"] for x in S["ecos_cli_native"]])
-        ratio_row("5. paper, stepping only", "cosim run native (summary wall_time_s)",
-                  [x["run_s"] for x in S["cosim_run_native"]],
-                  "ecos CLI native SSP (its own loop time)",
-                  [x["loop_s"] for x in S["ecos_cli_native"]])
+        stop = P["stop"]
+        crn = S["cosim_run_native"]
+        value_row("5. paper native, cosim run stepping per simulated second",
+                  "timings.stepping_s / stop", [x["run_s"] / stop for x in crn], "s",
+                  target=f"<= {STEPPING_PER_SIM_S:g} s")
+        value_row("5. paper native, cosim run whole process (CSV, --no-plots)",
+                  "python -m cosim.cli run", [x["process_s"] for x in crn], "s",
+                  target=f"<= {NATIVE_PROCESS_S:g} s")
+        value_row("5. paper native, cosim run CSV tail", "timings.csv_s (rows stream to "
+                  "the CSV while stepping)", [x["csv_s"] for x in crn], "s")
+        if S.get("cosim_loop_native"):
+            value_row("5. paper native, cosim loop in process per simulated second",
+                      "Master.loop (C loop, no CSV)",
+                      [x / stop for x in S["cosim_loop_native"]], "s")
+            ratio_row("5. paper native, cosim / FMUs' own functions", "cosim loop in process",
+                      S["cosim_loop_native"], "time inside the FMI calls (C loop)",
+                      P["native_flavour"]["inside_fmu_s"])
+        if S.get("cosim_run_native_plots"):
+            crp = S["cosim_run_native_plots"]
+            value_row("5. paper native, plots' own time (run with plots)", "timings.plots_s",
+                      [x["plots_s"] for x in crp], "s")
+            value_row("5. paper native, cosim run whole process with plots",
+                      "python -m cosim.cli run", [x["process_s"] for x in crp], "s")
+        others = [("ecos CLI", "ecos_cli_native", "its own loop time"),
+                  ("ecos Python API", "ecos_py_native", "sim.step(n)"),
+                  ("libcosim", "libcosim_native", "ex.step(n) between events")]
+        for label, key, _loop in others:
+            if S.get(key):
+                ratio_row("5. paper native SSP, whole process", "cosim run native",
+                          [x["process_s"] for x in crn], f"{label} native SSP",
+                          [x["process_s"] for x in S[key]], target="< 1")
+        for label, key, loop in others:
+            if S.get(key):
+                ratio_row("5. paper native SSP, stepping only",
+                          "cosim run native (timings.stepping_s)",
+                          [x["run_s"] for x in crn], f"{label} native SSP ({loop})",
+                          [x["loop_s"] for x in S[key]], target="< 1")
+    if O:
+        S, k_c, k_py = O["samples"], O["steps_c"] * O["fmus"], O["steps_py"] * O["fmus"]
+        bare = [x / k_c * 1e6 for x in S["bare_c"]]
+        c = [x / k_c * 1e6 for x in S["cosim_c"]]
+        py = [x / k_py * 1e6 for x in S["cosim_py"]]
+        what = "6. no-op FMI functions, per FMU-step"
+        ratio_row(what, "cosim Master.loop, C loop", c, "bare C loop over the same plan", bare,
+                  unit="us")
+        ratio_row(what, "cosim Master.loop, Python loop", py, "bare C loop over the same plan",
+                  bare, unit="us")
+        value_row("6. master overhead over a bare C loop", "C loop - bare C loop",
+                  [a - b for a, b in zip(c, bare, strict=True)], "us per FMU-step",
+                  target=f"<= {OVERHEAD_C_US:g} us")
+        value_row("6. master overhead over a bare C loop", "Python loop - bare C loop",
+                  [a - b for a, b in zip(py, bare, strict=True)], "us per FMU-step")
     return rows
 
 
@@ -474,8 +760,8 @@ def targets(rows) -> list[tuple[str, bool, str]]:
     r = find("1. paper, cosim / FMUs' own functions", "cosim loop in process",
              "time inside the FMI calls (C loop)")
     if r:
-        out.append(("paper: cosim <= 1.3 x time inside the FMUs' functions",
-                    r["median"] <= 1.3, f"{r['median']:.3f} x"))
+        out.append((f"paper (pythonfmu): cosim C loop <= {INSIDE_RATIO:g} x time inside the "
+                    "FMUs' functions", r["median"] <= INSIDE_RATIO, f"{r['median']:.3f} x"))
     for b in ("ecos CLI", "ecos Python API"):
         r = find("1. paper, whole process", "cosim run", b)
         if r:
@@ -487,14 +773,37 @@ def targets(rows) -> list[tuple[str, bool, str]]:
             lim = NATIVE_TARGETS_US[m.group(1)]
             out.append((f"native flavour: {m.group(1)} doStep median <= {lim:g} µs",
                         r["A_median"] <= lim, f"{r['A_median']:.3f} µs"))
+    r = find("5. paper native, cosim run stepping per simulated second",
+             "timings.stepping_s / stop", "")
+    if r:
+        out.append((f"paper native: cosim stepping <= {STEPPING_PER_SIM_S:g} s per simulated "
+                    "second", r["median"] <= STEPPING_PER_SIM_S, f"{r['median']:.3f} s"))
+    r = find("5. paper native, cosim run whole process (CSV, --no-plots)",
+             "python -m cosim.cli run", "")
+    if r:
+        out.append((f"paper native: whole cosim run process <= {NATIVE_PROCESS_S:g} s",
+                    r["median"] <= NATIVE_PROCESS_S, f"{r['median']:.3f} s"))
+    for r in rows:
+        if r["what"].startswith("5. paper native SSP, "):
+            kind = r["what"].split(", ", 1)[1]
+            other = r["B"].split(" native SSP")[0]
+            out.append((f"paper native: cosim faster than {other} ({kind})", r["median"] < 1,
+                        f"{r['median']:.3f} x"))
+    r = find("6. master overhead over a bare C loop", "C loop - bare C loop", "")
+    if r:
+        out.append((f"no-op FMUs: cosim C loop overhead <= {OVERHEAD_C_US:g} µs per FMU-step "
+                    "over a bare C loop", r["median"] <= OVERHEAD_C_US,
+                    f"{r['median']:.4f} µs"))
     r = next((x for x in rows if x["what"] == "2. master overhead over raw ctypes calls"), None)
     if r:
-        out.append(("trivial FMUs: master overhead <= 2 us per FMU-step above the raw calls",
-                    r["median"] <= 2.0, f"{r['median']:.2f} us"))
+        out.append(("trivial FMUs: Python-loop master overhead <= 2 us per FMU-step above "
+                    "the raw calls", r["median"] <= 2.0, f"{r['median']:.2f} us"))
     return out
 
 
 def num(x) -> str:
+    if abs(x) < 0.01:
+        return f"{x:.4f}"
     return f"{x:.3f}" if abs(x) < 1 else f"{x:.2f}"
 
 
@@ -525,7 +834,7 @@ def table_lines(rows, markdown: bool) -> list[str]:
 
 def readme_block(res: dict, rows) -> str:
     mc, cfg = res["machine"], res["config"]
-    P, T = res.get("paper"), res.get("trivial")
+    P, T, O = res.get("paper"), res.get("trivial"), res.get("overhead")
     lines = [BEGIN, "",
              f"Generated by `{cfg['command']}` on {res['date']} (UTC).",
              f"Machine: `{mc['platform']}`, {mc['cpus']} CPUs (shared with other work), load "
@@ -543,15 +852,32 @@ def readme_block(res: dict, rows) -> str:
                      "(`cosim build --native`; `cosim run --fmu-dir`, ecos CLI on the SSP of "
                      "`cosim export-ssp --fmu-dir`), in the same rounds as the pythonfmu runs "
                      "it is compared with; doStep medians as in 3. (C loop, one "
-                     "clock_gettime pair per call), A = native, B = pythonfmu.")
+                     "clock_gettime pair per call), A = native, B = pythonfmu. Side by side "
+                     "on the native SSP: ecos's CLI and Python API, and OSP's libcosim "
+                     "(libcosimpy: ex.step(n) between events, its file observer recording "
+                     "the same variables every step; it steps Jacobi, cosim Gauss-Seidel); "
+                     "each records the same variables every step. cosim's stepping time is "
+                     "summary.json timings.stepping_s (instantiation and initialization "
+                     "included), the others' their loop alone.")
     if T:
         lines.append(f"Trivial FMUs: 3 pythonfmu FMUs of one Real in/out each, "
                      f"{T['steps']} steps of 10 µs, {cfg['pairs']} rounds; cosim records "
-                     "every step, ecos records nothing.")
+                     "every step, ecos records nothing; the native host is the bare C loop.")
+    if O:
+        lines.append(f"No-op FMI functions (6.): the trivial FMUs' plan ({O['ops_per_step']} "
+                     "calls per step) with every FMI function swapped for a no-op C function "
+                     "(bench_master.nullify); cosim's Master.loop with its C loop "
+                     f"({O['steps_c']} steps, recording every step) and its Python loop "
+                     f"({O['steps_py']} steps) against a bare C loop over the same plan "
+                     f"(native_host.py, no clocks, no recording), {cfg['pairs']} rounds.")
     lines += ["",
               "Each round runs every command once (A B A B ...); \"median\" is the median of "
               "the per-round ratios A/B (or of the values), min and max over the rounds; "
               "A and B columns show the medians.", ""]
+    crashes = res.get("crashes") or []
+    if crashes:
+        lines += [f"Runs of other masters killed by a signal and run again: {len(crashes)} ("
+                  + ", ".join(f"{c['run']}, {c['returncode']}" for c in crashes) + ").", ""]
     lines += table_lines(rows, markdown=True)
     lines += ["", "Targets:", ""]
     for text, ok, val in targets(rows):
@@ -572,10 +898,13 @@ def main(argv=None) -> int:
     ap.add_argument("--stop", type=float, default=None,
                     help="stop time of the paper scenario (default: the scenario's, 1.0 s)")
     ap.add_argument("--trivial-steps", type=int, default=110_000)
+    ap.add_argument("--overhead-steps", type=int, default=1_000_000,
+                    help="steps of the no-op runs of item 6 (the Python loop runs a tenth)")
     ap.add_argument("--skip", choices=PARTS, action="append", default=[])
     ap.add_argument("--only", choices=PARTS, action="append", default=[],
                     help="measure only these parts (repeatable): paper = items 1, 3, 4; "
-                         "trivial = item 2; native = item 5 (the native flavour)")
+                         "trivial = item 2; native = item 5 (the native flavour); overhead "
+                         "= item 6 (no-op FMI functions)")
     ap.add_argument("--json", default=str(HERE / "results.json"))
     ap.add_argument("--readme", help="fill the figures block of this README")
     ap.add_argument("--render", metavar="JSON",
@@ -592,6 +921,7 @@ def main(argv=None) -> int:
     res = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
            "machine": machine(),
            "config": {"pairs": a.pairs, "stop": a.stop, "trivial_steps": a.trivial_steps,
+                      "overhead_steps": a.overhead_steps,
                       "command": "benchmarks/run_all.py " + " ".join(
                           x for x in (argv if argv is not None else sys.argv[1:]))}}
     t0 = time.perf_counter()
@@ -606,11 +936,14 @@ def main(argv=None) -> int:
         fmus = build_flavours(tmp / "fmus", log) if parts & {"paper", "native"} else None
         if "trivial" in parts:
             res["trivial"] = trivial_part(a.pairs, a.trivial_steps, tmp, log)
+        if "overhead" in parts:
+            res["overhead"] = overhead_part(a.pairs, a.overhead_steps, tmp, log)
         if parts & {"paper", "native"}:
             res["paper"] = paper_part(a.pairs, a.stop, tmp, log, fmus, parts)
     res["machine"]["load_avg_end"] = list(os.getloadavg())
+    res["crashes"] = CRASHES
     res["elapsed_s"] = time.perf_counter() - t0
-    rows = rows_of(res.get("paper"), res.get("trivial"))
+    rows = rows_of(res.get("paper"), res.get("trivial"), res.get("overhead"))
     res["rows"] = rows
     res["targets"] = [{"target": t, "met": ok, "value": v} for t, ok, v in targets(rows)]
     mc = res["machine"]
@@ -621,6 +954,8 @@ def main(argv=None) -> int:
         print(f"{'met   ' if ok else 'MISSED'} {text}: {val}")
     if res.get("paper"):
         print("checks:", res["paper"]["checks"])
+    print(f"runs of other masters killed by a signal and run again: {len(CRASHES)}",
+          *(f"{c['run']} ({c['returncode']})" for c in CRASHES))
     Path(a.json).write_text(json.dumps(res, indent=1) + "\n")
     if a.readme:
         update_readme(Path(a.readme), readme_block(res, rows))
