@@ -174,6 +174,9 @@ def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
     sc = ck.scenario
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     outdir_p = Path(outdir) if outdir is not None else None
+    # the metrics function is imported before any FMU runs: a bad name costs nothing, and
+    # FMUs that put their own packages on sys.path (pythonfmu) cannot shadow its imports
+    metrics_fn = load_metrics(sc.doc.get("metrics"), sc.file) if sc.doc.get("metrics") else None
     stream = None
     if outdir_p is not None:
         prepare_outdir(outdir_p)
@@ -197,20 +200,30 @@ def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
     summary = summary_of(sc, ck, out, files, started)
     summary["timings"] = timings
     res = RunResult(out.complete, out.recording, summary, ck, outdir_p, files, out.failure)
-    if sc.doc.get("metrics") and out.complete:
-        summary["metrics"] = run_metrics(sc.doc["metrics"], res)
+    if metrics_fn is not None and out.complete:
+        summary["metrics"] = run_metrics(sc.doc["metrics"], metrics_fn, res)
     if outdir_p is not None:
         write_summary(outdir_p / files["summary"], summary)
     return res
 
 
-def run_metrics(spec: str, res: RunResult) -> dict:
-    """The scenario's metrics function on a complete run: its results, JSON-ready; a failing
-    function gives {"error": ...} (the run itself stays good)."""
+def load_metrics(spec: str, file: str):
+    """The scenario's metrics function (module:function), or BadInput saying why not."""
+    from .errors import BadInput, Issue
     from .sweep_case import load_function
 
     try:
-        raw = load_function(spec)(res)
+        return load_function(spec)
+    except ValueError as e:
+        raise BadInput(Issue(f"metrics {spec!r}: {e}", file=file, json_path="$.metrics")) \
+            from None
+
+
+def run_metrics(spec: str, fn, res: RunResult) -> dict:
+    """The scenario's metrics function on a complete run: its results, JSON-ready; a failing
+    function gives {"error": ...} (the run itself stays good)."""
+    try:
+        raw = fn(res)
         return json.loads(json.dumps(raw, default=float))
     except Exception as e:  # noqa: BLE001 - a metrics bug must not lose the run
         log.warning("metrics %s failed: %s: %s", spec, type(e).__name__, e)

@@ -73,3 +73,13 @@ def test_the_scenario_metrics_are_printed_and_kept(master_scenario, tmp_path, ca
     assert main(["run", str(master_scenario(doc)), "-o", str(out), "-q"]) == 0   # run is good
     s = json.loads((out / "summary.json").read_text())
     assert "ZeroDivisionError" in s["metrics"]["error"]
+
+
+def test_a_metrics_function_that_cannot_be_found_is_bad_input(master_scenario, tmp_path,
+                                                               capsys):
+    doc = chain()
+    doc["metrics"] = "no_such_module_here:results"
+    assert main(["run", str(master_scenario(doc)), "-o", str(tmp_path / "o"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "$.metrics: metrics 'no_such_module_here:results': cannot import" in err
+    assert not (tmp_path / "o" / "results.incomplete.csv").exists()     # nothing stepped
