@@ -98,6 +98,21 @@ static int start_python(void *py, const char *where) {
     return 0;
 }
 
+/* pythonfmu keeps its interpreter state in a static std::shared_ptr, destroyed at exit by
+ * the C++ runtime (an exit handler registered when its library loads), and resets the same
+ * pointer again in its ELF destructor finalizePythonInterpreter, which runs later: it then
+ * decrements a freed control block (valgrind: a write into a block freed by an earlier exit
+ * handler), and a later free() in the host, numpy's libgfortran say, aborts with a corrupt
+ * heap (exit 134 in a plain C host). Registered after pythonfmu's library is loaded, this
+ * handler runs before that C++ exit handler: it resets the pointer first, through
+ * finalizePythonInterpreter itself, so that both later resets find it empty. */
+static void finalize_pythonfmu_first(void) {
+    void (*finalize)(void) = NULL;
+    if (!inner) return;
+    *(void **)&finalize = dlsym(inner, "finalizePythonInterpreter");
+    if (finalize) finalize();
+}
+
 /* Load Python (if the host has none) and pythonfmu's binary; 0 on success. */
 static int ensure_loaded(void) {
     pthread_mutex_lock(&load_lock);
@@ -163,6 +178,8 @@ static int ensure_loaded(void) {
     inner = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
     if (!inner)
         snprintf(load_error, sizeof load_error, "cannot load %s: %s", inner_path, dlerror());
+    else
+        atexit(finalize_pythonfmu_first);
 done:
     pthread_mutex_unlock(&load_lock);
     return inner ? 0 : -1;
