@@ -160,10 +160,11 @@ def compile_loader(out: Path) -> Path | None:
     return out
 
 
-def _recorded_hash(fmu: Path) -> str | None:
+def recorded_hash(fmu: Path, hash_file: str = HASH_FILE) -> str | None:
+    """The source hash a build recorded inside an FMU (None: no FMU or no record)."""
     try:
         with zipfile.ZipFile(fmu) as z:
-            return z.read(HASH_FILE).decode().strip()
+            return z.read(hash_file).decode().strip()
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
 
@@ -175,7 +176,7 @@ def build_one(name: str, dest: Path, force: bool = False, log=print,
     dest.mkdir(parents=True, exist_ok=True)
     target = dest / f"{name}.fmu"
     digest = source_hash(name)
-    if not force and target.exists() and _recorded_hash(target) == digest:
+    if not force and target.exists() and recorded_hash(target) == digest:
         log(f"{target}: up to date")
         return target
     with tempfile.TemporaryDirectory(prefix="maglev_build_") as tmp:

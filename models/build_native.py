@@ -29,7 +29,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from maglev.params import PAPER
-from models.build import UNITS, BuildError
+from models.build import UNITS, BuildError, recorded_hash
 from models.interface import AUTHOR, INTERFACES, Interface, Variable
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -205,20 +205,12 @@ def compile_sources(src_dir: Path, out: Path, platform: str, extra: list[str] = 
         raise BuildError(f"{platform} compile failed:\n{' '.join(cmd)}\n{res.stderr}")
 
 
-def _recorded_hash(fmu: Path) -> str | None:
-    try:
-        with zipfile.ZipFile(fmu) as z:
-            return z.read(HASH_FILE).decode().strip()
-    except (OSError, KeyError, zipfile.BadZipFile):
-        return None
-
-
 def build_one(name: str, dest: Path, force: bool = False, log=print) -> Path:
     iface = INTERFACES[name]
     dest.mkdir(parents=True, exist_ok=True)
     target = dest / f"{name}.fmu"
     digest = source_hash(name)
-    if not force and target.exists() and _recorded_hash(target) == digest:
+    if not force and target.exists() and recorded_hash(target, HASH_FILE) == digest:
         log(f"{target}: up to date")
         return target
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"maglev-cosim/native/{name}/{digest}")) + "}"

@@ -29,6 +29,7 @@ SCENARIOS = ROOT / "scenarios"
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
+import paper_docs  # noqa: E402
 import vendor_build as vendor  # noqa: E402
 from interop_ecos import (  # noqa: E402
     ecos_binary,
@@ -40,6 +41,7 @@ from interop_ecos import (  # noqa: E402
     run_ecos_cli,
     run_ecos_python,
 )
+from paper_docs import INSTANCES  # noqa: E402
 
 try:
     preload_tbb()                       # PyPI's libtbb.so.12 (the test extra's tbb wheel)
@@ -83,21 +85,9 @@ def recorder(tmp_path_factory):
 
 def short_paper(fmus, recorder_fmu=None, record_file=None):
     """The paper scenario shortened to 0.2 s (landing at 0.1 s), errors off."""
-    doc = json.loads((SCENARIOS / "paper_takeoff_hover_landing.json").read_text())
-    doc["experiment"]["stop"] = STOP
-    doc["experiment"]["algorithm"] = "jacobi"
-    doc["events"][1]["time"] = 0.1
-    doc["outputs"]["plots"] = []
-    doc["fmus"]["plant"]["parameters"]["amp_err"] = 0.0
-    doc["fmus"]["estimator"]["parameters"]["error_model"] = "none"
-    for k in ("controller", "plant", "estimator"):
-        doc["fmus"][k]["path"] = str(fmus[k])
-    if recorder_fmu is not None:
-        doc["fmus"]["probe"] = {"path": str(recorder_fmu),
-                                "parameters": {"file": str(record_file)}}
-        doc["connections"].append({"from": "plant.z", "to": "probe.u"})
-        doc["experiment"]["order"].append("probe")
-    return doc
+    models = {model: fmus[inst] for inst, model in INSTANCES}
+    return paper_docs.short_paper(models, stop=STOP, errors=False,
+                                  probe=(recorder_fmu, record_file) if recorder_fmu else None)
 
 
 @pytest.fixture(scope="module")

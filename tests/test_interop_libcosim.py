@@ -6,7 +6,6 @@ times what that rounding gives over the run (seen: 7e-18 m) and a million times 
 0.1 um that the validation resolves. Errors off, so that each run is deterministic.
 """
 
-import json
 import sys
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from cosim.ssp import export_ssp
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
+import paper_docs  # noqa: E402
 from interop_libcosim import run_libcosim  # noqa: E402
 
 STOP, H = 0.2, 1e-5
@@ -26,16 +26,8 @@ N = round(STOP / H)
 
 
 def short_paper(fmus) -> dict:
-    doc = json.loads((HERE.parent / "scenarios" / "paper_takeoff_hover_landing.json").read_text())
-    doc["experiment"].update(stop=STOP, algorithm="jacobi")
-    doc["events"][1]["time"] = 0.1
-    doc["outputs"] = {"variables": ["plant.z", "estimator.P_z"]}
-    doc["fmus"]["plant"]["parameters"]["amp_err"] = 0.0
-    doc["fmus"]["estimator"]["parameters"]["error_model"] = "none"
-    for inst, model in (("controller", "FalseGapController"), ("plant", "MaglevPlanarMotor"),
-                        ("estimator", "PowerEstimator")):
-        doc["fmus"][inst]["path"] = str(fmus[model])
-    return doc
+    return paper_docs.short_paper(fmus, stop=STOP, errors=False,
+                                  outputs={"variables": ["plant.z", "estimator.P_z"]})
 
 
 @pytest.mark.parametrize("flavour", ["native", "python"])

@@ -5,6 +5,7 @@ write them (external .ssv parameter file, no cosim annotation, connector units).
 from __future__ import annotations
 
 import json
+import sys
 import zipfile
 from pathlib import Path
 
@@ -15,18 +16,13 @@ from cosim.api import check, run_scenario
 from cosim.cli import main
 from cosim.ssp import export_ssp
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import paper_docs  # noqa: E402
 
 
 def short_paper(native_fmus, algorithm):
-    doc = json.loads((SCENARIOS / "paper_takeoff_hover_landing.json").read_text())
-    doc["experiment"].update(stop=0.12, algorithm=algorithm)
-    doc["events"][1]["time"] = 0.1
-    doc["outputs"] = {}                   # every output of every FMU
-    for inst, model in (("controller", "FalseGapController"), ("plant", "MaglevPlanarMotor"),
-                        ("estimator", "PowerEstimator")):
-        doc["fmus"][inst]["path"] = str(native_fmus[model])
-    return doc
+    return paper_docs.short_paper(native_fmus, stop=0.12, algorithm=algorithm,
+                                  outputs={})     # every output of every FMU
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])

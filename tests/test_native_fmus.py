@@ -33,6 +33,7 @@ SCENARIOS = ROOT / "scenarios"
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE / "vendor_fmus"))
 
+import paper_docs  # noqa: E402
 import vendor_build as vendor  # noqa: E402
 from interop_ecos import (  # noqa: E402
     ecos_lib_env,
@@ -255,19 +256,8 @@ def test_fmpy_alone_runs_the_native_fmus(native_fmus, tmp_path):
 
 def short_native_paper(native_fmus, recorder_fmu=None, record_file=None) -> dict:
     """The paper scenario to 0.2 s (landing at 0.1 s), Jacobi (what ecos computes), errors on."""
-    doc = json.loads((SCENARIOS / "paper_takeoff_hover_landing.json").read_text())
-    doc["experiment"].update(stop=0.2, algorithm="jacobi")
-    doc["events"][1]["time"] = 0.1
-    doc["outputs"]["plots"] = []
-    for inst, model in (("controller", "FalseGapController"), ("plant", "MaglevPlanarMotor"),
-                        ("estimator", "PowerEstimator")):
-        doc["fmus"][inst]["path"] = str(native_fmus[model])
-    if recorder_fmu is not None:
-        doc["fmus"]["probe"] = {"path": str(recorder_fmu),
-                                "parameters": {"file": str(record_file)}}
-        doc["connections"].append({"from": "plant.z", "to": "probe.u"})
-        doc["experiment"]["order"].append("probe")
-    return doc
+    return paper_docs.short_paper(native_fmus,
+                                  probe=(recorder_fmu, record_file) if recorder_fmu else None)
 
 
 def test_ecos_cli_runs_the_native_ssp_in_an_empty_environment(native_fmus, tmp_path):

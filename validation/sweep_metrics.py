@@ -106,8 +106,10 @@ def paper_run(result) -> dict:
     k1 = metrics.switch_index(mode, HOVERING, DESCENDING, k0 or 0)
     if k0 is not None:
         out["hover mean - z_ce [um]"] = float(z[k0:k1].mean() - z_ce) * 1e6
-    if "controller.t_run" in result and "controller.dT" in result:   # the controller's own
-        t_run, dT = float(result["controller.t_run"][-1]), float(result["controller.dT"][-1])
+    if "controller.t_run" in result and float(result["controller.t_run"][-1]) > 0:
+        # the controller's own t_run (a contract output); Delta T = dT_frac t_run
+        t_run = float(result["controller.t_run"][-1])
+        dT = _controller_value(result, "dT_frac") * t_run
     else:
         try:
             p = plan(z_ce, _controller_value(result, "dT_frac"),
