@@ -210,7 +210,7 @@ def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
 def load_metrics(spec: str, file: str):
     """The scenario's metrics function (module:function), or BadInput saying why not."""
     from .errors import BadInput, Issue
-    from .sweep_case import load_function
+    from .plugins import load_function
 
     try:
         return load_function(spec)

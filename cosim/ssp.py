@@ -25,17 +25,9 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from .checks import Checked
+from .ssp_format import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS, PARAMETER_SET
 
-NS = {
-    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
-}
 ECOS_NS = "http://github.com/Ecos-platform/ecos"
-COSIM_NS = "urn:cosim:ssp-annotation"
-PARAMETER_SET = "scenario"  # name of the parameter set holding the scenario's values
-ANNOTATION_TYPE = "org.cosim.experiment"
-FMU_MIME = "application/x-fmu-sharedlibrary"
 CONNECTOR_CAUSALITIES = ("input", "output", "parameter", "calculatedParameter")
 SSC_TYPE = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String",
             "Enumeration": "Integer"}

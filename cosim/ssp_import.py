@@ -33,7 +33,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from .errors import BadInput, Issue
-from .ssp import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS
+from .ssp_format import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS
 
 SSD = "SystemStructure.ssd"
 VALUE_TAGS = ("Real", "Integer", "Boolean", "String", "Enumeration")

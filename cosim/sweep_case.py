@@ -12,28 +12,14 @@ dict of numbers/booleans) is the only place that knows what the scenario models.
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 import time
 import traceback
 
+from .plugins import load_function
+
 MARK = "@@cosim-sweep-record@@ "
-
-
-def load_function(ref: str):
-    """'package.module:function' -> the callable (ValueError with a clear message)."""
-    mod_name, colon, func_name = ref.partition(":")
-    if not colon or not mod_name or not func_name:
-        raise ValueError(f"expected module:function, got {ref!r}")
-    try:
-        mod = importlib.import_module(mod_name)
-    except ImportError as e:
-        raise ValueError(f"cannot import {mod_name!r}: {e}") from None
-    func = getattr(mod, func_name, None)
-    if not callable(func):
-        raise ValueError(f"{mod_name!r} has no function {func_name!r}")
-    return func
 
 
 def final_values(result) -> dict:

@@ -8,10 +8,13 @@ import hashlib
 import itertools
 import json
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from .spec import Vary
+
+@dataclass(frozen=True)
+class Vary:
+    name: str          # instance.variable
+    values: tuple      # the grid values, in order
+    text: str          # as given
 
 
 def seed_value(param: str, seed_index: int) -> int:

@@ -16,22 +16,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BadInput, Issue
+from ..plugins import load_function
 from ..scenario import parse_value
-from ..sweep_case import load_function
-from .cases import Case, expand
+from .cases import Case, Vary, expand
 
 DEFAULT_METRICS = "cosim.sweep_case:final_values"
 NAME_RE = re.compile(r"^[A-Za-z_][\w-]*\.[^\s=]+$")
 
 
 # --- --vary ----------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Vary:
-    name: str          # instance.variable
-    values: tuple      # the grid values, in order
-    text: str          # as given
-
 
 def _number(text: str, what: str, arg: str):
     v = parse_value(text.strip())

@@ -1,0 +1,14 @@
+"""What an SSP 1.0 package is made of, for cosim's export (ssp.py) and import
+(ssp_import.py): the XML namespaces, the FMU component type, and cosim's own annotation."""
+
+from __future__ import annotations
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+COSIM_NS = "urn:cosim:ssp-annotation"
+ANNOTATION_TYPE = "org.cosim.experiment"   # step size, algorithm, order, events, parameter set
+PARAMETER_SET = "scenario"  # name of the parameter set holding the scenario's values
+FMU_MIME = "application/x-fmu-sharedlibrary"
