@@ -13,6 +13,12 @@ For each model of models/interface.py (the declaration both flavours are built f
   4. zips sources/ (flat: every .c and .h the model needs, not the FMI headers, which the
      importing tool provides) and documentation/build.txt with the command to compile them.
 Unchanged sources skip the build (the hash is recorded in the FMU).
+
+With fmi_version=3 the same model files are compiled with the FMI 3.0 glue
+(models/native/fmi3) into FMI 3.0 co-simulation FMUs (fmus/native3/): an FMI 3
+modelDescription.xml of the same interface (model_description_fmi3),
+sources/buildDescription.xml, binaries/x86_64-linux/<Model>.so and
+binaries/x86_64-windows/<Model>.dll. The FMI 2 path is untouched by it.
 """
 
 from __future__ import annotations
@@ -39,6 +45,12 @@ GLUE = NATIVE / "fmi2"
 HASH_FILE = "documentation/build_hash.txt"
 GENERATION_TOOL = "maglev-cosim native build (C99, FMI 2 glue of models/native/fmi2)"
 DEST = ROOT / "fmus" / "native"
+GLUE3 = NATIVE / "fmi3"
+GENERATION_TOOL3 = "maglev-cosim native build (C99, FMI 3 glue of models/native/fmi3)"
+DEST3 = ROOT / "fmus" / "native3"
+PLATFORMS3 = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}   # FMI 3 binary folders
+BUILD_COMMAND3 = ("cc -std=c99 -O2 -ffp-contract=off -shared -fPIC -I<FMI 3 headers> "
+                  "-Isources sources/*.c -o {name}.so -lm")
 
 # the physics files each model needs besides its own file and the glue
 PHYSICS_FILES = {
@@ -165,9 +177,10 @@ def model_description(iface: Interface, guid: str, sources: list[str]) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def source_files(name: str) -> list[Path]:
+def source_files(name: str, fmi_version: int = 2) -> list[Path]:
     """The .c files of one FMU, then every header they may include."""
-    c_files = [NATIVE / f"{name}.c", GLUE / "fmi2_glue.c"]
+    glue = GLUE / "fmi2_glue.c" if fmi_version == 2 else GLUE3 / "fmi3_glue.c"
+    c_files = [NATIVE / f"{name}.c", glue]
     c_files += [(PHYSICS / f).resolve() for f in PHYSICS_FILES[name]]
     headers = sorted(PHYSICS.glob("*.h")) + [GLUE / "model.h"]
     if any("controller_ports" in f for f in PHYSICS_FILES[name]):
@@ -180,9 +193,11 @@ def find_compiler(platform: str) -> str | None:
     return next((p for p in map(shutil.which, names) if p), None)
 
 
-def source_hash(name: str) -> str:
+def source_hash(name: str, fmi_version: int = 2) -> str:
     h = hashlib.sha256()
-    for f in [*source_files(name), Path(__file__), ROOT / "models" / "interface.py",
+    if fmi_version != 2:
+        h.update(f"fmi{fmi_version}".encode())
+    for f in [*source_files(name, fmi_version), Path(__file__), ROOT / "models" / "interface.py",
               ROOT / "src" / "maglev" / "params.py"]:
         h.update(f.name.encode())
         h.update(f.read_bytes())
@@ -205,7 +220,12 @@ def compile_sources(src_dir: Path, out: Path, platform: str, extra: list[str] = 
         raise BuildError(f"{platform} compile failed:\n{' '.join(cmd)}\n{res.stderr}")
 
 
-def build_one(name: str, dest: Path, force: bool = False, log=print) -> Path:
+def build_one(name: str, dest: Path, force: bool = False, log=print,
+              fmi_version: int = 2) -> Path:
+    if fmi_version == 3:
+        return build_one_fmi3(name, dest, force=force, log=log)
+    if fmi_version != 2:
+        raise BuildError(f"FMI version {fmi_version}: only 2 and 3 are built")
     iface = INTERFACES[name]
     dest.mkdir(parents=True, exist_ok=True)
     target = dest / f"{name}.fmu"
@@ -255,8 +275,150 @@ def build_text(name: str) -> str:
             "-ffp-contract=off (/fp:strict) keeps the numbers equal to the shipped binaries.\n")
 
 
-def build_all(dest: Path | str = DEST, force: bool = False, log=print) -> list[Path]:
-    """Build every model's native FMU into `dest`; unchanged ones are skipped unless `force`."""
+def build_all(dest: Path | str | None = None, force: bool = False, log=print,
+              fmi_version: int = 2) -> list[Path]:
+    """Build every model's native FMU into `dest` (default fmus/native, or fmus/native3 for
+    fmi_version=3); unchanged ones are skipped unless `force`."""
+    if fmi_version not in (2, 3):
+        raise BuildError(f"FMI version {fmi_version}: only 2 and 3 are built")
+    if dest is None:
+        dest = DEST if fmi_version == 2 else DEST3
     if find_compiler("linux64") is None:
         raise BuildError("no C compiler (gcc or cc) found: the native FMUs need one")
-    return [build_one(name, Path(dest), force=force, log=log) for name in INTERFACES]
+    return [build_one(name, Path(dest), force=force, log=log, fmi_version=fmi_version)
+            for name in INTERFACES]
+
+
+# ---- FMI 3.0 ---------------------------------------------------------------------------------
+
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+
+
+def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> bytes:
+    """The FMI 3.0 modelDescription.xml of the same interface (same names, value references,
+    causalities, variabilities, starts, units, descriptions, default experiment). `sources`
+    (the .c files) go to buildDescription.xml, not here: FMI 3 lists them there."""
+    del sources
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0", "modelName": iface.name, "instantiationToken": guid,
+        "description": iface.description, "author": AUTHOR,
+        "generationTool": GENERATION_TOOL3, "variableNamingConvention": "structured"})
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": iface.name, "needsExecutionTool": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canGetAndSetFMUState": "true",
+        "canSerializeFMUState": "true", "providesDirectionalDerivatives": "false",
+        "providesAdjointDerivatives": "false", "canHandleVariableCommunicationStepSize": "true",
+        "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
+        "canReturnEarlyAfterIntermediateUpdate": "false", "hasEventMode": "false",
+        "providesEvaluateDiscreteStates": "false"})
+    units = ET.SubElement(root, "UnitDefinitions")
+    for u in sorted({v.unit for v in iface.variables if v.type == "Real"} | {"s"}):
+        if u not in UNITS:
+            raise BuildError(f"{iface.name}: unit {u!r} not in UnitDefinitions")
+        ET.SubElement(ET.SubElement(units, "Unit", name=u), "BaseUnit",
+                      {k: str(e) for k, e in UNITS[u].items()})
+    cats = ET.SubElement(root, "LogCategories")
+    for name, what in (("logStatusWarning", "fmi3Warning"), ("logStatusDiscard", "fmi3Discard"),
+                       ("logStatusError", "fmi3Error"), ("logStatusFatal", "fmi3Fatal")):
+        ET.SubElement(cats, "Category", name=name,
+                      description=f"Log messages with {what} status.")
+    ET.SubElement(cats, "Category", name="logAll", description="Log all messages.")
+    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=str(iface.stop_time),
+                  stepSize=str(iface.step_size))
+    mv = ET.SubElement(root, "ModelVariables")
+    # FMI 3 requires the independent variable; its value reference follows the interface's
+    # (the glue's TIME_VR = N_VARIABLES), so every other one is the FMI 2 one
+    ET.SubElement(mv, "Float64", name="time", valueReference=str(len(iface.variables)),
+                  causality="independent", variability="continuous", unit="s",
+                  description="simulation time")
+    outputs = []
+    for vr, v in enumerate(iface.variables):
+        attrs = {"name": v.name, "valueReference": str(vr), "causality": v.causality,
+                 "variability": v.variability}
+        has_start = v.causality != "output"
+        if v.causality == "output":
+            outputs.append(vr)
+        if has_start and v.type != "String":
+            attrs["start"] = xml_start(v)
+        if v.type == "Real":
+            attrs["unit"] = v.unit
+        attrs["description"] = v.description
+        el = ET.SubElement(mv, FMI3_TYPES[v.type], attrs)
+        if has_start and v.type == "String":
+            ET.SubElement(el, "Start", value=str(v.start))
+    ms = ET.SubElement(root, "ModelStructure")
+    for tag in ("Output", "InitialUnknown"):
+        for vr in outputs:
+            ET.SubElement(ms, tag, valueReference=str(vr))
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def build_description_fmi3(name: str, sources: list[str]) -> bytes:
+    """sources/buildDescription.xml: how a tool compiles the source FMU."""
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    cfg = ET.SubElement(root, "BuildConfiguration", modelIdentifier=name,
+                        description="C99 with libm; -ffp-contract=off (/fp:strict) keeps "
+                                    "the numbers equal to the shipped binaries")
+    files = ET.SubElement(cfg, "SourceFileSet", language="C99")
+    for f in sources:
+        ET.SubElement(files, "SourceFile", name=f)
+    ET.SubElement(cfg, "Library", name="m", description="the C maths library (not on Windows)")
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def build_text_fmi3(name: str) -> str:
+    return (f"{name}: a source-code FMU (FMI 3.0 co-simulation), plain C99 with libm.\n"
+            "Compile every .c file of sources/ into one shared library, with the FMI 3 headers\n"
+            "(fmi3Functions.h, fmi3FunctionTypes.h, fmi3PlatformTypes.h) on the include path\n"
+            "(sources/buildDescription.xml lists the same files):\n"
+            f"    {BUILD_COMMAND3.format(name=name)}\n"
+            "Windows (MSVC): cl /O2 /LD /fp:strict /I<FMI 3 headers> /Isources sources\\*.c "
+            f"/Fe{name}.dll\n"
+            "-ffp-contract=off (/fp:strict) keeps the numbers equal to the shipped binaries.\n")
+
+
+def build_one_fmi3(name: str, dest: Path, force: bool = False, log=print) -> Path:
+    """One FMI 3.0 co-simulation FMU: the model file unchanged, with the FMI 3 glue."""
+    iface = INTERFACES[name]
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    target = dest / f"{name}.fmu"
+    digest = source_hash(name, fmi_version=3)
+    if not force and target.exists() and recorded_hash(target, HASH_FILE) == digest:
+        log(f"{target}: up to date")
+        return target
+    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL,
+                                f"maglev-cosim/native-fmi3/{name}/{digest}")) + "}"
+    with tempfile.TemporaryDirectory(prefix=f"maglev_native3_{name}_") as tmp:
+        src = Path(tmp) / "sources"
+        src.mkdir()
+        for f in source_files(name, fmi_version=3):
+            shutil.copyfile(f, src / f.name)
+        (src / "variables.h").write_text(variables_header(iface, guid))
+        binaries = {}
+        for platform, (_, _, suffix) in COMPILERS.items():
+            if find_compiler(platform) is None:
+                log(f"warning: {name}: no {COMPILERS[platform][0][0]}: no {platform} binary")
+                continue
+            out = Path(tmp) / f"{name}{suffix}"
+            compile_sources(src, out, platform)
+            binaries[f"binaries/{PLATFORMS3[platform]}/{name}{suffix}"] = out
+        sources = sorted(p.name for p in src.glob("*.c"))
+        (src / "buildDescription.xml").write_bytes(build_description_fmi3(name, sources))
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("modelDescription.xml", model_description_fmi3(iface, guid, sources))
+            for arcname, path in binaries.items():
+                z.write(path, arcname)
+            for p in sorted(src.iterdir()):
+                z.write(p, f"sources/{p.name}")
+            z.writestr("documentation/build.txt", build_text_fmi3(name))
+            z.writestr(HASH_FILE, digest + "\n")
+        partial = target.with_suffix(".fmu.part")
+        partial.write_bytes(buf.getvalue())
+        os.replace(partial, target)
+    built = ", ".join(p.split("/")[1] for p in binaries) or "sources only"
+    log(f"{target}: built FMI 3.0 ({built})")
+    return target

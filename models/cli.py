@@ -14,7 +14,8 @@ NAME = "build"
 HELP = "build the project's FMUs (pythonfmu flavour; --native: the portable C flavour)"
 DESCRIPTION = """Build the project's FMUs by calling build_all(dest, force=...) of
 models.build (the pythonfmu flavour, into fmus/) or, with --native, of models.build_native
-(Python-free C FMUs with sources, linux64 and win64 binaries, into fmus/native/). The
+(Python-free C FMUs with sources, linux64 and win64 binaries, into fmus/native/; with
+--native --fmi3 the same C models as FMI 3.0 co-simulation FMUs, into fmus/native3/). The
 project root is the nearest directory holding pyproject.toml, searched from --scenario's
 directory or the current directory."""
 
@@ -26,6 +27,9 @@ def add_arguments(p) -> None:
     p.add_argument("--native", action="store_true",
                    help="build the native C flavour (needs a C compiler; mingw-w64 for the "
                         "win64 binaries)")
+    p.add_argument("--fmi3", action="store_true",
+                   help="with --native only: build FMI 3.0 co-simulation FMUs (the FMI 3 "
+                        "glue of models/native/fmi3) into <project root>/fmus/native3")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("--scenario", metavar="SCENARIO",
                    help="find the project root from this scenario file's directory")
@@ -36,7 +40,13 @@ def run(args) -> int:
 
     start = Path(args.scenario).resolve().parent if args.scenario else Path.cwd()
     root = project_root(start)
-    dest = Path(args.dest) if args.dest else root / "fmus" / ("native" if args.native else "")
+    fmi3 = getattr(args, "fmi3", False)
+    if fmi3 and not args.native:
+        print("cosim build: --fmi3 needs --native (the pythonfmu flavour is FMI 2 only)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    sub = ("native3" if fmi3 else "native") if args.native else ""
+    dest = Path(args.dest) if args.dest else root / "fmus" / sub
     if str(root) not in sys.path:
         sys.path.insert(0, str(root))
     module = "models.build_native" if args.native else "models.build"
@@ -53,7 +63,10 @@ def run(args) -> int:
         print(f"cosim build: {module} has no usable build_all: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        build_all(dest, force=args.force)      # it reports each FMU (built / up to date)
+        if fmi3:
+            build_all(dest, force=args.force, fmi_version=3)
+        else:
+            build_all(dest, force=args.force)  # it reports each FMU (built / up to date)
     except Exception as e:
         print(f"cosim build: build_all failed: {type(e).__name__}: {e}", file=sys.stderr)
         return EXIT_RUN_FAILED
