@@ -32,6 +32,7 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
+from typing import NamedTuple
 from xml.etree import ElementTree as ET
 
 from maglev.params import PAPER
@@ -49,8 +50,6 @@ GLUE3 = NATIVE / "fmi3"
 GENERATION_TOOL3 = "maglev-cosim native build (C99, FMI 3 glue of models/native/fmi3)"
 DEST3 = ROOT / "fmus" / "native3"
 PLATFORMS3 = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}   # FMI 3 binary folders
-BUILD_COMMAND3 = ("cc -std=c99 -O2 -ffp-contract=off -shared -fPIC -I<FMI 3 headers> "
-                  "-Isources sources/*.c -o {name}.so -lm")
 
 # the physics files each model needs besides its own file and the glue
 PHYSICS_FILES = {
@@ -71,7 +70,7 @@ COMPILERS = {  # platform -> (compiler names to try, flags, binary suffix)
     "linux64": (["gcc", "cc"], ["-fPIC", "-fvisibility=hidden"], ".so"),
     "win64": (["x86_64-w64-mingw32-gcc"], ["-static-libgcc"], ".dll"),
 }
-BUILD_COMMAND = ("cc -std=c99 -O2 -ffp-contract=off -shared -fPIC -I<FMI 2 headers> "
+BUILD_COMMAND = ("cc -std=c99 -O2 -ffp-contract=off -shared -fPIC -I<FMI {v} headers> "
                  "-Isources sources/*.c -o {name}.so -lm")
 
 
@@ -127,6 +126,23 @@ def variables_header(iface: Interface, guid: str) -> str:
     return "\n".join(lines)
 
 
+def common_elements(root, iface: Interface, prefix: str, extra_units=frozenset()) -> None:
+    """UnitDefinitions, LogCategories and DefaultExperiment: the same in FMI 2 and 3."""
+    units = ET.SubElement(root, "UnitDefinitions")
+    for u in sorted({v.unit for v in iface.variables if v.type == "Real"} | set(extra_units)):
+        if u not in UNITS:
+            raise BuildError(f"{iface.name}: unit {u!r} not in UnitDefinitions")
+        ET.SubElement(ET.SubElement(units, "Unit", name=u), "BaseUnit",
+                      {k: str(e) for k, e in UNITS[u].items()})
+    cats = ET.SubElement(root, "LogCategories")
+    for name in ("Warning", "Discard", "Error", "Fatal"):
+        ET.SubElement(cats, "Category", name=f"logStatus{name}",
+                      description=f"Log messages with {prefix}{name} status.")
+    ET.SubElement(cats, "Category", name="logAll", description="Log all messages.")
+    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=str(iface.stop_time),
+                  stepSize=str(iface.step_size))
+
+
 def model_description(iface: Interface, guid: str, sources: list[str]) -> bytes:
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": iface.name, "guid": guid,
@@ -140,20 +156,7 @@ def model_description(iface: Interface, guid: str, sources: list[str]) -> bytes:
     files = ET.SubElement(cs, "SourceFiles")
     for f in sources:
         ET.SubElement(files, "File", name=f)
-    units = ET.SubElement(root, "UnitDefinitions")
-    for u in sorted({v.unit for v in iface.variables if v.type == "Real"}):
-        if u not in UNITS:
-            raise BuildError(f"{iface.name}: unit {u!r} not in UnitDefinitions")
-        ET.SubElement(ET.SubElement(units, "Unit", name=u), "BaseUnit",
-                      {k: str(e) for k, e in UNITS[u].items()})
-    cats = ET.SubElement(root, "LogCategories")
-    for name, what in (("logStatusWarning", "fmi2Warning"), ("logStatusDiscard", "fmi2Discard"),
-                       ("logStatusError", "fmi2Error"), ("logStatusFatal", "fmi2Fatal")):
-        ET.SubElement(cats, "Category", name=name,
-                      description=f"Log messages with {what} status.")
-    ET.SubElement(cats, "Category", name="logAll", description="Log all messages.")
-    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=str(iface.stop_time),
-                  stepSize=str(iface.step_size))
+    common_elements(root, iface, "fmi2")
     mv = ET.SubElement(root, "ModelVariables")
     outputs = []
     for vr, v in enumerate(iface.variables):
@@ -222,22 +225,21 @@ def compile_sources(src_dir: Path, out: Path, platform: str, extra: list[str] = 
 
 def build_one(name: str, dest: Path, force: bool = False, log=print,
               fmi_version: int = 2) -> Path:
-    if fmi_version == 3:
-        return build_one_fmi3(name, dest, force=force, log=log)
-    if fmi_version != 2:
-        raise BuildError(f"FMI version {fmi_version}: only 2 and 3 are built")
+    """One native FMU of FMI version 2 or 3: the model file unchanged, with that glue."""
+    fl = flavour(fmi_version)
     iface = INTERFACES[name]
+    dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     target = dest / f"{name}.fmu"
-    digest = source_hash(name)
+    digest = source_hash(name, fmi_version)
     if not force and target.exists() and recorded_hash(target, HASH_FILE) == digest:
         log(f"{target}: up to date")
         return target
-    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"maglev-cosim/native/{name}/{digest}")) + "}"
-    with tempfile.TemporaryDirectory(prefix=f"maglev_native_{name}_") as tmp:
+    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"{fl.guid_space}/{name}/{digest}")) + "}"
+    with tempfile.TemporaryDirectory(prefix=f"maglev_native{fmi_version}_{name}_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
-        for f in source_files(name):
+        for f in source_files(name, fmi_version):
             shutil.copyfile(f, src / f.name)
         (src / "variables.h").write_text(variables_header(iface, guid))
         binaries = {}
@@ -247,30 +249,38 @@ def build_one(name: str, dest: Path, force: bool = False, log=print,
                 continue
             out = Path(tmp) / f"{name}{suffix}"
             compile_sources(src, out, platform)
-            binaries[f"binaries/{platform}/{name}{suffix}"] = out
+            binaries[f"binaries/{fl.platforms[platform]}/{name}{suffix}"] = out
         sources = sorted(p.name for p in src.glob("*.c"))
+        if fl.build_description is not None:
+            (src / "buildDescription.xml").write_bytes(fl.build_description(name, sources))
         buf = io.BytesIO()
         with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", model_description(iface, guid, sources))
+            z.writestr("modelDescription.xml", fl.model_description(iface, guid, sources))
             for arcname, path in binaries.items():
                 z.write(path, arcname)
             for p in sorted(src.iterdir()):
                 z.write(p, f"sources/{p.name}")
-            z.writestr("documentation/build.txt", build_text(name))
+            z.writestr("documentation/build.txt", build_text(name, fmi_version))
             z.writestr(HASH_FILE, digest + "\n")
         partial = target.with_suffix(".fmu.part")
         partial.write_bytes(buf.getvalue())
         os.replace(partial, target)       # never leave a half-written FMU behind
-    log(f"{target}: built ({', '.join(p.split('/')[1] for p in binaries) or 'sources only'})")
+    built = ", ".join(p.split("/")[1] for p in binaries) or "sources only"
+    log(f"{target}: built {fl.label}({built})")
     return target
 
 
-def build_text(name: str) -> str:
-    return (f"{name}: a source-code FMU (FMI 2.0 co-simulation), plain C99 with libm.\n"
-            "Compile every file of sources/ into one shared library, with the FMI 2 headers\n"
-            "(fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h) on the include path:\n"
-            f"    {BUILD_COMMAND.format(name=name)}\n"
-            "Windows (MSVC): cl /O2 /LD /fp:strict /I<FMI 2 headers> /Isources sources\\*.c "
+def build_text(name: str, fmi_version: int = 2) -> str:
+    """documentation/build.txt: the command that compiles sources/ (what a tool does)."""
+    v = fmi_version
+    headers = {2: "fmi2Functions.h, fmi2FunctionTypes.h, fmi2TypesPlatform.h",
+               3: "fmi3Functions.h, fmi3FunctionTypes.h, fmi3PlatformTypes.h"}[v]
+    also = "\n(sources/buildDescription.xml lists the same files)" if v == 3 else ""
+    return (f"{name}: a source-code FMU (FMI {v}.0 co-simulation), plain C99 with libm.\n"
+            f"Compile every .c file of sources/ into one shared library, with the FMI {v} "
+            f"headers\n({headers}) on the include path{also}:\n"
+            f"    {BUILD_COMMAND.format(name=name, v=v)}\n"
+            f"Windows (MSVC): cl /O2 /LD /fp:strict /I<FMI {v} headers> /Isources sources\\*.c "
             f"/Fe{name}.dll\n"
             "-ffp-contract=off (/fp:strict) keeps the numbers equal to the shipped binaries.\n")
 
@@ -279,8 +289,7 @@ def build_all(dest: Path | str | None = None, force: bool = False, log=print,
               fmi_version: int = 2) -> list[Path]:
     """Build every model's native FMU into `dest` (default fmus/native, or fmus/native3 for
     fmi_version=3); unchanged ones are skipped unless `force`."""
-    if fmi_version not in (2, 3):
-        raise BuildError(f"FMI version {fmi_version}: only 2 and 3 are built")
+    flavour(fmi_version)               # refuses another version
     if dest is None:
         dest = DEST if fmi_version == 2 else DEST3
     if find_compiler("linux64") is None:
@@ -311,20 +320,7 @@ def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> b
         "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
         "canReturnEarlyAfterIntermediateUpdate": "false", "hasEventMode": "false",
         "providesEvaluateDiscreteStates": "false"})
-    units = ET.SubElement(root, "UnitDefinitions")
-    for u in sorted({v.unit for v in iface.variables if v.type == "Real"} | {"s"}):
-        if u not in UNITS:
-            raise BuildError(f"{iface.name}: unit {u!r} not in UnitDefinitions")
-        ET.SubElement(ET.SubElement(units, "Unit", name=u), "BaseUnit",
-                      {k: str(e) for k, e in UNITS[u].items()})
-    cats = ET.SubElement(root, "LogCategories")
-    for name, what in (("logStatusWarning", "fmi3Warning"), ("logStatusDiscard", "fmi3Discard"),
-                       ("logStatusError", "fmi3Error"), ("logStatusFatal", "fmi3Fatal")):
-        ET.SubElement(cats, "Category", name=name,
-                      description=f"Log messages with {what} status.")
-    ET.SubElement(cats, "Category", name="logAll", description="Log all messages.")
-    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=str(iface.stop_time),
-                  stepSize=str(iface.step_size))
+    common_elements(root, iface, "fmi3", extra_units={"s"})     # s: the time variable
     mv = ET.SubElement(root, "ModelVariables")
     # FMI 3 requires the independent variable; its value reference follows the interface's
     # (the glue's TIME_VR = N_VARIABLES), so every other one is the FMI 2 one
@@ -368,57 +364,21 @@ def build_description_fmi3(name: str, sources: list[str]) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def build_text_fmi3(name: str) -> str:
-    return (f"{name}: a source-code FMU (FMI 3.0 co-simulation), plain C99 with libm.\n"
-            "Compile every .c file of sources/ into one shared library, with the FMI 3 headers\n"
-            "(fmi3Functions.h, fmi3FunctionTypes.h, fmi3PlatformTypes.h) on the include path\n"
-            "(sources/buildDescription.xml lists the same files):\n"
-            f"    {BUILD_COMMAND3.format(name=name)}\n"
-            "Windows (MSVC): cl /O2 /LD /fp:strict /I<FMI 3 headers> /Isources sources\\*.c "
-            f"/Fe{name}.dll\n"
-            "-ffp-contract=off (/fp:strict) keeps the numbers equal to the shipped binaries.\n")
+class Flavour(NamedTuple):
+    """What differs between the FMI 2 and FMI 3 builds of the same model files."""
+
+    label: str                     # in the build log
+    guid_space: str                # the GUID (instantiation token) is uuid5 of this/name/hash
+    platforms: dict                # our platform -> the binaries/ folder FMI names it
+    model_description: object      # (iface, guid, sources) -> bytes
+    build_description: object      # (name, sources) -> bytes, or None
 
 
-def build_one_fmi3(name: str, dest: Path, force: bool = False, log=print) -> Path:
-    """One FMI 3.0 co-simulation FMU: the model file unchanged, with the FMI 3 glue."""
-    iface = INTERFACES[name]
-    dest = Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    target = dest / f"{name}.fmu"
-    digest = source_hash(name, fmi_version=3)
-    if not force and target.exists() and recorded_hash(target, HASH_FILE) == digest:
-        log(f"{target}: up to date")
-        return target
-    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL,
-                                f"maglev-cosim/native-fmi3/{name}/{digest}")) + "}"
-    with tempfile.TemporaryDirectory(prefix=f"maglev_native3_{name}_") as tmp:
-        src = Path(tmp) / "sources"
-        src.mkdir()
-        for f in source_files(name, fmi_version=3):
-            shutil.copyfile(f, src / f.name)
-        (src / "variables.h").write_text(variables_header(iface, guid))
-        binaries = {}
-        for platform, (_, _, suffix) in COMPILERS.items():
-            if find_compiler(platform) is None:
-                log(f"warning: {name}: no {COMPILERS[platform][0][0]}: no {platform} binary")
-                continue
-            out = Path(tmp) / f"{name}{suffix}"
-            compile_sources(src, out, platform)
-            binaries[f"binaries/{PLATFORMS3[platform]}/{name}{suffix}"] = out
-        sources = sorted(p.name for p in src.glob("*.c"))
-        (src / "buildDescription.xml").write_bytes(build_description_fmi3(name, sources))
-        buf = io.BytesIO()
-        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", model_description_fmi3(iface, guid, sources))
-            for arcname, path in binaries.items():
-                z.write(path, arcname)
-            for p in sorted(src.iterdir()):
-                z.write(p, f"sources/{p.name}")
-            z.writestr("documentation/build.txt", build_text_fmi3(name))
-            z.writestr(HASH_FILE, digest + "\n")
-        partial = target.with_suffix(".fmu.part")
-        partial.write_bytes(buf.getvalue())
-        os.replace(partial, target)
-    built = ", ".join(p.split("/")[1] for p in binaries) or "sources only"
-    log(f"{target}: built FMI 3.0 ({built})")
-    return target
+def flavour(fmi_version: int) -> Flavour:
+    if fmi_version == 2:
+        return Flavour("", "maglev-cosim/native", {p: p for p in COMPILERS}, model_description,
+                       None)
+    if fmi_version == 3:
+        return Flavour("FMI 3.0 ", "maglev-cosim/native-fmi3", PLATFORMS3,
+                       model_description_fmi3, build_description_fmi3)
+    raise BuildError(f"FMI version {fmi_version}: only 2 and 3 are built")
