@@ -50,11 +50,17 @@ def _z_ce(result) -> float:
 
 
 def paper(result) -> dict:
+    return _paper(result)[0]
+
+
+def _paper(result) -> tuple[dict, metrics.Hover | None]:
+    """paper()'s metrics and the hover they come from (None: never hovered)."""
     t, z, mode = result.time, result["plant.z"], result["controller.mode"]
     v_imp = result["plant.v_impact"]
     z_ce = _z_ce(result)
     out = {"landed": False, "touchdown_speed": NAN, "fall_height": NAN, "switch_dz": NAN,
            "ripple_low": NAN, "ripple_high": NAN, "ripple": NAN, "hover_frequency": NAN}
+    h = None
     try:
         # not strict: the frequency fit fails on short hovers (then NaN), the rest does not
         h = metrics.hover(t, z, mode, z_ce, strict=False)
@@ -71,7 +77,7 @@ def paper(result) -> dict:
                    touchdown_speed=ld.touchdown_speed if landed else NAN)
     except ValueError:
         pass
-    return out
+    return out, h
 
 
 def _controller_value(result, name: str) -> float:
@@ -94,18 +100,16 @@ def paper_run(result) -> dict:
     power inside the window, or the window's end)."""
     from maglev.strategy import plan
 
-    m = paper(result)
-    t, z, mode = result.time, result["plant.z"], result["controller.mode"]
+    m, h = _paper(result)
+    t, mode = result.time, result["controller.mode"]
     out = {"landed": bool(m["landed"]),
            "touchdown speed [mm/s]": m["touchdown_speed"] * 1e3,
            "last free fall [um]": m["fall_height"] * 1e6,
            "hover switch height - z_ce [um]": m["switch_dz"] * 1e6,
            "hover ripple low / high [um]": [m["ripple_low"] * 1e6, m["ripple_high"] * 1e6]}
+    if h is not None:
+        out["hover mean - z_ce [um]"] = h.mean * 1e6
     z_ce = _z_ce(result)
-    k0 = metrics.switch_index(mode, RISING, HOVERING)
-    k1 = metrics.switch_index(mode, HOVERING, DESCENDING, k0 or 0)
-    if k0 is not None:
-        out["hover mean - z_ce [um]"] = float(z[k0:k1].mean() - z_ce) * 1e6
     if "controller.t_run" in result and float(result["controller.t_run"][-1]) > 0:
         # the controller's own t_run (a contract output); Delta T = dT_frac t_run
         t_run = float(result["controller.t_run"][-1])

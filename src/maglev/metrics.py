@@ -42,6 +42,7 @@ class Hover(NamedTuple):
     ripple_low: float      # min(z) - z_ce while hovering [m]
     ripple_high: float     # max(z) - z_ce while hovering [m]
     frequency: float       # fitted oscillation frequency [Hz]
+    mean: float            # mean(z) - z_ce while hovering [m]
 
 
 def hover(t, z, mode, z_ce: float, strict: bool = True) -> Hover:
@@ -65,7 +66,7 @@ def hover(t, z, mode, z_ce: float, strict: bool = True) -> Hover:
             raise
         f = math.nan
     return Hover(float(t[k0 - 1]), float(z[k0 - 1]), float(zh.min() - z_ce),
-                 float(zh.max() - z_ce), f)
+                 float(zh.max() - z_ce), f, float(zh.mean() - z_ce))
 
 
 def oscillation_frequency(t, z, lag_time: float = 5e-3) -> float:
