@@ -40,7 +40,7 @@ def run(args) -> int:
 
     start = Path(args.scenario).resolve().parent if args.scenario else Path.cwd()
     root = project_root(start)
-    fmi3 = getattr(args, "fmi3", False)
+    fmi3 = args.fmi3
     if fmi3 and not args.native:
         print("cosim build: --fmi3 needs --native (the pythonfmu flavour is FMI 2 only)",
               file=sys.stderr)

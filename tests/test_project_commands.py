@@ -83,3 +83,16 @@ def test_build_native_dispatches_to_models_build_native(monkeypatch, tmp_path):
     assert calls == [(tmp_path / "fmus" / "native", False)]
 
 
+
+
+def test_build_fmi3_needs_native_and_dispatches_with_the_version(capsys, monkeypatch, tmp_path):
+    calls = []
+    fake = types.ModuleType("models.build_native")
+    fake.build_all = lambda dest, force=False, fmi_version=2: calls.append((dest, fmi_version))
+    monkeypatch.setitem(sys.modules, "models.build_native", fake)
+    (tmp_path / "pyproject.toml").write_text("")
+    monkeypatch.chdir(tmp_path)
+    assert main(["build", "--fmi3"]) == 2
+    assert "--native" in capsys.readouterr().err and calls == []
+    assert main(["build", "--native", "--fmi3"]) == 0
+    assert calls == [(tmp_path / "fmus" / "native3", 3)]
