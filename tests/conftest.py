@@ -133,3 +133,23 @@ def native_fmus(tmp_path_factory) -> dict[str, Path]:
     dest = tmp_path_factory.mktemp("fmus_native")
     build_all(dest, log=lambda *a: None)
     return {name: dest / f"{name}.fmu" for name in INTERFACES}
+
+
+@pytest.fixture(scope="session")
+def physics_lib(tmp_path_factory):
+    """models/native/src and every tests/native_physics/*.c in one shared library (ctypes):
+    the flat entry points the C-vs-Python equality tests call."""
+    import ctypes
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    src = root / "models" / "native" / "src"
+    here = root / "tests" / "native_physics"
+    out = tmp_path_factory.mktemp("native_physics") / "testapi.so"
+    cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2",
+           "-ffp-contract=off", "-shared", "-fPIC", "-fvisibility=hidden", f"-I{src}",
+           f"-I{here}", *map(str, sorted(here.glob("*.c"))), *map(str, sorted(src.glob("*.c"))),
+           "-o", str(out), "-lm"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, f"the native physics test library does not build:\n{res.stderr}"
+    return ctypes.CDLL(str(out))

@@ -10,7 +10,6 @@ FMU issue), random generators must agree bit for bit.
 from __future__ import annotations
 
 import ctypes
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -31,14 +30,8 @@ D = ctypes.POINTER(ctypes.c_double)
 
 
 @pytest.fixture(scope="module")
-def lib(tmp_path_factory):
-    out = tmp_path_factory.mktemp("native_physics") / "testapi.so"
-    cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2",
-           "-ffp-contract=off", "-shared", "-fPIC", "-fvisibility=hidden", f"-I{SRC}",
-           str(ROOT / "tests" / "native_physics" / "testapi.c"), *map(str, sorted(SRC.glob("*.c"))),
-           "-o", str(out), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
-    return ctypes.CDLL(str(out))
+def lib(physics_lib):
+    return physics_lib
 
 
 def arr(x) -> np.ndarray:

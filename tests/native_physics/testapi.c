@@ -6,15 +6,9 @@
 #include "message.h"
 #include "plant.h"
 #include "power.h"
+#include "testapi.h"
 
-#if defined(_WIN32)
-#define API __declspec(dllexport)
-#else
-#define API __attribute__((visibility("default")))
-#endif
-
-/* p: tau K_f0 K2 K3 m g R n_turns h_coil L_side c_bundle side_spacing Y0 X0 Ixx Iyy Izz */
-static MotorParams params_of(const double *p) {
+MotorParams params_of(const double *p) {
     MotorParams m;
     m.tau = p[0]; m.K_f0 = p[1]; m.K2 = p[2]; m.K3 = p[3]; m.m = p[4]; m.g = p[5];
     m.R = p[6]; m.n_turns = (int)p[7]; m.h_coil = p[8]; m.L_side = p[9]; m.c_bundle = p[10];
