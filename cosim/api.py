@@ -140,7 +140,7 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
             "instance": out.ended_by.instance, "time": out.ended_by.time,
             "step": out.ended_by.step,
             "last_successful_time": out.ended_by.last_successful_time,
-            "reason": "fmi2DoStep returned Discard with fmi2Terminated = true",
+            "reason": out.ended_by.reason,
         } if out.ended_by is not None else None,
         "started": started,
         "wall_time_s": out.wall_time,

@@ -1,8 +1,11 @@
 """Every check done before any FMU is stepped; the result is a fully resolved scenario.
 
 Policies (documented in docs/master.md):
-- connections go from an output to an input, between variables of the same FMI type
-  (Real, Integer, Enumeration, Boolean; String connections are not supported); no conversion;
+- connections go from an output to an input, between variables of the same kind of value
+  (FMI 2 Real = FMI 3 Float64, FMI 2 Integer = FMI 3 Int32, Boolean = Boolean, an FMI 3
+  integer or Float32 type only with itself, an Enumeration only with the same enumeration of
+  the same FMI version; String, Binary, Clock and arrays are not connected); no conversion of
+  values (FMI 3's one-byte Booleans and FMI 2's int Booleans carry the same 0/1);
 - units: equal units pass, no unit on both sides passes, different units fail; a unit on one
   side only gives a warning (experiment.one_sided_units = "error" makes it an error);
 - every input is connected or given a value in fmus.<name>.parameters (or --set), never both,
@@ -17,7 +20,7 @@ import math
 from dataclasses import dataclass, field
 
 from .errors import BadInput, Issue
-from .fmu import FmuReadError, ModelInfo, Variable, read_model_info
+from .fmu import KIND_CTYPE, FmuReadError, ModelInfo, Variable, read_model_info, type_label
 from .scenario import (
     Scenario,
     closest,
@@ -31,7 +34,24 @@ from .units import display_scale
 
 GRID_TOL = 1e-6  # tolerance, in steps, for a time to count as a grid point
 
-CONNECTABLE = ("Real", "Integer", "Enumeration", "Boolean")
+CONNECTABLE = ("Real", "Integer", "Enumeration", "Boolean")   # FMI 2 (see connectable)
+REAL_TYPES = ("Real", "Float64", "Float32")
+INT_TYPES = ("Integer", "Enumeration", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+             "Int64", "UInt64")
+
+
+def connectable(v: Variable) -> bool:
+    """Whether the loop can move (connect, record, plot) the variable's values."""
+    return v.kind is not None
+
+
+def _int_range(v: Variable) -> tuple[int, int]:
+    import ctypes
+
+    c = KIND_CTYPE[v.kind]
+    bits = 8 * ctypes.sizeof(c)
+    signed = c(-1).value == -1
+    return (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if signed else (0, (1 << bits) - 1)
 
 
 @dataclass
@@ -78,15 +98,45 @@ class Checked:
 
 
 def value_fits(var: Variable, value) -> bool:
-    if var.type == "Real":
+    if var.type in REAL_TYPES:
         return isinstance(value, (int, float)) and not isinstance(value, bool)
-    if var.type in ("Integer", "Enumeration"):
-        return isinstance(value, int) and not isinstance(value, bool)
+    if var.type in INT_TYPES:
+        if not isinstance(value, int) or isinstance(value, bool):
+            return False
+        if var.kind is None:
+            return True
+        lo, hi = _int_range(var)
+        return lo <= value <= hi
     if var.type == "Boolean":
         return isinstance(value, bool)
     if var.type == "String":
         return isinstance(value, str)
     return False
+
+
+def _type_words(v: Variable) -> str:
+    return type_label(v) if v.fmi == 3 else v.type
+
+
+def _range_note(v: Variable, value) -> str:
+    if v.type in INT_TYPES and v.kind is not None and isinstance(value, int) \
+            and not isinstance(value, bool):
+        lo, hi = _int_range(v)
+        return f" (out of its range {lo} .. {hi})"
+    return ""
+
+
+SAME_KIND = ("FMI 2 Real = FMI 3 Float64, FMI 2 Integer = FMI 3 Int32 and Boolean = Boolean "
+             "connect across versions; other types only to the same type")
+
+
+def _same_kind_note(s: Variable, d: Variable) -> str:
+    if "Enumeration" in (s.type, d.type):
+        if s.type == d.type:     # across versions: int (FMI 2) and Int64 (FMI 3)
+            return ("an FMI 2 Enumeration (int) and an FMI 3 Enumeration (Int64) are "
+                    "different sizes; " + SAME_KIND)
+        return "an Enumeration connects only to the same enumeration; " + SAME_KIND
+    return SAME_KIND
 
 
 def _json_kind(value) -> str:
@@ -206,6 +256,15 @@ class _Checker:
                 v = self.variable(inst, var, origin, "parameter")
                 if v is None:
                     continue
+                if v.causality == "structuralParameter":
+                    self.err("cannot be given a value: it is a structural parameter (FMI 3), "
+                             "which needs configuration mode; cosim does not support it",
+                             origin, inst, var)
+                    continue
+                if v.shape:
+                    self.err(f"cannot be given a value: it is an array {list(v.shape)} "
+                             f"(FMI 3 arrays are not supported)", origin, inst, var)
+                    continue
                 if v.causality not in ("parameter", "input"):
                     self.err(f"cannot be given a start value: it is {_a(v.causality)} "
                              f"(only parameters and inputs can)", origin, inst, var)
@@ -219,7 +278,8 @@ class _Checker:
                     continue
                 if not value_fits(v, value):
                     self.err(f"type mismatch: value {_fmt(value)} ({_json_kind(value)}) "
-                             f"for {v.type} variable (no conversion is done)", origin, inst, var)
+                             f"for {v.type} variable{_range_note(v, value)} (no conversion is "
+                             f"done)", origin, inst, var)
                     continue
                 out[inst].append((v, value))
         return out
@@ -300,12 +360,23 @@ class _Checker:
             ok = False
         if not ok:
             return False
-        if s.type not in CONNECTABLE:
+        fmi3 = 3 in (s.fmi, d.fmi)
+        label = type_label if fmi3 else (lambda v: v.type)   # FMI 2 only: the old words
+        if not fmi3 and not connectable(s):
             self.err(f"{c.label}: {s.type} connections are not supported", where, c.src, s.name)
             return False
-        if s.type != d.type:
-            self.err(f"type mismatch: {c.label}: {s.type} -> {d.type} (no conversion is done)",
-                     where, c.dst, d.name)
+        for v, inst in ((s, c.src), (d, c.dst)):
+            if fmi3 and not connectable(v):
+                self.err(f"{c.label}: {type_label(v)} connections are not supported "
+                         f"({inst}.{v.name} is {_a(type_label(v))}; connectable: FMI 2 Real, "
+                         f"Integer, Enumeration, Boolean; FMI 3 Float32/64, (U)Int8..64, "
+                         f"Enumeration, Boolean, not arrays)", where, inst, v.name)
+                return False
+        if s.kind != d.kind or (s.type == "Enumeration") != (d.type == "Enumeration") or \
+                not connectable(d):
+            note = f"; {_same_kind_note(s, d)}" if fmi3 else ""
+            self.err(f"type mismatch: {c.label}: {label(s)} -> {label(d)} (no conversion is "
+                     f"done{note})", where, c.dst, d.name)
             return False
         if s.type == "Enumeration" and s.declared_type != d.declared_type:
             self.err(f"type mismatch: {c.label}: enumeration {s.declared_type} -> "
@@ -391,8 +462,8 @@ class _Checker:
                 continue
             if not value_fits(v, e.value):
                 self.err(f"type mismatch: event value {_fmt(e.value)} ({_json_kind(e.value)}) "
-                         f"for {v.type} variable (no conversion is done)", e.origin + ".value",
-                         inst, var)
+                         f"for {v.type} variable{_range_note(v, e.value)} (no conversion is "
+                         f"done)", e.origin + ".value", inst, var)
                 continue
             if n_steps is None:
                 continue
@@ -435,7 +506,7 @@ class _Checker:
         if not self.sc.record:
             for inst, info in self.infos.items():
                 for v in info.by_causality("output"):
-                    if v.type in CONNECTABLE:
+                    if connectable(v):
                         add(inst, v)
         for pat, origin in self.sc.record:
             inst, var = split_name(pat)
@@ -447,7 +518,7 @@ class _Checker:
                 if info is None:
                     continue
                 hits = expand_pattern(var, list(info.variables))
-                hits = {c: n for c, n in hits.items() if info.variables[n].type in CONNECTABLE}
+                hits = {c: n for c, n in hits.items() if connectable(info.variables[n])}
                 if not hits:
                     self.err(f"pattern {var!r} matches no numeric variable of FMU "
                              f"{info.path.name}", origin, inst)
@@ -457,8 +528,8 @@ class _Checker:
             v = self.variable(inst, var, origin)
             if v is None:
                 continue
-            if v.type not in CONNECTABLE:
-                self.err(f"{v.type} variables cannot be recorded", origin, inst, var)
+            if not connectable(v):
+                self.err(f"{_type_words(v)} variables cannot be recorded", origin, inst, var)
                 continue
             add(inst, v)
         for p in self.sc.plots:
@@ -468,8 +539,8 @@ class _Checker:
                 v = self.variable(inst, var, where)
                 if v is None:
                     continue
-                if v.type not in CONNECTABLE:
-                    self.err(f"{v.type} variables cannot be plotted", where, inst, var)
+                if not connectable(v):
+                    self.err(f"{_type_words(v)} variables cannot be plotted", where, inst, var)
                     continue
                 self.check_series(series, v, where, inst)
                 add(inst, v)

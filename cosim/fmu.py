@@ -1,8 +1,9 @@
-"""Thin layer over FMPy: read an FMU's interface, instantiate it, expose the raw fmi2 calls.
+"""Thin layer over FMPy: read an FMU's interface (FMI 2.0 or 3.0 co-simulation), instantiate
+it, expose the raw fmi2/fmi3 calls.
 
 Nothing here knows about any particular model. The stepping loop calls the ctypes function
 pointers returned by :meth:`Instance.raw` directly (no Python wrapper, no exception on status):
-each returns the fmi2Status as an int.
+each returns the fmi2Status / fmi3Status as an int (the same numbers, 0 OK .. 4 Fatal).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.fmi3 import FMU3Slave
 
 log = logging.getLogger("cosim.fmu")
 
@@ -38,10 +40,49 @@ CTYPES = {
     "Boolean": (ctypes.c_int, "fmi2SetBoolean", "fmi2GetBoolean"),
     "String": (ctypes.c_char_p, "fmi2SetString", "fmi2GetString"),
 }
-# The three numeric "kinds" the loop moves around (Enumeration travels as Integer).
+# FMI 3.0 type name -> (ctypes element type, the <Type> of fmi3Set<Type>/fmi3Get<Type>)
+CTYPES3 = {
+    "Float64": (ctypes.c_double, "Float64"), "Float32": (ctypes.c_float, "Float32"),
+    "Int8": (ctypes.c_int8, "Int8"), "UInt8": (ctypes.c_uint8, "UInt8"),
+    "Int16": (ctypes.c_int16, "Int16"), "UInt16": (ctypes.c_uint16, "UInt16"),
+    "Int32": (ctypes.c_int32, "Int32"), "UInt32": (ctypes.c_uint32, "UInt32"),
+    "Int64": (ctypes.c_int64, "Int64"), "UInt64": (ctypes.c_uint64, "UInt64"),
+    "Enumeration": (ctypes.c_int64, "Int64"),         # FMI 3 enumerations travel as Int64
+    "Boolean": (ctypes.c_bool, "Boolean"),            # C bool: one byte
+    "String": (ctypes.c_char_p, "String"),
+}
+# The numeric "kinds" the loop moves around: one value store per kind. FMI 2 Real and FMI 3
+# Float64 are one kind (double), FMI 2 Integer and FMI 3 Int32 one (int32), and Boolean one
+# (stored as FMI 2's int; FMI 3's one-byte bool is converted on the way in and out).
 KIND_OF_TYPE = {
     "Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
 }
+KIND_OF_TYPE3 = {
+    "Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "Enumeration": "Int64",
+    **{t: t for t in ("Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64",
+                      "UInt64")},
+}
+# kind -> ctypes element type of its store (every kind in a fixed order)
+KIND_CTYPE = {
+    "Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int,
+    "Float32": ctypes.c_float, "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
+    "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16, "UInt32": ctypes.c_uint32,
+    "Int64": ctypes.c_int64, "UInt64": ctypes.c_uint64,
+}
+FLOAT_KINDS = ("Real", "Float32")
+
+
+def type_label(v) -> str:
+    """'FMI 3 Float64', 'FMI 2 Real': a variable's type as its FMU declares it."""
+    return f"FMI {v.fmi} {v.type}" + ("[]" if v.shape else "")
+
+
+def io_functions(v) -> tuple[object, str, str]:
+    """(ctypes element type, set function, get function) of a variable, by FMI version."""
+    if v.fmi == 3:
+        ctype, t = CTYPES3[v.type]
+        return ctype, f"fmi3Set{t}", f"fmi3Get{t}"
+    return CTYPES[v.type]
 
 
 class FmuReadError(Exception):
@@ -52,18 +93,25 @@ class FmuReadError(Exception):
 class Variable:
     name: str
     vr: int
-    type: str  # Real, Integer, Boolean, String, Enumeration
-    causality: str  # parameter, calculatedParameter, input, output, local, independent
+    type: str  # FMI 2: Real, Integer, Boolean, String, Enumeration; FMI 3: Float64, Int32, ...
+    causality: str  # parameter, calculatedParameter, input, output, local, independent,
+    #                 structuralParameter (FMI 3)
     variability: str  # constant, fixed, tunable, discrete, continuous
     initial: str | None
     unit: str | None  # from the variable or its declaredType; None when absent
     start: str | None
     description: str | None = None
     declared_type: str | None = None
+    fmi: int = 2           # the FMI major version of the FMU that declares it
+    shape: tuple = ()      # FMI 3 array dimensions (arrays are not supported by the master)
 
     @property
     def kind(self) -> str | None:
-        return KIND_OF_TYPE.get(self.type)
+        """The value store a connection or recording of this variable uses; None for types
+        the loop does not move (String, Binary, Clock, arrays)."""
+        if self.shape:
+            return None
+        return (KIND_OF_TYPE3 if self.fmi == 3 else KIND_OF_TYPE).get(self.type)
 
 
 @dataclass
@@ -80,6 +128,11 @@ class ModelInfo:
     variables: dict[str, Variable] = field(default_factory=dict)
     capabilities: dict = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)  # FMPy validation findings
+
+    @property
+    def fmi(self) -> int:
+        """The FMI major version: 2 or 3."""
+        return 3 if self.fmi_version.startswith("3.") else 2
 
     def by_causality(self, *causalities: str) -> list[Variable]:
         return [v for v in self.variables.values() if v.causality in causalities]
@@ -122,12 +175,15 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
             raise FmuReadError(f"invalid modelDescription.xml in {path}: {e2}") from e2
         problems = [ln.strip("- ").strip() for ln in str(e).splitlines()[1:] if ln.strip()]
         problems = problems or [str(e)]
-    if md.fmiVersion != "2.0":
-        raise FmuReadError(f"FMI version {md.fmiVersion} not supported (need 2.0): {path}")
+    if md.fmiVersion not in ("2.0", "3.0"):
+        raise FmuReadError(f"FMI version {md.fmiVersion} not supported (need 2.0 or 3.0): "
+                           f"{path}")
     if md.coSimulation is None:
         raise FmuReadError(f"FMU does not support co-simulation: {path}")
+    fmi = 3 if md.fmiVersion == "3.0" else 2
     ident = md.coSimulation.modelIdentifier
-    binary = f"binaries/{fmpy.platform}/{ident}{fmpy.sharedLibraryExtension}"
+    plat = fmpy.platform_tuple if fmi == 3 else fmpy.platform
+    binary = f"binaries/{plat}/{ident}{fmpy.sharedLibraryExtension}"
     if binary not in names:
         have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and
                        n.count("/") >= 2 and n.split("/")[1]})
@@ -152,6 +208,9 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
             "canGetAndSetFMUstate": md.coSimulation.canGetAndSetFMUstate,
             "canBeInstantiatedOnlyOncePerProcess":
                 md.coSimulation.canBeInstantiatedOnlyOncePerProcess,
+            **({"hasEventMode": md.coSimulation.hasEventMode,
+                "mightReturnEarlyFromDoStep": md.coSimulation.mightReturnEarlyFromDoStep}
+               if fmi == 3 else {}),
         },
         problems=problems,
     )
@@ -167,6 +226,9 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
             start=v.start,
             description=v.description,
             declared_type=v.declaredType.name if v.declaredType is not None else None,
+            fmi=fmi,
+            shape=tuple(d.start if d.start is not None else "?" for d in v.dimensions)
+            if fmi == 3 else (),
         )
     return info
 
@@ -264,7 +326,8 @@ def hard_exit(code: int) -> None:
 
 
 class Instance:
-    """One instantiated FMU: extraction dir, FMU2Slave, raw fmi2 function pointers, its log."""
+    """One instantiated FMU: extraction dir, FMU2Slave or FMU3Slave, raw fmi2/fmi3 function
+    pointers, its log."""
 
     LOG_KEEP = 50  # messages kept for error reports
     LOG_FORWARD = 100  # messages (warning and worse) forwarded to the Python log per instance
@@ -277,7 +340,10 @@ class Instance:
         self.n_warnings = 0
         once = bool(info.capabilities.get("canBeInstantiatedOnlyOncePerProcess"))
         self.unzipdir = extracted_dir(info.path, shared=not once)
-        self.slave = FMU2Slave(
+        self.fmi = info.fmi
+        self.prefix = f"fmi{self.fmi}"
+        slave = FMU3Slave if self.fmi == 3 else FMU2Slave
+        self.slave = slave(
             guid=info.guid,
             unzipDirectory=self.unzipdir,
             modelIdentifier=info.model_identifier,
@@ -285,6 +351,10 @@ class Instance:
         )
         self.component = None
         self.instantiated = False
+
+    def fn(self, name: str) -> str:
+        """The FMI function of this instance's version: fn("DoStep") -> "fmi3DoStep"."""
+        return self.prefix + name
 
     # -- logging ------------------------------------------------------------------------------
     def _on_log(self, status: int, category, text: str) -> None:
@@ -310,12 +380,22 @@ class Instance:
     # -- lifecycle ----------------------------------------------------------------------------
     def instantiate(self) -> None:
         _LOG_ROUTES[self.name.encode("utf-8")] = self
-        self.slave.instantiate(callbacks=_CALLBACKS, loggingOn=True)
+        if self.fmi == 3:
+            # FMI 3 messages come formatted, through a callback of this instance; the master
+            # uses neither event mode nor early return (see docs/master.md, FMI 3.0)
+            def on_log(env, status, category, message):
+                self._on_log(status, category.decode("utf-8", "replace") if category else "",
+                             message.decode("utf-8", "replace") if message else "")
+
+            self.slave.instantiate(loggingOn=True, eventModeUsed=False,
+                                   earlyReturnAllowed=False, logMessage=on_log)
+        else:
+            self.slave.instantiate(callbacks=_CALLBACKS, loggingOn=True)
         self.component = self.slave.component
         self.instantiated = True
 
     def raw(self, fname: str):
-        """The ctypes function pointer of an fmi2 function (returns the status as int)."""
+        """The ctypes function pointer of an fmi2/fmi3 function (returns the status as int)."""
         return self.slave._functions[fname]
 
     @property
@@ -332,9 +412,9 @@ class Instance:
         if self.instantiated:
             try:
                 if terminate:
-                    self.raw("fmi2Terminate")(self.component)
+                    self.raw(self.fn("Terminate"))(self.component)
                 if self.safe_to_free:
-                    self.raw("fmi2FreeInstance")(self.component)
+                    self.raw(self.fn("FreeInstance"))(self.component)
                 else:
                     _LEAKED.append(self.slave)  # keep the library and instance referenced
             except Exception as e:  # pragma: no cover

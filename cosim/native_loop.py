@@ -1,5 +1,8 @@
 """The C stepping loop (cosim/native/loop.c): compiled on first use, cached, loaded with ctypes.
 
+`cosim_loop` runs plans of FMI 2 calls only; `cosim_loop_mixed` (the same body compiled with
+the FMI 3 ops) runs plans with FMI 3 calls.
+
 The library is built with the system C compiler (cc, gcc or clang; $CC first) into the user's
 cache folder ($COSIM_CACHE, else $XDG_CACHE_HOME/cosim, else ~/.cache/cosim), named by a hash
 of the source and the compiler, so an edit of loop.c or another compiler builds a new one.
@@ -24,6 +27,8 @@ log = logging.getLogger("cosim")
 SOURCE = Path(__file__).resolve().parent / "native" / "loop.c"
 MAX_WARNINGS = 64
 OP_MOVE, OP_SET, OP_GET, OP_STEP = 0, 1, 2, 3
+OP_SET3, OP_GET3, OP_STEP3, OP_BOOL_TO_INT, OP_INT_TO_BOOL = 4, 5, 6, 7, 8
+FLAGGED, FLAG_TERMINATE, FLAG_EARLY_RETURN = 16, 1, 2
 
 
 class Op(ctypes.Structure):
@@ -42,7 +47,10 @@ class LoopState(ctypes.Structure):
                 ("next_rec", ctypes.c_longlong), ("status", ctypes.c_int), ("op", ctypes.c_int),
                 ("n_warnings", ctypes.c_int),
                 ("warning_k", ctypes.c_longlong * MAX_WARNINGS),
-                ("warning_op", ctypes.c_int * MAX_WARNINGS)]
+                ("warning_op", ctypes.c_int * MAX_WARNINGS),
+                ("flags", ctypes.c_int), ("last_successful_time", ctypes.c_double),
+                ("n_event_requests", ctypes.c_longlong), ("event_k", ctypes.c_longlong),
+                ("event_op", ctypes.c_int)]
 
 
 _cached: dict[str, object] = {}
@@ -94,11 +102,11 @@ def library():
             if cc is None:
                 raise RuntimeError("no C compiler (cc, gcc or clang) on PATH")
             lib = ctypes.CDLL(str(_build(cc)))
-            fn = lib.cosim_loop
-            fn.argtypes = [ctypes.POINTER(Op), ctypes.c_int, ctypes.POINTER(RecordCopy),
-                           ctypes.c_int, ctypes.c_longlong, ctypes.c_double, ctypes.c_double,
-                           ctypes.c_longlong, ctypes.POINTER(LoopState)]
-            fn.restype = ctypes.c_int
+            for fn in (lib.cosim_loop, lib.cosim_loop_mixed):
+                fn.argtypes = [ctypes.POINTER(Op), ctypes.c_int, ctypes.POINTER(RecordCopy),
+                               ctypes.c_int, ctypes.c_longlong, ctypes.c_double,
+                               ctypes.c_double, ctypes.c_longlong, ctypes.POINTER(LoopState)]
+                fn.restype = ctypes.c_int
         except (RuntimeError, OSError) as e:
             log.warning("cosim: stepping with the Python loop (slower, same results): the C "
                         "loop is not available: %s", e)
@@ -108,4 +116,6 @@ def library():
 
 
 __all__ = ["Op", "RecordCopy", "LoopState", "library", "cache_dir", "MAX_WARNINGS",
-           "OP_MOVE", "OP_SET", "OP_GET", "OP_STEP"]
+           "OP_MOVE", "OP_SET", "OP_GET", "OP_STEP", "OP_SET3", "OP_GET3", "OP_STEP3",
+           "OP_BOOL_TO_INT", "OP_INT_TO_BOOL", "FLAGGED", "FLAG_TERMINATE",
+           "FLAG_EARLY_RETURN"]

@@ -20,6 +20,11 @@ Statuses as FMI 2.0 says: fmi2Warning is logged and the run goes on; fmi2Discard
 fmi2DoStep with fmi2GetBooleanStatus(fmi2Terminated) true ends the run cleanly at t_k (the
 FMU asked for it: Terminated); any other Discard, fmi2Error, fmi2Fatal and fmi2Pending (no
 asynchronous steps here) stop it with a RunFailure carrying the FMU's recent log messages.
+
+FMI 3.0 FMUs run in the same plan (mixed with FMI 2 ones or not): the same statuses, and
+fmi3DoStep's out-flags: terminateSimulation ends the run cleanly like fmi2Terminated,
+earlyReturn (never allowed: earlyReturnAllowed = false) is a RunFailure, eventHandlingNeeded
+(eventModeUsed = false) is logged once per instance and stepping goes on.
 """
 
 from __future__ import annotations
@@ -38,18 +43,21 @@ import numpy as np
 from . import native_loop
 from .checks import Checked
 from .errors import STATUS_NAMES, RunFailure, RunInterrupted
-from .fmu import CTYPES, Instance
-from .plan import DoStep, Move, Plan, RecordRow, Transfer
+from .fmu import KIND_CTYPE, Instance, io_functions
+from .plan import Convert, DoStep, Move, Plan, RecordRow, Transfer
 
 log = logging.getLogger("cosim")
 
-KINDS = ("Real", "Integer", "Boolean")
-NP_DTYPE = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
-C_TYPE = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+KINDS = tuple(KIND_CTYPE)          # Real, Integer, Boolean first: the FMI 2 kinds
+C_TYPE = dict(KIND_CTYPE)
+NP_DTYPE = {K: np.dtype(c) for K, c in C_TYPE.items()}
 SET_FN = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean"}
 GET_FN = {"Real": "fmi2GetReal", "Integer": "fmi2GetInteger", "Boolean": "fmi2GetBoolean"}
+# kind -> the <Type> of fmi3Set<Type>/fmi3Get<Type> (Enumerations are Int64 in FMI 3)
+FMI3_TYPE = {K: K for K in KINDS} | {"Real": "Float64", "Integer": "Int32"}
 WARN_LOG_LIMIT = 10  # master-side warning lines per instance
 FMI2_TERMINATED, FMI2_LAST_SUCCESSFUL_TIME = 3, 2   # fmi2StatusKind
+FMI2_REASON = "fmi2DoStep returned Discard with fmi2Terminated = true"
 
 
 @dataclass
@@ -60,10 +68,11 @@ class Terminated(Exception):
     time: float          # t_k: the last grid point every FMU reached
     step: int
     last_successful_time: float | None
+    reason: str = FMI2_REASON
 
     def __str__(self):
         return (f"{self.instance} ended the simulation at t={self.time!r} (step {self.step}): "
-                "fmi2DoStep returned Discard with fmi2Terminated = true")
+                f"{self.reason}")
 
 
 @dataclass
@@ -110,6 +119,7 @@ class Master:
         self.instances: dict[str, Instance] = {}
         self.warnings: list[str] = []
         self._warn_count: dict[str, int] = {}
+        self._event_requests: dict[str, int] = {}   # FMI 3 eventHandlingNeeded, per instance
         self.k = 0  # current step (for error reports)
 
     # -- status handling ----------------------------------------------------------------------
@@ -137,7 +147,40 @@ class Master:
         elif st == 5:
             msgs = msgs + ["(fmi2Pending: asynchronous steps are not supported; cosim calls "
                            "fmi2DoStep synchronously and never asked for one)"]
+        elif st == 2 and fname == "fmi3DoStep":
+            msgs = msgs + ["(fmi3DoStep returned Discard without terminateSimulation: the FMU "
+                           "could not take the step; cosim does not retry or shorten steps)"]
         raise RunFailure(inst, fname, st, t, k, msgs)
+
+    def _flagged(self, st: int, inst: str, k: int, flags: int, last: float):
+        """An fmi3DoStep at step k set terminateSimulation (flags & 1) or earlyReturn (2)
+        with status st <= Discard. Always raises."""
+        t = self.sc.start + k * self.sc.step
+        if st == 1:
+            self._status(1, inst, "fmi3DoStep", k)
+        if flags & native_loop.FLAG_TERMINATE:
+            raise Terminated(inst, t, k, last, "fmi3DoStep returned terminateSimulation = true"
+                             + (f" (status {STATUS_NAMES[st]})" if st else ""))
+        inst_obj = self.instances.get(inst)
+        msgs = inst_obj.failure_messages() if inst_obj else []
+        raise RunFailure(inst, "fmi3DoStep [earlyReturn = true]", st, t, k, msgs + [
+            f"(fmi3DoStep returned earlyReturn = true, lastSuccessfulTime = {last!r}: cosim "
+            "instantiates FMI 3 FMUs with earlyReturnAllowed = false and does not handle early "
+            "returns)"])
+
+    def _event_request(self, inst: str, k: int, n: int = 1):
+        """fmi3DoStep returned eventHandlingNeeded = true: logged once per instance (cosim
+        instantiates with eventModeUsed = false, so the FMU handles its events itself)."""
+        first = inst not in self._event_requests
+        self._event_requests[inst] = self._event_requests.get(inst, 0) + n
+        if first:
+            t = self.sc.start + k * self.sc.step
+            text = (f"{inst}: fmi3DoStep returned eventHandlingNeeded = true at t={t!r} "
+                    f"(step {k}); cosim does not use event mode (eventModeUsed = false), so it "
+                    "goes on stepping (further requests of this FMU are not shown)")
+            log.warning(text)
+            if len(self.warnings) < 100:
+                self.warnings.append(text)
 
     @staticmethod
     def _asks_to_terminate(inst: Instance) -> bool:
@@ -163,6 +206,8 @@ class Master:
             except Exception as e:
                 raise RunFailure(name, "fmi2Instantiate", 3, self.sc.start, 0,
                                  inst.recent_messages() + [str(e)]) from None
+            if inst.fmi == 3:       # start and stop go to fmi3EnterInitializationMode
+                continue
             st = inst.raw("fmi2SetupExperiment")(inst.component, 0, 0.0, self.sc.start, 1,
                                                  self.sc.stop)
             if st:
@@ -172,12 +217,13 @@ class Master:
         for name, values in self.ck.start_values.items():
             inst = self.instances[name]
             for v, value in values:
-                ctype, fset, _ = CTYPES[v.type]
+                ctype, fset, _ = io_functions(v)
                 if v.type == "String":
                     buf = (ctypes.c_char_p * 1)(value.encode("utf-8"))
                 else:
                     buf = (ctype * 1)(value)
-                st = inst.raw(fset)(inst.component, _vr_array([v.vr]), 1, buf)
+                args = (inst.component, _vr_array([v.vr]), 1, buf) + ((1,) if v.fmi == 3 else ())
+                st = inst.raw(fset)(*args)
                 if st:
                     self._status(st, name, f"{fset}({v.name})", 0)
 
@@ -194,9 +240,11 @@ class Master:
         self.slot: dict[tuple[str, str], tuple[str, int]] = {}  # (inst, var) -> (kind, index)
         plan = Plan(list(order), self.sc.algorithm,
                     sets={n: [] for n in order}, gets={n: [] for n in order})
+        self._keep = []     # FMI 3 bool buffers (referenced by address from the plan)
         for name in order:
             inst = self.instances[name]
-            plan.steps[name] = DoStep(name, inst.raw("fmi2DoStep"), inst.component)
+            plan.steps[name] = DoStep(name, inst.raw(inst.fn("DoStep")), inst.component,
+                                      inst.fn("DoStep"))
         for K in KINDS:
             conns = conns_by_kind[K]
             # what each instance must get, in store order
@@ -248,47 +296,103 @@ class Master:
             self.n_get[K] = n_get
             base = ctypes.addressof(store)
             esz = ctypes.sizeof(C_TYPE[K])
-            ptype = ctypes.POINTER(C_TYPE[K])
             for f in order:
                 gl = get_lists[f]
                 if gl:
-                    inst = self.instances[f]
                     start = index[(f, gl[0].name)]
-                    plan.gets[f].append(Transfer(
-                        f, GET_FN[K], inst.raw(GET_FN[K]), inst.component,
-                        _vr_array([v.vr for v in gl]), len(gl),
-                        ctypes.cast(base + start * esz, ptype)))
+                    plan.gets[f].append(self._transfer(
+                        self.instances[f], K, False, [v.vr for v in gl], base + start * esz))
             for d, (cs, runs, buf_off) in in_plan.items():
-                inst = self.instances[d]
-                vrs = _vr_array([c.dst_var.vr for c in cs])
+                vrs = [c.dst_var.vr for c in cs]
                 if buf_off is None:
                     moves = ()
-                    ptr = ctypes.cast(base + runs[0][1] * esz, ptype)
+                    addr = base + runs[0][1] * esz
                 else:
                     moves = tuple(Move(base + (buf_off + j) * esz, base + s * esz, L * esz)
                                   for j, s, L in runs)
-                    ptr = ctypes.cast(base + buf_off * esz, ptype)
-                plan.sets[d].append(Transfer(d, SET_FN[K], inst.raw(SET_FN[K]), inst.component,
-                                             vrs, len(cs), ptr, moves))
+                    addr = base + buf_off * esz
+                plan.sets[d].append(self._transfer(self.instances[d], K, True, vrs, addr,
+                                                   moves))
             for (d, var), c in connected_inputs.items():
                 if c.src_var.kind == K:
                     self.slot[(d, var)] = (K, index[(c.src, c.src_var.name)])
         self.plan = plan
+
+    def _transfer(self, inst: Instance, K: str, is_set: bool, vrs: list[int], addr: int,
+                  moves: tuple = ()) -> Transfer:
+        """The set or get call of n values of kind K at store address addr: fmi2Set/Get<Kind>,
+        or fmi3Set/Get<Type> (an FMI 3 Boolean through a bool buffer and a Convert)."""
+        n = len(vrs)
+        after: tuple = ()
+        if inst.fmi == 3:
+            fname = f"fmi3{'Set' if is_set else 'Get'}{FMI3_TYPE[K]}"
+        else:
+            fname = (SET_FN if is_set else GET_FN)[K]
+        if inst.fmi == 3 and K == "Boolean":
+            buf = (ctypes.c_bool * n)()
+            self._keep.append(buf)
+            baddr = ctypes.addressof(buf)
+            if is_set:
+                moves = moves + (Convert(baddr, addr, n, True),)
+            else:
+                after = (Convert(addr, baddr, n, False),)
+            ptr = ctypes.cast(baddr, ctypes.POINTER(ctypes.c_bool))
+        else:
+            ptr = ctypes.cast(addr, ctypes.POINTER(C_TYPE[K]))
+        return Transfer(inst.name, fname, inst.raw(fname), inst.component, _vr_array(vrs), n,
+                        ptr, moves, after)
+
+    def _converter(self, op: Convert):
+        """A no-argument function doing `op` (numpy over the two buffers), cached per op."""
+        cache = self.__dict__.setdefault("_converters", {})
+        fn = cache.get(op)
+        if fn is None:
+            ints = np.frombuffer((ctypes.c_int * op.n).from_address(
+                op.src if op.to_bool else op.dst), dtype=np.intc)
+            bools = np.frombuffer((ctypes.c_uint8 * op.n).from_address(
+                op.dst if op.to_bool else op.src), dtype=np.uint8)
+            src, dst = (ints, bools) if op.to_bool else (bools, ints)
+            fn = cache[op] = lambda: np.not_equal(src, 0, out=dst)
+        return fn
+
+    def _pre(self, op):
+        if isinstance(op, Move):
+            ctypes.memmove(op.dst, op.src, op.nbytes)
+        else:
+            self._converter(op)()
+
+    @staticmethod
+    def _call(tr: Transfer) -> int:
+        if tr.fmi3:
+            return tr.fn(tr.component, tr.vrs, tr.n, tr.ptr, tr.n)
+        return tr.fn(tr.component, tr.vrs, tr.n, tr.ptr)
+
+    def _step3_status(self, st: int, inst: str, k: int, event: bool, terminate: bool,
+                      early: bool, last: float):
+        """After an fmi3DoStep that returned non-OK or set a flag (the Python loop)."""
+        if event and st <= 1:
+            self._event_request(inst, k)
+        if (terminate or early) and st <= 2:
+            self._flagged(st, inst, k, (native_loop.FLAG_TERMINATE if terminate else 0)
+                          | (native_loop.FLAG_EARLY_RETURN if early else 0), last)
+        if st:
+            self._status(st, inst, "fmi3DoStep", k)
 
     def _prepare_events(self):
         sched: dict[int, list] = {}
         for ev in self.ck.events:
             inst = self.instances[ev.instance]
             v = ev.var
-            ctype, fset, _ = CTYPES[v.type]
+            ctype, fset, _ = io_functions(v)
             if v.type == "String":
                 buf = (ctypes.c_char_p * 1)(ev.value.encode("utf-8"))
             else:
                 buf = (ctype * 1)(ev.value)
             slot = self.slot.get((ev.instance, v.name))
             store_np, idx = (self.store_np[slot[0]], slot[1]) if slot else (None, -1)
+            args = (inst.component, _vr_array([v.vr]), 1, buf) + ((1,) if v.fmi == 3 else ())
             sched.setdefault(ev.step, []).append(
-                (inst.raw(fset), inst.component, _vr_array([v.vr]), buf, store_np, idx,
+                (inst.raw(fset), args, store_np, idx,
                  ev.value, ev.instance, f"{fset}({v.name}) [event {ev.origin}]"))
         self.event_sched = sched
 
@@ -307,24 +411,25 @@ class Master:
 
     # -- per-step helpers ---------------------------------------------------------------------
     def _propagate(self, inst_names, k, do_get=True, do_set=True):
-        memmove = ctypes.memmove
         for name in inst_names:
             if do_set:
                 for tr in self.plan.sets[name]:
                     for mv in tr.moves:
-                        memmove(mv.dst, mv.src, mv.nbytes)
-                    st = tr.fn(tr.component, tr.vrs, tr.n, tr.ptr)
+                        self._pre(mv)
+                    st = self._call(tr)
                     if st:
                         self._status(st, name, tr.function, k)
             if do_get:
                 for tr in self.plan.gets[name]:
-                    st = tr.fn(tr.component, tr.vrs, tr.n, tr.ptr)
+                    st = self._call(tr)
                     if st:
                         self._status(st, name, tr.function, k)
+                    for cv in tr.after:
+                        self._converter(cv)()
 
     def _apply_events(self, k):
-        for fn, comp, vr, buf, store_np, idx, value, name, label in self.event_sched.get(k, ()):
-            st = fn(comp, vr, 1, buf)
+        for fn, args, store_np, idx, value, name, label in self.event_sched.get(k, ()):
+            st = fn(*args)
             if st:
                 self._status(st, name, label, k)
             if idx >= 0:
@@ -341,9 +446,14 @@ class Master:
         self._set_start_values()
         for name in self.ck.order:
             inst = self.instances[name]
-            st = inst.raw("fmi2EnterInitializationMode")(inst.component)
+            fname = inst.fn("EnterInitializationMode")
+            if inst.fmi == 3:   # no tolerance; start and stop time as fmi2SetupExperiment's
+                st = inst.raw(fname)(inst.component, False, 0.0, self.sc.start, True,
+                                     self.sc.stop)
+            else:
+                st = inst.raw(fname)(inst.component)
             if st:
-                self._status(st, name, "fmi2EnterInitializationMode", 0)
+                self._status(st, name, fname, 0)
         self._layout()
         self._prepare_events()
         self._prepare_recording()
@@ -351,15 +461,16 @@ class Master:
         self._propagate(self.ck.order, 0)
         for name in self.ck.order:
             inst = self.instances[name]
-            st = inst.raw("fmi2ExitInitializationMode")(inst.component)
+            st = inst.raw(inst.fn("ExitInitializationMode"))(inst.component)
             if st:
-                self._status(st, name, "fmi2ExitInitializationMode", 0)
+                self._status(st, name, inst.fn("ExitInitializationMode"), 0)
         self._propagate(self.ck.order, 0, do_set=False)
 
     def _compile(self):
         """Generate the hot loop as Python source, unrolled over the plan's calls, with every
         function pointer, component, value-reference array and buffer bound as a local."""
-        env: dict = {"memmove": ctypes.memmove, "status": self._status}
+        env: dict = {"memmove": ctypes.memmove, "status": self._status,
+                     "step3": self._step3_status}
         lines: list[str] = []
         n = 0
 
@@ -376,10 +487,28 @@ class Master:
             if isinstance(op, Move):
                 lines.append(f"{ind}memmove({op.dst}, {op.src}, {op.nbytes})")
                 continue
+            if isinstance(op, Convert):
+                lines.append(f"{ind}{bind(self._converter(op))}()")
+                continue
+            if isinstance(op, DoStep) and op.fmi3:
+                # out-flags reset before each call (as the C loop's locals), checked after
+                ev, te, er, last = (bind(x) for x in (ctypes.c_bool(), ctypes.c_bool(),
+                                                      ctypes.c_bool(), ctypes.c_double()))
+                ptrs = ", ".join(bind(ctypes.pointer(env[x])) for x in (ev, te, er, last))
+                lines.append(f"{ind}{ev}.value = {te}.value = {er}.value = False")
+                lines.append(f"{ind}{last}.value = t")
+                lines.append(f"{ind}st = {bind(op.fn)}({comps[op.instance]}, t, h, True, "
+                             f"{ptrs})")
+                lines.append(f"{ind}if st or {te}.value or {er}.value or {ev}.value:")
+                lines.append(f"{ind}    step3(st, {op.instance!r}, k, {ev}.value, {te}.value, "
+                             f"{er}.value, {last}.value)")
+                continue
             if isinstance(op, DoStep):
                 args = [comps[op.instance], "t", "h", "1"]
             else:
                 args = [comps[op.instance], bind(op.vrs), str(op.n), bind(op.ptr)]
+                if op.fmi3:
+                    args.append(str(op.n))
             lines.append(f"{ind}st = {bind(op.fn)}({', '.join(args)})")
             lines.append(f"{ind}if st:")
             lines.append(f"{ind}    status(st, {op.instance!r}, {op.function!r}, k)")
@@ -422,10 +551,18 @@ class Master:
             if isinstance(op, Move):
                 o.kind, o.ptr, o.src, o.bytes = nl.OP_MOVE, op.dst, op.src, op.nbytes
                 continue
+            if isinstance(op, Convert):
+                o.kind = nl.OP_INT_TO_BOOL if op.to_bool else nl.OP_BOOL_TO_INT
+                o.ptr, o.src, o.n = op.dst, op.src, op.n
+                continue
             o.fn = ctypes.cast(op.fn, ctypes.c_void_p).value
             o.component = op.component
             if isinstance(op, DoStep):
-                o.kind = nl.OP_STEP
+                o.kind = nl.OP_STEP3 if op.fmi3 else nl.OP_STEP
+            elif op.fmi3:
+                o.kind = nl.OP_SET3 if op.is_set else nl.OP_GET3
+                o.vr, o.n = ctypes.addressof(op.vrs), op.n
+                o.ptr = ctypes.cast(op.ptr, ctypes.c_void_p).value
             else:
                 o.kind = nl.OP_SET if op.is_set else nl.OP_GET
                 o.vr, o.n = ctypes.addressof(op.vrs), op.n
@@ -434,7 +571,7 @@ class Master:
             *[nl.RecordCopy(r.base, r.row_bytes, r.src) for r in self.plan.records])
         n_ops, n_recs = len(ops), len(self.plan.records)
         state = nl.LoopState()
-        fn = lib.cosim_loop
+        fn = lib.cosim_loop_mixed if self.plan.fmi3 else lib.cosim_loop
 
         def run(k0, k1, start, h, dec, row, next_rec, nxt, special, finish):
             state.k, state.row, state.next_rec = k0, row, next_rec
@@ -451,7 +588,15 @@ class Master:
                         last = ops[state.warning_op[nl.MAX_WARNINGS - 1]].instance
                         self._warn_count[last] = self._warn_count.get(last, 0) + \
                             state.n_warnings - nl.MAX_WARNINGS
-                    if st:
+                    if state.n_event_requests:          # cosim_loop_mixed only
+                        op = ops[state.event_op]
+                        self._event_request(op.instance, state.event_k,
+                                            state.n_event_requests)
+                    if st == nl.FLAGGED:
+                        op = ops[state.op]
+                        self._flagged(state.status, op.instance, state.k, state.flags,
+                                      state.last_successful_time)
+                    elif st:
                         op = ops[state.op]
                         self._status(st, op.instance, op.function, state.k)
             finally:
