@@ -153,3 +153,11 @@ def physics_lib(tmp_path_factory):
     res = subprocess.run(cmd, capture_output=True, text=True)
     assert res.returncode == 0, f"the native physics test library does not build:\n{res.stderr}"
     return ctypes.CDLL(str(out))
+
+
+@pytest.fixture(scope="session")
+def fmi3_test_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The FMI 3.0 test FMUs of tests/fmi3_fmus/ (C), built once per session: name -> .fmu."""
+    from fmi3_fmus.fmi3_build import build_all
+
+    return build_all(tmp_path_factory.mktemp("fmi3_test_fmus"))

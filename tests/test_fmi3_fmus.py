@@ -1,0 +1,349 @@
+"""The FMI 3.0 co-simulation test FMUs of tests/fmi3_fmus/ (C, built by the session fixture
+fmi3_test_fmus): standard-clean for fmpy, the physics they promise under fmpy.simulate_fmu
+(bouncing ball against the closed-form impact sequence, Van der Pol against scipy, every
+FMI 3 type fed through at its extremes, termination at the requested time), and the glue's
+refusals."""
+
+from __future__ import annotations
+
+import math
+import zipfile
+
+import numpy as np
+import pytest
+from fmi3_fmus.fmi3_build import MODELS, TYPES
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+NAMES = list(MODELS)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fmpy_validate_finds_no_problem(fmi3_test_fmus, name):
+    assert validate_fmu(str(fmi3_test_fmus[name])) == []
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_model_description(fmi3_test_fmus, name):
+    md = read_model_description(str(fmi3_test_fmus[name]))
+    assert md.fmiVersion == "3.0" and md.modelExchange is None
+    assert md.coSimulation.modelIdentifier == name and not md.coSimulation.hasEventMode
+    assert float(md.defaultExperiment.stopTime) == MODELS[name].experiment["stopTime"]
+    for v in md.modelVariables:
+        assert v.description, v.name
+        if v.type.startswith("Float"):
+            assert v.unit, v.name
+    names = set(zipfile.ZipFile(fmi3_test_fmus[name]).namelist())
+    assert {f"binaries/x86_64-linux/{name}.so", f"sources/{name}.c", "sources/fmi3_glue.c",
+            "sources/model.h", "sources/model_vars.h"} <= names
+
+
+# ---- BouncingBall -------------------------------------------------------------------------
+H0, G, E, V_MIN = 1.0, 9.81, 0.7, 0.1
+
+
+def ball_impacts(h0=H0, g=G, e=E, v_min=V_MIN):
+    """Closed form: the impact times and the speeds the ball leaves the floor with (0 at the
+    last impact, after which it rests)."""
+    t = math.sqrt(2 * h0 / g)
+    v = g * t
+    times, leave = [], []
+    while True:
+        times.append(t)
+        v *= e
+        if v < v_min:
+            leave.append(0.0)
+            return np.array(times), np.array(leave)
+        leave.append(v)
+        t += 2 * v / g
+
+
+def ball_state(t, h0=H0, g=G, e=E, v_min=V_MIN):
+    """Closed-form h(t), v(t) between the impacts."""
+    times, leave = ball_impacts(h0, g, e, v_min)
+    k = np.searchsorted(times, t, side="right")  # impacts at or before t
+    if k == 0:
+        return h0 - 0.5 * g * t * t, -g * t
+    tau = t - times[k - 1]
+    v0 = leave[k - 1]
+    if v0 == 0.0:
+        return 0.0, 0.0
+    return v0 * tau - 0.5 * g * tau * tau, v0 - g * tau
+
+
+def test_bouncing_ball_impacts_and_apexes(fmi3_test_fmus):
+    dt = 1e-3
+    r = simulate_fmu(str(fmi3_test_fmus["BouncingBall"]), output_interval=dt, stop_time=3.0)
+    t, h, v, n = r["time"], r["h"], r["v"], r["bounces"]
+    times, leave = ball_impacts()
+    assert n[-1] == len(times) == 11  # e^k sqrt(2 g h0) < v_min = 0.1 m/s first at k = 11
+    assert h.min() >= 0.0 and h[-1] == 0.0 and v[-1] == 0.0
+
+    # Impact times from the samples: between the samples before and after an impact the flow
+    # is exact (constant g), so the impact lies at the root of h + v tau - g tau^2 / 2 from
+    # the sample before it. The FMU cuts its step at the impact by bisection to 1e-15 (1 + tau)
+    # s; with rounding of h and v (1e-16 m, m/s) the reconstructed time is good to ~1e-14 s,
+    # so 1e-12 s is a tolerance that still catches a step not cut at the impact (~dt).
+    jumps = np.flatnonzero(np.diff(n) == 1)
+    assert len(jumps) == len(times)  # dt = 1 ms < the shortest flight (25 ms): one per sample
+    found = []
+    for i in jumps:
+        tau = (v[i] + math.sqrt(v[i] ** 2 + 2 * G * h[i])) / G
+        found.append(t[i] + tau)
+    assert found[0] == pytest.approx(math.sqrt(2 * H0 / G), abs=1e-12)
+    np.testing.assert_allclose(found, times, rtol=0, atol=1e-12)
+
+    # Apexes: in each flight the energy height h + v^2 / (2 g) is the apex (exact flow), and
+    # successive apexes fall by e^2 (rebound speed e v). Rounding of h, v over a flight is
+    # ~1e-15 m; 1e-12 relative is far below the e^2 ratio's error a wrong reset would give.
+    apex = []
+    for k in range(1, len(times)):
+        flight = (n == k) & (t > times[k - 1]) & (t < times[k])
+        e_h = h[flight] + v[flight] ** 2 / (2 * G)
+        assert e_h.max() - e_h.min() < 1e-12
+        apex.append(e_h.mean())
+        # the highest sample lies within dt / 2 of the apex: at most g dt^2 / 8 lower
+        assert 0 <= e_h.mean() - h[flight].max() <= G * dt * dt / 8 + 1e-15
+    apex = np.array(apex)
+    assert apex[0] == pytest.approx(H0 * E * E, rel=1e-12)
+    np.testing.assert_allclose(apex[1:] / apex[:-1], E * E, rtol=1e-12)
+
+
+@pytest.mark.parametrize("dt", [0.25, 0.01, 0.0123])
+def test_bouncing_ball_any_step_is_the_closed_form(fmi3_test_fmus, dt):
+    """Several impacts inside one doStep (0.25 s), one per step or none (10 ms, 12.3 ms):
+    every sample is the closed-form state. Tolerance: the impact times are found to ~1e-14 s
+    (bisection), a time error delta moves h by |v| delta < 5e-14 m and v by g delta; the sum
+    of the flows and resets over 11 impacts rounds to a few 1e-15. 1e-11 m, m/s is far
+    below a missed or late impact (g dt^2 ~ 6e-4 m for dt = 10 ms)."""
+    r = simulate_fmu(str(fmi3_test_fmus["BouncingBall"]), output_interval=dt, stop_time=3.0)
+    ref = np.array([ball_state(t) for t in r["time"]])
+    np.testing.assert_allclose(r["h"], ref[:, 0], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(r["v"], ref[:, 1], rtol=0, atol=1e-11)
+
+
+def test_bouncing_ball_parameters(fmi3_test_fmus):
+    h0, g, e = 2.0, 1.62, 0.5  # the Moon, a softer ball
+    r = simulate_fmu(str(fmi3_test_fmus["BouncingBall"]), output_interval=0.01, stop_time=10,
+                     start_values={"h": h0, "g": g, "e": e})
+    ref = np.array([ball_state(t, h0, g, e) for t in r["time"]])
+    np.testing.assert_allclose(r["h"], ref[:, 0], rtol=0, atol=1e-11)
+    assert r["bounces"][-1] == len(ball_impacts(h0, g, e)[0])
+
+
+# ---- VanDerPol ----------------------------------------------------------------------------
+def _van_der_pol_errors(fmu, h_max, mu=1.0):
+    from scipy.integrate import solve_ivp
+
+    r = simulate_fmu(str(fmu), output_interval=0.01, start_values={"h_max": h_max, "mu": mu})
+
+    def f(_t, x):
+        return [x[1], mu * (1 - x[0] ** 2) * x[1] - x[0]]
+
+    ref = solve_ivp(f, (0, 20), [2.0, 0.0], method="DOP853", rtol=1e-13, atol=1e-13,
+                    t_eval=r["time"])
+    assert ref.success
+    return max(np.abs(r["x0"] - ref.y[0]).max(), np.abs(r["x1"] - ref.y[1]).max())
+
+
+@pytest.mark.parametrize("mu, bound", [(1.0, 3e-11), (3.0, 3e-9)])
+def test_van_der_pol_against_solve_ivp(fmi3_test_fmus, mu, bound):
+    """RK4 with 1 ms substeps over 20 s (3 limit cycles of mu = 1; relaxation oscillations at
+    mu = 3) against DOP853 at rtol = atol = 1e-13, every 10 ms, x0 and x1. Observed 1.1e-11
+    (mu = 1) and 1.1e-9 (mu = 3); the bounds are 3 times that: the global RK4 error C h^4
+    plus the reference's own error (DOP853 at 1e-12 and at 1e-13 differ by 1e-11). That
+    the difference is the RK4 truncation error and not a wrong equation shows in its order:
+    doubling h_max raises it 2^4 = 16 times (observed 16.1 and 15.9)."""
+    fmu = fmi3_test_fmus["VanDerPol"]
+    err = _van_der_pol_errors(fmu, 1e-3, mu)
+    err2 = _van_der_pol_errors(fmu, 2e-3, mu)
+    assert err < bound
+    assert 14 < err2 / err < 18
+
+
+# ---- Feedthrough --------------------------------------------------------------------------
+NUMERIC = [t for t in TYPES if t not in ("Boolean", "String", "Binary")]
+
+
+def _extremes(t: str, which: int):
+    if t.startswith("Float"):
+        fi = np.finfo(np.float32 if t == "Float32" else np.float64)
+        return [float(fi.min), float(fi.max), float(fi.smallest_subnormal), -0.0][which]
+    ii = np.iinfo(np.dtype(t.lower()))
+    return [int(ii.min), int(ii.max), 0, -1 if ii.min < 0 else 1][which]
+
+
+STRINGS = ["", "ünïcödé ✓ and a\ttab", "x" * 10000, "none"]
+BINARIES = [bytes(range(256)), b"", b"\x00" * 7, b"\xff"]
+
+
+@pytest.mark.parametrize("which", [0, 1, 2, 3])
+def test_feedthrough_every_type_extremes(fmi3_test_fmus, which):
+    """Inputs and parameters of every type at an extreme (lowest, highest, smallest float /
+    zero, -0.0 / -1): each output equals its input bit for bit at every sample, each
+    parameter reads back as set. Strings and binaries (fmpy's recorder keeps neither) are
+    read from the instance at every step."""
+    starts = {}
+    for t in NUMERIC:
+        starts[f"{t}_input"] = _extremes(t, which)
+        starts[f"{t}_parameter"] = _extremes(t, (which + 1) % 4)
+    starts["Boolean_input"] = which % 2 == 0
+    starts["Boolean_parameter"] = which % 2 == 1
+    starts["String_input"] = STRINGS[which]
+    starts["String_parameter"] = STRINGS[(which + 1) % 4]
+    starts["Binary_input"] = BINARIES[which].hex()
+    starts["Binary_parameter"] = BINARIES[(which + 1) % 4].hex()
+    md = read_model_description(str(fmi3_test_fmus["Feedthrough"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    seen = []
+
+    def step_finished(time, recorder):
+        fmu = recorder.fmu
+        s_out, s_par = fmu.getString([vr["String_output"], vr["String_parameter"]])
+        b_out, b_par = fmu.getBinary([vr["Binary_output"], vr["Binary_parameter"]])
+        seen.append((time, s_out, s_par, bytes(b_out), bytes(b_par)))
+        return True
+
+    names = [f"{t}_{k}" for t in NUMERIC + ["Boolean"] for k in ("input", "output",
+                                                                   "parameter")]
+    r = simulate_fmu(str(fmi3_test_fmus["Feedthrough"]), start_values=starts, output=names,
+                     output_interval=0.1, step_finished=step_finished)
+    assert len(r) == 11 and len(seen) == 10
+    for t in NUMERIC + ["Boolean"]:
+        out, inp = r[f"{t}_output"], r[f"{t}_input"]
+        assert out.dtype == np.dtype(np.bool_ if t == "Boolean" else t.lower()), t
+        same_bits = np.ascontiguousarray(out).tobytes() == np.ascontiguousarray(inp).tobytes()
+        assert same_bits, t  # bit for bit (also -0.0)
+        assert np.all(inp == starts[f"{t}_input"]), t
+        assert np.all(r[f"{t}_parameter"] == starts[f"{t}_parameter"]), t
+        if t.startswith("Float"):
+            assert np.all(np.signbit(out) == np.signbit(np.float64(starts[f"{t}_input"])))
+    for _, s_out, s_par, b_out, b_par in seen:
+        assert (s_out, s_par) == (STRINGS[which], STRINGS[(which + 1) % 4])
+        assert (b_out, b_par) == (BINARIES[which], BINARIES[(which + 1) % 4])
+
+
+def _instantiate(fmu_path, tmp_path, name="inst", early_return=False):
+    md = read_model_description(str(fmu_path))
+    unzip = tmp_path / md.coSimulation.modelIdentifier
+    zipfile.ZipFile(fmu_path).extractall(unzip)
+    messages = []
+
+    def logger(env, status, category, message):
+        messages.append((status, category.decode(), message.decode()))
+
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=str(unzip),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    fmu.instantiate(logMessage=logger, earlyReturnAllowed=early_return)
+    return fmu, md, {v.name: v.valueReference for v in md.modelVariables}, messages
+
+
+def test_feedthrough_direct_and_refusals(fmi3_test_fmus, tmp_path):
+    """In step mode an input set shows on the output at once (direct feedthrough, declared
+    in ModelStructure); the glue refuses what the standard forbids, with a message."""
+    fmu, md, vr, log = _instantiate(fmi3_test_fmus["Feedthrough"], tmp_path)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.setInt64([vr["Int64_input"]], [-(2**63)])
+    fmu.setUInt64([vr["UInt64_input"]], [2**64 - 1])
+    fmu.setString([vr["String_input"]], ["changed"])
+    fmu.setBinary([vr["Binary_input"]], [b"\x01\x00\x02"])
+    assert fmu.getInt64([vr["Int64_output"]]) == [-(2**63)]
+    assert fmu.getUInt64([vr["UInt64_output"]]) == [2**64 - 1]
+    assert fmu.getString([vr["String_output"]]) == ["changed"]
+    assert bytes(fmu.getBinary([vr["Binary_output"]])[0]) == b"\x01\x00\x02"
+    outs = [o.variable.name for o in md.outputs]
+    assert {o.variable.name: [d.name for d in o.dependencies] for o in md.outputs} == {
+        n: [n.replace("output", "input")] for n in outs}
+
+    refused = [
+        (lambda: fmu.setInt32([vr["Int32_parameter"]], [1]), "fixed parameter"),
+        (lambda: fmu.setInt32([vr["Int32_output"]], [1]), "cannot be set"),
+        (lambda: fmu.setFloat64([0], [1.0]), "time (value reference 0) cannot be set"),
+        (lambda: fmu.getInt32([vr["UInt32_output"]]), "is a UInt32"),
+        (lambda: fmu.getFloat64([999]), "unknown value reference 999"),
+        (lambda: fmu.doStep(0.5, 0.1), "not where the FMU is"),
+        (lambda: fmu.doStep(0.0, 0.0), "not positive"),
+        (lambda: fmu.getFMUState(), "canGetAndSetFMUState"),
+        (lambda: fmu.enterEventMode(), "no event mode"),
+        (lambda: fmu.enterConfigurationMode(), "no structural parameters"),
+        (lambda: fmu.getOutputDerivatives([vr["Float64_output"]], [1]),
+         "maxOutputDerivativeOrder"),
+        (lambda: fmu.getDirectionalDerivative([vr["Float64_output"]],
+                                              [vr["Float64_input"]], [1.0], 1),
+         "providesDirectionalDerivatives"),
+    ]
+    for call, words in refused:
+        n = len(log)
+        with pytest.raises(FMICallException):
+            call()
+        assert len(log) == n + 1 and words in log[-1][2] and log[-1][1] == "logStatusError"
+    # a refused set changes nothing (all or nothing)
+    with pytest.raises(FMICallException):
+        fmu.setInt32([vr["Int32_input"], vr["Int32_output"]], [5, 5])
+    assert fmu.getInt32([vr["Int32_input"]]) == [0]
+    fmu.doStep(0.0, 0.1)
+    fmu.terminate()
+    fmu.reset()
+    assert fmu.getString([vr["String_input"]]) == [""]
+    fmu.freeInstance()
+
+
+def test_instantiation_refusals(fmi3_test_fmus, tmp_path):
+    path = fmi3_test_fmus["VanDerPol"]
+    md = read_model_description(str(path))
+    unzip = tmp_path / "vdp"
+    zipfile.ZipFile(path).extractall(unzip)
+    messages = []
+
+    def logger(env, status, category, message):
+        messages.append(message.decode())
+
+    for token, event_mode, words in [("{not-this-one}", False, "instantiation token"),
+                                     (md.guid, True, "no event mode")]:
+        fmu = FMU3Slave(guid=token, unzipDirectory=str(unzip), modelIdentifier="VanDerPol",
+                        instanceName="x")
+        with pytest.raises(Exception, match="Failed to instantiate FMU"):  # NULL instance
+            fmu.instantiate(eventModeUsed=event_mode, logMessage=logger)
+        assert words in messages.pop() and not messages
+
+
+def test_model_errors_refuse_initialization(fmi3_test_fmus, tmp_path):
+    fmu, _, vr, log = _instantiate(fmi3_test_fmus["BouncingBall"], tmp_path)
+    fmu.setFloat64([vr["v_min"]], [0.0])
+    fmu.enterInitializationMode(startTime=0.0)
+    with pytest.raises(FMICallException):
+        fmu.exitInitializationMode()
+    assert "v_min = 0: must be > 0" in log[-1][2]
+    fmu.freeInstance()
+
+
+# ---- Terminator ---------------------------------------------------------------------------
+@pytest.mark.parametrize("t_stop, early, last", [
+    (1.0, False, 1.0),    # the default: t_stop on a communication point, stop time 2 s
+    (0.35, False, 0.4),   # inside a step, no early return: the step is completed
+    (0.35, True, 0.35),   # inside a step, early return allowed: the step ends at t_stop
+])
+def test_terminator_stops_the_run(fmi3_test_fmus, t_stop, early, last):
+    r = simulate_fmu(str(fmi3_test_fmus["Terminator"]), output_interval=0.1,
+                     start_values={"t_stop": t_stop}, early_return_allowed=early)
+    assert r["time"][-1] == pytest.approx(last, abs=1e-12)
+    assert r["time_reached"][-1] == pytest.approx(last, abs=1e-12)
+    assert r["steps"][-1] == math.ceil(t_stop / 0.1 - 1e-9)
+    assert np.all(r["time"] <= last + 1e-12)
+
+
+def test_terminator_refuses_a_step_after_asking(fmi3_test_fmus, tmp_path):
+    fmu, _, vr, log = _instantiate(fmi3_test_fmus["Terminator"], tmp_path)
+    fmu.setFloat64([vr["t_stop"]], [0.2])
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    assert fmu.doStep(0.0, 0.1)[1] is False
+    assert fmu.doStep(0.1, 0.1)[1] is True
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.2, 0.1)
+    assert "asked to terminate" in log[-1][2]
+    fmu.terminate()
+    fmu.freeInstance()
