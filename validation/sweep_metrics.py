@@ -98,10 +98,7 @@ def paper_run(result) -> dict:
     shipped scenarios), in the units engineers read: landed, touchdown speed, the hover's
     mean and ripple, and both switches of the window rule with how each happened (zero
     power inside the window, or the window's end)."""
-    from maglev.strategy import plan
-
     m, h = _paper(result)
-    t, mode = result.time, result["controller.mode"]
     out = {"landed": bool(m["landed"]),
            "touchdown speed [mm/s]": m["touchdown_speed"] * 1e3,
            "last free fall [um]": m["fall_height"] * 1e6,
@@ -109,19 +106,46 @@ def paper_run(result) -> dict:
            "hover ripple low / high [um]": [m["ripple_low"] * 1e6, m["ripple_high"] * 1e6]}
     if h is not None:
         out["hover mean - z_ce [um]"] = h.mean * 1e6
-    z_ce = _z_ce(result)
+    for label, (t_switch, cause) in switches(result).items():
+        out[f"{label} switch at [s]"] = t_switch
+        out[f"{label} switch by"] = cause
+    return out
+
+
+def realism(result) -> dict:
+    """paper()'s metrics (SI) plus what the robustness study of the plant options reads:
+    hover_mean [m] (mean z - z_ce while hovering) and, for each switch of the window rule,
+    whether zero power made it (1) or the window's end (0); NaN when it did not happen."""
+    out, h = _paper(result)
+    out["hover_mean"] = h.mean if h is not None else NAN
+    causes = switches(result)
+    for label in ("hover", "landing"):
+        cause = causes.get(label, (None, None))[1]
+        out[f"{label}_by_zero_power"] = NAN if cause is None else float(
+            cause == metrics.ZERO_POWER)
+    return out
+
+
+def switches(result) -> dict[str, tuple[float, str]]:
+    """{"hover" | "landing": (decision time [s], metrics.ZERO_POWER | WINDOW_END)} for the
+    switches of the false air-gap controller's window rule that happened; {} for another
+    controller."""
+    from maglev.strategy import plan
+
+    t, mode = result.time, result["controller.mode"]
     if "controller.t_run" in result and float(result["controller.t_run"][-1]) > 0:
         # the controller's own t_run (a contract output); Delta T = dT_frac t_run
         t_run = float(result["controller.t_run"][-1])
         dT = _controller_value(result, "dT_frac") * t_run
     else:
         try:
-            p = plan(z_ce, _controller_value(result, "dT_frac"),
+            p = plan(_z_ce(result), _controller_value(result, "dT_frac"),
                      _controller_value(result, "tau"), _controller_value(result, "m"),
                      _controller_value(result, "g"))
         except (KeyError, StopIteration, ValueError):  # not the false air-gap controller
-            return out
+            return {}
         t_run, dT = p.t_run, p.dT
+    out = {}
     for label, before, after in (("hover", RISING, HOVERING),
                                  ("landing", DESCENDING, LANDED)):
         t0 = metrics.start_time(t, mode, before)
@@ -129,6 +153,5 @@ def paper_run(result) -> dict:
         if t0 is None or k is None:
             continue
         t_switch = float(t[k - 1])
-        out[f"{label} switch at [s]"] = t_switch
-        out[f"{label} switch by"] = metrics.switch_cause(t0, t_switch, t_run, dT)
+        out[label] = (t_switch, metrics.switch_cause(t0, t_switch, t_run, dT))
     return out
