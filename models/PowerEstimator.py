@@ -15,13 +15,16 @@ class PowerEstimator(Fmi2Slave):
 
     def exit_initialization_mode(self):
         try:
-            self.meter = PowerMeter(self.R_hat, self.error_model, self.power_err, self.sigma_u,
-                                    self.sigma_i, self.lsb_u, self.lsb_i, self.window,
-                                    self.seed)
+            self.meter = PowerMeter(
+                self.R_hat, self.error_model, self.power_err, self.sigma_u, self.sigma_i,
+                self.lsb_u, self.lsb_i, self.window, self.seed, L_hat=self.L_hat,
+                adc_bits_u=self.adc_bits_u, adc_bits_i=self.adc_bits_i,
+                adc_fs_u=self.adc_fs_u, adc_fs_i=self.adc_fs_i, adc_noise_u=self.adc_noise_u,
+                adc_noise_i=self.adc_noise_i, adc_samples=self.adc_samples)
         except ValueError as e:
             fail("PowerEstimator", str(e))
 
     def do_step(self, current_time, step_size):
         self.P_z, self.P_elec, self.P_R = self.meter.measure(np.array(self._u),
-                                                             np.array(self._i))
+                                                             np.array(self._i), step_size)
         return True

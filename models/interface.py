@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from maglev.params import PAPER, PAPER_SCENARIO
+from maglev.power import SENSING
 
 COILS = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))   # the port contract's order
 LIFT_COILS = COILS[0:3] + COILS[6:9]                           # units A and C
@@ -137,7 +138,8 @@ def _estimator() -> Interface:
     v = [_param("R_hat", PAPER.R, "Ohm", "coil resistance the estimator assumes"),
          _param("error_model", "paper", None,
                 "none; paper: relative zero-mean uniform error on P_z every sample; sensor: "
-                "gaussian noise on each u and i channel, then ADC quantisation"),
+                "gaussian noise on each u and i channel, then ADC quantisation; adc: u and i "
+                "as read by an ADC (adc_* parameters)"),
          _param("power_err", PAPER_SCENARIO.power_err, "1",
                 "paper model: half-width of the relative error of P_z"),
          _param("sigma_u", 0.0, "V", "sensor model: noise standard deviation on u"),
@@ -145,7 +147,24 @@ def _estimator() -> Interface:
          _param("lsb_u", 0.0, "V", "sensor model: ADC step of u (0: none)"),
          _param("lsb_i", 0.0, "A", "sensor model: ADC step of i (0: none)"),
          _param("window", 1, None, "moving-average length in samples (1: none)"),
-         _param("seed", 0, None, "seed of the measurement error sequence")]
+         _param("seed", 0, None, "seed of the measurement error sequence"),
+         _param("L_hat", SENSING["L_hat"], "H", "coil inductance the estimator assumes: "
+                "subtracts L_hat sum i di/dt, di/dt from successive measured currents (0: no "
+                "such term, the paper's estimator)"),
+         _param("adc_bits_u", SENSING["adc_bits_u"], None, "adc model: resolution of the u "
+                "ADC in bits (bipolar, two's complement)"),
+         _param("adc_bits_i", SENSING["adc_bits_i"], None, "adc model: resolution of the i "
+                "ADC in bits (bipolar, two's complement)"),
+         _param("adc_fs_u", SENSING["adc_fs_u"], "V", "adc model: full scale FS of the u ADC "
+                "(LSB = 2 FS / 2^bits, readings clipped to [-FS, FS - LSB])"),
+         _param("adc_fs_i", SENSING["adc_fs_i"], "A", "adc model: full scale FS of the i ADC "
+                "(LSB = 2 FS / 2^bits, readings clipped to [-FS, FS - LSB])"),
+         _param("adc_noise_u", SENSING["adc_noise_u"], "1", "adc model: white gaussian input "
+                "noise of the u ADC in LSB rms"),
+         _param("adc_noise_i", SENSING["adc_noise_i"], "1", "adc model: white gaussian input "
+                "noise of the i ADC in LSB rms"),
+         _param("adc_samples", SENSING["adc_samples"], None, "adc model: conversions per "
+                "sample, averaged (oversampling N = f_adc dt of the held u and i)")]
     v += _coil_group("u", "input", "u_", LIFT_COILS, "terminal voltage of coil")
     v += _coil_group("i", "input", "i_", LIFT_COILS, "current of coil")
     v += [Variable("P_z", "output", 0.0, "W",

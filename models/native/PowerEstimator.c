@@ -11,6 +11,7 @@ const size_t MODEL_STATE_SIZE = sizeof(State);
 int model_initialize(Values *v, void *state, char *msg) {
     State *s = state;
     MeterOptions o;
+    SensingOptions so = SENSING_DEFAULTS;
     char why[MESSAGE_MAX] = "";
     o.R_hat = v->r[VR_R_hat];
     o.model = v->s[SLOT_error_model];
@@ -21,7 +22,15 @@ int model_initialize(Values *v, void *state, char *msg) {
     o.lsb_i = v->r[VR_lsb_i];
     o.window = v->i[VR_window];
     o.seed = v->i[VR_seed];
-    if (power_meter_init(&s->meter, &o, why)) {
+    so.L_hat = v->r[VR_L_hat];
+    so.adc_bits_u = v->i[VR_adc_bits_u];
+    so.adc_bits_i = v->i[VR_adc_bits_i];
+    so.adc_fs_u = v->r[VR_adc_fs_u];
+    so.adc_fs_i = v->r[VR_adc_fs_i];
+    so.adc_noise_u = v->r[VR_adc_noise_u];
+    so.adc_noise_i = v->r[VR_adc_noise_i];
+    so.adc_samples = v->i[VR_adc_samples];
+    if (power_meter_init_sensing(&s->meter, &o, &so, why)) {
         snprintf(msg, MESSAGE_MAX, "PowerEstimator: %s", why);
         return 1;
     }
@@ -31,8 +40,8 @@ int model_initialize(Values *v, void *state, char *msg) {
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {
     State *s = state;
     double P[3];
-    (void)t; (void)h; (void)msg;
-    power_meter_measure(&s->meter, &v->r[GROUP_u], &v->r[GROUP_i], P);
+    (void)t; (void)msg;
+    power_meter_measure_h(&s->meter, &v->r[GROUP_u], &v->r[GROUP_i], h, P);
     v->r[VR_P_z] = P[0];
     v->r[VR_P_elec] = P[1];
     v->r[VR_P_R] = P[2];

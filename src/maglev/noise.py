@@ -23,7 +23,8 @@ import math
 import numpy as np
 
 DISTRIBUTIONS = ("uniform", "gaussian")
-STREAMS = {"amplifier": 0, "power": 1, "noise_u": 2, "noise_i": 3}
+STREAMS = {"amplifier": 0, "power": 1, "noise_u": 2, "noise_i": 3,
+           "adc_u": 20, "adc_i": 21}
 MASK = (1 << 64) - 1
 TWO_PI = 2 * math.pi
 

@@ -5,7 +5,8 @@
 
 #include <stdint.h>
 
-enum { STREAM_AMPLIFIER = 0, STREAM_POWER = 1, STREAM_NOISE_U = 2, STREAM_NOISE_I = 3 };
+enum { STREAM_AMPLIFIER = 0, STREAM_POWER = 1, STREAM_NOISE_U = 2, STREAM_NOISE_I = 3,
+       STREAM_ADC_U = 20, STREAM_ADC_I = 21 };
 
 typedef struct { uint64_t a, b, c, w; } Sfc64;
 

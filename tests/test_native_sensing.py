@@ -1,0 +1,217 @@
+"""The estimator's sensing options in the native flavour (models/native/src/power.c) held
+equal to src/maglev/power.py, and both estimator FMUs run with the options on.
+
+Tolerances: the ADC chain (noise, conversion, clipping, averaging) and the inductive term
+are elementwise operations and sequential sums written in the same order in both flavours,
+so they must agree bit for bit. The meter's sums u.i and i.i are numpy dot products in
+Python (BLAS order) against C's sequential loops: a few ulps of terms up to ~1e3 W, so
+1e-12 W absolute (the budget of tests/test_native_physics.py and of the FMU equality tests).
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+from test_fmus import Host
+
+from maglev import noise
+from maglev.params import PAPER, PAPER_SCENARIO
+from maglev.power import SENSING, Adc, PowerMeter, adc_convert, adc_lsb, inductive_power
+
+D = ctypes.POINTER(ctypes.c_double)
+LIFT = [f"{u}{j}" for u in "AC" for j in (1, 2, 3)]
+SENSING_ORDER = ("L_hat", "adc_bits_u", "adc_bits_i", "adc_fs_u", "adc_fs_i", "adc_noise_u",
+                 "adc_noise_i", "adc_samples", "dt")
+
+
+def arr(x) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=float)
+
+
+def ptr(a: np.ndarray):
+    return a.ctypes.data_as(D)
+
+
+@pytest.fixture(scope="module")
+def lib(physics_lib):
+    physics_lib.t_adc_lsb.restype = ctypes.c_double
+    physics_lib.t_inductive_power.restype = ctypes.c_double
+    return physics_lib
+
+
+def svec(**over) -> np.ndarray:
+    s = {**SENSING, "dt": PAPER_SCENARIO.dt, **over}
+    return arr([float(s[n]) for n in SENSING_ORDER])
+
+
+def test_defaults_are_the_same(lib):
+    out = np.zeros(len(SENSING_ORDER))
+    lib.t_sensing_defaults(ptr(out))
+    assert out.tolist() == svec().tolist()
+    assert SENSING["L_hat"] == 0.0                  # the paper's estimator
+
+
+@pytest.mark.parametrize("bits,fs", [(1, 1.0), (12, 10.0), (16, 25.0), (24, 5.0), (32, 3.3)])
+def test_conversion_bit_for_bit(lib, bits, fs):
+    assert lib.t_adc_lsb(bits, ctypes.c_double(fs)) == adc_lsb(bits, fs)
+    lsb = adc_lsb(bits, fs)
+    rng = np.random.default_rng(bits)
+    k = rng.integers(-2**(bits - 1), 2**(bits - 1), 2000)
+    x = np.concatenate([rng.uniform(-1.5 * fs, 1.5 * fs, 20_000),  # clipping both ways
+                        (k + 0.5) * lsb,                           # ties (to even)
+                        k * lsb, [fs, -fs, fs - lsb / 2, -fs - lsb, 0.0, -0.0]])
+    out = np.zeros_like(x)
+    lib.t_adc_convert(ptr(x), len(x), ctypes.c_double(lsb), bits, ptr(out))
+    assert np.array_equal(out, adc_convert(x, lsb, bits))
+
+
+@pytest.mark.parametrize("bits,fs,noise_lsb,samples,stream", [
+    (12, 10.0, 0.0, 1, "adc_u"), (12, 10.0, 1.0, 1, "adc_i"), (16, 25.0, 0.5, 4, "adc_u"),
+    (14, 5.0, 2.0, 17, "adc_i"), (8, 1.0, 30.0, 3, "adc_u")])   # the last clips often
+def test_adc_readings_bit_for_bit(lib, bits, fs, noise_lsb, samples, stream):
+    n, seed = 1500, 13
+    x = np.random.default_rng(3).uniform(-1.1 * fs, 1.1 * fs, (n, 6))
+    out = np.zeros((n, 6))
+    lib.t_adc_read(bits, ctypes.c_double(fs), ctypes.c_double(noise_lsb), samples,
+                   ctypes.c_longlong(seed), ctypes.c_uint(noise.STREAMS[stream]), ptr(x), n,
+                   ptr(out))
+    adc = Adc(bits, fs, noise_lsb, samples, seed, noise.STREAMS[stream], 6)
+    py = np.array([adc.read(row) for row in x])
+    assert np.array_equal(out, py)
+    if noise_lsb:
+        assert not np.array_equal(py, adc_convert(x, adc.lsb, bits))   # noise really on
+
+
+def test_inductive_power_bit_for_bit(lib):
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        i, p = arr(rng.normal(0, 3, 6)), arr(rng.normal(0, 3, 6))
+        h = float(rng.uniform(1e-6, 1e-4))
+        assert lib.t_inductive_power(ptr(i), ptr(p), ctypes.c_double(h)) == \
+            inductive_power(i, p, h)
+
+
+def meter_pair(lib, model, opt, sens, u, i, h):
+    """C and Python meter runs over the same samples: (n, 3) each."""
+    n = len(u)
+    out = np.zeros((n, 3))
+    m = ctypes.create_string_buffer(1024)
+    assert lib.t_sensing_meter_run(ptr(arr(opt)), ptr(sens), model.encode(), ptr(u), ptr(i),
+                                   ptr(arr(h)), n, ptr(out), m) == 0, m.value
+    kw = dict(zip(SENSING_ORDER, sens.tolist(), strict=True))
+    for k in ("adc_bits_u", "adc_bits_i", "adc_samples"):
+        kw[k] = int(kw[k])
+    pm = PowerMeter(opt[0], model, opt[1], opt[2], opt[3], opt[4], opt[5], int(opt[6]),
+                    int(opt[7]), **kw)
+    py = np.array([pm.measure(u[k], i[k], h[k] if h[k] > 0 else None) for k in range(n)])
+    return out, py
+
+
+@pytest.mark.parametrize("model,opt,sens", [
+    ("adc", [2.65, 0.0, 0, 0, 0, 0, 1, 3], dict(adc_noise_u=0.8, adc_noise_i=1.5)),
+    ("adc", [2.6, 0.0, 0, 0, 0, 0, 5, 4], dict(adc_bits_u=12, adc_bits_i=10, adc_fs_u=20.0,
+                                               adc_fs_i=4.0, adc_noise_u=0.5,
+                                               adc_noise_i=0.5, adc_samples=8,
+                                               L_hat=1.5e-3)),
+    ("none", [2.65, 0.0, 0, 0, 0, 0, 1, 0], dict(L_hat=1.5e-3)),
+    ("paper", [2.65, 0.001, 0, 0, 0, 0, 3, 2], dict(L_hat=1e-3)),
+    ("sensor", [2.65, 0.0, 0.01, 0.002, 1e-3, 1e-4, 1, 6], dict(L_hat=2e-3)),
+])
+def test_meter_with_sensing_equals_python(lib, model, opt, sens):
+    rng = np.random.default_rng(21)
+    n = 3000
+    u, i = rng.uniform(-30, 30, (n, 6)), rng.uniform(-6, 6, (n, 6))   # both ADCs clip
+    h = np.where(rng.uniform(size=n) < 0.5, 0.0, rng.uniform(5e-6, 2e-5, n))  # 0: dt
+    c, py = meter_pair(lib, model, opt, svec(**sens), u, i, h)
+    np.testing.assert_allclose(c, py, rtol=0, atol=1e-12)
+    assert np.abs(py).max() > 10.0
+
+
+def test_refusals_are_the_same_messages(lib):
+    """Each bad sensing parameter refused by both, with the same words."""
+    m = ctypes.create_string_buffer(1024)
+    opt = arr([2.65, 0.0, 0, 0, 0, 0, 1, 0])
+    cases = [("L_hat", -1e-3), ("L_hat", float("nan")), ("adc_noise_u", -0.5),
+             ("adc_noise_i", float("inf")), ("adc_fs_u", 0.0), ("adc_fs_i", -5.0),
+             ("dt", 0.0), ("adc_bits_u", 0), ("adc_bits_i", 33), ("adc_samples", 0),
+             ("adc_samples", 1025)]
+    one = np.zeros(6)
+    for name, v in cases:
+        assert lib.t_sensing_meter_run(ptr(opt), ptr(svec(**{name: v})), b"adc", ptr(one),
+                                       ptr(one), ptr(arr([0.0])), 1, ptr(np.zeros(3)), m) != 0
+        kw = {name: int(v) if name.startswith(("adc_bits", "adc_samples")) else v}
+        with pytest.raises(ValueError) as e:
+            PowerMeter(2.65, "adc", **kw)
+        assert m.value.decode() == str(e.value)
+        assert m.value.decode().startswith(f"parameter {name} = ")
+    assert lib.t_sensing_meter_run(ptr(opt), ptr(svec()), b"adcx", ptr(one), ptr(one),
+                                   ptr(arr([0.0])), 1, ptr(np.zeros(3)), m) != 0
+    assert b"is not one of none, paper, sensor, adc" in m.value
+
+
+# --- both estimator FMUs with the options on -------------------------------------------------
+OPTIONS = {"error_model": "adc", "adc_bits_u": 12, "adc_bits_i": 12, "adc_fs_u": 20.0,
+           "adc_fs_i": 4.0, "adc_noise_u": 0.7, "adc_noise_i": 1.2, "adc_samples": 4,
+           "L_hat": 1.5e-3, "window": 3, "seed": 5}
+
+
+def fmu_run(path, u, i, h):
+    """Inputs set before each step; the outputs after step k come from the inputs of k."""
+    host = Host(path)
+    host.init(**OPTIONS)
+    vr = [host.vr[f"u_{c}"].valueReference for c in LIFT] + \
+        [host.vr[f"i_{c}"].valueReference for c in LIFT]
+    out_vr = [host.vr[n].valueReference for n in ("P_z", "P_elec", "P_R")]
+    t, rows = 0.0, []
+    for k in range(len(u)):
+        host.fmu.setReal(vr, list(u[k]) + list(i[k]))
+        host.fmu.doStep(t, h[k])
+        t += h[k]
+        rows.append(host.fmu.getReal(out_vr))
+    host.fmu.terminate()
+    host.fmu.freeInstance()
+    return np.array(rows)
+
+
+def test_both_estimator_fmus_with_the_options_on_are_equal(python_fmus, native_fmus):
+    rng = np.random.default_rng(4)
+    n = 400
+    t = np.arange(n) * 1e-5
+    # a hover-like drive: coil currents of a few A with a ripple, voltages R i plus a bit
+    i = 3.0 * np.sin(2 * np.pi * 50 * t[:, None] + np.arange(6)) + rng.normal(0, 0.01, (n, 6))
+    u = PAPER.R * i + rng.normal(0, 0.05, (n, 6))
+    i[n // 2] = 5.0                     # a sample beyond full scale: clipped
+    h = np.where(np.arange(n) % 7 == 0, 2e-5, 1e-5)   # a varying step: di/dt uses it
+    py, nat = fmu_run(python_fmus["PowerEstimator"], u, i, h), \
+        fmu_run(native_fmus["PowerEstimator"], u, i, h)
+    assert np.max(np.abs(py - nat)) <= 1e-12
+    # and the FMUs compute what maglev.power computes
+    pm = PowerMeter(PAPER.R, "adc", PAPER_SCENARIO.power_err, window=3, seed=5,
+                    **{k: v for k, v in OPTIONS.items()
+                       if k.startswith("adc_") or k == "L_hat"})
+    ref = np.array([pm.measure(u[k], i[k], h[k]) for k in range(n)])
+    assert np.array_equal(py, ref)
+    assert np.max(np.abs(nat - ref)) <= 1e-12
+    # the options are on: the L_hat term is large against the exact power u.i - R i^2
+    exact = (u * i).sum(1) - PAPER.R * (i * i).sum(1)
+    assert np.max(np.abs(py[:, 0] - exact)) > 1.0
+
+
+@pytest.mark.parametrize("flavour", ["python", "native"])
+@pytest.mark.parametrize("values, text", [
+    ({"adc_bits_u": 0}, "parameter adc_bits_u = 0 must be an integer in [1, 32]"),
+    ({"adc_samples": 5000}, "parameter adc_samples = 5000 must be an integer in [1, 1024]"),
+    ({"adc_fs_i": -1.0}, "parameter adc_fs_i = -1.0 must be a finite number > 0"),
+    ({"L_hat": -0.001}, "parameter L_hat = -0.001 must be a finite number >= 0"),
+    ({"adc_noise_u": float("nan")}, "parameter adc_noise_u = nan must be a finite number"),
+    ({"error_model": "adcx"}, "error model 'adcx' is not one of none, paper, sensor, adc"),
+])
+def test_fmus_refuse_bad_sensing_parameters(request, flavour, values, text):
+    h = Host(request.getfixturevalue(f"{flavour}_fmus")["PowerEstimator"])
+    with pytest.raises(Exception, match=r"status 3 \(error\)"):
+        h.init(**values)
+    assert any(text in m and "PowerEstimator" in m for s, m in h.messages if s == 3), \
+        h.messages
+    h.fmu.freeInstance()
