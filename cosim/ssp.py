@@ -31,6 +31,18 @@ ECOS_NS = "http://github.com/Ecos-platform/ecos"
 CONNECTOR_CAUSALITIES = ("input", "output", "parameter", "calculatedParameter")
 SSC_TYPE = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String",
             "Enumeration": "Integer"}
+# FMI 3 types -> SSP 1.0 connector types (SSP 1.0 knows Real, Integer, Boolean, String)
+SSC_TYPE3 = {"Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String",
+             "Enumeration": "Integer",
+             **{t: "Integer" for t in ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+                                       "Int64", "UInt64")}}
+
+
+def ssc_type(v) -> str | None:
+    """The SSP connector type of an FMI 2 or FMI 3 variable (None: not a connector)."""
+    if getattr(v, "shape", ()):
+        return None
+    return (SSC_TYPE3 if getattr(v, "fmi", 2) == 3 else SSC_TYPE).get(v.type)
 
 for _p, _u in NS.items():
     ET.register_namespace(_p, _u)
@@ -106,14 +118,15 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
                              {"name": inst, "type": FMU_MIME, "source": sources[inst]})
         conns = ET.SubElement(comp, _q("ssd", "Connectors"))
         for v in info.variables.values():
-            if v.causality not in CONNECTOR_CAUSALITIES or v.type not in SSC_TYPE:
+            vt = ssc_type(v)
+            if v.causality not in CONNECTOR_CAUSALITIES or vt is None:
                 continue
             c = ET.SubElement(conns, _q("ssd", "Connector"), {"name": v.name,
                                                              "kind": v.causality})
             if v.description:
                 c.set("description", v.description)
-            t = ET.SubElement(c, _q("ssc", SSC_TYPE[v.type]))
-            if v.type == "Real" and v.unit:
+            t = ET.SubElement(c, _q("ssc", vt))
+            if vt == "Real" and v.unit:
                 t.set("unit", v.unit)
                 used_units[v.unit] = units.get(v.unit, {})
         values = ck.start_values.get(inst, [])
@@ -126,9 +139,9 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
             params = ET.SubElement(ps, _q("ssv", "Parameters"))
             for v, value in values:
                 p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": v.name})
-                el = ET.SubElement(p, _q("ssv", SSC_TYPE[v.type]),
-                                   {"value": _value_text(v.type, value)})
-                if v.type == "Real" and v.unit:
+                vt = ssc_type(v)
+                el = ET.SubElement(p, _q("ssv", vt), {"value": _value_text(vt, value)})
+                if vt == "Real" and v.unit:
                     el.set("unit", v.unit)
                     used_units[v.unit] = units.get(v.unit, {})
     connections = ET.SubElement(system, _q("ssd", "Connections"))
@@ -151,7 +164,7 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
     for e in ck.events:
         ET.SubElement(ex, f"{{{COSIM_NS}}}Event",
                       {"time": _num(e.time), "variable": f"{e.instance}.{e.var.name}",
-                       "type": e.var.type, "value": _value_text(e.var.type, e.value)})
+                       "type": ssc_type(e.var), "value": _value_text(ssc_type(e.var), e.value)})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -172,8 +185,8 @@ def ecos_scenario(ck: Checked) -> bytes | None:
     for e in ck.events:
         a = ET.SubElement(root, f"{{{ECOS_NS}}}action", {"t": _num(e.time), "eps": eps})
         var = ET.SubElement(a, f"{{{ECOS_NS}}}variable", {"id": f"{e.instance}::{e.var.name}"})
-        ET.SubElement(var, f"{{{ECOS_NS}}}{tags[e.var.type]}",
-                      {"value": _value_text(e.var.type, e.value)})
+        ET.SubElement(var, f"{{{ECOS_NS}}}{tags[ssc_type(e.var)]}",
+                      {"value": _value_text(ssc_type(e.var), e.value)})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 

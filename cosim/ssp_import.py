@@ -118,9 +118,16 @@ def _parameter_sets(binding: ET.Element, folder: Path, label: str, where: str):
 
 
 def _fmu_units(fmu: Path) -> dict[str, str | None]:
+    """variable name -> unit of a Real (FMI 2) or Float32/Float64 (FMI 3) variable, from the
+    FMU's modelDescription.xml (the variable's own unit attribute)."""
     with zipfile.ZipFile(fmu) as z:
         root = ET.fromstring(z.read("modelDescription.xml"))
     out = {}
+    if root.get("fmiVersion", "").startswith("3."):
+        mv = root.find("ModelVariables")
+        for v in list(mv) if mv is not None else []:
+            out[v.get("name")] = v.get("unit") if v.tag in ("Float32", "Float64") else None
+        return out
     for sv in root.iter("ScalarVariable"):
         real = sv.find("Real")
         out[sv.get("name")] = real.get("unit") if real is not None else None
