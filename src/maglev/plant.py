@@ -1,47 +1,175 @@
 """The electromechanical plant: current amplifier, coils and mover, over one sample.
 
-The amplifier delivers i = i_cmd (1 + eps), eps zero-mean random, drawn every sample (one
-value for all coils: the paper's "levitation force output error"; or one per coil). The
-currents are held over the sample; the coil terminal voltages at the end of the sample are
+Ideal amplifier (the paper's model, the default): i = i_cmd (1 + eps), eps zero-mean random,
+drawn every sample (one value for all coils: the paper's "levitation force output error";
+or one per coil). The currents are held over the sample; the coil terminal voltages at the
+end of the sample are
     u = R i + L (i - i_prev) / h + e,   e = Gamma(q)^T twist (back-EMF),
 the inductive term being the average L di/dt of a change slewed over one sample (L = 0 in
-the paper, and by default).
+the paper, and by default; with the mutual inductances M_adjacent, M_outer of a unit the
+term is Lm (i - i_prev) / h with Lm the unit's inductance matrix).
+
+Current loop (amplifier = "current_loop", electrics.CurrentLoop): the sample is cut into
+n = round(h loop_rate) loop periods dt; in each, the PI sets u from the current sensed at
+its start, the coils' R-L follow by the trapezoidal rule with e taken at the period's start,
+and the mover is stepped over dt with the period's mean current i_m held. The outputs are
+the current at the end of the sample and the voltage of the last period, which satisfy
+u = R i_m + Lm di/dt + e of that period exactly.
+
+Options (thermal.py): R(T) per coil with a lumped thermal model, heated by the Joule energy
+of each sample; K_f(T_magnet) applied as a scale s on the currents the field sees and on
+the back-EMF. Every option off (the defaults) runs the paper's arithmetic unchanged.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from . import thermal
 from .dynamics import Body, Mover
+from .electrics import AMPLIFIERS, CurrentLoop, inductance_matrix
 from .noise import STREAMS, ErrorStream
 from .params import MotorParams
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """The current-loop amplifier's parameters (electrics.CurrentLoop)."""
+
+    loop_rate: float = 100e3        # [Hz] PI update rate
+    bandwidth: float = 2e3          # [Hz] closed-loop bandwidth
+    U_max: float = 48.0             # [V] supply voltage limit
+    gain_err: float = 0.0           # standard deviation of the sensor's relative gain error
+    offset_err: float = 0.0         # [A] standard deviation of the sensor's offset
+    noise_rms: float = 0.0          # [A] rms of the sensor noise
+    noise_bandwidth: float = 20e3   # [Hz] bandwidth of the sensor noise
+
+
+@dataclass(frozen=True)
+class ThermalOptions:
+    """Coil and magnet temperatures (thermal.py); the defaults leave R and K_f as given."""
+
+    enabled: bool = False                   # the coils' thermal model runs
+    alpha_R: float = thermal.ALPHA_CU       # [1/K]
+    T_coil0: float = thermal.T_REF          # [K] initial coil temperature
+    T_mover: float = thermal.T_REF          # [K] the mover body the coils cool to
+    C_th: float = thermal.heat_capacity(MotorParams())   # [J/K]
+    R_th: float = thermal.thermal_resistance(MotorParams())   # [K/W]
+    beta_Kf: float = thermal.BETA_NDFEB     # [1/K]
+    T_magnet0: float = thermal.T_REF        # [K] magnet temperature at t = 0
+    T_magnet_ref: float = thermal.T_REF     # [K] where K_f = K_f0
+    T_magnet_drift: float = 0.0             # [K/s]
 
 
 class Plant:
     def __init__(self, params: MotorParams, body: Body, q0, n_sub: int = 1,
                  inductance: float = 0.0, amp_err: float = 0.0, amp_dist: str = "uniform",
-                 amp_per_coil: bool = False, seed: int = 0):
+                 amp_per_coil: bool = False, seed: int = 0, amplifier: str = "ideal",
+                 M_adjacent: float = 0.0, M_outer: float = 0.0,
+                 loop: LoopOptions = LoopOptions(), temps: ThermalOptions = ThermalOptions()):
         if not (np.isfinite(inductance) and inductance >= 0):
             raise ValueError(f"parameter L_coil = {inductance!r} must be a finite number >= 0")
+        if amplifier not in AMPLIFIERS:
+            raise ValueError(f"parameter amplifier = {amplifier!r} must be one of "
+                             f"{', '.join(AMPLIFIERS)}")
+        t = temps
+        thermal.check_thermal_options(t.alpha_R, t.T_coil0, t.T_mover, t.C_th, t.R_th,
+                                      t.beta_Kf, t.T_magnet0, t.T_magnet_ref, t.T_magnet_drift)
         self.params = params
         self.mover = Mover(params, body, q0, n_sub=n_sub)
         self.L = float(inductance)
         self.amp = ErrorStream(amp_err, amp_dist, seed, width=12 if amp_per_coil else 1,
                                stream=STREAMS["amplifier"])
+        self.temps = t
+        self.T = np.full(12, float(t.T_coil0))
+        # R(T) applies when the coils heat or start away from 20 degC; else R as given
+        self.R_of_T = t.enabled or t.T_coil0 != thermal.T_REF
+        self.R = thermal.resistance(params.R, t.alpha_R, self.T) if self.R_of_T else params.R
+        self.scaled = t.beta_Kf != 0 and (t.T_magnet0 != t.T_magnet_ref
+                                          or t.T_magnet_drift != 0)
+        self.time = 0.0
+        self.s = self._kf_scale()
+        self.coupled = M_adjacent != 0 or M_outer != 0
+        self.loop = None
+        if amplifier == "current_loop":
+            self.loop = CurrentLoop(self.L, params.R, M_adjacent, M_outer, loop.loop_rate,
+                                    loop.bandwidth, loop.U_max, loop.gain_err, loop.offset_err,
+                                    loop.noise_rms, loop.noise_bandwidth, seed)
+        elif self.coupled:
+            self.Lm = inductance_matrix(self.L, M_adjacent, M_outer)
+        self.energy = np.zeros(4)     # current loop: supply, resistive, mechanical [J]; dt sum
         self.i = np.zeros(12)
         self.u = np.zeros(12)
         self.wrench = np.zeros(6)
         self._update_outputs(np.zeros(12), 1.0)
 
+    def _kf_scale(self) -> float:
+        if not self.scaled:
+            return 1.0
+        t = self.temps
+        return thermal.kf_scale(t.beta_Kf, t.T_magnet0 + t.T_magnet_drift * self.time,
+                                t.T_magnet_ref)
+
+    @property
+    def T_magnet(self) -> float:
+        t = self.temps
+        return t.T_magnet0 + t.T_magnet_drift * self.time
+
     def step(self, i_cmd, h: float) -> None:
-        i_prev = self.i
-        self.i = np.asarray(i_cmd, float) * (1.0 + self.amp.draw())
-        self.mover.step(self.i, h)
-        self._update_outputs(i_prev, h)
+        if self.loop is not None:
+            self._step_loop(np.asarray(i_cmd, float), h)
+        else:
+            i_prev = self.i
+            self.i = np.asarray(i_cmd, float) * (1.0 + self.amp.draw())
+            self.mover.step(self.s * self.i if self.scaled else self.i, h)
+            self._update_outputs(i_prev, h)
+            if self.temps.enabled:
+                self._heat(self.R * self.i * self.i, h)
+        self.time += h
+        if self.scaled:
+            self.s = self._kf_scale()
+
+    def _heat(self, P, h):
+        t = self.temps
+        self.T = thermal.thermal_step(self.T, P, t.T_mover, t.C_th, t.R_th, h)
+        self.R = thermal.resistance(self.params.R, t.alpha_R, self.T)
+
+    def _emf(self):
+        mv = self.mover
+        gamma = mv.model.matrix(mv.q)
+        emf = gamma.T @ mv.twist()
+        return gamma, (self.s * emf if self.scaled else emf)
+
+    def _step_loop(self, i_cmd, h):
+        loop, mv = self.loop, self.mover
+        n = loop.substeps(h)
+        dt = h / n
+        R = self.R if self.R_of_T else np.full(12, self.params.R)
+        joule = np.zeros(12)
+        for _ in range(n):
+            _, emf = self._emf()
+            u = loop.control(i_cmd, dt)
+            i_m = loop.coil_step(u, emf, dt, R)
+            joule += R * i_m * i_m * dt
+            self.energy += [dt * float(u @ i_m), dt * float(R @ (i_m * i_m)),
+                            dt * float(emf @ i_m), dt]
+            mv.step(self.s * i_m if self.scaled else i_m, dt)
+        self.i = loop.i.copy()
+        self.u = loop.u.copy()
+        gamma, _ = self._emf()
+        self.wrench = gamma @ (self.s * self.i if self.scaled else self.i)
+        if self.temps.enabled:
+            self._heat(joule / h, h)
 
     def _update_outputs(self, i_prev, h):
         self.wrench, emf = self.mover.coil_outputs()
-        u = self.params.R * self.i + emf
-        if self.L:
+        if self.scaled:
+            emf = self.s * emf
+        u = self.R * self.i + emf
+        if self.coupled and self.loop is None:
+            u += self.Lm @ (self.i - i_prev) / h
+        elif self.L:
             u += self.L * (self.i - i_prev) / h
         self.u = u
