@@ -24,7 +24,8 @@ import numpy as np
 
 DISTRIBUTIONS = ("uniform", "gaussian")
 STREAMS = {"amplifier": 0, "power": 1, "noise_u": 2, "noise_i": 3,
-           "adc_u": 20, "adc_i": 21}
+           "adc_u": 20, "adc_i": 21,
+           "amp_gain": 10, "amp_offset": 11, "amp_noise": 12}   # the current loop's errors
 MASK = (1 << 64) - 1
 TWO_PI = 2 * math.pi
 
