@@ -249,3 +249,26 @@ def test_bad_sensing_parameters_are_refused(name, value, text):
     with pytest.raises(ValueError) as e:
         PowerMeter(PAPER.R, "adc", **{name: value})
     assert str(e.value).startswith(text)
+
+
+def test_power_noise_at_hover_follows_error_propagation():
+    """The whole adc meter at the paper's hover (u = R i, v = 0): the spread of P_z equals
+    the linearised propagation of the readings' errors, dP = sum (u - 2 R i) di + i du, each
+    reading's error of variance (sigma^2 + 1/12) LSB^2 / N (noise plus nearly uniform
+    quantisation, see above); the mean is the exact 0 W within its standard error."""
+    i = coil_currents(PAPER.m * PAPER.g, 1e-3, 0, 0, PAPER.tau, PAPER.K_f0, PAPER.K2,
+                      PAPER.K3)[[0, 1, 2, 6, 7, 8]]
+    u = PAPER.R * i
+    sigma, N, m = 1.0, 4, 4000
+    pm = PowerMeter(PAPER.R, "adc", seed=2, adc_noise_u=sigma, adc_noise_i=sigma,
+                    adc_samples=N)
+    P = np.array([pm.measure(u, i)[0] for _ in range(m)])
+    var = (sigma**2 + 1 / 12) / N
+    lsb_u, lsb_i = adc_lsb(SENSING["adc_bits_u"], SENSING["adc_fs_u"]), \
+        adc_lsb(SENSING["adc_bits_i"], SENSING["adc_fs_i"])
+    std = math.sqrt(np.sum((u - 2 * PAPER.R * i) ** 2) * var * lsb_i**2 +
+                    np.sum(i**2) * var * lsb_u**2)
+    # 4000 samples: relative standard error of a std 1/sqrt(2 m) = 1.1 %; 6 % is > 5 of them
+    # (the neglected second-order term du di is ~1e-7 W, 1e-4 of std)
+    assert np.std(P) == pytest.approx(std, rel=6e-2)
+    assert abs(np.mean(P)) < 5 * std / math.sqrt(m)
