@@ -1,4 +1,4 @@
-"""Generic FMI 2.0 co-simulation master (fixed step, Gauss-Seidel / Jacobi).
+"""Generic FMI 2.0 / 3.0 co-simulation master (fixed step, Gauss-Seidel / Jacobi).
 
 Public API: run_scenario, check, load_scenario, RunResult, BadInput, RunFailure.
 See docs/master.md.

@@ -28,7 +28,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(
         prog="cosim",
-        description="Generic FMI 2.0 co-simulation master (fixed step, Gauss-Seidel/Jacobi).",
+        description="Generic FMI 2.0 / 3.0 co-simulation master (fixed step, "
+                    "Gauss-Seidel/Jacobi).",
         epilog=EPILOG,
     )
     parser.add_argument("--version", action="version", version=f"cosim {__version__}")

@@ -70,6 +70,7 @@ KIND_CTYPE = {
     "Int64": ctypes.c_int64, "UInt64": ctypes.c_uint64,
 }
 FLOAT_KINDS = ("Real", "Float32")
+FLOAT_TYPES = ("Real", "Float64", "Float32")    # written with repr in the CSV
 
 
 def type_label(v) -> str:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .fmu import FLOAT_TYPES
 from .results import marked
 from .scenario import PlotSpec
 from .stepping import Recording
@@ -41,7 +42,7 @@ def _draw(ax, p: PlotSpec, rec: Recording, index: dict, window=None) -> None:
         units.append(rec.units[j])
         y = rec.values[sel, j] * (s.scale if s.scale is not None else 1.0)
         ax.plot(t[sel], y, label=_label(s, rec.units[j]),
-                drawstyle="steps-post" if rec.types[j] != "Real" else "default")
+                drawstyle="steps-post" if rec.types[j] not in FLOAT_TYPES else "default")
     if window is not None:
         ax.set_xlim(window.start, window.stop)
     if p.ticks:

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .fmu import FLOAT_TYPES
 from .stepping import Recording
 
 SUMMARY_FILE = "summary.json"
@@ -78,8 +79,10 @@ def format_rows(rec: Recording) -> str:
     cols = [list(map(repr, rec.time.tolist()))]
     for j, typ in enumerate(rec.types):
         col = rec.values[:, j]
-        if typ == "Real":
+        if typ in FLOAT_TYPES:
             cols.append(list(map(repr, col.tolist())))
+        elif j in rec.exact:           # 64-bit integers: their own digits, not float64's
+            cols.append(list(map(str, rec.exact[j].tolist())))
         else:
             cols.append(list(map(str, col.astype(np.int64).tolist())))
     return "".join(",".join(row) + "\n" for row in zip(*cols, strict=True))

@@ -85,6 +85,9 @@ class Recording:
     units: list[str | None]
     types: list[str]
     values: np.ndarray  # float64, rows x columns (Integer/Boolean as numbers)
+    # column index -> the exact values of a 64-bit integer column (Int64, UInt64, FMI 3
+    # Enumeration), which float64 holds exactly only up to 2**53
+    exact: dict[int, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass
@@ -665,13 +668,16 @@ class Master:
         times = np.array([self.sc.start + int(k) * self.sc.step for k in steps], dtype=float)
         cols, units, types = [], [], []
         values = np.empty((len(steps), len(ck.record)), dtype=np.float64)
+        exact = {}
         for j, (inst, v) in enumerate(ck.record):
             K, idx = self.slot[(inst, v.name)]
             values[:, j] = self.rec[K][first:rows, idx]
+            if K in ("Int64", "UInt64"):
+                exact[j] = self.rec[K][first:rows, idx].copy()
             cols.append(f"{inst}.{v.name}")
             units.append(v.unit)
             types.append(v.type)
-        return Recording(steps, times, cols, units, types, values)
+        return Recording(steps, times, cols, units, types, values, exact)
 
     def close(self, failed: bool = False):
         for inst in self.instances.values():

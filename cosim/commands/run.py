@@ -19,7 +19,8 @@ the run goes. A run that does not complete (an FMU failed, SIGINT, SIGTERM) leav
 run's files alone: it writes <name>.incomplete.csv, summary.incomplete.json ("complete":
 false) and plots marked .incomplete; exit code 1 (an FMU failed) or 128 + the signal
 (130 SIGINT, 143 SIGTERM). An FMU that asks to end the simulation early (fmi2Discard with
-fmi2Terminated) ends it cleanly: complete results up to there, exit 0."""
+fmi2Terminated, or fmi3DoStep's terminateSimulation) ends it cleanly: complete results up to
+there, exit 0."""
 
 
 def add_arguments(p) -> None:

@@ -30,7 +30,7 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
     <Float64 name="time" valueReference="0" causality="independent" variability="continuous"
       unit="s" description="simulation time"/>
     <Int32 name="flag" valueReference="1" causality="parameter" variability="fixed" start="0"
-      description="0 none, 1 terminate, 2 earlyReturn, 3 eventHandlingNeeded, 4 Discard and terminate, 5 Discard, 6 Warning and terminate"/>
+      description="what fmi3DoStep does from t_flag on (0: nothing; see Flags3.c)"/>
     <Float64 name="t_flag" valueReference="2" causality="parameter" variability="fixed"
       start="1" unit="s" description="steps starting at or after t_flag are flagged"/>
     <Float64 name="x" valueReference="3" causality="output" variability="continuous"
