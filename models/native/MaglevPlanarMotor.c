@@ -37,6 +37,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     b.inertia[0] = p.Ixx; b.inertia[1] = p.Iyy; b.inertia[2] = p.Izz;
     for (j = 0; j < 6; j++) b.free[j] = v->i[VR_free_x + j] != 0;
     b.restitution = v->r[VR_restitution];
+    plant_options_default(&o);
     o.inductance = v->r[VR_L_coil];
     o.amp_err = v->r[VR_amp_err];
     o.amp_dist = v->s[SLOT_amp_err_dist];

@@ -139,6 +139,9 @@ def check_loop_options(L: float, M_adjacent: float, M_outer: float, loop_rate: f
                        bandwidth: float, U_max: float, gain_err: float, offset_err: float,
                        noise_rms: float, noise_bandwidth: float) -> None:
     """ValueError naming the first bad parameter of the current-loop amplifier."""
+    L, M_adjacent, M_outer, loop_rate, bandwidth, U_max, gain_err, offset_err, noise_rms, \
+        noise_bandwidth = map(float, (L, M_adjacent, M_outer, loop_rate, bandwidth, U_max,
+                                      gain_err, offset_err, noise_rms, noise_bandwidth))
     for name, v in (("L_coil", L), ("loop_rate", loop_rate), ("loop_bandwidth", bandwidth),
                     ("U_max", U_max), ("noise_bandwidth", noise_bandwidth)):
         if not (math.isfinite(v) and v > 0):

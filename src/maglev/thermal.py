@@ -64,6 +64,8 @@ def thermal_resistance(params: MotorParams) -> float:
 
 
 def check_thermal_options(alpha, T0, T_mover, C_th, R_th, beta, T_m0, T_mref, drift) -> None:
+    alpha, T0, T_mover, C_th, R_th, beta, T_m0, T_mref, drift = map(
+        float, (alpha, T0, T_mover, C_th, R_th, beta, T_m0, T_mref, drift))
     for name, v in (("C_th", C_th), ("R_th", R_th), ("T_coil0", T0), ("T_mover", T_mover)):
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"parameter {name} = {v!r} must be a finite number > 0")

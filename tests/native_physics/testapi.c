@@ -103,6 +103,7 @@ API int t_plant_run(const double *p, const int *free_, double restitution, const
     b.m = m.m; b.g = m.g; b.inertia[0] = m.Ixx; b.inertia[1] = m.Iyy; b.inertia[2] = m.Izz;
     for (j = 0; j < 6; j++) b.free[j] = free_[j];
     b.restitution = restitution;
+    plant_options_default(&o);
     o.inductance = opt[0]; o.amp_err = opt[1]; o.amp_per_coil = (int)opt[2];
     o.seed = (long long)opt[3]; o.n_sub = (int)opt[4]; o.amp_dist = dist;
     if (plant_init(&pl, &m, &b, q0, &o, msg)) return 1;

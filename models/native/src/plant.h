@@ -1,18 +1,30 @@
 /* The electromechanical plant over one sample: current amplifier, coils, mover (mirrors
- * src/maglev/plant.py): i = i_cmd (1 + eps), u = R i + L (i - i_prev)/h + e. */
+ * src/maglev/plant.py). Ideal amplifier (the paper's): i = i_cmd (1 + eps),
+ * u = R i + L (i - i_prev)/h + e. Current loop: PI on the coils' R-L at the loop rate, the
+ * mover stepped per loop period with the period's mean current. Options: R(T) with a
+ * lumped thermal model per coil, K_f(T_magnet) as a scale s on the currents the field sees
+ * and on the back-EMF. */
 #ifndef PLANT_H
 #define PLANT_H
 
 #include <stdint.h>
 
 #include "dynamics.h"
+#include "electrics.h"
 #include "rng.h"
+#include "thermal.h"
 
 typedef struct {
     MotorParams params;
     Mover mover;
     double L;                  /* coil inductance [H] */
+    double M_adjacent, M_outer;
+    int coupled, loop_on, R_of_T, scaled;
     ErrorStream amp;
+    CurrentLoop loop;
+    ThermalOptions temps;
+    double T[N_COILS], R[N_COILS];   /* coil temperatures [K], resistances [ohm] */
+    double time, s;                  /* elapsed time [s], K_f scale */
     double i[N_COILS], u[N_COILS], wrench[6];
 } Plant;
 
@@ -22,10 +34,18 @@ typedef struct {               /* what the plant is built from besides the motor
     int amp_per_coil;
     int64_t seed;
     int n_sub;
+    const char *amplifier;     /* "ideal" or "current_loop" */
+    double M_adjacent, M_outer;
+    LoopOptions loop;
+    ThermalOptions temps;
 } PlantOptions;
 
+/* the options of the paper's plant: ideal amplifier, no coupling, thermal model off (its
+ * C_th and R_th then only need to be valid) */
+void plant_options_default(PlantOptions *o);
 int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q0[6],
                const PlantOptions *opt, char *msg);
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h);
+double plant_T_magnet(const Plant *pl);
 
 #endif

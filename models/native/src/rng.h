@@ -6,7 +6,8 @@
 #include <stdint.h>
 
 enum { STREAM_AMPLIFIER = 0, STREAM_POWER = 1, STREAM_NOISE_U = 2, STREAM_NOISE_I = 3,
-       STREAM_ADC_U = 20, STREAM_ADC_I = 21 };
+       STREAM_ADC_U = 20, STREAM_ADC_I = 21,
+       STREAM_AMP_GAIN = 10, STREAM_AMP_OFFSET = 11, STREAM_AMP_NOISE = 12 };
 
 typedef struct { uint64_t a, b, c, w; } Sfc64;
 
