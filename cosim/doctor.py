@@ -25,8 +25,6 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import fmpy
-
 from .errors import BadInput, Issue
 from .fmu import FmuReadError, read_model_info
 
@@ -243,8 +241,8 @@ def diagnose(path: str | os.PathLike) -> Diagnosis:
     except FmuReadError as e:
         raise BadInput(Issue(str(e), file=str(path))) from None
     ident = info.model_identifier
-    binary = f"binaries/{fmpy.platform}/{ident}{fmpy.sharedLibraryExtension}"
-    inner_name = f"binaries/{fmpy.platform}/{ident}{INNER_SUFFIX}"
+    binary = info.binary     # binaries/<platform>/ (FMI 2) or binaries/<arch-os>/ (FMI 3)
+    inner_name = f"{binary.rsplit('/', 1)[0]}/{ident}{INNER_SUFFIX}"
     with zipfile.ZipFile(path) as z:
         names = set(z.namelist())
         so = z.read(binary)
@@ -327,7 +325,7 @@ def diagnose(path: str | os.PathLike) -> Diagnosis:
 
 
 KIND_TEXT = {
-    KIND_NATIVE: "compiled FMU without Python: any FMI 2 host runs it",
+    KIND_NATIVE: "compiled FMU without Python: any FMI host of its version runs it",
     KIND_SELF_LOADING: "native front in front of pythonfmu: it loads Python by itself in a "
                        "host without Python",
     KIND_PYTHONFMU: "pythonfmu binary: uses the Python C API but does not link libpython",

@@ -129,6 +129,7 @@ class ModelInfo:
     variables: dict[str, Variable] = field(default_factory=dict)
     capabilities: dict = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)  # FMPy validation findings
+    binary: str = ""   # the shared library for this platform, inside the zip
 
     @property
     def fmi(self) -> int:
@@ -214,6 +215,7 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
                if fmi == 3 else {}),
         },
         problems=problems,
+        binary=binary,
     )
     for v in md.modelVariables:
         info.variables[v.name] = Variable(
