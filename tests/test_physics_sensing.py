@@ -244,6 +244,8 @@ def test_defaults_keep_the_paper_estimator():
     ("adc_bits_i", 33, "parameter adc_bits_i = 33 must be an integer in [1, 32]"),
     ("adc_samples", 0, "parameter adc_samples = 0 must be an integer in [1, 1024]"),
     ("adc_samples", 2000, "parameter adc_samples = 2000 must be an integer in [1, 1024]"),
+    ("adc_samples", 2.5, "parameter adc_samples = 2.5 must be an integer in [1, 1024]"),
+    ("adc_bits_u", float("nan"), "parameter adc_bits_u = nan must be an integer in [1, 32]"),
 ])
 def test_bad_sensing_parameters_are_refused(name, value, text):
     with pytest.raises(ValueError) as e:

@@ -94,7 +94,7 @@ def check_sensing(s: dict) -> None:
     for name, hi in (("adc_bits_u", ADC_BITS_MAX), ("adc_bits_i", ADC_BITS_MAX),
                      ("adc_samples", ADC_SAMPLES_MAX)):
         v = s[name]
-        if not (v == int(v) and 1 <= v <= hi):
+        if not (np.isfinite(v) and v == int(v) and 1 <= v <= hi):
             raise ValueError(f"parameter {name} = {v!r} must be an integer in [1, {hi}]")
 
 

@@ -63,6 +63,8 @@ void adc_read(Adc *a, const double x[N_LIFT], double out[N_LIFT]) {
     for (j = 0; j < N_LIFT; j++) out[j] = out[j] / a->samples;
 }
 
+/* power.py: SENSING, and dt = PAPER_SCENARIO.dt (tests/test_native_sensing.py holds them
+ * equal) */
 const SensingOptions SENSING_DEFAULTS = {0.0, 16, 16, 25.0, 5.0, 0.0, 0.0, 1, 1e-5};
 
 static int check_int_range(const char *name, int v, int hi, char *msg) {
