@@ -6,8 +6,13 @@ refusals."""
 
 from __future__ import annotations
 
+import csv
+import json
 import math
+import subprocess
+import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -347,3 +352,178 @@ def test_terminator_refuses_a_step_after_asking(fmi3_test_fmus, tmp_path):
     assert "asked to terminate" in log[-1][2]
     fmu.terminate()
     fmu.freeInstance()
+
+
+# ---- the same FMUs through the master: `cosim run` ------------------------------------------
+ROOT = Path(__file__).resolve().parent.parent
+FEED_TYPES = [t for t in TYPES if t not in ("String", "Binary")]  # what cosim connects
+
+
+def cosim_run(tmp_path, doc, name="scenario"):
+    """`cosim run` on doc (written as JSON in tmp_path): (columns -> CSV texts, summary)."""
+    path = tmp_path / f"{name}.json"
+    path.write_text(json.dumps(doc, indent=1))
+    out = tmp_path / f"{name}_out"
+    p = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(path), "-o", str(out)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    with open(out / doc["outputs"]["file"], newline="") as f:
+        rows = list(csv.reader(f))
+    cols = {c: [r[j] for r in rows[1:]] for j, c in enumerate(rows[0])}
+    return cols, json.loads((out / "summary.json").read_text())
+
+
+def single(fmu, stop, step, variables, parameters=None):
+    return {"format": "1.0", "fmus": {"m": {"path": str(fmu), "parameters": parameters or {}}},
+            "connections": [], "experiment": {"start": 0.0, "stop": stop, "step": step},
+            "outputs": {"variables": [f"m.{v}" for v in variables], "file": "m.csv"}}
+
+
+def same_calls(fmu, tmp_path, names, times, steps, start=None):
+    """fmi3DoStep(times[k], steps[k]) for every k with fmpy's FMU3Slave: the values of
+    `names` (Float64 or Int32) at times[0] and after every step."""
+    md = read_model_description(str(fmu))
+    unzip = tmp_path / f"calls_{md.coSimulation.modelIdentifier}"
+    zipfile.ZipFile(fmu).extractall(unzip)
+    var = {v.name: v for v in md.modelVariables}
+    s = FMU3Slave(guid=md.guid, unzipDirectory=str(unzip),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="calls")
+    s.instantiate()
+    for n, value in (start or {}).items():
+        s.setFloat64([var[n].valueReference], [value])
+    s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()
+
+    def row():
+        return [float((s.getFloat64 if var[n].type == "Float64" else s.getInt32)(
+            [var[n].valueReference])[0]) for n in names]
+
+    rows = [row()]
+    for t, h in zip(times, steps, strict=True):
+        s.doStep(t, h)
+        rows.append(row())
+    s.terminate()
+    s.freeInstance()
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("name, names, stop, step, start", [
+    ("BouncingBall", ["h", "v", "bounces"], 3.0, 0.01, {"e": 0.8}),
+    ("VanDerPol", ["x0", "x1"], 20.0, 0.01, {"mu": 2.0}),
+])
+def test_cosim_run_equals_fmpy(fmi3_test_fmus, tmp_path, name, names, stop, step, start):
+    """cosim and fmpy.simulate_fmu at the same step: the same grid t_k = k h (bit for bit),
+    but cosim hands fmi3DoStep the step h itself and fmpy the difference t_(k+1) - t_k, which
+    differs from h in the last bits (e.g. 0.03 - 0.02 = 0.009999999999999998). Making each
+    one's calls with fmpy's FMU3Slave gives each one's numbers bit for bit, so that is the
+    whole difference; it is bounded by 1e-12: the step sizes differ by an ulp of t (< 4e-15
+    for t <= 20 s), fmpy's steps add up to t_k exactly (Sterbenz) and cosim's to k h, so the
+    two runs are the same trajectory sampled 1e-15 s apart plus rounding; observed 6e-14 m/s
+    (ball, v ~ 5 m/s) and 8e-14 (Van der Pol)."""
+    fmu = fmi3_test_fmus[name]
+    cols, summary = cosim_run(tmp_path, single(fmu, stop, step, names, start))
+    assert summary["status"] == "ok" and summary["ended_by"] is None
+    t = np.array([float(x) for x in cols["time"]])
+    got = np.array([[float(x) for x in cols[f"m.{n}"]] for n in names]).T
+    ref = simulate_fmu(str(fmu), output_interval=step, stop_time=stop, start_values=start)
+    assert np.array_equal(t, ref["time"])
+    fm = np.array([ref[n] for n in names], dtype=float).T
+    assert np.max(np.abs(got - fm)) <= 1e-12
+    n = len(t) - 1
+    assert np.array_equal(got, same_calls(fmu, tmp_path, names, t[:-1], [step] * n, start))
+    assert np.array_equal(fm, same_calls(fmu, tmp_path, names, t[:-1], np.diff(t), start))
+    if name == "BouncingBall":
+        assert got[-1, 2] == np.sum(ball_impacts(e=0.8)[0] <= stop) == 6
+
+
+def _feed_values(which: int) -> dict:
+    vals = {f"{t}_input": _extremes(t, which) for t in NUMERIC}
+    vals["Float32_input"] = float(np.float32(vals["Float32_input"]))
+    vals["Boolean_input"] = which % 2 == 0
+    return vals
+
+
+def _parse(t: str, text: str):
+    if t.startswith("Float"):
+        return float(text)
+    return int(text) if t != "Boolean" else bool(int(text))
+
+
+@pytest.mark.parametrize("which", [0, 1, 2, 3])
+def test_cosim_feedthrough_equals_fmpy(fmi3_test_fmus, tmp_path, which):
+    """Inputs given as parameters at an extreme of their type (String too: cosim sets it, it
+    cannot record it): cosim's CSV has every output equal to its input, digit for digit
+    (repr for floats, exact integers also for Int64 / UInt64), and to fmpy's recording."""
+    fmu = fmi3_test_fmus["Feedthrough"]
+    vals = _feed_values(which)
+    params = {**vals, "String_input": STRINGS[which]}
+    outs = [f"{t}_output" for t in FEED_TYPES]
+    doc = single(fmu, 1.0, 0.1, outs, params)
+    doc["experiment"]["unconnected_inputs"] = "use-start"  # Binary_input: cosim sets none
+    cols, _ = cosim_run(tmp_path, doc)
+    ref = simulate_fmu(str(fmu), output_interval=0.1, start_values=params, output=outs)
+    assert len(cols["time"]) == len(ref) == 11
+    for t in FEED_TYPES:
+        got = [_parse(t, x) for x in cols[f"m.{t}_output"]]
+        want = vals[f"{t}_input"]
+        assert all(g == want and type(g) is type(want) for g in got), (t, got[0], want)
+        if t.startswith("Float"):
+            assert all(math.copysign(1, g) == math.copysign(1, want) for g in got)
+        assert [ref[f"{t}_output"][k].item() for k in range(11)] == got, t
+
+
+def test_cosim_terminator_ends_the_run_where_fmpy_does(fmi3_test_fmus, tmp_path):
+    """t_stop = 1 s: the step from 0.9 s asks to terminate. fmpy keeps that step's result (its
+    last row is t = 1.0 s); cosim ends cleanly with the results up to the start of that step,
+    t = 0.9 s (the last grid point every FMU of a system reached), and says in summary.json
+    who ended it, when, and the FMU's lastSuccessfulTime. The rows both have are equal."""
+    fmu = fmi3_test_fmus["Terminator"]
+    cols, summary = cosim_run(tmp_path, single(fmu, 2.0, 0.1, ["time_reached", "steps"]))
+    ref = simulate_fmu(str(fmu), output_interval=0.1)
+    assert ref["time"][-1] == pytest.approx(1.0) and len(ref) == 11
+    assert len(cols["time"]) == 10 and summary["status"] == "ok"
+    assert summary["ended_by"] == {
+        "instance": "m", "time": float(cols["time"][-1]), "step": 9,
+        "last_successful_time": pytest.approx(1.0),
+        "reason": "fmi3DoStep returned terminateSimulation = true"}
+    # the grids agree to rounding (cosim's 0.6 is fmpy's 0.6000000000000001)
+    np.testing.assert_allclose([float(x) for x in cols["time"]], ref["time"][:10], rtol=0,
+                               atol=1e-15)
+    np.testing.assert_allclose([float(x) for x in cols["m.time_reached"]],
+                               ref["time_reached"][:10], rtol=0, atol=1e-15)
+    assert [int(x) for x in cols["m.steps"]] == ref["steps"][:10].tolist()
+
+
+def test_cosim_two_fmi3_fmus_connected_through_every_type(fmi3_test_fmus, tmp_path):
+    """a -> b through all eleven connectable FMI 3 types (Gauss-Seidel, a first): b's outputs
+    carry a's inputs bit for bit, the lowest values from t = 0 and, after events at 0.5 s that
+    set a's inputs to the highest, from the 0.6 s row on (a row of cosim's CSV at t_k holds
+    the outputs before the events and the step at t_k). String and Binary connections are
+    refused before anything runs, with the reason."""
+    fmu = fmi3_test_fmus["Feedthrough"]
+    low, high = _feed_values(0), _feed_values(1)
+    doc = {"format": "1.0",
+           "fmus": {"a": {"path": str(fmu), "parameters": low}, "b": {"path": str(fmu)}},
+           "connections": [{"from": f"a.{t}_output", "to": f"b.{t}_input"}
+                           for t in FEED_TYPES],
+           "experiment": {"start": 0.0, "stop": 1.0, "step": 0.1, "order": ["a", "b"],
+                          "unconnected_inputs": "use-start"},
+           "events": [{"time": 0.5, "variable": f"a.{t}_input", "value": high[f"{t}_input"]}
+                      for t in FEED_TYPES],
+           "outputs": {"variables": [f"b.{t}_output" for t in FEED_TYPES], "file": "ab.csv"}}
+    cols, _ = cosim_run(tmp_path, doc)
+    t = [float(x) for x in cols["time"]]
+    assert len(t) == 11
+    for ty in FEED_TYPES:
+        got = [_parse(ty, x) for x in cols[f"b.{ty}_output"]]
+        want = [(high if tk > 0.5 + 1e-9 else low)[f"{ty}_input"] for tk in t]
+        assert got == want and all(type(g) is type(w) for g, w in zip(got, want, strict=True)), ty
+    for ty in ("String", "Binary"):
+        bad = {**doc, "connections": [{"from": f"a.{ty}_output", "to": f"b.{ty}_input"}],
+               "events": []}
+        path = tmp_path / f"bad_{ty}.json"
+        path.write_text(json.dumps(bad))
+        p = subprocess.run([sys.executable, "-m", "cosim.cli", "check", "--no-init", str(path)],
+                           capture_output=True, text=True, cwd=ROOT)
+        assert p.returncode == 2
+        assert f"FMI 3 {ty} connections are not supported" in p.stderr
