@@ -8,7 +8,7 @@ from interface import DOFS, GEOMETRY
 
 from maglev.dynamics import Body
 from maglev.params import MotorParams
-from maglev.plant import Plant
+from maglev.plant import LoopOptions, Plant, ThermalOptions
 
 
 class MaglevPlanarMotor(Fmi2Slave):
@@ -23,9 +23,16 @@ class MaglevPlanarMotor(Fmi2Slave):
             body = Body.from_params(params, free=[getattr(self, f"free_{d}") for d in DOFS],
                                     restitution=self.restitution)
             q0 = np.array([getattr(self, f"{d}0") for d in DOFS], float)
+            loop = LoopOptions(self.loop_rate, self.loop_bandwidth, self.U_max, self.gain_err,
+                               self.offset_err, self.noise_rms, self.noise_bandwidth)
+            temps = ThermalOptions(self.thermal, self.alpha_R, self.T_coil0, self.T_mover,
+                                   self.C_th, self.R_th, self.beta_Kf, self.T_magnet0,
+                                   self.T_magnet_ref, self.T_magnet_drift)
             self.plant = Plant(params, body, q0, n_sub=self.n_sub, inductance=self.L_coil,
                                amp_err=self.amp_err, amp_dist=self.amp_err_dist,
-                               amp_per_coil=self.amp_err_per_coil, seed=self.seed)
+                               amp_per_coil=self.amp_err_per_coil, seed=self.seed,
+                               amplifier=self.amplifier, M_adjacent=self.M_adjacent,
+                               M_outer=self.M_outer, loop=loop, temps=temps)
         except ValueError as e:
             fail("MaglevPlanarMotor", str(e))
         self._publish()
@@ -45,3 +52,4 @@ class MaglevPlanarMotor(Fmi2Slave):
         self._wrench[:] = p.wrench.tolist()
         self.contact = mv.contact
         self.v_impact = mv.v_impact
+        self._temperatures[:] = p.T.tolist()

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from maglev.params import PAPER, PAPER_SCENARIO
+from maglev.plant import LoopOptions, ThermalOptions
 from maglev.power import SENSING
 
 COILS = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))   # the port contract's order
@@ -96,6 +97,53 @@ RATES = ("vx", "vy", "vz", "wx", "wy", "wz")
 WRENCH = ("Fx", "Fy", "Fz", "Tx", "Ty", "Tz")
 
 
+def _electrics_and_temperatures() -> list[Variable]:
+    """Options of the plant (issue 13): the current-loop amplifier and the temperatures.
+    Their defaults keep the paper's model; temperatures in K like every variable (SI)."""
+    lp, tp = LoopOptions(), ThermalOptions()
+    return [
+        _param("amplifier", "ideal", None,
+               "ideal: i = i_cmd (1 + amp_err error) every sample (the paper's); "
+               "current_loop: a PI current loop per coil on the coils' R-L with supply limit "
+               "and sensing errors (needs L_coil > 0; amp_err is not used)"),
+        _param("M_adjacent", 0.0, "H", "mutual inductance of adjacent coils of a unit (the "
+               "geometry gives -0.281 mH beside L_coil = 1.50 mH: "
+               "maglev.electrics.unit_inductance_matrix)"),
+        _param("M_outer", 0.0, "H", "mutual inductance of a unit's two outer coils (the "
+               "geometry gives -0.0379 mH)"),
+        _param("loop_rate", lp.loop_rate, "Hz", "current loop: PI update rate (round(step x "
+               "loop_rate) periods per communication step)"),
+        _param("loop_bandwidth", lp.bandwidth, "Hz", "current loop: closed-loop bandwidth f "
+               "(Kp = 2 pi f L_coil, Ki = 2 pi f R: the PI zero cancels the coil pole)"),
+        _param("U_max", lp.U_max, "V", "current loop: supply voltage limit +-U_max"),
+        _param("gain_err", lp.gain_err, "1", "current loop: standard deviation of each coil's "
+               "current-sense gain error (drawn once from the seed)"),
+        _param("offset_err", lp.offset_err, "A", "current loop: standard deviation of each "
+               "coil's current-sense offset (drawn once from the seed)"),
+        _param("noise_rms", lp.noise_rms, "A", "current loop: rms of the current-sense noise "
+               "(first-order filtered white noise)"),
+        _param("noise_bandwidth", lp.noise_bandwidth, "Hz",
+               "current loop: bandwidth of the current-sense noise"),
+        _param("thermal", tp.enabled, None, "true: each coil's temperature follows its "
+               "i^2 R(T) (lumped model: C_th, R_th to T_mover); false: it stays at T_coil0"),
+        _param("alpha_R", tp.alpha_R, "1/K", "temperature coefficient of the coils' "
+               "resistance (copper): R(T) = R (1 + alpha_R (T - 293.15 K))"),
+        _param("T_coil0", tp.T_coil0, "K", "initial coil temperature (R is the resistance at "
+               "293.15 K = 20 degC)"),
+        _param("T_mover", tp.T_mover, "K", "temperature of the mover body the coils cool to"),
+        _param("C_th", tp.C_th, "J/K", "heat capacity of one coil (its copper, 6.2 cm3 from R, "
+               "n_turns and the mean turn)"),
+        _param("R_th", tp.R_th, "K/W", "thermal resistance from a coil to the mover body "
+               "(0.5 mm of epoxy over the coil's footprint)"),
+        _param("beta_Kf", tp.beta_Kf, "1/K", "temperature coefficient of the force constant "
+               "(NdFeB remanence): K_f = K_f0 (1 + beta_Kf (T_magnet - T_magnet_ref))"),
+        _param("T_magnet0", tp.T_magnet0, "K", "magnet temperature at t = 0"),
+        _param("T_magnet_ref", tp.T_magnet_ref, "K", "magnet temperature at which K_f = K_f0"),
+        _param("T_magnet_drift", tp.T_magnet_drift, "K/s",
+               "linear drift of the magnet temperature"),
+    ]
+
+
 def _plant() -> Interface:
     v = [_param(n, float(getattr(PAPER, n)), u, d) for n, (u, d) in GEOMETRY.items()]
     v.append(_param("n_turns", PAPER.n_turns, None, "turns per coil"))
@@ -114,6 +162,7 @@ def _plant() -> Interface:
                  "error); true: one per coil"),
           _param("seed", 0, None, "seed of the amplifier error sequence"),
           _param("n_sub", 1, None, "RK4 steps per communication step")]
+    v += _electrics_and_temperatures()
     v += _coil_group("i_cmd", "input", "i_", COILS, "commanded current of coil")
     v += _group("pose", "output", DOFS, ("m",) * 3 + ("rad",) * 3,
                 [f"mover pose (ZYX angles): {d}" for d in DOFS])
@@ -126,6 +175,9 @@ def _plant() -> Interface:
                  for w in WRENCH])
     v += [Variable("contact", "output", True, None, "the mover rests on the stator surface"),
           Variable("v_impact", "output", 0.0, "m/s", "speed at the last touchdown")]
+    v += _group("temperatures", "output", [f"T_{c}" for c in COILS], "K",
+                [f"temperature of coil {c} (T_coil0 while the thermal model is off)"
+                 for c in COILS])
     return Interface(
         "MaglevPlanarMotor",
         "Moving-coil maglev planar motor: 4 x 3 ironless coils over a 2D Halbach array (first "

@@ -213,9 +213,10 @@ def test_coupling_changes_the_transient_currents_by_more_than_one_percent():
 def test_energy_balance_of_a_takeoff():
     """z free, hover current from rest (the mover lifts off), sensing noise on, coupling on:
     sum dt u.i_m = sum dt R i_m^2 + 1/2 i'Lm i + sum dt e.i_m to round-off (the trapezoidal
-    rule's identity; a few ulps of the ~3 J terms per period, 3000 periods: 1e-12 J), and
-    the mechanical term equals the mover's kinetic + potential energy up to the scheme's
-    O(dt) error of taking e at the period's start (bounded at 1 %, measured in the test)."""
+    rule's identity; a few ulps of the ~3.7 J terms per period, 3000 periods: measured
+    2e-13 J, 1e-12 J allowed), and the mechanical term equals the mover's kinetic + potential
+    energy up to the scheme's O(dt) error of taking e at the period's start (measured
+    -5e-5 relative with dt = 2 us; 5e-4 allowed)."""
     M = electrics.unit_inductance_matrix(PAPER)
     body = Body.from_params(PAPER)
     pl = Plant(PAPER, body, np.zeros(6), inductance=M[0, 0], amplifier="current_loop",
@@ -232,7 +233,7 @@ def test_energy_balance_of_a_takeoff():
     mv = pl.mover
     assert not mv.contact and mv.q[2] > 1e-5        # it flew
     kinetic_potential = 0.5 * PAPER.m * mv.qd[2] ** 2 + PAPER.m * PAPER.g * mv.q[2]
-    assert mech == pytest.approx(kinetic_potential, rel=1e-2)
+    assert mech == pytest.approx(kinetic_potential, rel=5e-4)
 
 
 def test_outputs_satisfy_the_coil_equation():

@@ -19,6 +19,7 @@ static void publish(Values *v, Plant *pl) {
     memcpy(&v->r[GROUP_wrench], pl->wrench, sizeof pl->wrench);
     v->i[VR_contact] = pl->mover.contact;
     v->r[VR_v_impact] = pl->mover.v_impact;
+    memcpy(&v->r[GROUP_temperatures], pl->T, sizeof pl->T);
 }
 
 int model_initialize(Values *v, void *state, char *msg) {
@@ -44,6 +45,18 @@ int model_initialize(Values *v, void *state, char *msg) {
     o.amp_per_coil = v->i[VR_amp_err_per_coil];
     o.seed = v->i[VR_seed];
     o.n_sub = v->i[VR_n_sub];
+    o.amplifier = v->s[SLOT_amplifier];
+    o.M_adjacent = v->r[VR_M_adjacent]; o.M_outer = v->r[VR_M_outer];
+    o.loop.loop_rate = v->r[VR_loop_rate]; o.loop.bandwidth = v->r[VR_loop_bandwidth];
+    o.loop.U_max = v->r[VR_U_max]; o.loop.gain_err = v->r[VR_gain_err];
+    o.loop.offset_err = v->r[VR_offset_err]; o.loop.noise_rms = v->r[VR_noise_rms];
+    o.loop.noise_bandwidth = v->r[VR_noise_bandwidth];
+    o.temps.enabled = v->i[VR_thermal] != 0; o.temps.alpha_R = v->r[VR_alpha_R];
+    o.temps.T_coil0 = v->r[VR_T_coil0]; o.temps.T_mover = v->r[VR_T_mover];
+    o.temps.C_th = v->r[VR_C_th]; o.temps.R_th = v->r[VR_R_th];
+    o.temps.beta_Kf = v->r[VR_beta_Kf]; o.temps.T_magnet0 = v->r[VR_T_magnet0];
+    o.temps.T_magnet_ref = v->r[VR_T_magnet_ref];
+    o.temps.T_magnet_drift = v->r[VR_T_magnet_drift];
     if (motor_params_check(&p, why) || plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why)) {
         snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
         return 1;
