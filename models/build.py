@@ -46,6 +46,7 @@ MODELS = {
     "PowerEstimator": [],
     "FalseGapController": ["controller_ports.py"],
     "DesiredGapController": ["controller_ports.py"],
+    "ObserverController": [],
 }
 
 # SI units as FMI 2 BaseUnit exponents
@@ -56,7 +57,7 @@ UNITS = {
     "N.m": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3},
     "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
     "N/A": {"kg": 1, "m": 1, "s": -2, "A": -1}, "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
-    "kg.m2": {"kg": 1, "m": 2},
+    "kg.m2": {"kg": 1, "m": 2}, "1/s": {"s": -1},
     "K": {"K": 1}, "1/K": {"K": -1}, "K/s": {"K": 1, "s": -1}, "Hz": {"s": -1},
     "K/W": {"kg": -1, "m": -2, "s": 3, "K": 1}, "J/K": {"kg": 1, "m": 2, "s": -2, "K": -1},
 }

@@ -60,6 +60,7 @@ PHYSICS_FILES = {
                            "../controller_ports.c"],
     "DesiredGapController": ["params.c", "commutation.c", "strategy.c", "controller.c",
                              "../controller_ports.c"],
+    "ObserverController": ["params.c", "rng.c", "commutation.c", "observer.c"],
 }
 # values a model needs that are not its FMI variables (one source: maglev.params)
 CONSTANTS = {"MaglevPlanarMotor": {"PAPER_K2": PAPER.K2, "PAPER_K3": PAPER.K3}}

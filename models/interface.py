@@ -277,5 +277,71 @@ def _desired_gap() -> Interface:
         "assumes) and t_run is 0", 1.0, tuple(_controller_ports()))
 
 
+# --- observer-based controller (issue 14, docs/observer.md) ---------------------------------
+OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
+    "z_ce": ("m", "desired air gap"),
+    "m": ("kg", "mover mass the controller assumes"),
+    "g": ("m/s2", "gravitational acceleration"),
+    "tau": ("m", "pole pitch tau_n"),
+    "K_f0": ("N/A", "nominal force constant at zero gap (before identification)"),
+    "K2": ("1", "torque coefficient K2 / K_t (Eq 4)"),
+    "K3": ("1", "torque coefficient K3 / K_t (Eq 4)"),
+    "x_hat": ("m", "in-plane position x from the planar position sensors"),
+    "y_hat": ("m", "in-plane position y from the planar position sensors"),
+    "R_nom": ("Ohm", "nominal coil resistance (before identification)"),
+    "identify": (None, "true: identify R and K_f0 by a lift-off ramp before the first takeoff, "
+                 "refine K_f0 in flight and in hover; false: nominal values throughout"),
+    "T_rise": ("s", "duration of the planned rise (quintic from rest to z_ce)"),
+    "T_descent": ("s", "duration of the planned descent to z_approach"),
+    "z_approach": ("m", "height where the constant-speed approach begins"),
+    "v_approach": ("m/s", "approach speed: the planned touchdown speed"),
+    "f_bw": ("1/s", "closed-loop bandwidth in Hz: gains of (s + 2 pi f_bw)^3"),
+    "T_id": ("s", "in-flight window at the start of the rise that identifies K_f0"),
+    "T_K": ("s", "time constant of the K_f0 refinement in hover"),
+    "T_settle": ("s", "hover time before the K_f0 refinement starts"),
+    "ramp_start": ("1", "lift-off ramp: starts at ramp_start m g"),
+    "ramp_rate": ("1/s", "lift-off ramp: rises by ramp_rate m g per second"),
+    "ramp_end": ("1", "lift-off ramp: gives up (nominal values) above ramp_end m g"),
+    "z_lift": ("m", "estimated height that means lift-off"),
+    "t_contact": ("s", "stillness during the approach that means contact"),
+    "T_off": ("s", "force ramp-down after contact"),
+    "meas_err": ("1", "half-width of the uniform relative error of each u and i reading, "
+                 "every sample (the paper's measurement error; 0: exact)"),
+}
+
+
+def _observer() -> Interface:
+    from maglev.observer import ObserverSettings
+
+    d = ObserverSettings()
+    v = [_param(n, getattr(d, n) if n == "identify" else float(getattr(d, n)), u, desc)
+         for n, (u, desc) in OBSERVER_PARAMS.items()]
+    v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))
+    v += _coil_group("u", "input", "u_", COILS, "measured terminal voltage of coil")
+    v += _coil_group("i_meas", "input", "i_meas_", COILS, "measured current of coil")
+    v.append(Variable("levitate", "input", False, None, "true: go up and hover; false: go "
+                      "down"))
+    v += _coil_group("currents", "output", "i_", COILS, "commanded current of coil")
+    v += [Variable("mode", "output", 0, None, "0 landed (also while identifying on the "
+                   "surface), 1 rising, 2 hovering, 3 descending"),
+          Variable("phase", "output", 0, None, "0 idle, 1 lift-off ramp, 2 rise, 3 hover, "
+                   "4 descent, 5 approach, 6 release"),
+          Variable("z_cf", "output", 0.0, "m", "height the current distribution is computed "
+                   "for (here the estimated height; no false air gap)"),
+          Variable("t_run", "output", 0.0, "s", "duration of the planned rise (T_rise)"),
+          Variable("F_z_cmd", "output", 0.0, "N", "commanded lift force"),
+          Variable("z_hat", "output", 0.0, "m", "estimated height (search-coil flux)"),
+          Variable("v_hat", "output", 0.0, "m/s", "estimated vertical speed (search-coil EMF)"),
+          Variable("z_ref", "output", 0.0, "m", "planned height"),
+          Variable("K_hat", "output", 0.0, "N/A", "identified force constant at zero gap"),
+          Variable("R_hat", "output", 0.0, "Ohm", "identified coil resistance")]
+    return Interface(
+        "ObserverController",
+        "Sensorless takeoff and landing by a search-coil flux observer (issue 14): height "
+        "and speed from the back-EMF of the currentless B and D coils, R and K_f identified "
+        "by a lift-off ramp and in flight, feedback-linearised PID on a planned rise, hover "
+        "and slow approach with contact detection", 1.35, tuple(v))
+
+
 INTERFACES: dict[str, Interface] = {i.name: i for i in (
-    _plant(), _estimator(), _false_gap(), _desired_gap())}
+    _plant(), _estimator(), _false_gap(), _desired_gap(), _observer())}

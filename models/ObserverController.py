@@ -1,0 +1,36 @@
+"""Takeoff/landing controller FMU: the search-coil flux observer of issue 14
+(maglev.observer, docs/observer.md). Its variables are declared in models/interface.py."""
+
+from fmu_glue import Model as Fmi2Slave
+from fmu_glue import fail
+
+from maglev.observer import ObserverLogic, ObserverSettings
+
+
+class ObserverController(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.logic = None
+
+    def exit_initialization_mode(self):
+        settings = ObserverSettings(**{f: getattr(self, f) for f in ObserverSettings._fields})
+        try:
+            self.logic = ObserverLogic(settings)
+        except ValueError as e:
+            fail("ObserverController", str(e))
+        self._outputs()
+
+    def _outputs(self):
+        lg = self.logic
+        self.mode, self.phase = lg.mode, lg.phase
+        self._currents[:] = lg.currents()
+        self.F_z_cmd = lg.force_command()
+        self.z_cf = max(lg.z, 0.0)
+        self.t_run = lg.s.T_rise
+        self.z_hat, self.v_hat, self.z_ref = lg.z, lg.v, lg.z_ref
+        self.K_hat, self.R_hat = lg.obs.K_hat, lg.obs.R_hat
+
+    def do_step(self, current_time, step_size):
+        self.logic.update(current_time, self._u, self._i_meas, self.levitate, step_size)
+        self._outputs()
+        return True

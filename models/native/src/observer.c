@@ -1,0 +1,396 @@
+#include "observer.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "controller.h"
+#include "message.h"
+#include "params.h"
+
+static const int AC[6] = {0, 1, 2, 6, 7, 8};     /* lift coils (units A and C) */
+static const int BD[6] = {3, 4, 5, 9, 10, 11};   /* search coils (units B and D) */
+
+static int fail2(char *msg, const char *text, const char *a, double va, const char *b,
+                 double vb) {
+    char ra[32], rb[32];
+    snprintf(msg, MESSAGE_MAX, text, a, repr_double(va, ra), b, repr_double(vb, rb));
+    return 1;
+}
+
+int observer_check(const ObserverSettings *s, char *msg) {
+    const char *pos_names[16] = {"z_ce", "m", "g", "tau", "R_nom", "T_rise", "T_descent",
+                                 "z_approach", "v_approach", "f_bw", "T_id", "T_K",
+                                 "ramp_start", "ramp_rate", "z_lift", "t_contact"};
+    double pos[16];
+    int j;
+    pos[0] = s->z_ce; pos[1] = s->m; pos[2] = s->g; pos[3] = s->tau; pos[4] = s->R_nom;
+    pos[5] = s->T_rise; pos[6] = s->T_descent; pos[7] = s->z_approach;
+    pos[8] = s->v_approach; pos[9] = s->f_bw; pos[10] = s->T_id; pos[11] = s->T_K;
+    pos[12] = s->ramp_start; pos[13] = s->ramp_rate; pos[14] = s->z_lift;
+    pos[15] = s->t_contact;
+    for (j = 0; j < 16; j++)
+        if (check_positive(pos_names[j], pos[j], msg)) return 1;
+    if (check_positive("T_off", s->T_off, msg) ||
+        check_non_negative("T_settle", s->T_settle, msg) ||
+        check_non_negative("meas_err", s->meas_err, msg) ||
+        check_non_zero("K_f0", s->K_f0, msg) || check_non_zero("K3", s->K3, msg) ||
+        check_finite("K2", s->K2, msg) || check_finite("x_hat", s->x_hat, msg) ||
+        check_finite("y_hat", s->y_hat, msg))
+        return 1;
+    if (!(s->z_approach < s->z_ce))
+        return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_approach",
+                     s->z_approach, "z_ce", s->z_ce);
+    if (!(s->ramp_start < 1.0 && 1.0 < s->ramp_end))
+        return fail2(msg, "parameters %s = %s and %s = %s must bracket 1 (the lift-off at m g)",
+                     "ramp_start", s->ramp_start, "ramp_end", s->ramp_end);
+    if (!(s->z_lift < s->z_approach))
+        return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_lift",
+                     s->z_lift, "z_approach", s->z_approach);
+    if (!(s->T_id < s->T_rise))
+        return fail2(msg, "parameter %s = %s must be smaller than %s = %s (the window lies "
+                     "inside the rise)", "T_id", s->T_id, "T_rise", s->T_rise);
+    if (!(s->meas_err < 1.0)) {
+        char r[32];
+        snprintf(msg, MESSAGE_MAX, "parameter meas_err = %s must be smaller than 1",
+                 repr_double(s->meas_err, r));
+        return 1;
+    }
+    return 0;
+}
+
+void coil_weights(double x_hat, double y_hat, double tau, double c[12], double w[12]) {
+    const double phases[3] = {-4 * PI / 3, 0.0, 4 * PI / 3};
+    double k = PI / tau;
+    int j;
+    for (j = 0; j < 12; j++) c[j] = w[j] = 0.0;
+    for (j = 0; j < 3; j++) {
+        double ca = cos(k * x_hat + phases[j]);
+        double cb = cos(k * y_hat + phases[j]);
+        c[j] = ca;
+        c[6 + j] = ca;
+        w[3 + j] = cb;
+        w[9 + j] = cb;
+    }
+}
+
+double d_current(const double i[12], const double c[12]) {
+    double s = 0.0;
+    int j;
+    for (j = 0; j < 6; j++) s += c[AC[j]] * i[AC[j]];
+    return s / 3.0;
+}
+
+/* --- the flux observer ------------------------------------------------------------------ */
+void flux_init(FluxObserver *o, double tau, double K_hat, double R_hat, const double w[12]) {
+    o->k = PI / tau;
+    o->K_hat = K_hat;
+    o->R_hat = R_hat;
+    memcpy(o->w, w, sizeof o->w);
+    o->Lambda = 0.0;
+    o->Lambda_prev = 0.0;
+    o->s = 0.0;
+}
+
+void flux_update(FluxObserver *o, const double u[12], const double i[12], double h) {
+    double s = 0.0;
+    int j;
+    for (j = 0; j < 6; j++) s += o->w[BD[j]] * (u[BD[j]] - o->R_hat * i[BD[j]]);
+    o->Lambda_prev = o->Lambda;
+    o->Lambda += 0.5 * h * (s + o->s);
+    o->s = s;
+}
+
+static double flux_denominator(const FluxObserver *o) { return 3.0 * o->K_hat - o->k * o->Lambda; }
+
+double flux_z_hat(const FluxObserver *o) {
+    double r = flux_denominator(o) / (3.0 * o->K_hat);
+    return -log(r >= 1e-12 ? r : 1e-12) / o->k;
+}
+
+double flux_v_hat(const FluxObserver *o) { return o->s / flux_denominator(o); }
+
+/* --- the quintic reference ----------------------------------------------------------------- */
+void quintic_init(Quintic *q, double z0, double v0, double z1, double v1, double T) {
+    double D = z1 - z0 - v0 * T;
+    double Dv = (v1 - v0) * T;
+    q->z0 = z0;
+    q->v0 = v0;
+    q->T = T;
+    q->c3 = (10.0 * D - 4.0 * Dv) / (T * T * T);
+    q->c4 = (-15.0 * D + 7.0 * Dv) / (T * T * T * T);
+    q->c5 = (6.0 * D - 3.0 * Dv) / (T * T * T * T * T);
+}
+
+void quintic_at(const Quintic *q, double s, double out[3]) {
+    s = s >= 0.0 ? s : 0.0;
+    s = s <= q->T ? s : q->T;
+    out[0] = q->z0 + s * (q->v0 + s * s * (q->c3 + s * (q->c4 + s * q->c5)));
+    out[1] = q->v0 + s * s * (3.0 * q->c3 + s * (4.0 * q->c4 + s * 5.0 * q->c5));
+    out[2] = s * (6.0 * q->c3 + s * (12.0 * q->c4 + s * 20.0 * q->c5));
+}
+
+/* --- the controller ------------------------------------------------------------------------- */
+int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
+    double w;
+    if (observer_check(s, msg)) return 1;
+    memset(lg, 0, sizeof *lg);
+    lg->s = *s;
+    lg->k = PI / s->tau;
+    w = 2.0 * PI * s->f_bw;
+    lg->kp = 3.0 * w * w;
+    lg->kd = 3.0 * w;
+    lg->ki = w * w * w;
+    coil_weights(s->x_hat, s->y_hat, s->tau, lg->c, lg->w);
+    if (error_stream_init(&lg->meas, s->meas_err, "uniform", s->seed, 24, OBS_STREAM_MEAS, msg))
+        return 1;
+    observer_reset(lg);
+    return 0;
+}
+
+void observer_reset(ObserverLogic *lg) {
+    const ObserverSettings *s = &lg->s;
+    int j;
+    flux_init(&lg->obs, s->tau, s->K_f0, s->R_nom, lg->w);
+    lg->phase = OBS_IDLE;
+    lg->hop = 0;
+    lg->identified = !s->identify;
+    lg->mode = LANDED;
+    lg->t0 = 0.0;
+    lg->z_a = lg->xi = 0.0;
+    lg->n_still = 0;
+    lg->armed = 0;
+    lg->F = lg->F_rel = 0.0;
+    lg->z_ref = lg->v_ref = 0.0;
+    lg->z = lg->v = 0.0;
+    lg->gain = 1.0;
+    for (j = 0; j < 4; j++) lg->sums[j] = lg->win[j] = 0.0;
+    lg->win_on = lg->win_done = 0;
+    for (j = 0; j < 12; j++) lg->i[j] = 0.0;
+}
+
+static void currents_for(const ObserverLogic *lg, double F, double z_hat, double K,
+                         double out[12]) {
+    Commutation com;
+    com.tau = lg->s.tau;
+    com.K_f0 = K;
+    com.K2 = lg->s.K2;
+    com.K3 = lg->s.K3;
+    com.x_hat = lg->s.x_hat;
+    com.y_hat = lg->s.y_hat;
+    coil_currents(&com, F, z_hat, out);
+}
+
+static double ramp_force(const ObserverLogic *lg, double t) {
+    const ObserverSettings *s = &lg->s;
+    return s->m * s->g * (s->ramp_start + s->ramp_rate * (t - lg->t0));
+}
+
+static void start_rise(ObserverLogic *lg, double t, double z0, double v0) {
+    lg->phase = OBS_RISE;
+    lg->t0 = t;
+    quintic_init(&lg->traj, z0, v0, lg->s.z_ce, 0.0, lg->s.T_rise);
+    lg->xi = 0.0;
+}
+
+static void start_approach(ObserverLogic *lg, double t, double z0, int armed) {
+    lg->phase = OBS_APPROACH;
+    lg->t0 = t;
+    lg->z_a = z0;
+    lg->n_still = 0;
+    lg->armed = armed;
+}
+
+static void identify(ObserverLogic *lg, double t, double h) {
+    const ObserverSettings *s = &lg->s;
+    FluxObserver *ob = &lg->obs;
+    double z, v, t_lift, F0;
+    if (lg->sums[1] > 0.0) ob->R_hat = lg->sums[0] / lg->sums[1];
+    if (lg->sums[3] > 0.0) lg->gain = lg->sums[2] / lg->sums[3];
+    z = flux_z_hat(ob);
+    v = flux_v_hat(ob);
+    t_lift = v > 0.0 ? t - 3.0 * z / v : t;
+    t_lift = t_lift >= lg->t0 ? t_lift : lg->t0;
+    F0 = ramp_force(lg, t_lift - 0.5 * h);
+    ob->K_hat = s->K_f0 * s->m * s->g / (lg->gain * F0);
+    lg->identified = 1;
+}
+
+static void flight_window(ObserverLogic *lg, double t, const double i[12], double h) {
+    const ObserverSettings *s = &lg->s;
+    FluxObserver *ob = &lg->obs;
+    double i_d;
+    if (!lg->win_on) {
+        lg->win_on = 1;
+        lg->win[0] = t;
+        lg->win[1] = lg->v;
+        lg->win[2] = 0.0;
+        lg->win[3] = 0.0;
+        return;
+    }
+    i_d = d_current(i, lg->c);
+    lg->win[2] += h * i_d;
+    lg->win[3] += h * i_d * 0.5 * (ob->Lambda + ob->Lambda_prev);
+    if (t - lg->win[0] >= s->T_id && lg->win[2] != 0.0) {
+        double T = t - lg->win[0];
+        ob->K_hat = (s->m * (s->g * T + lg->v - lg->win[1]) + lg->k * lg->win[3]) /
+                    (3.0 * lg->win[2]);
+        lg->z = flux_z_hat(ob);
+        lg->v = flux_v_hat(ob);
+        lg->win_done = 1;
+    }
+}
+
+static void command(ObserverLogic *lg, double t, double h) {
+    const ObserverSettings *s = &lg->s;
+    double ref[3], e, a, z_hat;
+    int j;
+    switch (lg->phase) {
+    case OBS_IDLE:
+        lg->F = 0.0;
+        for (j = 0; j < 12; j++) lg->i[j] = 0.0;
+        return;
+    case OBS_RAMP:
+        lg->F = ramp_force(lg, t);
+        currents_for(lg, lg->F, 0.0, s->K_f0, lg->i);
+        return;
+    case OBS_RELEASE: {
+        double f = 1.0 - (t - lg->t0) / s->T_off;
+        lg->F = lg->F_rel * (f > 0.0 ? f : 0.0);
+        currents_for(lg, lg->F, 0.0, lg->obs.K_hat, lg->i);
+        return;
+    }
+    case OBS_HOVER:
+        ref[0] = s->z_ce; ref[1] = 0.0; ref[2] = 0.0;
+        break;
+    case OBS_APPROACH:
+        ref[0] = lg->z_a - s->v_approach * (t - lg->t0);
+        ref[1] = -s->v_approach;
+        ref[2] = 0.0;
+        break;
+    default:   /* RISE, DESCENT */
+        quintic_at(&lg->traj, t - lg->t0, ref);
+    }
+    lg->z_ref = ref[0];
+    lg->v_ref = ref[1];
+    e = lg->z - ref[0];
+    lg->xi += h * e;
+    a = ref[2] - lg->kp * e - lg->kd * (lg->v - ref[1]) - lg->ki * lg->xi;
+    lg->F = s->m * (s->g + a);
+    z_hat = lg->z >= 0.0 ? lg->z : 0.0;
+    currents_for(lg, lg->F, z_hat, lg->obs.K_hat, lg->i);
+}
+
+static int mode_of(const ObserverLogic *lg) {
+    int ph = lg->phase;
+    if (ph == OBS_IDLE || ph == OBS_RAMP || lg->hop) return LANDED;
+    if (ph == OBS_RISE) return RISING;
+    if (ph == OBS_HOVER) return HOVERING;
+    return DESCENDING;
+}
+
+int observer_update(ObserverLogic *lg, double t, const double u_in[12], const double i_in[12],
+                    int levitate, double h) {
+    const ObserverSettings *s = &lg->s;
+    FluxObserver *ob = &lg->obs;
+    double u[12], i[12], i_prev[12];
+    int j, ph;
+    memcpy(u, u_in, sizeof u);
+    memcpy(i, i_in, sizeof i);
+    if (s->meas_err > 0.0) {
+        double e[24];
+        error_stream_draw(&lg->meas, e);
+        for (j = 0; j < 12; j++) {
+            u[j] = u_in[j] * (1.0 + e[j]);
+            i[j] = i_in[j] * (1.0 + e[12 + j]);
+        }
+    }
+    flux_update(ob, u, i, h);
+    memcpy(i_prev, lg->i, sizeof i_prev);
+    ph = lg->phase;
+    if (ph == OBS_RAMP) {
+        for (j = 0; j < 6; j++) {
+            int c = AC[j];
+            lg->sums[0] += u[c] * i[c];
+            lg->sums[1] += i[c] * i[c];
+            lg->sums[2] += i[c] * i_prev[c];
+            lg->sums[3] += i_prev[c] * i_prev[c];
+        }
+    }
+    lg->z = flux_z_hat(ob);
+    lg->v = flux_v_hat(ob);
+    if (ph == OBS_RISE && s->identify && !lg->win_done && lg->z >= s->z_lift)
+        flight_window(lg, t, i, h);
+
+    if (ph == OBS_IDLE) {
+        ob->Lambda = 0.0;
+        lg->z = lg->v = 0.0;
+        lg->win_on = lg->win_done = 0;
+        if (!lg->identified) {
+            lg->phase = OBS_RAMP;
+            lg->t0 = t;
+            for (j = 0; j < 4; j++) lg->sums[j] = 0.0;
+        } else if (levitate) {
+            start_rise(lg, t, 0.0, 0.0);
+        }
+    } else if (ph == OBS_RAMP) {
+        if (lg->z >= s->z_lift) {
+            identify(lg, t, h);
+            lg->z = flux_z_hat(ob);
+            lg->v = flux_v_hat(ob);
+            if (levitate) {
+                start_rise(lg, t, lg->z, lg->v);
+            } else {
+                lg->hop = 1;
+                lg->xi = 0.0;
+                start_approach(lg, t, lg->z, 0);
+            }
+        } else if (ramp_force(lg, t) > s->ramp_end * s->m * s->g) {
+            lg->identified = 1;   /* no lift-off: keep the nominal values */
+            lg->phase = OBS_IDLE;
+        }
+    } else if (ph == OBS_RISE) {
+        if (t - lg->t0 >= s->T_rise) {
+            lg->phase = OBS_HOVER;
+            lg->t0 = t;
+        }
+    } else if (ph == OBS_HOVER) {
+        if (!levitate) {
+            lg->phase = OBS_DESCENT;
+            lg->t0 = t;
+            quintic_init(&lg->traj, s->z_ce, 0.0, s->z_approach, -s->v_approach, s->T_descent);
+        } else if (s->identify && t - lg->t0 >= s->T_settle) {
+            double i_d = d_current(i, lg->c);
+            if (i_d != 0.0) {
+                double K_inst = (s->m * s->g / i_d + lg->k * ob->Lambda) / 3.0;
+                ob->K_hat += (h / s->T_K) * (K_inst - ob->K_hat);
+            }
+        }
+    } else if (ph == OBS_DESCENT) {
+        if (t - lg->t0 >= s->T_descent) start_approach(lg, t, s->z_approach, 1);
+    } else if (ph == OBS_APPROACH) {
+        if (lg->v > -0.5 * s->v_approach) {
+            lg->n_still += 1;
+        } else {
+            lg->n_still = 0;
+            lg->armed = 1;
+        }
+        if (lg->armed && lg->n_still * h >= s->t_contact) {
+            double F_max = OBS_RELEASE_START * s->m * s->g;
+            lg->phase = OBS_RELEASE;
+            lg->t0 = t;
+            lg->F_rel = lg->F <= F_max ? lg->F : F_max;
+            ob->Lambda = 0.0;
+            lg->z = lg->v = 0.0;
+        }
+    } else if (ph == OBS_RELEASE) {
+        if (t - lg->t0 >= s->T_off) {
+            lg->phase = OBS_IDLE;
+            lg->hop = 0;
+        }
+    }
+
+    command(lg, t, h);
+    lg->mode = mode_of(lg);
+    return lg->mode;
+}

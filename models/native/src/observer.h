@@ -1,0 +1,68 @@
+/* Sensorless takeoff and landing by a search-coil flux observer (mirrors
+ * src/maglev/observer.py expression by expression; see there and docs/observer.md). */
+#ifndef OBSERVER_H
+#define OBSERVER_H
+
+#include <stdint.h>
+
+#include "commutation.h"
+#include "rng.h"
+
+#define OBS_STREAM_MEAS 30       /* the controller's own measurement error */
+#define OBS_RELEASE_START 0.95   /* the release ramp starts at most at this fraction of m g */
+
+enum { OBS_IDLE, OBS_RAMP, OBS_RISE, OBS_HOVER, OBS_DESCENT, OBS_APPROACH, OBS_RELEASE };
+
+typedef struct {
+    double z_ce, m, g, tau, K_f0, K2, K3, x_hat, y_hat, R_nom;
+    int identify;
+    double T_rise, T_descent, z_approach, v_approach, f_bw, T_id, T_K, T_settle;
+    double ramp_start, ramp_rate, ramp_end, z_lift, t_contact, T_off, meas_err;
+    int64_t seed;
+} ObserverSettings;
+
+typedef struct {
+    double k, K_hat, R_hat, Lambda, Lambda_prev, s;
+    double w[12];
+} FluxObserver;
+
+typedef struct { double z0, v0, T, c3, c4, c5; } Quintic;
+
+typedef struct {
+    ObserverSettings s;
+    double k, kp, kd, ki;
+    double c[12], w[12];
+    ErrorStream meas;
+    FluxObserver obs;
+    int phase, hop, identified, mode;
+    double t0;
+    Quintic traj;
+    double z_a, xi;
+    int n_still, armed;
+    double F, F_rel, z_ref, v_ref, z, v, gain;
+    double sums[4];   /* sum u i, sum i^2, sum i i_cmd, sum i_cmd^2 */
+    double win[4];    /* in-flight window: t_start, v_start, A, B */
+    int win_on, win_done;
+    double i[12];
+} ObserverLogic;
+
+/* 0 ok, else non-zero with a message naming the parameter (the checks of check_settings) */
+int observer_check(const ObserverSettings *s, char *msg);
+void coil_weights(double x_hat, double y_hat, double tau, double c[12], double w[12]);
+double d_current(const double i[12], const double c[12]);
+
+void flux_init(FluxObserver *o, double tau, double K_hat, double R_hat, const double w[12]);
+void flux_update(FluxObserver *o, const double u[12], const double i[12], double h);
+double flux_z_hat(const FluxObserver *o);
+double flux_v_hat(const FluxObserver *o);
+
+void quintic_init(Quintic *q, double z0, double v0, double z1, double v1, double T);
+void quintic_at(const Quintic *q, double s, double out[3]);   /* z, v, a */
+
+int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg);
+void observer_reset(ObserverLogic *lg);
+/* sample the inputs at t; returns the mode (0..3) that holds over the next sample */
+int observer_update(ObserverLogic *lg, double t, const double u[12], const double i[12],
+                    int levitate, double h);
+
+#endif

@@ -1,0 +1,493 @@
+"""Sensorless takeoff and landing by a search-coil flux observer (issue 14; docs/observer.md).
+
+What the controller measures: the 12 coil terminal voltages u and delivered currents i of the
+plant (what a drive measures), its own commands, and the in-plane position (x_hat, y_hat)
+from the planar position sensors (held constant in the shipped scenarios). Never z or v_z.
+
+Search coils. With the paper's lift pattern at x_hat = k tau / 2 the B and D units carry no
+current (I_qz ~ sin 2a = 0), so their terminals show pure motional back-EMF,
+e_j = Gamma_j . twist. Their lift row is Gamma_zj = K_f0 e^{-kz} cos(k y + phi_j) (the same
+sign for B and D), so with the weights w_j = cos(k y_hat + phi_j)
+    s = sum_{B,D} w_j (u_j - R_hat i_j) = 3 K_f0 e^{-kz} v_z          (sum_j w_j^2 = 3)
+while the y, roll, pitch and yaw rates cancel in the sum. The flux linkage
+    Lambda = int s dt = (3 K_f0 / k) (1 - e^{-kz})
+gives the height and the speed without R i^2 and without a derivative:
+    D = 3 K_hat - k Lambda  (= 3 K_f0 e^{-kz}),  z_hat = -ln(D / 3 K_hat) / k,  v_hat = s / D.
+
+Identification. At rest (z = 0, no EMF) a slow ramp of the lift current: R_hat = sum u i /
+sum i^2 and the amplifier gain sum i i_cmd / sum i_cmd^2 over the lift coils; lift-off when
+z_hat >= z_lift. Past lift-off the mean force grows linearly, so z ~ (t - t0)^3 and
+v ~ (t - t0)^2: t0 = t - 3 z_hat / v_hat (independent of K_hat), and m g = K_f0 F(t0)
+gain / K_nom gives K_hat. In hover the force balance m g = (3 K_f0 - k Lambda) i_d (i_d the
+measured d-current) gives K_f0 = (m g / i_d + k Lambda) / 3 from measured quantities only;
+K_hat follows it through a first-order filter of time constant T_K.
+
+Control. Exact linearisation: F = m (g + a_ref - k_p e - k_d e_v - k_i int e), e = z_hat - z_ref,
+gains of (s + w)^3 (w = 2 pi f_bw), currents from Eqs 1-4 for (F, z_hat, K_hat). References:
+a quintic rise to z_ce over T_rise; hover at z_ce; a quintic descent to z_approach arriving
+at -v_approach; then a constant approach speed until the mover stops (contact: v_hat above
+-v_approach / 2 for t_contact), and the force ramps to zero over T_off.
+
+Each update(t, u, i, levitate, h) samples the inputs at t and returns the mode that holds
+over the next sample; currents() gives the 12 coil currents for it. Written with plain
+floats in a fixed order: models/native/src/observer.c mirrors it expression by expression.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from .commutation import coil_currents
+from .controller import DESCENDING, HOVERING, LANDED, RISING
+from .noise import ErrorStream
+from .params import PAPER, PAPER_SCENARIO
+
+PHASES = (-4 * math.pi / 3, 0.0, 4 * math.pi / 3)
+AC = (0, 1, 2, 6, 7, 8)        # lift coils (units A and C)
+BD = (3, 4, 5, 9, 10, 11)      # search coils (units B and D)
+RELEASE_START = 0.95           # the release ramp starts at most at this fraction of m g
+STREAM_MEAS = 30               # the controller's own measurement error (noise.py streams)
+
+# phases of the controller (output `phase`)
+IDLE, RAMP, RISE, HOVER, DESCENT, APPROACH, RELEASE = range(7)
+PHASE_NAMES = {IDLE: "idle", RAMP: "lift-off ramp", RISE: "rise", HOVER: "hover",
+               DESCENT: "descent", APPROACH: "approach", RELEASE: "release"}
+
+
+class ObserverSettings(NamedTuple):
+    """The controller's parameters (FMI parameters of ObserverController)."""
+
+    z_ce: float = PAPER_SCENARIO.z_ce       # desired gap [m]
+    m: float = PAPER.m                      # assumed mass [kg]
+    g: float = PAPER.g                      # [m/s^2]
+    tau: float = PAPER.tau                  # pole pitch [m]
+    K_f0: float = PAPER.K_f0                # nominal force constant at zero gap [N/A]
+    K2: float = PAPER.K2
+    K3: float = PAPER.K3
+    x_hat: float = 0.0                      # in-plane position from the planar sensors [m]
+    y_hat: float = 0.0
+    R_nom: float = PAPER.R                  # nominal coil resistance [ohm]
+    identify: bool = True                   # lift-off ramp before the first takeoff
+    T_rise: float = 0.06                    # [s]
+    T_descent: float = 0.06                 # [s]
+    z_approach: float = 10e-6               # [m]
+    v_approach: float = 2e-4                # [m/s]
+    f_bw: float = 20.0                      # closed-loop bandwidth [Hz]
+    T_id: float = 0.02                      # in-flight K_hat window at the rise's start [s]
+    T_K: float = 0.05                       # K_hat filter time constant in hover [s]
+    T_settle: float = 0.02                  # hover time before K_hat adapts [s]
+    ramp_start: float = 0.95                # ramp from ramp_start m g ...
+    ramp_rate: float = 0.5                  # ... rising by ramp_rate m g per second
+    ramp_end: float = 1.1                   # no lift-off below ramp_end m g: give up
+    z_lift: float = 1e-6                    # lift-off detection height [m]
+    t_contact: float = 1e-3                 # stillness that means contact [s]
+    T_off: float = 0.01                     # force ramp-down after contact [s]
+    meas_err: float = PAPER_SCENARIO.power_err  # relative error of each u, i reading
+    seed: int = 0
+
+
+def _finite(name, v, positive):
+    ok = isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 if positive else v >= 0)
+    if not ok:
+        raise ValueError(f"parameter {name} = {v!r} must be a finite number "
+                         f"{'>' if positive else '>='} 0")
+
+
+def check_settings(s: ObserverSettings) -> None:
+    """Refuse bad parameters with a message naming the parameter (C: observer_init)."""
+    for name in ("z_ce", "m", "g", "tau", "R_nom", "T_rise", "T_descent", "z_approach",
+                 "v_approach", "f_bw", "T_id", "T_K", "ramp_start", "ramp_rate", "z_lift",
+                 "t_contact", "T_off"):
+        _finite(name, getattr(s, name), True)
+    for name in ("T_settle", "meas_err"):
+        _finite(name, getattr(s, name), False)
+    for name in ("K_f0", "K3"):
+        v = getattr(s, name)
+        if not (math.isfinite(v) and v != 0):
+            raise ValueError(f"parameter {name} = {v!r} must be finite and non-zero")
+    for name in ("K2", "x_hat", "y_hat"):
+        if not math.isfinite(getattr(s, name)):
+            raise ValueError(f"parameter {name} = {getattr(s, name)!r} is not a finite number")
+    if not s.z_approach < s.z_ce:
+        raise ValueError(f"parameter z_approach = {s.z_approach!r} must be smaller than "
+                         f"z_ce = {s.z_ce!r}")
+    if not s.ramp_start < 1.0 < s.ramp_end:
+        raise ValueError(f"parameters ramp_start = {s.ramp_start!r} and ramp_end = "
+                         f"{s.ramp_end!r} must bracket 1 (the lift-off at m g)")
+    if not s.z_lift < s.z_approach:
+        raise ValueError(f"parameter z_lift = {s.z_lift!r} must be smaller than "
+                         f"z_approach = {s.z_approach!r}")
+    if not s.T_id < s.T_rise:
+        raise ValueError(f"parameter T_id = {s.T_id!r} must be smaller than "
+                         f"T_rise = {s.T_rise!r} (the window lies inside the rise)")
+    if not s.meas_err < 1.0:
+        raise ValueError(f"parameter meas_err = {s.meas_err!r} must be smaller than 1")
+
+
+def coil_weights(x_hat: float, y_hat: float, tau: float) -> tuple[list[float], list[float]]:
+    """(lift weights c, search weights w), 12 each: c_j = cos(k x_hat + phi_j) on A and C
+    (so F_z = K e^{-kz} sum c_j i_j), w_j = cos(k y_hat + phi_j) on B and D (so
+    sum w_j e_j = 3 K e^{-kz} v_z); zero elsewhere."""
+    k = math.pi / tau
+    c = [0.0] * 12
+    w = [0.0] * 12
+    for j in range(3):
+        ca = math.cos(k * x_hat + PHASES[j])
+        cb = math.cos(k * y_hat + PHASES[j])
+        c[j] = ca
+        c[6 + j] = ca
+        w[3 + j] = cb
+        w[9 + j] = cb
+    return c, w
+
+
+def d_current(i, c) -> float:
+    """i_d = sum_{A,C} c_j i_j / 3 [A]: F_z = 3 K_f0 e^{-kz} i_d."""
+    s = 0.0
+    for j in AC:
+        s += c[j] * i[j]
+    return s / 3.0
+
+
+class FluxObserver:
+    """Height and speed from the search coils' flux linkage (module docstring)."""
+
+    def __init__(self, tau: float, K_hat: float, R_hat: float, w):
+        self.k = math.pi / tau
+        self.K_hat, self.R_hat, self.w = K_hat, R_hat, w
+        self.Lambda = 0.0
+        self.Lambda_prev = 0.0
+        self.s = 0.0
+
+    def update(self, u, i, h: float) -> None:
+        """One sample: the weighted EMF s and the trapezoidal flux integral."""
+        s = 0.0
+        for j in BD:
+            s += self.w[j] * (u[j] - self.R_hat * i[j])
+        self.Lambda_prev = self.Lambda
+        self.Lambda += 0.5 * h * (s + self.s)
+        self.s = s
+
+    def reset(self) -> None:
+        """At rest on the surface (z = 0): the flux linkage is zero by definition."""
+        self.Lambda = 0.0
+
+    def denominator(self) -> float:
+        """D = 3 K_hat - k Lambda (= 3 K_f0 e^{-kz} when K_hat is right)."""
+        return 3.0 * self.K_hat - self.k * self.Lambda
+
+    def z_hat(self) -> float:
+        r = self.denominator() / (3.0 * self.K_hat)
+        return -math.log(max(r, 1e-12)) / self.k
+
+    def v_hat(self) -> float:
+        return self.s / self.denominator()
+
+
+class Quintic:
+    """z(s) on [0, T] from (z0, v0, 0) to (z1, v1, 0): z0 + v0 s + c3 s^3 + c4 s^4 + c5 s^5."""
+
+    def __init__(self, z0: float, v0: float, z1: float, v1: float, T: float):
+        D = z1 - z0 - v0 * T
+        Dv = (v1 - v0) * T
+        self.z0, self.v0, self.T = z0, v0, T
+        self.c3 = (10.0 * D - 4.0 * Dv) / (T * T * T)
+        self.c4 = (-15.0 * D + 7.0 * Dv) / (T * T * T * T)
+        self.c5 = (6.0 * D - 3.0 * Dv) / (T * T * T * T * T)
+
+    def at(self, s: float) -> tuple[float, float, float]:
+        """(z, v, a) at time s from the start (clamped to [0, T])."""
+        s = min(max(s, 0.0), self.T)
+        z = self.z0 + s * (self.v0 + s * s * (self.c3 + s * (self.c4 + s * self.c5)))
+        v = self.v0 + s * s * (3.0 * self.c3 + s * (4.0 * self.c4 + s * 5.0 * self.c5))
+        a = s * (6.0 * self.c3 + s * (12.0 * self.c4 + s * 20.0 * self.c5))
+        return z, v, a
+
+
+class ObserverLogic:
+    """The observer-based takeoff/landing controller (module docstring)."""
+
+    def __init__(self, s: ObserverSettings):
+        check_settings(s)
+        self.s = s
+        self.k = math.pi / s.tau
+        w = 2.0 * math.pi * s.f_bw
+        self.kp, self.kd, self.ki = 3.0 * w * w, 3.0 * w, w * w * w
+        self.c, self.w = coil_weights(s.x_hat, s.y_hat, s.tau)
+        self.meas = ErrorStream(s.meas_err, "uniform", s.seed, width=24, stream=STREAM_MEAS)
+        self.reset()
+
+    def reset(self):
+        s = self.s
+        self.obs = FluxObserver(s.tau, s.K_f0, s.R_nom, self.w)
+        self.phase, self.hop, self.identified = IDLE, False, not s.identify
+        self.mode = LANDED
+        self.t0 = 0.0                     # start of the phase [s]
+        self.traj: Quintic | None = None
+        self.z_a = 0.0                    # approach start height [m]
+        self.xi = 0.0                     # integral of the height error [m s]
+        self.n_still = 0
+        self.armed = False
+        self.F = 0.0
+        self.F_rel = 0.0
+        self.z_ref = self.v_ref = 0.0
+        self.z = self.v = 0.0
+        self.gain = 1.0                   # identified amplifier gain
+        self.sums = [0.0, 0.0, 0.0, 0.0]  # sum u i, sum i^2, sum i i_cmd, sum i_cmd^2
+        self.win = [0.0, 0.0, 0.0, 0.0]   # in-flight window: t_start, v_start, A, B
+        self.win_on = self.win_done = False
+        self._i = [0.0] * 12
+
+    # --- helpers ------------------------------------------------------------------------
+    def _currents_for(self, F: float, z_hat: float, K: float) -> list[float]:
+        s = self.s
+        return coil_currents(F, z_hat, s.x_hat, s.y_hat, s.tau, K, s.K2, s.K3).tolist()
+
+    def _ramp_force(self, t: float) -> float:
+        s = self.s
+        return s.m * s.g * (s.ramp_start + s.ramp_rate * (t - self.t0))
+
+    def _start_rise(self, t: float, z0: float, v0: float):
+        self.phase, self.t0 = RISE, t
+        self.traj = Quintic(z0, v0, self.s.z_ce, 0.0, self.s.T_rise)
+        self.xi = 0.0
+
+    def _start_approach(self, t: float, z0: float, armed: bool):
+        self.phase, self.t0, self.z_a, self.n_still = APPROACH, t, z0, 0
+        self.armed = armed
+
+    def _identify(self, t: float, h: float):
+        """At lift-off: R_hat, the amplifier gain, t0 = t - 3 z/v and K_hat."""
+        s, ob = self.s, self.obs
+        Sui, Sii, Sic, Scc = self.sums
+        if Sii > 0.0:
+            ob.R_hat = Sui / Sii
+        if Scc > 0.0:
+            self.gain = Sic / Scc
+        z, v = ob.z_hat(), ob.v_hat()
+        t_lift = t - 3.0 * z / v if v > 0.0 else t
+        t_lift = max(t_lift, self.t0)
+        F0 = self._ramp_force(t_lift - 0.5 * h)   # the mean force command around t_lift
+        ob.K_hat = s.K_f0 * s.m * s.g / (self.gain * F0)
+        self.identified = True
+
+    def _flight_window(self, t: float, i, h: float):
+        """In flight, m (g T + v(t1) - v(t0)) = int (3 K_f0 - k Lambda) i_d dt over the
+        window: K_hat = (m (g T + Delta v) + k int Lambda i_d dt) / (3 int i_d dt). The
+        current measured at t flowed over the step ending at t, Lambda at its middle."""
+        s, ob = self.s, self.obs
+        if not self.win_on:
+            self.win_on = True
+            self.win = [t, self.v, 0.0, 0.0]
+            return
+        t0, v0, A, B = self.win
+        i_d = d_current(i, self.c)
+        A += h * i_d
+        B += h * i_d * 0.5 * (ob.Lambda + ob.Lambda_prev)
+        self.win = [t0, v0, A, B]
+        if t - t0 >= s.T_id and A != 0.0:
+            T = t - t0
+            ob.K_hat = (s.m * (s.g * T + self.v - v0) + self.k * B) / (3.0 * A)
+            self.z, self.v = ob.z_hat(), ob.v_hat()
+            self.win_done = True
+
+    # --- one sample -----------------------------------------------------------------------
+    def update(self, t: float, u, i, levitate: bool, h: float) -> int:
+        s, ob = self.s, self.obs
+        if s.meas_err > 0.0:
+            e = self.meas.draw().tolist()
+            u = [u[j] * (1.0 + e[j]) for j in range(12)]
+            i = [i[j] * (1.0 + e[12 + j]) for j in range(12)]
+        ob.update(u, i, h)
+        i_prev = self._i
+        ph = self.phase
+        if ph == RAMP:
+            Sui, Sii, Sic, Scc = self.sums
+            for j in AC:
+                Sui += u[j] * i[j]
+                Sii += i[j] * i[j]
+                Sic += i[j] * i_prev[j]
+                Scc += i_prev[j] * i_prev[j]
+            self.sums = [Sui, Sii, Sic, Scc]
+        self.z, self.v = ob.z_hat(), ob.v_hat()
+        if ph == RISE and s.identify and not self.win_done and self.z >= s.z_lift:
+            self._flight_window(t, i, h)
+
+        if ph == IDLE:
+            ob.reset()
+            self.z = self.v = 0.0
+            self.win_on = self.win_done = False
+            if not self.identified:
+                self.phase, self.t0 = RAMP, t
+                self.sums = [0.0, 0.0, 0.0, 0.0]
+            elif levitate:
+                self._start_rise(t, 0.0, 0.0)
+        elif ph == RAMP:
+            if self.z >= s.z_lift:
+                self._identify(t, h)
+                self.z, self.v = ob.z_hat(), ob.v_hat()
+                if levitate:
+                    self._start_rise(t, self.z, self.v)
+                else:
+                    self.hop = True
+                    self.xi = 0.0
+                    self._start_approach(t, self.z, False)
+            elif self._ramp_force(t) > s.ramp_end * s.m * s.g:
+                self.identified = True      # no lift-off: keep the nominal values
+                self.phase = IDLE
+        elif ph == RISE:
+            if t - self.t0 >= s.T_rise:
+                self.phase, self.t0 = HOVER, t
+        elif ph == HOVER:
+            if not levitate:
+                self.phase, self.t0 = DESCENT, t
+                self.traj = Quintic(s.z_ce, 0.0, s.z_approach, -s.v_approach, s.T_descent)
+            elif s.identify and t - self.t0 >= s.T_settle:
+                i_d = d_current(i, self.c)
+                if i_d != 0.0:
+                    K_inst = (s.m * s.g / i_d + self.k * ob.Lambda) / 3.0
+                    ob.K_hat += (h / s.T_K) * (K_inst - ob.K_hat)
+        elif ph == DESCENT:
+            if t - self.t0 >= s.T_descent:
+                self._start_approach(t, s.z_approach, True)
+        elif ph == APPROACH:
+            if self.v > -0.5 * s.v_approach:
+                self.n_still += 1
+            else:
+                self.n_still, self.armed = 0, True
+            if self.armed and self.n_still * h >= s.t_contact:
+                # released from below the weight: the amplifier's error cannot lift it again
+                self.phase, self.t0 = RELEASE, t
+                self.F_rel = min(self.F, RELEASE_START * s.m * s.g)
+                ob.reset()
+                self.z = self.v = 0.0
+        elif ph == RELEASE:
+            if t - self.t0 >= s.T_off:
+                self.phase, self.hop = IDLE, False
+
+        self._command(t, h)
+        self.mode = self._mode()
+        return self.mode
+
+    def _command(self, t: float, h: float):
+        s, ph = self.s, self.phase
+        if ph == IDLE:
+            self.F = 0.0
+            self._i = [0.0] * 12
+            return
+        if ph == RAMP:
+            self.F = self._ramp_force(t)
+            self._i = self._currents_for(self.F, 0.0, s.K_f0)
+            return
+        if ph == RELEASE:
+            self.F = self.F_rel * max(0.0, 1.0 - (t - self.t0) / s.T_off)
+            self._i = self._currents_for(self.F, 0.0, self.obs.K_hat)
+            return
+        if ph == HOVER:
+            z_ref, v_ref, a_ref = s.z_ce, 0.0, 0.0
+        elif ph == APPROACH:
+            z_ref, v_ref, a_ref = self.z_a - s.v_approach * (t - self.t0), -s.v_approach, 0.0
+        else:   # RISE, DESCENT
+            z_ref, v_ref, a_ref = self.traj.at(t - self.t0)
+        self.z_ref, self.v_ref = z_ref, v_ref
+        e = self.z - z_ref
+        self.xi += h * e
+        a = a_ref - self.kp * e - self.kd * (self.v - v_ref) - self.ki * self.xi
+        self.F = s.m * (s.g + a)
+        self._i = self._currents_for(self.F, max(self.z, 0.0), self.obs.K_hat)
+
+    def _mode(self) -> int:
+        ph = self.phase
+        if ph in (IDLE, RAMP) or self.hop:
+            return LANDED
+        if ph == RISE:
+            return RISING
+        if ph == HOVER:
+            return HOVERING
+        return DESCENDING
+
+    def currents(self) -> list[float]:
+        return self._i
+
+    def force_command(self) -> float:
+        return self.F
+
+
+def simulate(logic: ObserverLogic, plant, t_stop: float, dt: float, t_up: float,
+             t_down: float, decimation: int = 1) -> dict:
+    """The whole loop in one process (controller, then plant, per sample; the order of
+    scenarios/observer_takeoff_hover_landing.json), `levitate` true for t_up <= t < t_down.
+
+    Returns arrays sampled every `decimation` steps: t, z, vz, v_impact, contact, mode,
+    phase, z_hat, v_hat, K_hat, R_hat.
+    """
+    import numpy as np
+
+    n = int(round(t_stop / dt))
+    k_up, k_down = int(round(t_up / dt)), int(round(t_down / dt))
+    names = ("t", "z", "vz", "v_impact", "contact", "mode", "phase", "z_hat", "v_hat",
+             "K_hat", "R_hat")
+    rows = n // decimation + 1
+    out = {name: np.zeros(rows) for name in names}
+    mv = plant.mover
+
+    def record(r, k):
+        vals = (k * dt, mv.q[2], mv.qd[2], mv.v_impact, mv.contact, logic.mode, logic.phase,
+                logic.z, logic.v, logic.obs.K_hat, logic.obs.R_hat)
+        for name, v in zip(names, vals, strict=True):
+            out[name][r] = v
+
+    record(0, 0)
+    for k in range(n):
+        logic.update(k * dt, plant.u.tolist(), plant.i.tolist(), k_up <= k < k_down, dt)
+        plant.step(logic.currents(), dt)
+        if (k + 1) % decimation == 0:
+            record((k + 1) // decimation, k + 1)
+    return out
+
+
+class FlightMetrics(NamedTuple):
+    """The issue's targets, measured on one takeoff / hover / landing record."""
+
+    takeoff_time: float     # command -> |z - z_ce| <= tol for good (before the landing) [s]
+    hover_dev: float        # max |z - z_ce| from t_cmd + settle to the landing command [m]
+    hover_low: float        # min(z - z_ce) there [m]
+    hover_high: float       # max(z - z_ce) there [m]
+    hover_mean: float       # mean(z - z_ce) there [m]
+    touchdown_speed: float  # the largest touchdown speed after the landing command [m/s]
+    touchdown_last: float   # the speed of the last touchdown [m/s]
+    landed: bool            # mode landed at the end, mover on the surface
+
+
+def flight_metrics(t, z, mode, v_impact, z_ce: float, t_cmd: float, settle: float,
+                   tol: float = 5e-6) -> FlightMetrics:
+    """Measures of one run (arrays sampled every step; mode as in maglev.metrics).
+
+    t_cmd: the takeoff command; the landing command is the first hovering -> descending
+    switch after it. settle: the hover is judged from t_cmd + settle (the issue: 1.5 t_run).
+    NaN where a phase did not happen.
+    """
+    import numpy as np
+
+    from .metrics import switch_index
+
+    t, z, mode, v_impact = map(np.asarray, (t, z, mode, v_impact))
+    nan = math.nan
+    k_up = int(np.searchsorted(t, t_cmd))
+    k_dn = switch_index(mode, HOVERING, DESCENDING, k_up)
+    if k_dn is None:
+        return FlightMetrics(nan, nan, nan, nan, nan, nan, float(v_impact[-1]), False)
+    dev = z - z_ce
+    bad = np.flatnonzero(np.abs(dev[k_up:k_dn]) > tol)
+    t_ok = t[k_up + bad[-1] + 1] if len(bad) else t[k_up]
+    if len(bad) and k_up + bad[-1] + 1 >= k_dn:
+        t_ok = nan
+    sel = slice(int(np.searchsorted(t, t_cmd + settle)), k_dn)
+    h = dev[sel]
+    if len(h) == 0:
+        h = np.array([nan])
+    landed = int(mode[-1]) == LANDED and float(z[-1]) <= 1e-9
+    return FlightMetrics(float(t_ok - t_cmd), float(np.abs(h).max()), float(h.min()),
+                         float(h.max()), float(h.mean()), float(v_impact[k_dn:].max()),
+                         float(v_impact[-1]), bool(landed))

@@ -1,0 +1,56 @@
+/* Flat entry points into the observer-based controller (models/native/src/observer.c) for
+ * tests/test_observer.py: the whole logic driven by recorded inputs, step after step. */
+#include <string.h>
+
+#include "message.h"
+#include "observer.h"
+#include "testapi.h"
+
+/* p: the fields of maglev.observer.ObserverSettings in their order (identify, seed as
+ * numbers) */
+static ObserverSettings settings_of(const double *p) {
+    ObserverSettings s;
+    s.z_ce = p[0]; s.m = p[1]; s.g = p[2]; s.tau = p[3]; s.K_f0 = p[4]; s.K2 = p[5];
+    s.K3 = p[6]; s.x_hat = p[7]; s.y_hat = p[8]; s.R_nom = p[9]; s.identify = p[10] != 0;
+    s.T_rise = p[11]; s.T_descent = p[12]; s.z_approach = p[13]; s.v_approach = p[14];
+    s.f_bw = p[15]; s.T_id = p[16]; s.T_K = p[17]; s.T_settle = p[18]; s.ramp_start = p[19];
+    s.ramp_rate = p[20]; s.ramp_end = p[21]; s.z_lift = p[22]; s.t_contact = p[23];
+    s.T_off = p[24]; s.meas_err = p[25]; s.seed = (int64_t)p[26];
+    return s;
+}
+
+/* 0 ok, else 1 with the refusal in msg (MESSAGE_MAX bytes) */
+API int t_observer_check(const double *p, char *msg) {
+    ObserverSettings s = settings_of(p);
+    return observer_check(&s, msg);
+}
+
+/* n samples: times t, inputs u, i (n x 12), levitate; out (n x 20): mode, phase, z_hat,
+ * v_hat, F, K_hat, R_hat, z_ref, the 12 currents */
+API int t_observer_run(const double *p, int n, const double *t, const double *u,
+                       const double *i, const int *lev, double h, double *out, char *msg) {
+    static ObserverLogic lg;
+    ObserverSettings s = settings_of(p);
+    int k, j;
+    if (observer_init(&lg, &s, msg)) return 1;
+    for (k = 0; k < n; k++) {
+        double *o = out + 20 * k;
+        o[0] = observer_update(&lg, t[k], u + 12 * k, i + 12 * k, lev[k], h);
+        o[1] = lg.phase; o[2] = lg.z; o[3] = lg.v; o[4] = lg.F; o[5] = lg.obs.K_hat;
+        o[6] = lg.obs.R_hat; o[7] = lg.z_ref;
+        for (j = 0; j < 12; j++) o[8 + j] = lg.i[j];
+    }
+    return 0;
+}
+
+API void t_coil_weights(double x_hat, double y_hat, double tau, double *c, double *w) {
+    coil_weights(x_hat, y_hat, tau, c, w);
+}
+
+API void t_quintic(double z0, double v0, double z1, double v1, double T, const double *s,
+                   int n, double *out) {
+    Quintic q;
+    int k;
+    quintic_init(&q, z0, v0, z1, v1, T);
+    for (k = 0; k < n; k++) quintic_at(&q, s[k], out + 3 * k);
+}
