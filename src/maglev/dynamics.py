@@ -6,9 +6,20 @@ an ideal servo: q_i and qd_i stay put and the constraint force does whatever is 
 free DOFs follow the projected equations M_ff qdd_f = (J^T (wrench + gravity - bias))_f.
 
 Contact: the stator surface is z = 0 for the mover origin (the centre of the coils' bottom
-face); contact with a tilted mover's corners is not modelled. Resting on the surface holds
-z; lift-off happens when the free z acceleration is positive; a touchdown is located inside
-the integration step (root of the RK4 step map) and its speed recorded.
+face). Resting on the surface holds z; lift-off happens when the free z acceleration is
+positive; a touchdown is located inside the integration step (root of the RK4 step map) and
+its speed recorded.
+
+Mass properties and corner contact (options, Body.com and Body.foot; the defaults 0 keep
+the model above bit for bit): the centre of mass sits at `com` (mover frame) from the origin,
+the inertia is about it, gravity acts there. With rotations free the Newton-Euler equations
+about the origin are
+    [m 1, -m [c]x; m [c]x, I_O] (a_O, omega_dot) = (F + m g_vec - m w x (w x c),
+                                                    T + c x m g_vec - w x I_O w),
+c = R com, I_O = I_c + m (|c|^2 1 - c c^T), projected on the free coordinates as before.
+The footprint (half-sizes `foot`) touches the stator with its four bottom corners: frictionless
+unilateral contacts, Newton impacts with restitution and resting contacts, both solved as a
+small linear complementarity problem by enumeration of the active corners.
 """
 
 from __future__ import annotations
@@ -32,17 +43,38 @@ class Body:
     inertia: tuple[float, float, float]    # principal moments in the mover frame [kg m^2]
     free: tuple[bool, ...]                 # per DOF x y z roll pitch yaw
     restitution: float = 0.0
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)  # centre of mass, mover frame [m]
+    foot: tuple[float, float] = (0.0, 0.0)   # half-sizes of the bottom face [m]; 0: the origin
 
     def __post_init__(self):
         if len(self.free) != 6:
             raise ValueError(f"free must have 6 flags, got {len(self.free)}")
         if not (0.0 <= self.restitution <= 1.0):
             raise ValueError(f"parameter restitution = {self.restitution!r} must be in [0, 1]")
+        for name, v in zip(("com_x", "com_y", "com_z"), self.com, strict=True):
+            if not math.isfinite(v):
+                raise ValueError(f"parameter {name} = {v!r} must be a finite number")
+        for name, v in zip(("foot_x", "foot_y"), self.foot, strict=True):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"parameter {name} = {v!r} must be a finite number >= 0")
+
+    @property
+    def offset(self) -> bool:
+        """A centre-of-mass offset or a footprint: the mass-properties model applies."""
+        return any(c != 0.0 for c in self.com) or any(f != 0.0 for f in self.foot)
+
+    def corners(self) -> tuple[tuple[float, float], ...]:
+        """The contact points (x, y) on the bottom face z = 0, mover frame."""
+        fx, fy = self.foot
+        if fx == 0.0 and fy == 0.0:
+            return ((0.0, 0.0),)
+        return ((fx, fy), (-fx, fy), (-fx, -fy), (fx, -fy))
 
     @classmethod
     def from_params(cls, p: MotorParams, free=(False, False, True, False, False, False),
-                    restitution: float = 0.0) -> Body:
-        return cls(p.m, p.g, (p.Ixx, p.Iyy, p.Izz), tuple(bool(f) for f in free), restitution)
+                    restitution: float = 0.0, com=(0.0, 0.0, 0.0), foot=(0.0, 0.0)) -> Body:
+        return cls(p.m, p.g, (p.Ixx, p.Iyy, p.Izz), tuple(bool(f) for f in free), restitution,
+                   tuple(float(c) for c in com), tuple(float(f) for f in foot))
 
 
 def angular_jacobian(angles) -> tuple[np.ndarray, np.ndarray]:
@@ -78,8 +110,155 @@ def accelerations(q, qd, wrench, body: Body, free_mask: np.ndarray) -> np.ndarra
     return qdd
 
 
-def _z_after(s, rk4, y):
-    return rk4(y, s, True)[2]
+def _z_after(s, rk4, y, floor=0.0):
+    return rk4(y, s, True)[2] - floor
+
+
+# --- mass properties and corner contact (options) -----------------------------------------
+SINGULAR = 1e-10    # a pivot below this times the matrix's largest entry: singular
+TOUCH_GAP = 1e-12   # [m] corners this close to the lowest one touch with it
+LCP_TOL = 1e-12     # relative tolerance of the complementarity tests
+
+
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _mat_vec(A, v):
+    return [A[r][0] * v[0] + A[r][1] * v[1] + A[r][2] * v[2] for r in range(3)]
+
+
+def _dot(a, b):
+    s = 0.0
+    for x, y in zip(a, b, strict=True):
+        s += x * y
+    return s
+
+
+def solve_checked(A, b):
+    """x with A x = b (Gaussian elimination, partial pivoting), or None if A is singular
+    (a pivot <= SINGULAR x the largest |A_ij|). Written out so that the C mirror is exact."""
+    n = len(b)
+    A = [list(r) for r in A]
+    b = list(b)
+    scale = 0.0
+    for r in range(n):
+        for c in range(n):
+            scale = max(scale, abs(A[r][c]))
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(A[r][c]) > abs(A[piv][c]):
+                piv = r
+        if not abs(A[piv][c]) > SINGULAR * scale:
+            return None
+        if piv != c:
+            A[c], A[piv] = A[piv], A[c]
+            b[c], b[piv] = b[piv], b[c]
+        for r in range(c + 1, n):
+            f = A[r][c] / A[c][c]
+            for j in range(c, n):
+                A[r][j] -= f * A[c][j]
+            b[r] -= f * b[c]
+    x = [0.0] * n
+    for r in range(n - 1, -1, -1):
+        s = b[r]
+        for j in range(r + 1, n):
+            s -= A[r][j] * x[j]
+        x[r] = s / A[r][r]
+    return x
+
+
+def mass_terms(q, qd, wrench, body: Body):
+    """(M (6x6), rhs (6,)) of M qdd = rhs in the coordinates q, every DOF free: Newton-Euler
+    about the mover origin with the centre of mass at R com, the inertia about it, gravity
+    at the centre of mass, the wrench (F, T about the origin, world axes)."""
+    m, g, cb, In = body.m, body.g, body.com, body.inertia
+    R = rotation(q[3], q[4], q[5]).tolist()
+    c = _mat_vec(R, cb)
+    Io = [[R[r][0] * In[0] * R[s][0] + R[r][1] * In[1] * R[s][1] + R[r][2] * In[2] * R[s][2]
+           for s in range(3)] for r in range(3)]
+    cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+    for r in range(3):             # parallel axes: I_O = I_c + m (|c|^2 1 - c c^T)
+        for s in range(3):
+            Io[r][s] += m * ((cc if r == s else 0.0) - c[r] * c[s])
+    E, dc = angular_jacobian((q[3], q[4], q[5]))
+    E, dc = E.tolist(), dc.tolist()
+    ed = (qd[3], qd[4], qd[5])
+    w = _mat_vec(E, ed)
+    Ed = [ed[0] * (ed[1] * dc[0][r] + ed[2] * dc[1][r]) + ed[1] * ed[2] * dc[2][r]
+          for r in range(3)]
+    wwc = _cross(w, _cross(w, c))
+    cEd = _cross(c, Ed)
+    mg = m * g
+    Iow, IoEd = _mat_vec(Io, w), _mat_vec(Io, Ed)
+    wIw = _cross(w, Iow)
+    f_t = [wrench[0] - m * wwc[0] + m * cEd[0], wrench[1] - m * wwc[1] + m * cEd[1],
+           wrench[2] - mg - m * wwc[2] + m * cEd[2]]
+    t_r = [wrench[3] - mg * c[1] - wIw[0] - IoEd[0], wrench[4] + mg * c[0] - wIw[1] - IoEd[1],
+           wrench[5] - wIw[2] - IoEd[2]]
+    rhs = f_t + [E[0][r] * t_r[0] + E[1][r] * t_r[1] + E[2][r] * t_r[2] for r in range(3)]
+    M = [[0.0] * 6 for _ in range(6)]
+    for r in range(3):
+        M[r][r] = m
+    for j in range(3):             # -m [c]x E and its transpose
+        cE = _cross(c, (E[0][j], E[1][j], E[2][j]))
+        for r in range(3):
+            M[r][3 + j] = -m * cE[r]
+            M[3 + j][r] = -m * cE[r]
+    EI = [[E[0][r] * Io[0][s] + E[1][r] * Io[1][s] + E[2][r] * Io[2][s] for s in range(3)]
+          for r in range(3)]
+    for r in range(3):
+        for s in range(3):
+            M[3 + r][3 + s] = EI[r][0] * E[0][s] + EI[r][1] * E[1][s] + EI[r][2] * E[2][s]
+    return M, rhs
+
+
+def corner_gap(q, corner) -> float:
+    """Height over the stator of the bottom-face point (sx, sy, 0) of the mover frame."""
+    sr = math.sin(q[3])
+    sp, cp = math.sin(q[4]), math.cos(q[4])
+    return q[2] + (cp * sr * corner[1] - sp * corner[0])
+
+
+def corner_row(q, qd, corner):
+    """(d gap / dq (6,), qd^T (d^2 gap / dq^2) qd) of a bottom-face point."""
+    sx, sy = corner
+    sr, cr = math.sin(q[3]), math.cos(q[3])
+    sp, cp = math.sin(q[4]), math.cos(q[4])
+    rd, pd = qd[3], qd[4]
+    h_rr, h_rp, h_pp = -cp * sr * sy, -sp * cr * sy, sp * sx - cp * sr * sy
+    kappa = rd * (rd * h_rr + 2.0 * pd * h_rp) + pd * pd * h_pp
+    return [0.0, 0.0, 1.0, cp * cr * sy, -cp * sx - sp * sr * sy, 0.0], kappa
+
+
+def lcp(A, b, tol_lam, tol_w):
+    """w = A lam + b >= 0, lam >= 0, lam.w = 0 for a few contacts, by enumeration: the first
+    active set (larger sets first, then by bit mask) whose A is regular, lam >= -tol_lam and
+    w >= -tol_w elsewhere. Returns (active indices, lam, w); the empty set if none fits."""
+    n = len(b)
+    for size in range(n, -1, -1):
+        for mask in range(1 << n):
+            T = [j for j in range(n) if mask >> j & 1]
+            if len(T) != size:
+                continue
+            lam = solve_checked([[A[r][c] for c in T] for r in T], [-b[r] for r in T])
+            if lam is None or any(x < -tol_lam for x in lam):
+                continue
+            w = [b[r] + _dot([A[r][c] for c in T], lam) for r in range(n)]
+            if all(w[r] >= -tol_w for r in range(n) if not mask >> r & 1):
+                return T, lam, w
+    return [], [], list(b)
+
+
+def mechanical_energy(q, qd, body: Body) -> float:
+    """Kinetic energy 1/2 qd^T M qd plus the gravity potential m g z_com [J]."""
+    M, _ = mass_terms(q, qd, [0.0] * 6, body)
+    T = 0.0
+    for r in range(6):
+        T += 0.5 * qd[r] * _dot(M[r], qd)
+    z_com = q[2] + float(rotation(q[3], q[4], q[5])[2] @ np.asarray(body.com))
+    return T + body.m * body.g * z_com
 
 
 class Mover:
@@ -105,15 +284,41 @@ class Mover:
         self.free = np.array(body.free, dtype=bool)
         self.qd[~self.free] = 0.0
         self.z_free = bool(self.free[2])
-        self.contact = self.z_free and self.q[2] == 0.0 and self.qd[2] <= 0.0
+        self.rotating = bool(self.free[3:].any())
+        # the footprint's lowest point below the origin at a held attitude (0: the origin)
+        self.z_floor = 0.0
+        fx, fy = body.foot
+        if fx != 0.0 or fy != 0.0:
+            self.z_floor = (abs(math.sin(q0[4])) * fx
+                            + abs(math.cos(q0[4]) * math.sin(q0[3])) * fy)
+            low = q0[2] - self.z_floor
+            if low < -TOUCH_GAP:
+                raise ValueError(f"initial pose puts the footprint's lowest corner at z = "
+                                 f"{low!r} m, below the stator surface (z >= 0)")
+            if self.z_free and not self.rotating and low <= TOUCH_GAP:
+                self.q[2] = self.z_floor           # starts resting on its lowest corner(s)
+        self.contact = self.z_free and self.q[2] == self.z_floor and self.qd[2] <= 0.0
         if self.contact:
             self.qd[2] = 0.0
         self.v_impact = 0.0
         self.touchdowns = 0
-        self.rotating = bool(self.free[3:].any())
         self._i = np.zeros(12)
         self._Gi = None
         self._Fc = None
+        # mass properties / corner contact with rotations free: the general model
+        self.mass = self.rotating and body.offset
+        if self.mass:
+            self._corners = body.corners()
+            self._fidx = [j for j in range(6) if self.free[j]]
+            self._touch = self.z_free or (body.foot != (0.0, 0.0)
+                                          and bool(self.free[3] or self.free[4]))
+            self._S, self._T, self._lam = [], [], []
+            if self._touch:
+                for j, c in enumerate(self._corners):
+                    row, _ = corner_row(self.q, self.qd, c)
+                    if corner_gap(self.q, c) <= TOUCH_GAP and _dot(row, self.qd) <= 0.0:
+                        self._S.append(j)
+            self.contact = bool(self._S)
 
     # --- forces -------------------------------------------------------------------
     def _set_currents(self, currents):
@@ -178,7 +383,12 @@ class Mover:
         """Advance by h [s] with the coil currents held at `currents` [A]."""
         self._set_currents(currents)
         hs = h / self.n_sub
-        if self.rotating:
+        if self.mass:
+            y = np.concatenate([self.q, self.qd])
+            for _ in range(self.n_sub):
+                y = self._substep_m(y, hs)
+            self.q, self.qd = y[:6], y[6:]
+        elif self.rotating:
             y = np.concatenate([self.q, self.qd])
             for _ in range(self.n_sub):
                 y = self._substep(y, hs, self._rk4_g, 8)
@@ -189,6 +399,139 @@ class Mover:
                 s = self._substep(s, hs, self._rk4_t, 5)
             self.q[:3] = s[:3]
             self.qd[:3] = s[3:]
+
+    # general with mass properties: state y = (q, qd), numpy (12,), active corners self._T
+    def _system(self, q, qd, C):
+        """Free-DOF mass matrix, unconstrained accelerations a0, contact rows of the corners
+        C (on the free DOFs), X = M_ff^-1 J^T per corner, A = J M_ff^-1 J^T, kappa."""
+        M, rhs = mass_terms(q, qd, self.wrench(q), self.body)
+        f = self._fidx
+        Mff = [[M[a][b] for b in f] for a in f]
+        a0 = solve_checked(Mff, [rhs[a] for a in f])
+        rows, X, kap = [], [], []
+        for j in C:
+            row, k = corner_row(q, qd, self._corners[j])
+            rf = [row[a] for a in f]
+            rows.append(rf)
+            X.append(solve_checked(Mff, rf))
+            kap.append(k)
+        A = [[_dot(rows[r], X[c]) for c in range(len(C))] for r in range(len(C))]
+        return a0, rows, X, A, kap
+
+    def _acc_m(self, q, qd):
+        T = self._T
+        a0, rows, X, A, kap = self._system(q, qd, T)
+        if T:
+            lam = solve_checked(A, [-(_dot(rows[r], a0) + kap[r]) for r in range(len(T))])
+            for i in range(len(a0)):
+                s = a0[i]
+                for r in range(len(T)):
+                    s += X[r][i] * lam[r]
+                a0[i] = s
+        qdd = np.zeros(6)
+        qdd[self._fidx] = a0
+        return qdd
+
+    def _rk4_m(self, y, h, zfree=True):
+        def deriv(y):
+            q, qd = y[:6], y[6:]
+            return np.concatenate([qd, self._acc_m(q, qd)])
+
+        k1 = deriv(y)
+        k2 = deriv(y + (h / 2) * k1)
+        k3 = deriv(y + (h / 2) * k2)
+        k4 = deriv(y + h * k3)
+        return y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def _min_gap(self, y, C):
+        g = math.inf
+        for j in C:
+            gj = corner_gap(y, self._corners[j])
+            if gj < g:
+                g = gj
+        return g
+
+    def _gap_after(self, s, y, C):
+        return self._min_gap(self._rk4_m(y, s), C)
+
+    def _settle(self, y):
+        """Resting corners at a substep's start: contact forces by the complementarity
+        problem; corners that would accelerate away leave."""
+        S = self._S
+        q, qd = y[:6], y[6:]
+        a0, rows, X, A, kap = self._system(q, qd, S)
+        b = [_dot(rows[r], a0) + kap[r] for r in range(len(S))]
+        g = self.body.g
+        T, lam, w = lcp(A, b, LCP_TOL * self.body.m * g, LCP_TOL * g)
+        self._T = [S[i] for i in T]
+        self._lam = lam
+        self._S = [S[i] for i in range(len(S)) if i in T or w[i] <= LCP_TOL * g]
+        self.contact = bool(self._S)
+
+    def _impact(self, y, C_new, grazing):
+        """Touchdown of corners C_new (others resting): Newton impact with restitution,
+        impulses by the complementarity problem (resting corners: restitution 0)."""
+        q, qd = y[:6], y[6:]
+        gaps = [corner_gap(q, self._corners[j]) for j in C_new]
+        lo = 0
+        for i in range(1, len(gaps)):
+            if gaps[i] < gaps[lo]:
+                lo = i
+        first = C_new[lo]
+        N = [j for i, j in enumerate(C_new) if gaps[i] - gaps[lo] <= TOUCH_GAP]
+        C = sorted(set(self._S) | set(N))
+        a0, rows, X, A, _ = self._system(q, qd, C)
+        f = self._fidx
+        qf = [float(qd[a]) for a in f]
+        v = [_dot(rows[r], qf) for r in range(len(C))]
+        self.v_impact = abs(v[C.index(first)])
+        self.touchdowns += 1
+        e = self.body.restitution
+        ej = [e if (j in N and not grazing and -e * v[r] > REST_SPEED) else 0.0
+              for r, j in enumerate(C)]
+        vmax = 0.0
+        for x in v:
+            vmax = max(vmax, abs(x))
+        b = [(1.0 + ej[r]) * v[r] for r in range(len(C))]
+        T, Lam, _ = lcp(A, b, LCP_TOL * self.body.m * vmax, LCP_TOL * vmax)
+        for i in range(len(qf)):
+            s = qf[i]
+            for r, t in enumerate(T):
+                s += X[t][i] * Lam[r]
+            qf[i] = s
+        for i, a in enumerate(f):
+            y[6 + a] = qf[i]
+        vtol = LCP_TOL * vmax + 1e-14
+        self._S = [j for r, j in enumerate(C) if ej[r] == 0.0 and _dot(rows[r], qf) <= vtol]
+        self._T = []
+        self.contact = bool(self._S)
+
+    def _substep_m(self, y, hs):
+        remaining = hs
+        while remaining > 0.0:
+            if self._S:
+                self._settle(y)
+            else:
+                self._T = []
+            y_new = self._rk4_m(y, remaining)
+            C = [j for j in range(len(self._corners)) if j not in self._S] if self._touch \
+                else []
+            if not C or self._min_gap(y_new, C) >= 0.0:
+                return y_new
+            # touchdown of a corner inside this step: root of the lowest gap among the
+            # corners that end the step below the surface, along the RK4 step map
+            C = [j for j in C if corner_gap(y_new, self._corners[j]) < 0.0]
+            if self._min_gap(y, C) <= 0.0:
+                s = 0.0
+            else:
+                s = brentq(self._gap_after, 0.0, remaining, args=(y, C), xtol=1e-15,
+                           rtol=1e-12)
+            y = self._rk4_m(y, s)
+            remaining -= s
+            self._impact(y, C, s <= 1e-12 * hs)
+            if remaining <= 1e-15 * hs:
+                break
+        return y
 
     def _lift_off(self) -> bool:
         """At rest on the surface: would z accelerate upwards if released?"""
@@ -202,17 +545,18 @@ class Mover:
                 self.contact = False
             zfree = self.z_free and not self.contact
             y_new = rk4(y, remaining, zfree)
-            if not zfree or y_new[2] >= 0.0:
+            if not zfree or y_new[2] >= self.z_floor:
                 return y_new
             # touchdown inside this step: root of z(rk4(y, s)) on (0, remaining]
-            s = brentq(_z_after, 0.0, remaining, args=(rk4, y), xtol=1e-15, rtol=1e-12)
+            s = brentq(_z_after, 0.0, remaining, args=(rk4, y, self.z_floor), xtol=1e-15,
+                       rtol=1e-12)
             y = rk4(y, s, True)
             remaining -= s
             grazing = s <= 1e-12 * hs      # already on the surface: no second bounce
             vz = y[iv]
             self.v_impact = abs(vz)
             self.touchdowns += 1
-            y[2] = 0.0
+            y[2] = self.z_floor
             bounce = -self.body.restitution * vz
             if bounce > REST_SPEED and not grazing:
                 y[iv] = bounce
@@ -239,4 +583,6 @@ class Mover:
         """Normal force of the stator on the mover [N] (0 when airborne)."""
         if not self.contact:
             return 0.0
+        if self.mass:
+            return float(sum(self._lam))
         return max(0.0, self.body.m * self.body.g - float(self.wrench(self.q)[2]))
