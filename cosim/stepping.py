@@ -202,7 +202,12 @@ class Master:
     # -- setup --------------------------------------------------------------------------------
     def _instantiate(self):
         for name in self.ck.order:
-            inst = Instance(name, self.ck.infos[name])
+            info = self.ck.infos[name]
+            try:
+                inst = Instance(name, info)
+            except Exception as e:  # fmpy: the library does not load or lacks a function
+                raise RunFailure(name, f"loading {info.path.name}", 3, self.sc.start, 0,
+                                 [f"cannot load the FMU's library {info.binary}: {e}"]) from None
             self.instances[name] = inst
             try:
                 inst.instantiate()

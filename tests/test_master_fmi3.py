@@ -388,3 +388,12 @@ def test_csv_writes_fmi3_floats_with_repr_and_64_bit_integers_exactly(feedthroug
     f32 = repr(float(np.float32(0.1)))
     assert lines[1:] == [f"{t},{f32},0.1,-9223372036854775808,18446744073709551615,"
                          "4294967295,1" for t in ("0.0", "0.1")]
+
+
+def test_a_library_lacking_an_fmi3_function_fails_with_its_name(tmp_path):
+    broken = str(build_flags3(tmp_path, omit=("fmi3GetClock",)))
+    out = run_checked(check(flags_doc(broken, 0)))
+    f = out.failure
+    assert (f.instance, f.function, f.step) == ("a", "loading Flags3.fmu", 0)
+    assert any("cannot load the FMU's library binaries/x86_64-linux/Flags3.so" in m
+               and "fmi3GetClock" in m for m in f.log), f.log

@@ -60,19 +60,22 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
 """
 
 
-def _stubs(source: str) -> str:
-    """A C file defining every fmi3 function fmpy loads that the source does not."""
+def _stubs(source: str, omit: tuple[str, ...] = ()) -> str:
+    """A C file defining every fmi3 function fmpy loads that the source does not (but those
+    in `omit`)."""
     from fmpy.fmi3 import FMU3Slave
 
     have = set(re.findall(r"\b(fmi3\w+)\s*\(", source))
     have |= {f"fmi3{m}" for m in re.findall(r"ACCESS\(fmi3(\w+)", source)}
-    names = sorted(n for n in dir(FMU3Slave) if n.startswith("fmi3") and n not in have)
+    names = sorted(n for n in dir(FMU3Slave) if n.startswith("fmi3") and n not in have
+                   and n not in omit)
     lines = ['#define EXPORT __attribute__((visibility("default")))']
     lines += [f"EXPORT int {n}(void) {{ return 3; }}" for n in names]
     return "\n".join(lines) + "\n"
 
 
-def build(dest: Path) -> Path:
+def build(dest: Path, omit: tuple[str, ...] = ()) -> Path:
+    """dest/Flags3.fmu; `omit`: stubs left out (a broken FMU whose library lacks them)."""
     gcc = shutil.which("gcc") or shutil.which("cc")
     if gcc is None:
         raise RuntimeError("no C compiler (gcc) found")
@@ -81,7 +84,7 @@ def build(dest: Path) -> Path:
     src = HERE / "Flags3.c"
     with tempfile.TemporaryDirectory(prefix="flags3_") as tmp:
         stubs = Path(tmp) / "stubs.c"
-        stubs.write_text(_stubs(src.read_text()))
+        stubs.write_text(_stubs(src.read_text(), omit))
         so = Path(tmp) / "Flags3.so"
         cmd = [gcc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-shared", "-fPIC",
                "-fvisibility=hidden", str(src), str(stubs), "-o", str(so)]
