@@ -397,3 +397,41 @@ def test_a_library_lacking_an_fmi3_function_fails_with_its_name(tmp_path):
     assert (f.instance, f.function, f.step) == ("a", "loading Flags3.fmu", 0)
     assert any("cannot load the FMU's library binaries/x86_64-linux/Flags3.so" in m
                and "fmi3GetClock" in m for m in f.log), f.log
+
+
+@pytest.fixture(scope="module")
+def fmi3_models(tmp_path_factory):
+    """tests/fmi3_fmus' BouncingBall, VanDerPol and Terminator, when that folder is there."""
+    fb = pytest.importorskip("fmi3_fmus.fmi3_build")
+    dest = tmp_path_factory.mktemp("fmi3_models")
+    return {n: str(fb.build(n, dest)) for n in ("BouncingBall", "VanDerPol", "Terminator")}
+
+
+@pytest.mark.parametrize("name, outputs", [("BouncingBall", ["h", "v", "bounces"]),
+                                           ("VanDerPol", ["x0", "x1"])])
+def test_fmi3_models_run_as_under_fmpy(fmi3_models, name, outputs):
+    """The same trajectories as fmpy.simulate_fmu (which accumulates its time, t += h, where
+    cosim steps from start + k h: a few ulps apart)."""
+    from fmpy import simulate_fmu
+
+    ref = simulate_fmu(fmi3_models[name], output=outputs)
+    h = float(ref["time"][1] - ref["time"][0])
+    doc = {"format": "1.0", "fmus": {"m": {"path": fmi3_models[name]}},
+           "experiment": {"stop": float(ref["time"][-1]), "step": h}}
+    res = run_scenario(doc, plots=False)
+    assert len(res.time) == len(ref)
+    for o in outputs:
+        assert np.allclose(res[f"m.{o}"], ref[o], rtol=0, atol=1e-12), o
+
+
+@pytest.mark.parametrize("loop", ["c", "python"])
+def test_the_terminator_ends_the_run_at_t_stop(fmi3_models, loop):
+    doc = {"format": "1.0", "fmus": {"t": {"path": fmi3_models["Terminator"],
+                                           "parameters": {"t_stop": 0.35}}},
+           "experiment": {"stop": 2.0, "step": 0.1}}
+    out = run_checked(check(doc), loop=loop)
+    assert out.complete and out.ended_by is not None
+    assert (out.ended_by.instance, out.ended_by.step) == ("t", 3)
+    assert out.ended_by.reason == "fmi3DoStep returned terminateSimulation = true"
+    steps = out.recording.values[:, out.recording.columns.index("t.steps")]
+    assert list(steps) == [0, 1, 2, 3]
