@@ -183,6 +183,7 @@ class CurrentLoop:
         check_loop_options(L, M_adjacent, M_outer, loop_rate, bandwidth, U_max, gain_err,
                            offset_err, noise_rms, noise_bandwidth)
         self.Lm = inductance_matrix(L, M_adjacent, M_outer)
+        self._block = self.Lm[:3, :3].tolist()
         self.loop_rate, self.U_max = float(loop_rate), float(U_max)
         self.Kp, self.Ki = loop_gains(L, R20, bandwidth)
         self.gain = ErrorStream(gain_err, "gaussian", seed, 12, STREAMS["amp_gain"]).draw().copy()
@@ -204,15 +205,16 @@ class CurrentLoop:
         """The trapezoidal step's matrices for a period dt and resistances R (12,): per unit
         A = Lm/dt + R/2, B = Lm/dt - R/2, and A's inverse by cofactors (the C flavour
         computes the same expressions)."""
-        Ainv, B = np.zeros((12, 3)), np.zeros((12, 3))
+        Ainv, B = [[0.0] * 3 for _ in range(12)], [[0.0] * 3 for _ in range(12)]
+        block, Rl = self._block, R.tolist()
         for u in range(4):
             a = [[0.0] * 3 for _ in range(3)]
             for k in range(3):
                 for m in range(3):
-                    lm = float(self.Lm[3 * u + k, 3 * u + m]) / dt
-                    r = float(R[3 * u + k]) / 2 if k == m else 0.0
+                    lm = block[k][m] / dt
+                    r = Rl[3 * u + k] / 2 if k == m else 0.0
                     a[k][m] = lm + r
-                    B[3 * u + k, m] = lm - r
+                    B[3 * u + k][m] = lm - r
             c = [[a[1][1] * a[2][2] - a[1][2] * a[2][1], a[1][2] * a[2][0] - a[1][0] * a[2][2],
                   a[1][0] * a[2][1] - a[1][1] * a[2][0]],
                  [a[0][2] * a[2][1] - a[0][1] * a[2][2], a[0][0] * a[2][2] - a[0][2] * a[2][0],
@@ -222,8 +224,8 @@ class CurrentLoop:
             det = a[0][0] * c[0][0] + a[0][1] * c[0][1] + a[0][2] * c[0][2]
             for k in range(3):
                 for m in range(3):
-                    Ainv[3 * u + k, m] = c[m][k] / det       # inverse = adjugate / det
-        self._Ainv, self._B = Ainv.tolist(), B.tolist()
+                    Ainv[3 * u + k][m] = c[m][k] / det       # inverse = adjugate / det
+        self._Ainv, self._B = Ainv, B
         self._dt, self._R = dt, R.copy()
 
     def control(self, i_cmd: np.ndarray, dt: float) -> np.ndarray:
