@@ -45,10 +45,9 @@ def flags3(tmp_path_factory) -> str:
 
 
 @pytest.fixture(scope="module")
-def feedthrough(tmp_path_factory) -> str:
-    """tests/fmi3_fmus' Feedthrough (every FMI 3 type), when that folder is there."""
-    fb = pytest.importorskip("fmi3_fmus.fmi3_build")
-    return str(fb.build("Feedthrough", tmp_path_factory.mktemp("feedthrough")))
+def feedthrough(fmi3_test_fmus) -> str:
+    """tests/fmi3_fmus' Feedthrough (every FMI 3 type)."""
+    return str(fmi3_test_fmus["Feedthrough"])
 
 
 def paper(paths: dict[str, Path], every_output: bool = True, **experiment) -> dict:
@@ -400,11 +399,9 @@ def test_a_library_lacking_an_fmi3_function_fails_with_its_name(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def fmi3_models(tmp_path_factory):
-    """tests/fmi3_fmus' BouncingBall, VanDerPol and Terminator, when that folder is there."""
-    fb = pytest.importorskip("fmi3_fmus.fmi3_build")
-    dest = tmp_path_factory.mktemp("fmi3_models")
-    return {n: str(fb.build(n, dest)) for n in ("BouncingBall", "VanDerPol", "Terminator")}
+def fmi3_models(fmi3_test_fmus):
+    """tests/fmi3_fmus' BouncingBall, VanDerPol and Terminator."""
+    return {n: str(fmi3_test_fmus[n]) for n in ("BouncingBall", "VanDerPol", "Terminator")}
 
 
 @pytest.mark.parametrize("name, outputs", [("BouncingBall", ["h", "v", "bounces"]),
