@@ -527,3 +527,47 @@ def test_cosim_two_fmi3_fmus_connected_through_every_type(fmi3_test_fmus, tmp_pa
                            capture_output=True, text=True, cwd=ROOT)
         assert p.returncode == 2
         assert f"FMI 3 {ty} connections are not supported" in p.stderr
+
+
+# ---- the binary's exports and the event log ---------------------------------------------------
+@pytest.mark.parametrize("name", NAMES)
+def test_exports_every_fmi3_function_and_nothing_else(fmi3_test_fmus, tmp_path, name):
+    """Every function fmi3FunctionTypes.h declares (the standard's full set, co-simulation or
+    not: the others refuse with a message) and no other symbol: the glue is compiled with
+    -fvisibility=hidden."""
+    import re
+
+    from fmi3_fmus.fmi3_build import headers_dir
+
+    declared = set(re.findall(r"\b(fmi3\w+)TYPE\b",
+                              (headers_dir() / "fmi3FunctionTypes.h").read_text()))
+    assert len(declared) == 75
+    zipfile.ZipFile(fmi3_test_fmus[name]).extract(f"binaries/x86_64-linux/{name}.so", tmp_path)
+    p = subprocess.run(["nm", "-D", "--defined-only",
+                        str(tmp_path / "binaries" / "x86_64-linux" / f"{name}.so")],
+                       capture_output=True, text=True, check=True)
+    exported = {line.split()[-1] for line in p.stdout.splitlines()
+                if line.split()[1] in ("T", "t")}
+    assert exported == declared
+
+
+def test_bouncing_ball_logs_its_impacts(fmi3_test_fmus, tmp_path):
+    """With logging on, the impacts found inside fmi3DoStep are logged (category logEvents)
+    with their time; one 1.5 s step holds the first two impacts."""
+    fmu, _, vr, log = _instantiate(fmi3_test_fmus["BouncingBall"], tmp_path)
+    fmu.setDebugLogging(True, ["logEvents"])
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 1.5)
+    events = [m for _, cat, m in log if cat == "logEvents"]
+    times, leave = ball_impacts()
+    assert len(events) == 2 == np.sum(times <= 1.5)
+    for k, msg in enumerate(events):
+        head, tail = msg.split(" at t = ")
+        assert head == f"impact {k + 1}"
+        t_k, v_k = tail.split(", leaving with v = ")
+        assert float(t_k) == pytest.approx(times[k], abs=1e-12)
+        assert float(v_k.split()[0]) == pytest.approx(leave[k], abs=1e-12)
+    assert fmu.getInt32([vr["bounces"]]) == [2]
+    fmu.terminate()
+    fmu.freeInstance()

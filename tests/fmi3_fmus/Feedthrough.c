@@ -33,6 +33,8 @@ void model_inputs_changed(Instance *m) {
             memcpy(s, m->str[IX_String_input], n);
             free(m->str[IX_String_output]);
             m->str[IX_String_output] = s;
+        } else {
+            fmu_error(m, "String_output: out of memory (it keeps its old value)");
         }
     }
     n = m->bin_size[IX_Binary_input];
@@ -43,6 +45,8 @@ void model_inputs_changed(Instance *m) {
             free(m->bin[IX_Binary_output]);
             m->bin[IX_Binary_output] = b;
             m->bin_size[IX_Binary_output] = n;
+        } else {
+            fmu_error(m, "Binary_output: out of memory (it keeps its old value)");
         }
     }
 }
