@@ -214,3 +214,22 @@ def test_plant_fmus_of_both_flavours_equal_with_the_options_on(python_fmus, nati
     assert max(res[0]["z"]) > 1e-5 and res[0]["T_A2"][-1] > 300.5   # it flew and heated
     for name in outs:
         assert np.max(np.abs(res[0][name] - res[1][name])) <= 1e-12, name
+
+
+@pytest.mark.parametrize("values, text", [
+    ({"amplifier": "current_loop"}, "parameter L_coil = 0.0 must be a finite number > 0"),
+    ({"amplifier": "pwm"}, "parameter amplifier = 'pwm' must be one of ideal, current_loop"),
+    ({"C_th": -1.0}, "parameter C_th = -1.0 must be a finite number > 0"),
+    ({"amplifier": "current_loop", "L_coil": 1.5e-3, "loop_bandwidth": 80e3},
+     "parameter loop_bandwidth = 80000.0 must be below half the loop_rate = 100000.0"),
+])
+@pytest.mark.parametrize("flavour", ["python", "native"])
+def test_plant_fmus_refuse_bad_option_parameters(request, flavour, values, text):
+    from test_fmus import Host
+
+    h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"])
+    with pytest.raises(Exception, match=r"status 3 \(error\)"):
+        h.init(**values)
+    assert any(s == 3 and "MaglevPlanarMotor" in m and text in m for s, m in h.messages), \
+        h.messages
+    h.fmu.freeInstance()

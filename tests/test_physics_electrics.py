@@ -304,3 +304,17 @@ def test_ideal_default_is_the_paper_model():
         pl.step(HOVER, 1e-5)
         w, e = pl.mover.coil_outputs()
         assert np.array_equal(pl.u, PAPER.R * pl.i + e)
+
+
+def test_ideal_amplifier_with_coupling_adds_the_unit_matrix_term():
+    """Ideal amplifier with M_adjacent, M_outer: u = R i + Lm (i - i_prev)/h + e, Lm the
+    unit's matrix (the slewed-over-one-sample reading of L di/dt, per unit)."""
+    M = electrics.unit_inductance_matrix(PAPER, 6, 5)
+    pl = held_plant("ideal", M_adjacent=M[0, 1], M_outer=M[0, 2])
+    cmd = np.zeros(12)
+    cmd[1] = 2.0                                  # only A2 is commanded
+    pl.step(cmd, 1e-5)
+    di = 2.0 / 1e-5
+    expect = np.zeros(12)
+    expect[:3] = [M[0, 1] * di, PAPER.R * 2.0 + L_COIL * di, M[0, 1] * di]
+    np.testing.assert_allclose(pl.u, expect, rtol=1e-15, atol=1e-12)
