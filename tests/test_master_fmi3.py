@@ -154,8 +154,8 @@ def relay_doc(native_fmus, flags3) -> dict:
     controller's Integer mode into its FMI 3 Boolean and Int32 inputs."""
     doc = paper(versions(native_fmus, None, 2, 2), every_output=False)
     del doc["fmus"]["controller"]["parameters"]["levitate"]
-    doc["fmus"]["relay"] = {"path": flags3, "parameters": {"b_in": False}}
-    doc["fmus"]["probe"] = {"path": flags3}
+    doc["fmus"]["relay"] = {"path": flags3, "parameters": {"b_in": False, "e_in": 1}}
+    doc["fmus"]["probe"] = {"path": flags3, "parameters": {"e_in": 1}}
     doc["connections"] += [{"from": "relay.b_out", "to": "controller.levitate"},
                            {"from": "plant.contact", "to": "probe.b_in"},
                            {"from": "controller.mode", "to": "probe.k_in"},
@@ -255,7 +255,8 @@ def test_every_fmi3_type_through_two_feedthroughs(feedthrough, loop):
 def flags_doc(flags3, flag: int, **params) -> dict:
     return {"format": "1.0",
             "fmus": {"a": {"path": flags3, "parameters": {"flag": flag, "t_flag": 0.5,
-                                                          "b_in": True, "k_in": 3, **params}}},
+                                                          "b_in": True, "k_in": 3, "e_in": 1,
+                                                          **params}}},
             "experiment": {"start": 0.0, "stop": 1.0, "step": 0.1}}
 
 
@@ -432,3 +433,33 @@ def test_the_terminator_ends_the_run_at_t_stop(fmi3_models, loop):
     assert out.ended_by.reason == "fmi3DoStep returned terminateSimulation = true"
     steps = out.recording.values[:, out.recording.columns.index("t.steps")]
     assert list(steps) == [0, 1, 2, 3]
+
+
+@pytest.mark.parametrize("loop", ["c", "python"])
+def test_fmi3_enumerations_connect_to_the_same_enumeration(flags3, loop):
+    doc = {"format": "1.0",
+           "fmus": {"a": {"path": flags3, "parameters": {"b_in": False, "k_in": 0,
+                                                         "e_in": 2}},
+                    "b": {"path": flags3, "parameters": {"b_in": False, "k_in": 0}}},
+           "connections": [{"from": "a.e_out", "to": "b.e_in"}],
+           "events": [{"time": 0.2, "variable": "a.e_in", "value": 3}],
+           "experiment": {"stop": 0.4, "step": 0.1, "order": ["a", "b"]},
+           "outputs": {"variables": ["b.e_out"]}}
+    out = run_checked(check(doc), loop=loop)
+    assert out.recording.types == ["Enumeration"]
+    assert list(out.recording.values[:, 0]) == [2, 2, 2, 3, 3]
+    assert list(out.recording.exact[0]) == [2, 2, 2, 3, 3]
+
+
+def test_an_fmi3_enumeration_is_not_an_int64(flags3, feedthrough):
+    doc = {"format": "1.0",
+           "fmus": {"a": {"path": flags3}, "ft": {"path": feedthrough}},
+           "connections": [{"from": "a.e_out", "to": "ft.Int64_input"},
+                           {"from": "ft.Int64_output", "to": "a.e_in"}],
+           "experiment": {"stop": 0.4, "step": 0.1, "unconnected_inputs": "use-start"}}
+    with pytest.raises(BadInput) as e:
+        check(doc)
+    text = e.value.report()
+    assert ("type mismatch: a.e_out -> ft.Int64_input: FMI 3 Enumeration -> FMI 3 Int64 (no "
+            "conversion is done; an Enumeration connects only to the same enumeration") in text
+    assert "ft.Int64_output -> a.e_in: FMI 3 Int64 -> FMI 3 Enumeration" in text

@@ -21,6 +21,13 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
   <UnitDefinitions>
     <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <EnumerationType name="Level">
+      <Item name="low" value="1"/>
+      <Item name="middle" value="2"/>
+      <Item name="high" value="3"/>
+    </EnumerationType>
+  </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents"/>
     <Category name="logStatusError"/>
@@ -45,16 +52,22 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
       start="0" description="an Int32 input"/>
     <Int32 name="k_out" valueReference="8" causality="output" variability="discrete"
       description="equals k_in"/>
+    <Enumeration name="e_in" valueReference="9" declaredType="Level" causality="input"
+      variability="discrete" start="1" description="an Enumeration input"/>
+    <Enumeration name="e_out" valueReference="10" declaredType="Level" causality="output"
+      variability="discrete" description="equals e_in"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="3"/>
     <Output valueReference="4"/>
     <Output valueReference="6"/>
     <Output valueReference="8"/>
+    <Output valueReference="10"/>
     <InitialUnknown valueReference="3"/>
     <InitialUnknown valueReference="4"/>
     <InitialUnknown valueReference="6"/>
     <InitialUnknown valueReference="8"/>
+    <InitialUnknown valueReference="10"/>
   </ModelStructure>
 </fmiModelDescription>
 """
