@@ -289,9 +289,9 @@ class Mover:
         self.z_floor = 0.0
         fx, fy = body.foot
         if fx != 0.0 or fy != 0.0:
-            self.z_floor = (abs(math.sin(q0[4])) * fx
-                            + abs(math.cos(q0[4]) * math.sin(q0[3])) * fy)
-            low = q0[2] - self.z_floor
+            roll, pitch = float(q0[3]), float(q0[4])
+            self.z_floor = abs(math.sin(pitch)) * fx + abs(math.cos(pitch) * math.sin(roll)) * fy
+            low = float(q0[2]) - self.z_floor
             if low < -TOUCH_GAP:
                 raise ValueError(f"initial pose puts the footprint's lowest corner at z = "
                                  f"{low!r} m, below the stator surface (z >= 0)")

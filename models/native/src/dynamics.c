@@ -7,6 +7,22 @@
 #include "message.h"
 #include "params.h"
 
+#define SINGULAR 1e-10    /* a pivot below this times the matrix's largest entry: singular */
+#define TOUCH_GAP 1e-12   /* [m] corners this close to the lowest one touch with it */
+#define LCP_TOL 1e-12     /* relative tolerance of the complementarity tests */
+
+static double dot(const double *a, const double *b, int n) {
+    double s = 0.0;
+    int j;
+    for (j = 0; j < n; j++) s += a[j] * b[j];
+    return s;
+}
+
+static int mass_offset(const Mover *mv) {
+    return mv->com[0] != 0.0 || mv->com[1] != 0.0 || mv->com[2] != 0.0 || mv->foot[0] != 0.0
+           || mv->foot[1] != 0.0;
+}
+
 int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q0[6],
                int n_sub, char *msg) {
     int j;
@@ -38,9 +54,81 @@ int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q
     wrench_model_init(&mv->model, p);
     for (j = 0; j < 6; j++) mv->q[j] = q0[j];
     mv->z_free = body->free[2];
-    mv->contact = mv->z_free && mv->q[2] == 0.0 && mv->qd[2] <= 0.0;
     mv->rotating = body->free[3] || body->free[4] || body->free[5];
+    mv->contact = mv->z_free && mv->q[2] == 0.0 && mv->qd[2] <= 0.0;
     return 0;
+}
+
+static int mass_setup(Mover *mv, char *msg) {
+    const Body *b = &mv->body;
+    int j;
+    /* the footprint's lowest point below the origin at a held attitude (0: the origin) */
+    mv->z_floor = 0.0;
+    if (mv->foot[0] != 0.0 || mv->foot[1] != 0.0) {
+        double low;
+        mv->z_floor = fabs(sin(mv->q[4])) * mv->foot[0]
+                      + fabs(cos(mv->q[4]) * sin(mv->q[3])) * mv->foot[1];
+        low = mv->q[2] - mv->z_floor;
+        if (low < -TOUCH_GAP) {
+            char r[32];
+            snprintf(msg, MESSAGE_MAX, "initial pose puts the footprint's lowest corner at z = %s "
+                     "m, below the stator surface (z >= 0)", repr_double(low, r));
+            return 1;
+        }
+        if (mv->z_free && !mv->rotating && low <= TOUCH_GAP) mv->q[2] = mv->z_floor;
+    }
+    mv->contact = mv->z_free && mv->q[2] == mv->z_floor && mv->qd[2] <= 0.0;
+    if (mv->contact) mv->qd[2] = 0.0;
+    mv->mass = mv->rotating && mass_offset(mv);
+    if (mv->mass) {
+        double fx = mv->foot[0], fy = mv->foot[1];
+        if (fx == 0.0 && fy == 0.0) {
+            mv->n_corners = 1;
+            mv->corners[0][0] = 0.0; mv->corners[0][1] = 0.0;
+        } else {
+            mv->n_corners = 4;
+            mv->corners[0][0] = fx;  mv->corners[0][1] = fy;
+            mv->corners[1][0] = -fx; mv->corners[1][1] = fy;
+            mv->corners[2][0] = -fx; mv->corners[2][1] = -fy;
+            mv->corners[3][0] = fx;  mv->corners[3][1] = -fy;
+        }
+        mv->nf = 0;
+        for (j = 0; j < 6; j++) if (b->free[j]) mv->fidx[mv->nf++] = j;
+        mv->touch = mv->z_free || ((fx != 0.0 || fy != 0.0) && (b->free[3] || b->free[4]));
+        mv->nS = mv->nT = 0;
+        if (mv->touch)
+            for (j = 0; j < mv->n_corners; j++) {
+                double row[6], kap;
+                corner_row(mv->q, mv->qd, mv->corners[j], row, &kap);
+                if (corner_gap(mv->q, mv->corners[j]) <= TOUCH_GAP && dot(row, mv->qd, 6) <= 0.0)
+                    mv->S[mv->nS++] = j;
+            }
+        mv->contact = mv->nS > 0;
+    }
+    return 0;
+}
+
+int mover_set_mass(Mover *mv, const double com[3], const double foot[2], char *msg) {
+    static const char *com_names[3] = {"com_x", "com_y", "com_z"};
+    static const char *foot_names[2] = {"foot_x", "foot_y"};
+    int j;
+    for (j = 0; j < 3; j++)
+        if (!isfinite(com[j])) {
+            char r[32];
+            snprintf(msg, MESSAGE_MAX, "parameter %s = %s must be a finite number", com_names[j],
+                     repr_double(com[j], r));
+            return 1;
+        }
+    for (j = 0; j < 2; j++)
+        if (!(isfinite(foot[j]) && foot[j] >= 0.0)) {
+            char r[32];
+            snprintf(msg, MESSAGE_MAX, "parameter %s = %s must be a finite number >= 0",
+                     foot_names[j], repr_double(foot[j], r));
+            return 1;
+        }
+    for (j = 0; j < 3; j++) mv->com[j] = com[j];
+    for (j = 0; j < 2; j++) mv->foot[j] = foot[j];
+    return mass_setup(mv, msg);
 }
 
 /* --- forces ---------------------------------------------------------------------------- */
@@ -215,19 +303,177 @@ static void rk4_g(Mover *mv, const double *y, double h, int zfree, double *out) 
     for (j = 0; j < 12; j++) out[j] = y[j] + (h / 6) * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
 }
 
+/* --- mass properties and corner contact (options) ------------------------------------------- */
+static void cross3(const double a[3], const double b[3], double out[3]) {
+    double o0 = a[1] * b[2] - a[2] * b[1], o1 = a[2] * b[0] - a[0] * b[2],
+           o2 = a[0] * b[1] - a[1] * b[0];
+    out[0] = o0; out[1] = o1; out[2] = o2;
+}
+
+static void mat_vec3(double A[3][3], const double v[3], double out[3]) {
+    int r;
+    for (r = 0; r < 3; r++) out[r] = A[r][0] * v[0] + A[r][1] * v[1] + A[r][2] * v[2];
+}
+
+int solve_checked(int n, double A[6][6], const double b_in[6], double x[6]) {
+    double b[6], scale = 0.0;
+    int c, r, j;
+    for (r = 0; r < n; r++) {
+        b[r] = b_in[r];
+        for (c = 0; c < n; c++) if (fabs(A[r][c]) > scale) scale = fabs(A[r][c]);
+    }
+    for (c = 0; c < n; c++) {
+        int piv = c;
+        for (r = c + 1; r < n; r++) if (fabs(A[r][c]) > fabs(A[piv][c])) piv = r;
+        if (!(fabs(A[piv][c]) > SINGULAR * scale)) return 1;
+        if (piv != c) {
+            double t;
+            for (j = 0; j < n; j++) { t = A[c][j]; A[c][j] = A[piv][j]; A[piv][j] = t; }
+            t = b[c]; b[c] = b[piv]; b[piv] = t;
+        }
+        for (r = c + 1; r < n; r++) {
+            double f = A[r][c] / A[c][c];
+            for (j = c; j < n; j++) A[r][j] -= f * A[c][j];
+            b[r] -= f * b[c];
+        }
+    }
+    for (r = n - 1; r >= 0; r--) {
+        double s = b[r];
+        for (j = r + 1; j < n; j++) s -= A[r][j] * x[j];
+        x[r] = s / A[r][r];
+    }
+    return 0;
+}
+
+void mass_terms(const Body *b, const double com[3], const double q[6], const double qd[6], const double wrench[6],
+                double M[6][6], double rhs[6]) {
+    double m = b->m, g = b->g, R[3][3], c[3], Io[3][3], cc, E[3][3], dc[3][3], w[3], Ed[3];
+    double wc[3], wwc[3], cEd[3], mg, Iow[3], IoEd[3], wIw[3], f_t[3], t_r[3], EI[3][3];
+    const double *In = b->inertia, *ed = qd + 3;
+    int r, s, j;
+    rotation(q[3], q[4], q[5], R);
+    mat_vec3(R, com, c);
+    for (r = 0; r < 3; r++)
+        for (s = 0; s < 3; s++)
+            Io[r][s] = R[r][0] * In[0] * R[s][0] + R[r][1] * In[1] * R[s][1]
+                       + R[r][2] * In[2] * R[s][2];
+    cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    for (r = 0; r < 3; r++)              /* parallel axes: I_O = I_c + m (|c|^2 1 - c c^T) */
+        for (s = 0; s < 3; s++) Io[r][s] += m * ((r == s ? cc : 0.0) - c[r] * c[s]);
+    angular_jacobian(q + 3, E, dc);
+    mat_vec3(E, ed, w);
+    for (r = 0; r < 3; r++)
+        Ed[r] = ed[0] * (ed[1] * dc[0][r] + ed[2] * dc[1][r]) + ed[1] * ed[2] * dc[2][r];
+    cross3(w, c, wc);
+    cross3(w, wc, wwc);
+    cross3(c, Ed, cEd);
+    mg = m * g;
+    mat_vec3(Io, w, Iow);
+    mat_vec3(Io, Ed, IoEd);
+    cross3(w, Iow, wIw);
+    f_t[0] = wrench[0] - m * wwc[0] + m * cEd[0];
+    f_t[1] = wrench[1] - m * wwc[1] + m * cEd[1];
+    f_t[2] = wrench[2] - mg - m * wwc[2] + m * cEd[2];
+    t_r[0] = wrench[3] - mg * c[1] - wIw[0] - IoEd[0];
+    t_r[1] = wrench[4] + mg * c[0] - wIw[1] - IoEd[1];
+    t_r[2] = wrench[5] - wIw[2] - IoEd[2];
+    for (r = 0; r < 3; r++) {
+        rhs[r] = f_t[r];
+        rhs[3 + r] = E[0][r] * t_r[0] + E[1][r] * t_r[1] + E[2][r] * t_r[2];
+    }
+    for (r = 0; r < 6; r++) for (s = 0; s < 6; s++) M[r][s] = 0.0;
+    for (r = 0; r < 3; r++) M[r][r] = m;
+    for (j = 0; j < 3; j++) {            /* -m [c]x E and its transpose */
+        double col[3], cE[3];
+        col[0] = E[0][j]; col[1] = E[1][j]; col[2] = E[2][j];
+        cross3(c, col, cE);
+        for (r = 0; r < 3; r++) {
+            M[r][3 + j] = -m * cE[r];
+            M[3 + j][r] = -m * cE[r];
+        }
+    }
+    for (r = 0; r < 3; r++)
+        for (s = 0; s < 3; s++)
+            EI[r][s] = E[0][r] * Io[0][s] + E[1][r] * Io[1][s] + E[2][r] * Io[2][s];
+    for (r = 0; r < 3; r++)
+        for (s = 0; s < 3; s++)
+            M[3 + r][3 + s] = EI[r][0] * E[0][s] + EI[r][1] * E[1][s] + EI[r][2] * E[2][s];
+}
+
+double corner_gap(const double q[6], const double corner[2]) {
+    double sr = sin(q[3]), sp = sin(q[4]), cp = cos(q[4]);
+    return q[2] + (cp * sr * corner[1] - sp * corner[0]);
+}
+
+void corner_row(const double q[6], const double qd[6], const double corner[2], double row[6],
+                double *kappa) {
+    double sx = corner[0], sy = corner[1];
+    double sr = sin(q[3]), cr = cos(q[3]), sp = sin(q[4]), cp = cos(q[4]);
+    double rd = qd[3], pd = qd[4];
+    double h_rr = -cp * sr * sy, h_rp = -sp * cr * sy, h_pp = sp * sx - cp * sr * sy;
+    *kappa = rd * (rd * h_rr + 2.0 * pd * h_rp) + pd * pd * h_pp;
+    row[0] = 0.0; row[1] = 0.0; row[2] = 1.0;
+    row[3] = cp * cr * sy; row[4] = -cp * sx - sp * sr * sy; row[5] = 0.0;
+}
+
+void lcp(int n, double A[MAX_CORNERS][MAX_CORNERS], const double b[MAX_CORNERS], double tol_lam,
+         double tol_w, int T[MAX_CORNERS], int *nT, double lam[MAX_CORNERS],
+         double w[MAX_CORNERS]) {
+    int size, mask, r, c;
+    for (size = n; size >= 0; size--)
+        for (mask = 0; mask < (1 << n); mask++) {
+            double As[6][6], bs[6], x[6];
+            int t[MAX_CORNERS], nt = 0, ok = 1;
+            for (r = 0; r < n; r++) if (mask >> r & 1) t[nt++] = r;
+            if (nt != size) continue;
+            for (r = 0; r < nt; r++) {
+                for (c = 0; c < nt; c++) As[r][c] = A[t[r]][t[c]];
+                bs[r] = -b[t[r]];
+            }
+            if (solve_checked(nt, As, bs, x)) continue;
+            for (r = 0; r < nt; r++) if (x[r] < -tol_lam) ok = 0;
+            if (!ok) continue;
+            for (r = 0; r < n; r++) {
+                double s = 0.0;
+                for (c = 0; c < nt; c++) s += A[r][t[c]] * x[c];
+                w[r] = b[r] + s;
+            }
+            for (r = 0; r < n; r++) if (!(mask >> r & 1) && !(w[r] >= -tol_w)) ok = 0;
+            if (!ok) continue;
+            for (r = 0; r < nt; r++) { T[r] = t[r]; lam[r] = x[r]; }
+            *nT = nt;
+            return;
+        }
+    *nT = 0;
+    for (r = 0; r < n; r++) w[r] = b[r];
+}
+
+double mechanical_energy(const Body *b, const double com[3], const double q[6],
+                         const double qd[6]) {
+    double M[6][6], rhs[6], zero[6] = {0, 0, 0, 0, 0, 0}, R[3][3], T = 0.0;
+    int r;
+    mass_terms(b, com, q, qd, zero, M, rhs);
+    for (r = 0; r < 6; r++) T += 0.5 * qd[r] * dot(M[r], qd, 6);
+    rotation(q[3], q[4], q[5], R);
+    return T + b->m * b->g * (q[2] + (R[2][0] * com[0] + R[2][1] * com[1] + R[2][2] * com[2]));
+}
+
 /* --- contact ------------------------------------------------------------------------------ */
 typedef void (*Rk4)(Mover *mv, const double *y, double h, int zfree, double *out);
+
+typedef double (*Gap)(Mover *mv, Rk4 rk4, const double *y, double s);
 
 static double z_after(Mover *mv, Rk4 rk4, const double *y, double s) {
     double out[12];
     rk4(mv, y, s, 1, out);
-    return out[2];
+    return out[2] - mv->z_floor;
 }
 
 /* The root of z(rk4(y, s)) on [a, b] by Brent's method (inverse quadratic or secant steps
  * inside a shrinking bracket, bisection when they do not progress), to the tolerance
  * xtol + rtol |s| of scipy's brentq as called by src/maglev. */
-static double touchdown_time(Mover *mv, Rk4 rk4, const double *y, double a, double b) {
+static double touchdown_time(Mover *mv, Rk4 rk4, const double *y, double a, double b,
+                             Gap z_after) {
     const double xtol = 1e-15, rtol = 1e-12;
     double fa = z_after(mv, rk4, y, a), fb = z_after(mv, rk4, y, b), c = a, fc = fa;
     double d = b - a, e = d;
@@ -283,11 +529,11 @@ static void substep(Mover *mv, double *y, int n, double hs, Rk4 rk4, int iv) {
         if (mv->contact && lift_off(mv)) mv->contact = 0;
         zfree = mv->z_free && !mv->contact;
         rk4(mv, y, remaining, zfree, y_new);
-        if (!zfree || y_new[2] >= 0.0) {
+        if (!zfree || y_new[2] >= mv->z_floor) {
             for (j = 0; j < n; j++) y[j] = y_new[j];
             return;
         }
-        s = touchdown_time(mv, rk4, y, 0.0, remaining);
+        s = touchdown_time(mv, rk4, y, 0.0, remaining, z_after);
         rk4(mv, y, s, 1, y_new);
         for (j = 0; j < n; j++) y[j] = y_new[j];
         remaining -= s;
@@ -295,7 +541,7 @@ static void substep(Mover *mv, double *y, int n, double hs, Rk4 rk4, int iv) {
         vz = y[iv];
         mv->v_impact = fabs(vz);
         mv->touchdowns++;
-        y[2] = 0.0;
+        y[2] = mv->z_floor;
         bounce = -mv->body.restitution * vz;
         if (bounce > REST_SPEED && !grazing) {
             y[iv] = bounce;
@@ -307,11 +553,198 @@ static void substep(Mover *mv, double *y, int n, double hs, Rk4 rk4, int iv) {
     }
 }
 
+/* --- general with mass properties: state y = (q, qd), active corners mv->T ------------------ */
+typedef struct {                 /* the free-DOF system at a state, for the corners C */
+    double a0[6], rows[MAX_CORNERS][6], X[MAX_CORNERS][6], A[MAX_CORNERS][MAX_CORNERS];
+    double kap[MAX_CORNERS];
+} System;
+
+static void mass_system(Mover *mv, const double *q, const double *qd, const int *C, int nC,
+                        System *sy) {
+    double M[6][6], rhs[6], wrench[6], Mff[6][6], bf[6], W[6][6];
+    int nf = mv->nf, a, b, r, c;
+    const int *f = mv->fidx;
+    wrench_at(mv, q, wrench);
+    mass_terms(&mv->body, mv->com, q, qd, wrench, M, rhs);
+    for (a = 0; a < nf; a++) {
+        for (b = 0; b < nf; b++) Mff[a][b] = M[f[a]][f[b]];
+        bf[a] = rhs[f[a]];
+    }
+    memcpy(W, Mff, sizeof W);
+    solve_checked(nf, W, bf, sy->a0);
+    for (r = 0; r < nC; r++) {
+        double row[6];
+        corner_row(q, qd, mv->corners[C[r]], row, &sy->kap[r]);
+        for (a = 0; a < nf; a++) sy->rows[r][a] = row[f[a]];
+        memcpy(W, Mff, sizeof W);
+        solve_checked(nf, W, sy->rows[r], sy->X[r]);
+    }
+    for (r = 0; r < nC; r++)
+        for (c = 0; c < nC; c++) sy->A[r][c] = dot(sy->rows[r], sy->X[c], nf);
+}
+
+static void acc_m(Mover *mv, const double *q, const double *qd, double qdd[6]) {
+    System sy;
+    int nT = mv->nT, nf = mv->nf, r, i;
+    mass_system(mv, q, qd, mv->T, nT, &sy);
+    if (nT) {
+        double A[6][6], b[6] = {0}, lam[6] = {0};
+        for (r = 0; r < nT; r++) {
+            for (i = 0; i < nT; i++) A[r][i] = sy.A[r][i];
+            b[r] = -(dot(sy.rows[r], sy.a0, nf) + sy.kap[r]);
+        }
+        if (solve_checked(nT, A, b, lam)) for (r = 0; r < nT; r++) lam[r] = 0.0;
+        for (i = 0; i < nf; i++) {
+            double s = sy.a0[i];
+            for (r = 0; r < nT; r++) s += sy.X[r][i] * lam[r];
+            sy.a0[i] = s;
+        }
+    }
+    for (i = 0; i < 6; i++) qdd[i] = 0.0;
+    for (i = 0; i < nf; i++) qdd[mv->fidx[i]] = sy.a0[i];
+}
+
+static void deriv_m(Mover *mv, const double *y, double *dy) {
+    int j;
+    for (j = 0; j < 6; j++) dy[j] = y[6 + j];
+    acc_m(mv, y, y + 6, dy + 6);
+}
+
+static void rk4_m(Mover *mv, const double *y, double h, int zfree, double *out) {
+    double k1[12], k2[12], k3[12], k4[12], t[12];
+    int j;
+    (void)zfree;
+    deriv_m(mv, y, k1);
+    for (j = 0; j < 12; j++) t[j] = y[j] + (h / 2) * k1[j];
+    deriv_m(mv, t, k2);
+    for (j = 0; j < 12; j++) t[j] = y[j] + (h / 2) * k2[j];
+    deriv_m(mv, t, k3);
+    for (j = 0; j < 12; j++) t[j] = y[j] + h * k3[j];
+    deriv_m(mv, t, k4);
+    for (j = 0; j < 12; j++) out[j] = y[j] + (h / 6) * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]);
+}
+
+static double min_gap(const Mover *mv, const double *y, const int *C, int nC) {
+    double g = HUGE_VAL;
+    int j;
+    for (j = 0; j < nC; j++) {
+        double gj = corner_gap(y, mv->corners[C[j]]);
+        if (gj < g) g = gj;
+    }
+    return g;
+}
+
+static double gap_after(Mover *mv, Rk4 rk4, const double *y, double s) {
+    double out[12];
+    rk4(mv, y, s, 1, out);
+    return min_gap(mv, out, mv->C, mv->nC);
+}
+
+static int member(const int *set, int n, int j) {
+    int k;
+    for (k = 0; k < n; k++) if (set[k] == j) return 1;
+    return 0;
+}
+
+/* Resting corners at a substep's start: contact forces by the complementarity problem;
+ * corners that would accelerate away leave. */
+static void settle(Mover *mv, const double *y) {
+    System sy;
+    double b[MAX_CORNERS], lam[MAX_CORNERS], w[MAX_CORNERS], g = mv->body.g;
+    int S[MAX_CORNERS], nS = mv->nS, T[MAX_CORNERS], nT, r, n = 0;
+    memcpy(S, mv->S, sizeof S);
+    mass_system(mv, y, y + 6, S, nS, &sy);
+    for (r = 0; r < nS; r++) b[r] = dot(sy.rows[r], sy.a0, mv->nf) + sy.kap[r];
+    lcp(nS, sy.A, b, LCP_TOL * mv->body.m * g, LCP_TOL * g, T, &nT, lam, w);
+    for (r = 0; r < nT; r++) { mv->T[r] = S[T[r]]; mv->lam[r] = lam[r]; }
+    mv->nT = nT;
+    for (r = 0; r < nS; r++)
+        if (member(T, nT, r) || w[r] <= LCP_TOL * g) mv->S[n++] = S[r];
+    mv->nS = n;
+    mv->contact = n > 0;
+}
+
+/* Touchdown of corners Cn (others resting): Newton impact with restitution, impulses by the
+ * complementarity problem (resting corners: restitution 0). */
+static void impact(Mover *mv, double *y, const int *Cn, int nCn, int grazing) {
+    System sy;
+    double gaps[MAX_CORNERS], qf[6], v[MAX_CORNERS], ej[MAX_CORNERS], b[MAX_CORNERS];
+    double Lam[MAX_CORNERS], w[MAX_CORNERS], e = mv->body.restitution, vmax = 0.0, vtol;
+    int N[MAX_CORNERS], nN = 0, C[MAX_CORNERS], nC = 0, T[MAX_CORNERS], nT, lo = 0, first;
+    int i, j, r, n = 0, nf = mv->nf;
+    for (i = 0; i < nCn; i++) gaps[i] = corner_gap(y, mv->corners[Cn[i]]);
+    for (i = 1; i < nCn; i++) if (gaps[i] < gaps[lo]) lo = i;
+    first = Cn[lo];
+    for (i = 0; i < nCn; i++) if (gaps[i] - gaps[lo] <= TOUCH_GAP) N[nN++] = Cn[i];
+    for (j = 0; j < mv->n_corners; j++)       /* C = sorted(S | N) */
+        if (member(mv->S, mv->nS, j) || member(N, nN, j)) C[nC++] = j;
+    mass_system(mv, y, y + 6, C, nC, &sy);
+    for (i = 0; i < nf; i++) qf[i] = y[6 + mv->fidx[i]];
+    for (r = 0; r < nC; r++) v[r] = dot(sy.rows[r], qf, nf);
+    for (r = 0; r < nC; r++) if (C[r] == first) mv->v_impact = fabs(v[r]);
+    mv->touchdowns++;
+    for (r = 0; r < nC; r++)
+        ej[r] = member(N, nN, C[r]) && !grazing && -e * v[r] > REST_SPEED ? e : 0.0;
+    for (r = 0; r < nC; r++) vmax = fmax(vmax, fabs(v[r]));
+    for (r = 0; r < nC; r++) b[r] = (1.0 + ej[r]) * v[r];
+    lcp(nC, sy.A, b, LCP_TOL * mv->body.m * vmax, LCP_TOL * vmax, T, &nT, Lam, w);
+    for (i = 0; i < nf; i++) {
+        double s = qf[i];
+        for (r = 0; r < nT; r++) s += sy.X[T[r]][i] * Lam[r];
+        qf[i] = s;
+    }
+    for (i = 0; i < nf; i++) y[6 + mv->fidx[i]] = qf[i];
+    vtol = LCP_TOL * vmax + 1e-14;
+    for (r = 0; r < nC; r++)
+        if (ej[r] == 0.0 && dot(sy.rows[r], qf, nf) <= vtol) mv->S[n++] = C[r];
+    mv->nS = n;
+    mv->nT = 0;
+    mv->contact = n > 0;
+}
+
+static void substep_m(Mover *mv, double *y, double hs) {
+    double remaining = hs, y_new[12];
+    int j;
+    while (remaining > 0.0) {
+        double s;
+        int C[MAX_CORNERS], nC = 0, k = 0;
+        if (mv->nS) settle(mv, y);
+        else mv->nT = 0;
+        rk4_m(mv, y, remaining, 1, y_new);
+        if (mv->touch)
+            for (j = 0; j < mv->n_corners; j++) if (!member(mv->S, mv->nS, j)) C[nC++] = j;
+        if (!nC || min_gap(mv, y_new, C, nC) >= 0.0) {
+            for (j = 0; j < 12; j++) y[j] = y_new[j];
+            return;
+        }
+        /* touchdown of a corner inside this step: root of the lowest gap among the corners
+         * that end the step below the surface, along the RK4 step map */
+        for (j = 0; j < nC; j++) if (corner_gap(y_new, mv->corners[C[j]]) < 0.0) C[k++] = C[j];
+        nC = k;
+        if (min_gap(mv, y, C, nC) <= 0.0) {
+            s = 0.0;
+        } else {
+            mv->nC = nC;
+            memcpy(mv->C, C, sizeof C);
+            s = touchdown_time(mv, rk4_m, y, 0.0, remaining, gap_after);
+        }
+        rk4_m(mv, y, s, 1, y_new);
+        for (j = 0; j < 12; j++) y[j] = y_new[j];
+        remaining -= s;
+        impact(mv, y, C, nC, s <= 1e-12 * hs);
+        if (remaining <= 1e-15 * hs) break;
+    }
+}
+
 void mover_step(Mover *mv, const double currents[N_COILS], double h) {
     double hs = h / mv->n_sub, y[12];
     int k, j;
     set_currents(mv, currents);
-    if (mv->rotating) {
+    if (mv->mass) {
+        for (j = 0; j < 6; j++) { y[j] = mv->q[j]; y[6 + j] = mv->qd[j]; }
+        for (k = 0; k < mv->n_sub; k++) substep_m(mv, y, hs);
+        for (j = 0; j < 6; j++) { mv->q[j] = y[j]; mv->qd[j] = y[6 + j]; }
+    } else if (mv->rotating) {
         for (j = 0; j < 6; j++) { y[j] = mv->q[j]; y[6 + j] = mv->qd[j]; }
         for (k = 0; k < mv->n_sub; k++) substep(mv, y, 12, hs, rk4_g, 8);
         for (j = 0; j < 6; j++) { mv->q[j] = y[j]; mv->qd[j] = y[6 + j]; }
@@ -349,4 +782,16 @@ void mover_coil_outputs(Mover *mv, double wrench[6], double emf[N_COILS]) {
         for (k = 0; k < 6; k++) s += gamma[k][j] * twist[k];
         emf[j] = s;
     }
+}
+
+double mover_contact_force(Mover *mv) {
+    double w[6], s = 0.0;
+    int r;
+    if (!mv->contact) return 0.0;
+    if (mv->mass) {
+        for (r = 0; r < mv->nT; r++) s += mv->lam[r];
+        return s;
+    }
+    wrench_at(mv, mv->q, w);
+    return fmax(0.0, mv->body.m * mv->body.g - w[2]);
 }

@@ -13,6 +13,8 @@ typedef struct {
     double restitution;
 } Body;
 
+#define MAX_CORNERS 4
+
 typedef struct {
     Body body;
     WrenchModel model;
@@ -20,13 +22,44 @@ typedef struct {
     double q[6], qd[6], v_impact;
     double i[N_COILS];         /* currents held over the step */
     cplx Gi[2][6];             /* G_m i at the held attitude (translation-only path) */
+    /* mass properties (Body.com and Body.foot in src/maglev; here set by mover_set_mass) */
+    double com[3];             /* centre of mass, mover frame [m] (0: the origin) */
+    double foot[2];            /* half-sizes of the bottom face [m] (0: contact at the origin) */
+    double z_floor;            /* lowest footprint point below the origin, held attitude */
+    /* mass properties / corner contact with rotations free (mass != 0) */
+    int mass, touch, n_corners, nf, fidx[6];
+    double corners[MAX_CORNERS][2];
+    int nS, S[MAX_CORNERS];    /* resting corners */
+    int nT, T[MAX_CORNERS];    /* of them, those carrying a contact force */
+    double lam[MAX_CORNERS];   /* their normal forces [N] */
+    int nC, C[MAX_CORNERS];    /* corners the touchdown search looks at */
 } Mover;
 
 /* 0 ok, else non-zero with a message. q0: initial pose; velocities start at zero. */
 int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q0[6],
                int n_sub, char *msg);
+/* The mass-properties options on a mover just initialised (before its first step): centre of
+ * mass and footprint half-sizes (zeros: the paper's model). 0 ok, else non-zero with a
+ * message. */
+int mover_set_mass(Mover *mv, const double com[3], const double foot[2], char *msg);
 void mover_step(Mover *mv, const double currents[N_COILS], double h);
 void mover_twist(const Mover *mv, double twist[6]);
+/* normal force of the stator on the mover [N] (0 when airborne) */
+double mover_contact_force(Mover *mv);
+/* the mass-properties model's pieces (for the tests): M qdd = rhs with every DOF free */
+void mass_terms(const Body *b, const double com[3], const double q[6], const double qd[6],
+                const double wrench[6], double M[6][6], double rhs[6]);
+double corner_gap(const double q[6], const double corner[2]);
+void corner_row(const double q[6], const double qd[6], const double corner[2], double row[6],
+                double *kappa);
+/* 0 and x with A x = b (n <= 6), or 1 if A is singular */
+int solve_checked(int n, double A[6][6], const double b[6], double x[6]);
+/* w = A lam + b >= 0, lam >= 0, lam.w = 0 (n <= 4) by enumeration; the active set in T */
+void lcp(int n, double A[MAX_CORNERS][MAX_CORNERS], const double b[MAX_CORNERS], double tol_lam,
+         double tol_w, int T[MAX_CORNERS], int *nT, double lam[MAX_CORNERS],
+         double w[MAX_CORNERS]);
+double mechanical_energy(const Body *b, const double com[3], const double q[6],
+                         const double qd[6]);
 /* wrench (6) and back-EMF (12) at the current state and held currents */
 void mover_coil_outputs(Mover *mv, double wrench[6], double emf[N_COILS]);
 
