@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import subprocess
 import sys
 import zipfile
@@ -571,3 +572,48 @@ def test_bouncing_ball_logs_its_impacts(fmi3_test_fmus, tmp_path):
     assert fmu.getInt32([vr["bounces"]]) == [2]
     fmu.terminate()
     fmu.freeInstance()
+
+
+ASAN_RUN = r'''
+import sys
+from fmpy import simulate_fmu
+d = sys.argv[1]
+simulate_fmu(f"{d}/BouncingBall.fmu", output_interval=0.25, stop_time=3)
+simulate_fmu(f"{d}/BouncingBall.fmu", output_interval=0.001, stop_time=3)
+simulate_fmu(f"{d}/VanDerPol.fmu", output_interval=0.01)
+simulate_fmu(f"{d}/Terminator.fmu", early_return_allowed=True, start_values={"t_stop": 0.35})
+vr = {n: i for i, n in enumerate(sys.argv[2:], start=1)}
+
+def change_strings(t, rec):
+    f = rec.fmu
+    f.getString([vr["String_output"], vr["String_parameter"]])
+    f.getBinary([vr["Binary_output"], vr["Binary_parameter"]])
+    f.setString([vr["String_input"]], ["x" * (int(t * 100) + 1)])
+    f.setBinary([vr["Binary_input"]], [bytes(range(int(t * 10)))])
+    return True
+
+simulate_fmu(f"{d}/Feedthrough.fmu", step_finished=change_strings,
+             start_values={"String_input": "abc", "Binary_input": "00ff"})
+print("clean")
+'''
+
+
+def test_no_memory_errors_under_address_and_undefined_sanitizers(tmp_path):
+    """The four FMUs built with -fsanitize=address,undefined, run by fmpy in a process with
+    libasan preloaded: every path of the glue that allocates (strings and binaries set,
+    copied and freed every step, reset-free runs of each model, an early return) without a
+    report (halt_on_error: any finding fails the run)."""
+    lib = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True,
+                         text=True).stdout.strip()
+    assert Path(lib).is_file(), f"no libasan.so for gcc ({lib}): install gcc's libasan"
+    from fmi3_fmus.fmi3_build import build_all
+
+    build_all(tmp_path, ("-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
+                         "-fno-sanitize-recover=all"))
+    names = [v.name for v in MODELS["Feedthrough"].variables]
+    env = {**os.environ, "LD_PRELOAD": lib, "ASAN_OPTIONS": "detect_leaks=0",
+           "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1"}
+    p = subprocess.run([sys.executable, "-c", ASAN_RUN, str(tmp_path), *names],
+                       capture_output=True, text=True, env=env, timeout=600)
+    assert p.returncode == 0 and p.stdout.strip() == "clean", p.stderr[-4000:]
+    assert "runtime error" not in p.stderr and "AddressSanitizer" not in p.stderr

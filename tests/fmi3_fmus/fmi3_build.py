@@ -270,8 +270,9 @@ def headers_dir() -> Path:
 SOURCES = ("model.h", "fmi3_glue.c")
 
 
-def build(name: str, dest: Path) -> Path:
-    """Compile tests/fmi3_fmus/<name>.c with the glue into dest/<name>.fmu."""
+def build(name: str, dest: Path, extra_cflags: tuple[str, ...] = ()) -> Path:
+    """Compile tests/fmi3_fmus/<name>.c with the glue into dest/<name>.fmu (extra_cflags: e.g.
+    sanitizers, after the standard flags)."""
     model = MODELS[name]
     gcc = shutil.which("gcc") or shutil.which("cc")
     if gcc is None:
@@ -283,7 +284,7 @@ def build(name: str, dest: Path) -> Path:
         header = vars_header(model)
         (tmp / "model_vars.h").write_text(header)
         so = tmp / f"{name}.so"
-        cmd = [gcc, *CFLAGS, f"-I{tmp}", f"-I{HERE}", f"-I{headers_dir()}",
+        cmd = [gcc, *CFLAGS, *extra_cflags, f"-I{tmp}", f"-I{HERE}", f"-I{headers_dir()}",
                str(HERE / "fmi3_glue.c"), str(HERE / f"{name}.c"), "-o", str(so), "-lm"]
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
@@ -301,6 +302,6 @@ def build(name: str, dest: Path) -> Path:
     return out
 
 
-def build_all(dest: Path) -> dict[str, Path]:
-    return {name: build(name, dest) for name in MODELS}
+def build_all(dest: Path, extra_cflags: tuple[str, ...] = ()) -> dict[str, Path]:
+    return {name: build(name, dest, extra_cflags) for name in MODELS}
 
