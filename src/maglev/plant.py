@@ -55,8 +55,9 @@ class ThermalOptions:
     alpha_R: float = thermal.ALPHA_CU       # [1/K]
     T_coil0: float = thermal.T_REF          # [K] initial coil temperature
     T_mover: float = thermal.T_REF          # [K] the mover body the coils cool to
-    C_th: float = thermal.heat_capacity(MotorParams())   # [J/K]
-    R_th: float = thermal.thermal_resistance(MotorParams())   # [K/W]
+    # estimates (thermal.py), rounded so that every tool writes and reads the same start value
+    C_th: float = round(thermal.heat_capacity(MotorParams()), 2)        # [J/K] 21.43
+    R_th: float = round(thermal.thermal_resistance(MotorParams()), 3)   # [K/W] 1.6
     beta_Kf: float = thermal.BETA_NDFEB     # [1/K]
     T_magnet0: float = thermal.T_REF        # [K] magnet temperature at t = 0
     T_magnet_ref: float = thermal.T_REF     # [K] where K_f = K_f0
