@@ -1,0 +1,281 @@
+"""The search-coil flux observer and its takeoff/landing controller (maglev.observer,
+issue 14): the physics it relies on, the observer against the true state the plant knows,
+the identification against the plant's values, the issue's targets on whole runs, and the
+C flavour (models/native/src/observer.c) equal to the Python one."""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.api import run_scenario
+from maglev.commutation import coil_currents
+from maglev.controller import HOVERING, LANDED, RISING
+from maglev.dynamics import Body
+from maglev.observer import (
+    AC,
+    BD,
+    HOVER,
+    RISE,
+    FluxObserver,
+    ObserverLogic,
+    ObserverSettings,
+    Quintic,
+    coil_weights,
+    d_current,
+    flight_metrics,
+    simulate,
+)
+from maglev.params import PAPER
+from maglev.plant import Plant
+from maglev.strategy import run_time
+from maglev.wrench import wrench_matrix
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIO = ROOT / "scenarios" / "observer_takeoff_hover_landing.json"
+T_RUN = run_time(1e-3, PAPER.tau, PAPER.g)
+D = ctypes.POINTER(ctypes.c_double)
+
+
+def ptr(a: np.ndarray):
+    return a.ctypes.data_as(D)
+
+
+def settings_vector(s: ObserverSettings) -> np.ndarray:
+    return np.array([float(v) for v in s], dtype=float)
+
+
+# --- the physics the observer relies on ----------------------------------------------------
+def test_search_coils_carry_no_current_and_see_only_the_vertical_motion():
+    """The lift pattern at x_hat = 0 leaves B and D currentless; sum w_j e_j = 3 K(z) v_z
+    for any twist at y = 0 (x anywhere), and off y = 0 only the roll rate adds a term."""
+    i = coil_currents(42.0, 0.3e-3, 0.0, 0.0, PAPER.tau, PAPER.K_f0, PAPER.K2, PAPER.K3)
+    assert np.all(i[list(BD)] == 0.0)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x, y, z = rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(0, 2e-3)
+        K = 3 * PAPER.K_f0 * math.exp(-PAPER.k * z)
+        for yy in (0.0, y):
+            _, w = coil_weights(x, yy, PAPER.tau)
+            row = np.array(w) @ wrench_matrix([x, yy, z, 0, 0, 0], PAPER).T   # per twist
+            # rounding of 12 products of entries up to ~5 N/A: 1e-12 relative
+            assert row[2] == pytest.approx(K, rel=1e-12)
+            others = [0, 1, 4, 5] if yy else [0, 1, 3, 4, 5]
+            assert np.all(np.abs(row[others]) <= 1e-12 * abs(K)), row
+
+
+def test_lift_weights_give_the_lift_of_any_currents():
+    """F_z = 3 K(z) i_d with i_d = sum_{A,C} c_j i_j / 3, for arbitrary lift-coil currents."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        x, z = rng.uniform(-0.03, 0.03), rng.uniform(0, 2e-3)
+        c, _ = coil_weights(x, 0.0, PAPER.tau)
+        i = np.zeros(12)
+        i[list(AC)] = rng.uniform(-4, 4, 6)
+        F_z = (wrench_matrix([x, 0, z, 0, 0, 0], PAPER) @ i)[2]
+        expect = 3 * PAPER.K_f0 * math.exp(-PAPER.k * z) * d_current(i.tolist(), c)
+        assert F_z == pytest.approx(expect, rel=1e-12, abs=1e-12)
+
+
+def test_flux_observer_inverts_the_search_coil_voltages():
+    """Voltages of the plant's own back-EMF model along a 1 mm rise in 0.1 s: the
+    trapezoidal flux integral's error is h^2/12 int |d2e/dt2| dt ~ 2e-10 V s, i.e. ~1e-11 m;
+    the speed is the instantaneous EMF over 3 K e^{-k z_hat}, so it carries only that
+    height error: |v| k dz <= 16 mm/s x 178 /m x 1e-11 m ~ 3e-11 m/s."""
+    h, T = 1e-5, 0.1
+    _, w = coil_weights(0.0, 0.0, PAPER.tau)
+    ob = FluxObserver(PAPER.tau, PAPER.K_f0, PAPER.R, w)
+    worst_z = worst_v = 0.0
+    for k in range(int(T / h) + 1):
+        t = k * h
+        z = 0.5e-3 * (1 - math.cos(math.pi * t / T))
+        v = 0.5e-3 * math.pi / T * math.sin(math.pi * t / T)
+        e = wrench_matrix([0, 0, z, 0, 0, 0], PAPER).T @ np.array([0, 0, v, 0, 0, 0])
+        ob.update(e.tolist(), [0.0] * 12, h)
+        worst_z = max(worst_z, abs(ob.z_hat() - z))
+        worst_v = max(worst_v, abs(ob.v_hat() - v))
+    assert worst_z <= 1e-10
+    assert worst_v <= 1e-10
+
+
+def test_quintic_meets_its_ends_in_both_flavours(physics_lib):
+    q = Quintic(2e-6, 3e-4, 1e-3, -2e-4, 0.06)
+    assert q.at(0.0) == pytest.approx((2e-6, 3e-4, 0.0), abs=1e-15)
+    assert q.at(0.06) == pytest.approx((1e-3, -2e-4, 0.0), abs=1e-12)
+    assert q.at(1.0) == q.at(0.06) and q.at(-1.0) == q.at(0.0)      # clamped
+    s = np.linspace(-0.01, 0.07, 81)
+    out = np.zeros((81, 3))
+    physics_lib.t_quintic(ctypes.c_double(2e-6), ctypes.c_double(3e-4), ctypes.c_double(1e-3),
+                          ctypes.c_double(-2e-4), ctypes.c_double(0.06), ptr(s), 81, ptr(out))
+    assert np.array_equal(out, np.array([q.at(x) for x in s]))
+
+
+# --- refusals ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("change, text", [
+    ({"z_ce": 0.0}, "parameter z_ce = 0.0 must be a finite number > 0"),
+    ({"f_bw": -1.0}, "parameter f_bw = -1.0 must be a finite number > 0"),
+    ({"meas_err": -0.1}, "parameter meas_err = -0.1 must be a finite number >= 0"),
+    ({"K_f0": 0.0}, "parameter K_f0 = 0.0 must be finite and non-zero"),
+    ({"x_hat": math.inf}, "parameter x_hat = inf is not a finite number"),
+    ({"z_approach": 2e-3}, "parameter z_approach = 0.002 must be smaller than z_ce = 0.001"),
+    ({"ramp_end": 0.99}, "parameters ramp_start = 0.95 and ramp_end = 0.99 must bracket 1"),
+    ({"z_lift": 2e-5}, "parameter z_lift = 2e-05 must be smaller than z_approach = 1e-05"),
+    ({"T_id": 0.1}, "parameter T_id = 0.1 must be smaller than T_rise = 0.06"),
+    ({"meas_err": 1.0}, "parameter meas_err = 1.0 must be smaller than 1"),
+])
+def test_bad_parameters_are_refused_alike_in_both_flavours(physics_lib, change, text):
+    s = ObserverSettings()._replace(**change)
+    with pytest.raises(ValueError, match=None) as e:
+        ObserverLogic(s)
+    assert text in str(e.value)
+    msg = ctypes.create_string_buffer(1024)
+    assert physics_lib.t_observer_check(ptr(settings_vector(s)), msg) == 1
+    assert text in msg.value.decode()
+    assert physics_lib.t_observer_check(ptr(settings_vector(ObserverSettings())), msg) == 0
+
+
+# --- the observer and the identification against the plant ------------------------------
+@pytest.fixture(scope="module")
+def off_nominal_run():
+    """One closed loop in Python with the paper's errors (0.5 % amplifier, 0.1 % on every
+    reading) and a plant off the controller's nominal values: K_f0 +1 %, R +2 %. Shortened
+    timeline (0.3 s hover); every sample recorded."""
+    plant_params = PAPER.with_(K_f0=1.01 * PAPER.K_f0, R=1.02 * PAPER.R)
+    plant = Plant(plant_params, Body.from_params(plant_params), np.zeros(6), amp_err=0.005,
+                  seed=5)
+    logic = ObserverLogic(ObserverSettings(seed=6))
+    t_up = 0.15
+    t_down = t_up + T_RUN + 0.3
+    rec = simulate(logic, plant, t_down + 0.15, 1e-5, t_up, t_down)
+    return plant_params, rec, t_up, t_down
+
+
+def test_identification_finds_the_plants_values(off_nominal_run):
+    """R from u/i at rest: 0.1 % zero-mean reading errors averaged over ~6e4 products leave
+    ~1e-5; K_f0 from the in-flight window and the hover refinement: 0.5 % amplifier error
+    averaged over 0.3 s of hover leaves ~1e-5 (bound 1e-4, the size that would move the
+    hover by 0.1 um)."""
+    p, rec, _, _ = off_nominal_run
+    assert rec["R_hat"][-1] == pytest.approx(p.R, rel=1e-5)
+    assert rec["K_hat"][-1] == pytest.approx(p.K_f0, rel=1e-4)
+    # before identification the controller held the nominal values
+    assert rec["K_hat"][0] == PAPER.K_f0 and rec["R_hat"][0] == PAPER.R
+
+
+def test_observer_tracks_the_true_height_and_speed_in_flight(off_nominal_run):
+    """z_hat and v_hat at sample k come from the voltages the plant output at k-1 (row k-1 of
+    the record). Bounds: the height error is the K_hat scale error times z (<= 1e-4 x 1 mm
+    after the in-flight window, ~5e-4 x its height before it, when z < 0.1 mm) plus the
+    random walk of the 0.1 % reading errors (~1e-3 x 1/sqrt(6 N) of the flux): <= 0.2 um.
+    The speed is s / (3 K_hat e^{-k z_hat}) from one sample: its relative error is at most
+    the reading error of that sample (s = sum w_j^2 e_j (1 + eps_j) with sum w_j^2 = 3:
+    <= meas_err = 1e-3) plus the K_hat scale error (<= 5e-4 before the in-flight window):
+    |v_hat - v| <= 1.5e-3 |v| (+ 1 nm/s for rounding)."""
+    _, rec, t_up, _ = off_nominal_run
+    ph = rec["phase"][1:]
+    flight = (ph != 0) & (ph != 1) & (rec["contact"][:-1] == 0)
+    dz = (rec["z_hat"][1:] - rec["z"][:-1])[flight]
+    dv = (rec["v_hat"][1:] - rec["vz"][:-1])[flight]
+    assert flight.sum() > 0.4 / 1e-5
+    assert np.max(np.abs(dz)) <= 0.2e-6, np.max(np.abs(dz))
+    v = rec["vz"][:-1][flight]
+    assert np.all(np.abs(dv) <= 1.5e-3 * np.abs(v) + 1e-9), np.max(np.abs(dv) / np.abs(v))
+    assert np.max(np.abs(dv)) <= 50e-6            # 1.5e-3 of the largest speed, 31 mm/s
+    hover = ph == HOVER
+    assert np.max(np.abs(dz[hover[flight]])) <= 0.05e-6   # K_hat refined: ~1e-5 x 1 mm
+
+
+def test_off_nominal_run_meets_the_targets(off_nominal_run):
+    _, rec, t_up, t_down = off_nominal_run
+    m = flight_metrics(rec["t"], rec["z"], rec["mode"], rec["v_impact"], 1e-3, t_up,
+                       1.5 * T_RUN)
+    assert m.landed
+    assert m.touchdown_speed <= 0.5e-3
+    assert m.hover_dev <= 0.5e-6
+    assert m.takeoff_time <= 1.5 * T_RUN
+    modes = rec["mode"]
+    assert {LANDED, RISING, HOVERING} <= set(modes.astype(int).tolist())
+    assert rec["phase"][int(round((t_up + 0.01) / 1e-5))] == RISE
+
+
+def test_c_logic_equals_python_on_the_same_inputs(physics_lib):
+    """Both logics fed the same recorded voltages and currents (a closed loop of the Python
+    flavour through a whole takeoff): every output equal to rounding (the commutation's cos
+    is numpy's in Python, libm's in C: a few ulps)."""
+    s = ObserverSettings(seed=3)
+    plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
+    logic = ObserverLogic(s)
+    n, h, k_up = 30000, 1e-5, 12000
+    u = np.zeros((n, 12))
+    i = np.zeros((n, 12))
+    lev = np.zeros(n, dtype=np.int32)
+    py = np.zeros((n, 20))
+    for k in range(n):
+        u[k], i[k], lev[k] = plant.u, plant.i, k >= k_up
+        py[k, 0] = logic.update(k * h, u[k].tolist(), i[k].tolist(), bool(lev[k]), h)
+        py[k, 1:8] = (logic.phase, logic.z, logic.v, logic.F, logic.obs.K_hat,
+                      logic.obs.R_hat, logic.z_ref)
+        py[k, 8:] = logic.currents()
+        plant.step(logic.currents(), h)
+    assert set(py[:, 1].astype(int).tolist()) >= {0, 1, 2, 5, 6}   # ramp, hop, rise
+    t = np.arange(n) * h
+    out = np.zeros((n, 20))
+    msg = ctypes.create_string_buffer(1024)
+    assert physics_lib.t_observer_run(ptr(settings_vector(s)), n, ptr(t), ptr(u), ptr(i),
+                                      lev.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+                                      ctypes.c_double(h), ptr(out), msg) == 0
+    assert np.array_equal(out[:, :2], py[:, :2])
+    scale = np.maximum(np.max(np.abs(py), axis=0), 1e-300)
+    rel = np.max(np.abs(out - py), axis=0) / scale
+    assert np.max(rel) <= 1e-12, rel
+
+
+# --- whole runs through cosim -------------------------------------------------------------------
+def scenario_doc(**sets) -> dict:
+    doc = json.loads(SCENARIO.read_text())
+    doc["outputs"]["plots"] = []
+    for name, value in sets.items():
+        inst, var = name.split(".")
+        doc["fmus"][inst].setdefault("parameters", {})[var] = value
+    return doc
+
+
+def test_native_runs_meet_the_first_targets_on_five_seeds(native_fmus):
+    """The issue's first target set under the paper's error model, per run: touchdown <=
+    0.5 mm/s, hover within +-0.5 um of z_ce from 1.5 t_run after the command, takeoff to
+    +-5 um within 1.5 t_run (the sweep in docs/observer.md does 100 seeds)."""
+    from validation.observer_metrics import observer
+
+    fmu_dir = next(iter(native_fmus.values())).parent
+    for seed in range(10, 15):
+        res = run_scenario(scenario_doc(**{"plant.seed": seed, "controller.seed": 100 + seed}),
+                           base_dir=SCENARIO.parent, fmu_dir=fmu_dir, plots=False)
+        m = observer(res)
+        assert m["landed"] == 1.0, seed
+        assert m["touchdown_speed"] <= 0.5e-3, (seed, m)
+        assert m["hover_dev"] <= 0.5e-6, (seed, m)
+        assert m["takeoff_ratio"] <= 1.5, (seed, m)
+        assert m["K_hat"] == pytest.approx(PAPER.K_f0, rel=1e-4)
+
+
+@pytest.mark.slow
+def test_both_flavours_give_the_same_whole_run(python_fmus, native_fmus):
+    """The shipped scenario with either flavour: every recorded output within 1e-12 of its
+    scale (observed: 3e-18 m on z, 4e-13 N on 49 N of F_z_cmd; the flavours' plants differ
+    by a few ulps, which the controller's gains carry into the force)."""
+    doc = scenario_doc()
+    py = run_scenario(doc, base_dir=SCENARIO.parent,
+                      fmu_dir=next(iter(python_fmus.values())).parent, plots=False)
+    nat = run_scenario(doc, base_dir=SCENARIO.parent,
+                       fmu_dir=next(iter(native_fmus.values())).parent, plots=False)
+    assert py.columns == nat.columns and len(py.time) == len(nat.time)
+    for c in py.columns:
+        scale = max(float(np.max(np.abs(py[c]))), 1e-300)
+        assert np.max(np.abs(py[c] - nat[c])) <= 1e-12 * max(scale, 1.0), c
+    assert np.array_equal(py["controller.mode"], nat["controller.mode"])
+    assert np.max(py["plant.z"]) > 0.99e-3
