@@ -151,6 +151,7 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
                        "algorithm": sc.algorithm, "order": ck.order,
                        "order_derived": ck.order_derived, "decimation": sc.decimation},
         "fmus": {name: {"path": str(info.path), "guid": info.guid, "model_name": info.model_name,
+                        "fmi_version": info.fmi_version,
                         "generation_tool": info.generation_tool}
                  for name, info in ck.infos.items()},
         "connections": [{"from": f"{c.src}.{c.src_var.name}", "to": f"{c.dst}.{c.dst_var.name}",

@@ -106,6 +106,9 @@ def test_paper_csv_equals_the_fmi2_run_byte_for_byte(native_fmus, native3, tmp_p
         (tmp_path / "fmi3" / "paper_takeoff_hover_landing.units.csv").read_text()
     assert res.summary["metrics"] == ref.summary["metrics"]
     assert res.complete and res.summary["master"]["loop"] == "c"
+    assert res.summary["fmus"]["plant"]["fmi_version"] == "3.0"
+    assert res.summary["fmus"]["estimator"]["fmi_version"] == ("3.0" if flavour == "all FMI 3"
+                                                               else "2.0")
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
@@ -347,7 +350,9 @@ def test_check_initialises_fmi3_fmus(native_fmus, native3, tmp_path, capsys):
     path = tmp_path / "s.json"
     path.write_text(json.dumps(doc))
     assert main(["check", str(path)]) == 0
-    assert "(every FMU initialised)" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "(every FMU initialised)" in text
+    assert "(model MaglevPlanarMotor, FMI 3.0, guid" in text
     doc["fmus"]["estimator"]["parameters"]["window"] = 0      # the FMU refuses it
     path.write_text(json.dumps(doc))
     assert main(["check", str(path)]) == 2

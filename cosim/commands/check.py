@@ -51,7 +51,8 @@ def run(args) -> int:
     print(f"order ({how}): {' -> '.join(ck.order)}")
     print("instances:")
     for name, info in ck.infos.items():
-        print(f"  {name}: {info.path} (model {info.model_name}, guid {info.guid})")
+        print(f"  {name}: {info.path} (model {info.model_name}, FMI {info.fmi_version}, "
+              f"guid {info.guid})")
     print(f"connections ({len(ck.connections)} after expansion):")
     for c in ck.connections:
         extra = f"   [{c.origin}: {c.pattern}]" if c.pattern else f"   [{c.origin}]"
