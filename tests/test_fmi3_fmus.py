@@ -487,9 +487,9 @@ def test_cosim_terminator_ends_the_run_where_fmpy_does(fmi3_test_fmus, tmp_path)
         "instance": "m", "time": float(cols["time"][-1]), "step": 9,
         "last_successful_time": pytest.approx(1.0),
         "reason": "fmi3DoStep returned terminateSimulation = true"}
-    # the grids agree to rounding (cosim's 0.6 is fmpy's 0.6000000000000001)
-    np.testing.assert_allclose([float(x) for x in cols["time"]], ref["time"][:10], rtol=0,
-                               atol=1e-15)
+    assert [float(x) for x in cols["time"]] == ref["time"][:10].tolist()
+    # the FMU's own t + h: cosim hands it h, fmpy t_(k+1) - t_k (0.5 + 0.1 = 0.6 for cosim,
+    # 0.5 + 0.10000000000000009 = 0.6000000000000001 for fmpy): equal to an ulp
     np.testing.assert_allclose([float(x) for x in cols["m.time_reached"]],
                                ref["time_reached"][:10], rtol=0, atol=1e-15)
     assert [int(x) for x in cols["m.steps"]] == ref["steps"][:10].tolist()
