@@ -19,7 +19,8 @@ class MaglevPlanarMotor(Fmi2Slave):
     def exit_initialization_mode(self):
         try:
             params = MotorParams(**{n: getattr(self, n) for n in GEOMETRY},
-                                 n_turns=self.n_turns)
+                                 n_turns=self.n_turns, field_model=self.field_model,
+                                 halbach_order=self.halbach_order, coil_model=self.coil_model)
             body = Body.from_params(params, free=[getattr(self, f"free_{d}") for d in DOFS],
                                     restitution=self.restitution)
             q0 = np.array([getattr(self, f"{d}0") for d in DOFS], float)

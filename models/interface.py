@@ -144,6 +144,22 @@ def _electrics_and_temperatures() -> list[Variable]:
     ]
 
 
+def _field_and_coils() -> list[Variable]:
+    """Options of the plant (issue 13): the stator field and the coil model (docs/physics.md,
+    "Field harmonics and nested-turn coils"); the defaults are the paper's model."""
+    return [
+        _param("field_model", PAPER.field_model, None,
+               "first_harmonic: the paper's field; halbach: the modes of a 2D Halbach array "
+               "fitted to magpylib (maglev.halbach_modes), the fundamental as first_harmonic"),
+        _param("halbach_order", PAPER.halbach_order, None,
+               "halbach: the modes (m, n) with m^2 + n^2 <= halbach_order^2 (1 to 32; 32 is "
+               "within 1 % of magpylib's |B| over 0.5-3 mm)"),
+        _param("coil_model", PAPER.coil_model, None,
+               "bars: each coil four rectangular bars (the paper's); turns: nested rectangular "
+               "turns with end turns filling the bundle"),
+    ]
+
+
 def _plant() -> Interface:
     v = [_param(n, float(getattr(PAPER, n)), u, d) for n, (u, d) in GEOMETRY.items()]
     v.append(_param("n_turns", PAPER.n_turns, None, "turns per coil"))
@@ -163,6 +179,7 @@ def _plant() -> Interface:
           _param("seed", 0, None, "seed of the amplifier error sequence"),
           _param("n_sub", 1, None, "RK4 steps per communication step")]
     v += _electrics_and_temperatures()
+    v += _field_and_coils()
     v += _coil_group("i_cmd", "input", "i_", COILS, "commanded current of coil")
     v += _group("pose", "output", DOFS, ("m",) * 3 + ("rad",) * 3,
                 [f"mover pose (ZYX angles): {d}" for d in DOFS])

@@ -18,14 +18,16 @@ import pytest
 from maglev import noise, strategy, wrench
 from maglev.commutation import coil_currents
 from maglev.dynamics import Body
-from maglev.params import PAPER
+from maglev.params import COIL_MODELS, FIELD_MODELS, PAPER
 from maglev.plant import Plant
 from maglev.power import PowerMeter
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "models" / "native" / "src"
 PARAM_ORDER = ("tau", "K_f0", "K2", "K3", "m", "g", "R", "n_turns", "h_coil", "L_side",
-               "c_bundle", "side_spacing", "Y0", "X0", "Ixx", "Iyy", "Izz")
+               "c_bundle", "side_spacing", "Y0", "X0", "Ixx", "Iyy", "Izz", "field_model",
+               "halbach_order", "coil_model")
+MODEL_NAMES = {"field_model": FIELD_MODELS, "coil_model": COIL_MODELS}  # C: the index
 D = ctypes.POINTER(ctypes.c_double)
 
 
@@ -43,7 +45,8 @@ def ptr(a: np.ndarray):
 
 
 def pvec(params=PAPER) -> np.ndarray:
-    return arr([float(getattr(params, n)) for n in PARAM_ORDER])
+    return arr([float(MODEL_NAMES[n].index(getattr(params, n)) if n in MODEL_NAMES
+                      else getattr(params, n)) for n in PARAM_ORDER])
 
 
 def msgbuf():

@@ -34,6 +34,8 @@ int model_initialize(Values *v, void *state, char *msg) {
     p.h_coil = v->r[VR_h_coil]; p.L_side = v->r[VR_L_side]; p.c_bundle = v->r[VR_c_bundle];
     p.side_spacing = v->r[VR_side_spacing]; p.Y0 = v->r[VR_Y0]; p.X0 = v->r[VR_X0];
     p.Ixx = v->r[VR_Ixx]; p.Iyy = v->r[VR_Iyy]; p.Izz = v->r[VR_Izz];
+    p.field_model = FIELD_FIRST_HARMONIC; p.coil_model = COIL_BARS;   /* set from the names */
+    p.halbach_order = v->i[VR_halbach_order];
     b.m = p.m; b.g = p.g;
     b.inertia[0] = p.Ixx; b.inertia[1] = p.Iyy; b.inertia[2] = p.Izz;
     for (j = 0; j < 6; j++) b.free[j] = v->i[VR_free_x + j] != 0;
@@ -57,7 +59,9 @@ int model_initialize(Values *v, void *state, char *msg) {
     o.temps.beta_Kf = v->r[VR_beta_Kf]; o.temps.T_magnet0 = v->r[VR_T_magnet0];
     o.temps.T_magnet_ref = v->r[VR_T_magnet_ref];
     o.temps.T_magnet_drift = v->r[VR_T_magnet_drift];
-    if (motor_params_check(&p, why) || plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why)) {
+    if (motor_params_check(&p, why) ||
+        motor_params_set_models(&p, v->s[SLOT_field_model], v->s[SLOT_coil_model], why) ||
+        plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why)) {
         snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
         return 1;
     }

@@ -31,7 +31,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .params import MotorParams
-from .wrench import WrenchModel, rotation
+from .wrench import WrenchModel, held, rotation
 
 REST_SPEED = 1e-6  # [m/s] a bounce slower than this comes to rest
 
@@ -324,16 +324,27 @@ class Mover:
     def _set_currents(self, currents):
         self._i = np.asarray(currents, float)
         if not self.rotating:
-            self._Gi = self.model.basis(self.q[3:6]) @ self._i        # (2, 6) complex
+            G = self.model.basis(self.q[3:6])
+            if self.model.n_waves != 2:    # field_model = "halbach": no BLAS threads
+                self._Gi = np.einsum("mkj,j->mk", G, self._i)
+            else:
+                self._Gi = G @ self._i                                # (2, 6) complex
             self._Fc = self._Gi[:, :3].ravel().tolist()
 
     def wrench(self, q) -> np.ndarray:
         if self._Gi is not None:
+            if self.model.n_waves != 2:    # field_model = "halbach"
+                return held(self.model.w, self._Gi, q[:3])
             return (np.exp(self.model.w @ q[:3]) @ self._Gi).real
         return self.model.matrix(q) @ self._i
 
     # translation only (attitude held): state s = (x, y, z, vx, vy, vz) as floats
     def _acc_t(self, x, y, z, zfree):
+        if self.model.n_waves != 2:    # field_model = "halbach": one exp per plane wave
+            F = held(self.model.w, self._Gi[:, :3], (x, y, z))
+            f, m = self.free, self.body.m
+            return (F[0] / m if f[0] else 0.0, F[1] / m if f[1] else 0.0,
+                    F[2] / m - self.body.g if zfree else 0.0)
         k = self.params.k
         ez = math.exp(-k * z)
         e0 = ez * complex(math.cos(k * x), math.sin(k * x))

@@ -1,4 +1,5 @@
-"""Mover geometry: 4 units x 3 coils, each coil four rectangular conductor bars.
+"""Mover geometry: 4 units x 3 coils, each coil four rectangular conductor bars (the default)
+or nested rectangular turns (`coil_model = "turns"`, `mover_turns`).
 
 Mover frame: origin at the centre of the coils' bottom surface, z up. Units A (0, +Y0) and
 C (0, -Y0) have their straight sides along y (they make x-thrust and lift); B (+X0, 0) and
@@ -67,3 +68,66 @@ def mover_bars(params: MotorParams) -> Bars:
     for a in arr:
         a.setflags(write=False)
     return Bars(arr[0], arr[1], arr[2], c * h, params.n_turns)
+
+
+TURN_NODES = 32   # Gauss-Legendre nodes across the bundle width (tests/test_physics_coils.py)
+
+
+class Segments(NamedTuple):
+    """Nested rectangular turns as straight segments, coil-major (`per_coil` per coil).
+
+    The turn at offset xi in [-c/2, c/2] across the bundle (xi > 0 outwards) is the
+    rectangle of half sides s/2 + xi and L/2 + xi about the coil centre, so the turns fill
+    the bundle, their corners included (the annulus between the rectangles xi = -+c/2).
+    Each segment is one Gauss-Legendre node xi of one side: a line along `direction`
+    (half length in `half`), spread over the thickness (half[2] = h/2), with zero extent
+    across the bundle (the axis `radial`) and the node's weight `weight` [m] there.
+    """
+
+    centre: np.ndarray     # (S, 3) [m], mover frame
+    half: np.ndarray       # (S, 3) half extents [m] (0 along the radial axis)
+    direction: np.ndarray  # (S, 3) unit vector of positive current
+    radial: np.ndarray     # (S,) 0 (x) or 1 (y): the axis across the bundle
+    weight: np.ndarray     # (S,) Gauss-Legendre weight across the bundle [m]
+    per_coil: int
+    area: float            # bundle cross-section c*h [m^2]
+    turns: int
+
+
+@lru_cache(maxsize=16)
+def mover_turns(params: MotorParams, nodes: int = TURN_NODES) -> Segments:
+    tau, L, c, s, h = (params.tau, params.L_side, params.c_bundle, params.side_spacing,
+                       params.h_coil)
+    pitch = 4 * tau / 3
+    t, wt = np.polynomial.legendre.leggauss(nodes)
+    xis, wts = (c / 2) * t, (c / 2) * wt
+    centre, half, direction, radial, weight = [], [], [], [], []
+    for unit, (ux, uy) in unit_centres(params).items():
+        along_y = unit in "AC"
+        for j in (1, 2, 3):
+            off = (j - 2) * pitch
+            for xi, wq in zip(xis, wts, strict=True):
+                a, b = s / 2 + xi, L / 2 + xi        # half sides of this turn
+                if along_y:
+                    xc, yc = ux + off, uy
+                    segs = [((xc + a, yc), (0, b), (0, 1), 0),     # right side, +y
+                            ((xc, yc + b), (a, 0), (-1, 0), 1),    # far end, -x
+                            ((xc - a, yc), (0, b), (0, -1), 0),    # left side, -y
+                            ((xc, yc - b), (a, 0), (1, 0), 1)]     # near end, +x
+                else:
+                    xc, yc = ux, uy + off
+                    segs = [((xc, yc - a), (b, 0), (1, 0), 1),     # near side, +x
+                            ((xc + b, yc), (0, a), (0, 1), 0),     # right end, +y
+                            ((xc, yc + a), (b, 0), (-1, 0), 1),    # far side, -x
+                            ((xc - b, yc), (0, a), (0, -1), 0)]    # left end, -y
+                for (sx, sy), (hx, hy), (dx, dy), ax in segs:
+                    centre.append((sx, sy, h / 2))
+                    half.append((hx, hy, h / 2))
+                    direction.append((dx, dy, 0.0))
+                    radial.append(ax)
+                    weight.append(wq)
+    arr = [np.array(a, dtype=float) for a in (centre, half, direction)]
+    arr += [np.array(radial, dtype=int), np.array(weight, dtype=float)]
+    for a in arr:
+        a.setflags(write=False)
+    return Segments(*arr, 4 * nodes, c * h, params.n_turns)

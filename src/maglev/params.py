@@ -12,6 +12,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
+FIELD_MODELS = ("first_harmonic", "halbach")
+COIL_MODELS = ("bars", "turns")
+HALBACH_ORDER_MAX = 32     # = halbach_modes.ORDER (tests/test_physics_harmonics.py checks it)
+
 
 @dataclass(frozen=True)
 class MotorParams:
@@ -35,6 +39,11 @@ class MotorParams:
     Ixx: float = 0.0145            # [kg m^2]
     Iyy: float = 0.0145
     Izz: float = 0.0287
+    # plant options (docs/physics.md, "Field harmonics and nested-turn coils"); the defaults
+    # are the paper's model
+    field_model: str = "first_harmonic"  # or "halbach": the fitted modes of halbach_modes.py
+    halbach_order: int = 32        # halbach: the modes with m^2 + n^2 <= order^2
+    coil_model: str = "bars"       # or "turns": nested rectangular turns with end turns
 
     def __post_init__(self):
         for f in fields(self):
@@ -57,6 +66,15 @@ class MotorParams:
         if self.c_bundle >= self.side_spacing:
             raise ValueError(f"parameter c_bundle = {self.c_bundle!r} must be smaller than "
                              f"side_spacing = {self.side_spacing!r} (the sides would overlap)")
+        if self.field_model not in FIELD_MODELS:
+            raise ValueError(f"parameter field_model = {self.field_model!r} must be one of "
+                             + ", ".join(FIELD_MODELS))
+        if self.coil_model not in COIL_MODELS:
+            raise ValueError(f"parameter coil_model = {self.coil_model!r} must be one of "
+                             + ", ".join(COIL_MODELS))
+        if not 1 <= self.halbach_order <= HALBACH_ORDER_MAX:
+            raise ValueError(f"parameter halbach_order = {self.halbach_order!r} must be an "
+                             f"integer in [1, {HALBACH_ORDER_MAX}] (the fitted table's order)")
 
     @property
     def k(self) -> float:

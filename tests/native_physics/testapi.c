@@ -13,7 +13,8 @@ MotorParams params_of(const double *p) {
     m.tau = p[0]; m.K_f0 = p[1]; m.K2 = p[2]; m.K3 = p[3]; m.m = p[4]; m.g = p[5];
     m.R = p[6]; m.n_turns = (int)p[7]; m.h_coil = p[8]; m.L_side = p[9]; m.c_bundle = p[10];
     m.side_spacing = p[11]; m.Y0 = p[12]; m.X0 = p[13]; m.Ixx = p[14]; m.Iyy = p[15];
-    m.Izz = p[16];
+    m.Izz = p[16]; m.field_model = (int)p[17]; m.halbach_order = (int)p[18];
+    m.coil_model = (int)p[19];
     return m;
 }
 

@@ -137,7 +137,7 @@ static void set_currents(Mover *mv, const double currents[N_COILS]) {
     for (j = 0; j < N_COILS; j++) mv->i[j] = currents[j];
     if (mv->rotating) return;
     wrench_model_basis(&mv->model, mv->q + 3);
-    for (m = 0; m < 2; m++)
+    for (m = 0; m < mv->model.geo.n_waves; m++)
         for (k = 0; k < 6; k++) {
             cplx s = c_make(0, 0);
             for (j = 0; j < N_COILS; j++) s = c_add(s, c_scale(mv->i[j], mv->model.G[m][k][j]));
@@ -147,7 +147,9 @@ static void set_currents(Mover *mv, const double currents[N_COILS]) {
 
 static void wrench_at(Mover *mv, const double q[6], double wrench[6]) {
     int k, j;
-    if (!mv->rotating) {
+    if (!mv->rotating && mv->model.geo.n_waves != 2) {   /* Halbach modes: one exp each */
+        wrench_held(&mv->model.geo, &mv->Gi[0][0], q, 6, wrench);
+    } else if (!mv->rotating) {
         double k_ = mv->model.geo.k, ez = exp(-k_ * q[2]);
         cplx e0 = c_make(ez * cos(k_ * q[0]), ez * sin(k_ * q[0]));
         cplx e1 = c_make(ez * cos(k_ * q[1]), ez * sin(k_ * q[1]));
@@ -165,10 +167,21 @@ static void wrench_at(Mover *mv, const double q[6], double wrench[6]) {
 
 /* --- translation only (attitude held): state s = (x, y, z, vx, vy, vz) ------------------ */
 static void acc_t(const Mover *mv, double x, double y, double z, int zfree, double a[3]) {
-    double k = mv->model.geo.k, ez = exp(-k * z), m = mv->body.m;
-    double e0r = ez * cos(k * x), e0i = ez * sin(k * x);
-    double e1r = ez * cos(k * y), e1i = ez * sin(k * y);
-    const cplx *g0 = mv->Gi[0], *g1 = mv->Gi[1];
+    double k = mv->model.geo.k, ez, m = mv->body.m, e0r, e0i, e1r, e1i;
+    const cplx *g0, *g1;
+    if (mv->model.geo.n_waves != 2) {          /* Halbach modes: one exp per plane wave */
+        double q[3], F[3];
+        q[0] = x; q[1] = y; q[2] = z;
+        wrench_held(&mv->model.geo, &mv->Gi[0][0], q, 3, F);
+        a[0] = mv->body.free[0] ? F[0] / m : 0.0;
+        a[1] = mv->body.free[1] ? F[1] / m : 0.0;
+        a[2] = zfree ? F[2] / m - mv->body.g : 0.0;
+        return;
+    }
+    ez = exp(-k * z);
+    e0r = ez * cos(k * x); e0i = ez * sin(k * x);
+    e1r = ez * cos(k * y); e1i = ez * sin(k * y);
+    g0 = mv->Gi[0]; g1 = mv->Gi[1];
     a[0] = mv->body.free[0] ? ((e0r * g0[0].re - e0i * g0[0].im) +
                                (e1r * g1[0].re - e1i * g1[0].im)) / m : 0.0;
     a[1] = mv->body.free[1] ? ((e0r * g0[1].re - e0i * g0[1].im) +

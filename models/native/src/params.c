@@ -88,7 +88,40 @@ int motor_params_check(const MotorParams *p, char *msg) {
                  repr_double(p->side_spacing, r2));
         return 1;
     }
+    if (p->field_model != FIELD_FIRST_HARMONIC && p->field_model != FIELD_HALBACH) {
+        snprintf(msg, MESSAGE_MAX, "parameter field_model = %d must be one of first_harmonic, "
+                 "halbach", p->field_model);
+        return 1;
+    }
+    if (p->coil_model != COIL_BARS && p->coil_model != COIL_TURNS) {
+        snprintf(msg, MESSAGE_MAX, "parameter coil_model = %d must be one of bars, turns",
+                 p->coil_model);
+        return 1;
+    }
+    if (!(p->halbach_order >= 1 && p->halbach_order <= HALBACH_ORDER_MAX)) {
+        snprintf(msg, MESSAGE_MAX, "parameter halbach_order = %d must be an integer in "
+                 "[1, %d] (the fitted table's order)", p->halbach_order, HALBACH_ORDER_MAX);
+        return 1;
+    }
     return 0;
+}
+
+static int model_of(const char *name, const char *v, const char *a, const char *b, int *out,
+                    char *msg) {
+    if (strcmp(v, a) == 0) *out = 0;
+    else if (strcmp(v, b) == 0) *out = 1;
+    else {
+        snprintf(msg, MESSAGE_MAX, "parameter %s = '%s' must be one of %s, %s", name, v, a, b);
+        return 1;
+    }
+    return 0;
+}
+
+int motor_params_set_models(MotorParams *p, const char *field_model, const char *coil_model,
+                            char *msg) {
+    return model_of("field_model", field_model, "first_harmonic", "halbach", &p->field_model,
+                    msg) ||
+           model_of("coil_model", coil_model, "bars", "turns", &p->coil_model, msg);
 }
 
 double motor_k(const MotorParams *p) { return PI / p->tau; }

@@ -4,11 +4,21 @@
 
 #define PI 3.141592653589793
 
+enum { FIELD_FIRST_HARMONIC = 0, FIELD_HALBACH = 1 };   /* MotorParams.field_model */
+enum { COIL_BARS = 0, COIL_TURNS = 1 };                 /* MotorParams.coil_model */
+#define HALBACH_ORDER_MAX 32                           /* = HALBACH_ORDER (halbach_modes.h) */
+
 typedef struct {
     double tau, K_f0, K2, K3, m, g, R;
     int n_turns;
     double h_coil, L_side, c_bundle, side_spacing, Y0, X0, Ixx, Iyy, Izz;
+    int field_model, halbach_order, coil_model;       /* plant options; 0, 32, 0: the paper */
 } MotorParams;
+
+/* field_model and coil_model from their names ("first_harmonic" | "halbach", "bars" |
+ * "turns"): 0 ok, else non-zero with Python's message */
+int motor_params_set_models(MotorParams *p, const char *field_model, const char *coil_model,
+                            char *msg);
 
 /* 0 if valid, else non-zero with a message naming the parameter (msg: MESSAGE_MAX bytes). */
 int motor_params_check(const MotorParams *p, char *msg);

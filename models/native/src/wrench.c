@@ -21,6 +21,102 @@ static void add_bar(Geometry *geo, int *n, double bx, double by, double hx, doub
     (*n)++;
 }
 
+/* Gauss-Legendre nodes t and weights wt on [-1, 1] (Newton on P_n from the Chebyshev
+ * guess; numpy's leggauss to a few ulps) */
+static void gauss_legendre(int n, double *t, double *wt) {
+    int i, it, j;
+    for (i = 0; i < n; i++) {
+        double x = cos(PI * (i + 0.75) / (n + 0.5)), dp = 1.0;
+        for (it = 0; it < 100; it++) {
+            double p0 = 1.0, p1 = x, dx;
+            for (j = 2; j <= n; j++) {
+                double p2 = ((2 * j - 1) * x * p1 - (j - 1) * p0) / j;
+                p0 = p1;
+                p1 = p2;
+            }
+            if (n == 1) p1 = x, p0 = 1.0;
+            dp = n * (x * p1 - p0) / (x * x - 1);
+            dx = p1 / dp;
+            x -= dx;
+            if (fabs(dx) < 1e-17) break;
+        }
+        t[n - 1 - i] = x;                       /* ascending, as numpy */
+        wt[n - 1 - i] = 2 / ((1 - x * x) * dp * dp);
+    }
+}
+
+static void add_seg(Geometry *geo, int *n, double sx, double sy, double hx, double hy,
+                    double dx, double dy, int radial, double wq, double h) {
+    add_bar(geo, n, sx, sy, hx, hy, dx, dy, h);
+    geo->radial[*n - 1] = radial;
+    geo->weight[*n - 1] = wq;
+}
+
+/* nested turns: per coil and Gauss-Legendre node xi the 4 segments of the rectangle with
+ * half sides s/2 + xi, L/2 + xi (src/maglev/geometry.py mover_turns) */
+static void turns_init(Geometry *geo, const MotorParams *p, const double ux[4],
+                       const double uy[4]) {
+    double tau = p->tau, L = p->L_side, c = p->c_bundle, s = p->side_spacing, h = p->h_coil;
+    double pitch = 4 * tau / 3, t[TURN_NODES], wt[TURN_NODES];
+    int unit, j, q, n = 0;
+    gauss_legendre(TURN_NODES, t, wt);
+    for (unit = 0; unit < 4; unit++) {
+        int along_y = unit == 0 || unit == 2;
+        for (j = 1; j <= 3; j++) {
+            double off = (j - 2) * pitch;
+            for (q = 0; q < TURN_NODES; q++) {
+                double xi = (c / 2) * t[q], wq = (c / 2) * wt[q];
+                double a = s / 2 + xi, b = L / 2 + xi;
+                if (along_y) {
+                    double xc = ux[unit] + off, yc = uy[unit];
+                    add_seg(geo, &n, xc + a, yc, 0, b, 0, 1, 0, wq, h);     /* right side */
+                    add_seg(geo, &n, xc, yc + b, a, 0, -1, 0, 1, wq, h);    /* far end */
+                    add_seg(geo, &n, xc - a, yc, 0, b, 0, -1, 0, wq, h);    /* left side */
+                    add_seg(geo, &n, xc, yc - b, a, 0, 1, 0, 1, wq, h);     /* near end */
+                } else {
+                    double xc = ux[unit], yc = uy[unit] + off;
+                    add_seg(geo, &n, xc, yc - a, b, 0, 1, 0, 1, wq, h);     /* near side */
+                    add_seg(geo, &n, xc + b, yc, 0, a, 0, 1, 0, wq, h);     /* right end */
+                    add_seg(geo, &n, xc, yc + a, b, 0, -1, 0, 1, wq, h);    /* far side */
+                    add_seg(geo, &n, xc - b, yc, 0, a, 0, -1, 0, wq, h);    /* left end */
+                }
+            }
+        }
+    }
+    geo->n_seg = n;
+    geo->per_coil = 4 * TURN_NODES;
+    geo->turns = 1;
+}
+
+/* the plane waves of the Halbach table up to p->halbach_order (src/maglev/field.py
+ * halbach_waves and _waves: a term cos(mkx) cos(nky) is two waves (m, +-n) of half its
+ * amplitude, one if m or n is 0; the ordered pairs (n, m) then (m, n)) */
+static void halbach_init(Geometry *geo, const MotorParams *p, double k, double B0) {
+    int j, o, nw = 0, order = p->halbach_order;
+    for (j = 0; j < HALBACH_N_MODES; j++) {
+        const HalbachMode *md = &HALBACH_MODES[j];
+        int pairs[2][2];
+        if (md->m * md->m + md->n * md->n > order * order) continue;
+        pairs[0][0] = md->n; pairs[0][1] = md->m; pairs[1][0] = md->m; pairs[1][1] = md->n;
+        for (o = 0; o < 2; o++) {
+            int a = pairs[o][0], bb = pairs[o][1], sgn;
+            double r = a && bb ? md->a / 2 : md->a;
+            for (sgn = 1; sgn >= (a && bb ? -1 : 1); sgn -= 2) {
+                int c2 = sgn * bb;
+                double kap = k * hypot(a, c2), A = B0 * r;
+                geo->w[nw][0] = c_make(0, a * k);
+                geo->w[nw][1] = c_make(0, c2 * k);
+                geo->w[nw][2] = c_make(-kap, 0);
+                geo->b[nw][0] = c_make(0, -(A * (a * k / kap)));
+                geo->b[nw][1] = c_make(0, -(A * (c2 * k / kap)));
+                geo->b[nw][2] = c_make(A, 0);
+                nw++;
+            }
+        }
+    }
+    geo->n_waves = nw;
+}
+
 /* 4 units x 3 coils x 4 bars, coil-major; the layout of src/maglev/geometry.py */
 void geometry_init(Geometry *geo, const MotorParams *p) {
     const double ux[4] = {0.0, p->X0, 0.0, -p->X0}, uy[4] = {p->Y0, 0.0, -p->Y0, 0.0};
@@ -46,8 +142,17 @@ void geometry_init(Geometry *geo, const MotorParams *p) {
             }
         }
     }
+    geo->n_seg = N_BARS;
+    geo->per_coil = 4;
+    geo->turns = 0;
+    if (p->coil_model == COIL_TURNS) turns_init(geo, p, ux, uy);
     geo->scale = p->n_turns / (c * h);
     geo->k = k;
+    if (p->field_model == FIELD_HALBACH) {
+        halbach_init(geo, p, k, B0);
+        return;
+    }
+    geo->n_waves = 2;
     /* w_0 = (ik, 0, -k), w_1 = (0, ik, -k); b_0 = B0 (-i, 0, 1), b_1 = B0 (0, -i, 1) */
     geo->w[0][0] = c_make(0, k); geo->w[0][1] = c_make(0, 0); geo->w[0][2] = c_make(-k, 0);
     geo->w[1][0] = c_make(0, 0); geo->w[1][1] = c_make(0, k); geo->w[1][2] = c_make(-k, 0);
@@ -84,9 +189,9 @@ static void box_moments(cplx u, double c, double d, cplx *j0, cplx *j1) {
     }
 }
 
-void wrench_basis(const Geometry *geo, double R[3][3], cplx G[2][6][N_COILS]) {
+void wrench_basis(const Geometry *geo, double R[3][3], cplx G[][6][N_COILS]) {
     int m, bar, a, i, k;
-    for (m = 0; m < 2; m++) {
+    for (m = 0; m < geo->n_waves; m++) {
         cplx u[3], bR[3];               /* u = R^T w_m, bR = R^T b_m */
         const cplx *b = geo->b[m];
         for (a = 0; a < 3; a++) {
@@ -98,12 +203,18 @@ void wrench_basis(const Geometry *geo, double R[3][3], cplx G[2][6][N_COILS]) {
         }
         for (k = 0; k < 6; k++)
             for (i = 0; i < N_COILS; i++) G[m][k][i] = c_make(0, 0);
-        for (bar = 0; bar < N_BARS; bar++) {
+        for (bar = 0; bar < geo->n_seg; bar++) {
             const double *d = geo->direction[bar];
             cplx j0[3], j1[3], i0, i1[3], r_dot_b, out[6];
             double dw[3], s_dot_d_re = 0, s_dot_d_im = 0;
             for (a = 0; a < 3; a++)
-                box_moments(u[a], geo->centre[bar][a], geo->half[bar][a], &j0[a], &j1[a]);
+                if (geo->turns && a == geo->radial[bar]) {   /* the node across the bundle */
+                    double cc = geo->centre[bar][a];
+                    j0[a] = c_scale(geo->weight[bar], c_exp(c_scale(cc, u[a])));
+                    j1[a] = c_scale(cc, j0[a]);
+                } else {
+                    box_moments(u[a], geo->centre[bar][a], geo->half[bar][a], &j0[a], &j1[a]);
+                }
             i0 = c_mul(c_mul(j0[0], j0[1]), j0[2]);               /* int e^{u.s} ds */
             i1[0] = c_mul(c_mul(j1[0], j0[1]), j0[2]);            /* int s e^{u.s} ds */
             i1[1] = c_mul(c_mul(j0[0], j1[1]), j0[2]);
@@ -128,7 +239,8 @@ void wrench_basis(const Geometry *geo, double R[3][3], cplx G[2][6][N_COILS]) {
                                c_mul(b[a], c_make(s_dot_d_re, s_dot_d_im)));
                 out[3 + a] = c_scale(geo->scale, t);
             }
-            for (k = 0; k < 6; k++) G[m][k][bar / 4] = c_add(G[m][k][bar / 4], out[k]);
+            for (k = 0; k < 6; k++)
+                G[m][k][bar / geo->per_coil] = c_add(G[m][k][bar / geo->per_coil], out[k]);
         }
     }
 }
@@ -146,6 +258,9 @@ void wrench_model_basis(WrenchModel *wm, const double attitude[3]) {
         return;
     rotation(attitude[0], attitude[1], attitude[2], R);
     wrench_basis(&wm->geo, R, wm->G);
+    for (m = 0; m < 3; m++) wm->attitude[m] = attitude[m];
+    wm->cached = 1;
+    if (wm->geo.n_waves != 2) return;
     /* Re(e G) = Re(e) Re(G) - Im(e) Im(G): one real product per evaluation */
     for (m = 0; m < 2; m++)
         for (k = 0; k < 6; k++)
@@ -153,8 +268,6 @@ void wrench_model_basis(WrenchModel *wm, const double attitude[3]) {
                 wm->Gr[2 * m][k * N_COILS + i] = wm->G[m][k][i].re;
                 wm->Gr[2 * m + 1][k * N_COILS + i] = -wm->G[m][k][i].im;
             }
-    for (m = 0; m < 3; m++) wm->attitude[m] = attitude[m];
-    wm->cached = 1;
 }
 
 void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]) {
@@ -164,10 +277,45 @@ void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_C
     ez = exp(-k * q[2]);
     kx = k * q[0];
     ky = k * q[1];
+    if (wm->geo.n_waves != 2) {
+        cplx e[MAX_WAVES];
+        int m;
+        wrench_phases(&wm->geo, q, e);
+        for (j = 0; j < 6 * N_COILS; j++) {
+            double s = 0.0;
+            for (m = 0; m < wm->geo.n_waves; m++) {
+                cplx g = wm->G[m][j / N_COILS][j % N_COILS];
+                s += e[m].re * g.re - e[m].im * g.im;
+            }
+            gamma[j / N_COILS][j % N_COILS] = s;
+        }
+        return;
+    }
     ph[0] = ez * cos(kx); ph[1] = ez * sin(kx); ph[2] = ez * cos(ky); ph[3] = ez * sin(ky);
     for (j = 0; j < 6 * N_COILS; j++) {
         double s = 0.0;
         for (r = 0; r < 4; r++) s += ph[r] * wm->Gr[r][j];
         gamma[j / N_COILS][j % N_COILS] = s;
+    }
+}
+
+void wrench_phases(const Geometry *geo, const double p[3], cplx *e) {
+    int m;
+    for (m = 0; m < geo->n_waves; m++) {
+        const cplx *w = geo->w[m];       /* w = (i a k, i b k, -k_ab): re and im apart */
+        e[m] = c_exp(c_make(w[0].re * p[0] + w[1].re * p[1] + w[2].re * p[2],
+                            w[0].im * p[0] + w[1].im * p[1] + w[2].im * p[2]));
+    }
+}
+
+void wrench_held(const Geometry *geo, const cplx *Gi, const double p[3], int n,
+                 double *out) {
+    cplx e[MAX_WAVES];
+    int m, k;
+    wrench_phases(geo, p, e);
+    for (k = 0; k < n; k++) {
+        double s = 0.0;
+        for (m = 0; m < geo->n_waves; m++) s += e[m].re * Gi[6 * m + k].re - e[m].im * Gi[6 * m + k].im;
+        out[k] = s;
     }
 }

@@ -1,36 +1,55 @@
 /* Field, coil geometry and the wrench per ampere of every coil, Gamma(q) (6 x 12), with the
  * back-EMF from the same matrix (mirrors src/maglev/field.py, geometry.py and wrench.py).
  *
- * B(r) = Re sum_m b_m exp(w_m . r) with two plane waves; at a fixed attitude R,
+ * B(r) = Re sum_m b_m exp(w_m . r) with plane waves (2 for the first harmonic, the fitted
+ * modes of halbach_modes.h for FIELD_HALBACH); at a fixed attitude R,
  * Gamma(p, R) = Re sum_m exp(w_m . p) G_m(R), and G_m is a sum of closed-form box integrals
- * over the 48 conductor bars (exact at any pose). */
+ * over the 48 conductor bars (exact at any pose), or for COIL_TURNS over the segments of
+ * nested turns (Gauss-Legendre across the bundle, exact along and through each segment). */
 #ifndef WRENCH_H
 #define WRENCH_H
 
 #include "cplx.h"
+#include "halbach_modes.h"
 #include "params.h"
 
 #define N_COILS 12
 #define N_BARS 48
+#define TURN_NODES 32                           /* Gauss-Legendre nodes across a bundle */
+#define MAX_SEGS (N_COILS * 4 * TURN_NODES)
+#define MAX_WAVES (4 * HALBACH_N_MODES)         /* a mode is at most 4 plane waves */
 
 typedef struct {
-    double centre[N_BARS][3], half[N_BARS][3], direction[N_BARS][3];   /* mover frame */
-    double scale;                                                      /* turns / (c h) */
-    cplx w[2][3], b[2][3];                                             /* plane waves */
+    int n_seg, per_coil;                /* bars (4 per coil) or turn segments */
+    int turns;                          /* 1: segments of nested turns (radial, weight) */
+    double centre[MAX_SEGS][3], half[MAX_SEGS][3], direction[MAX_SEGS][3];   /* mover frame */
+    int radial[MAX_SEGS];               /* turns: the axis across the bundle (0 x, 1 y) */
+    double weight[MAX_SEGS];            /* turns: its Gauss-Legendre weight [m] */
+    double scale;                       /* turns / (c h) */
+    int n_waves;
+    cplx w[MAX_WAVES][3], b[MAX_WAVES][3];   /* plane waves */
     double k;
 } Geometry;
 
 typedef struct {
     Geometry geo;
-    int cached;                         /* G and Gr hold the basis of `attitude` */
+    int cached;                         /* G (and Gr) hold the basis of `attitude` */
     double attitude[3];
-    cplx G[2][6][N_COILS];
-    double Gr[4][6 * N_COILS];          /* Re G0, -Im G0, Re G1, -Im G1 */
+    cplx G[MAX_WAVES][6][N_COILS];
+    double Gr[4][6 * N_COILS];          /* 2 waves: Re G0, -Im G0, Re G1, -Im G1 */
 } WrenchModel;
 
 void rotation(double roll, double pitch, double yaw, double R[3][3]);
+/* bars or turns, first harmonic or Halbach modes: p's coil_model and field_model */
 void geometry_init(Geometry *geo, const MotorParams *p);
-void wrench_basis(const Geometry *geo, double R[3][3], cplx G[2][6][N_COILS]);
+/* G[m] for m < geo->n_waves */
+void wrench_basis(const Geometry *geo, double R[3][3], cplx G[][6][N_COILS]);
+/* exp(w_m . p) for every plane wave */
+void wrench_phases(const Geometry *geo, const double p[3], cplx *e);
+/* out[k] = Re sum_m exp(w_m . p) Gi[m][k], k < n: the held-attitude wrench of currents i
+ * with Gi[6 m + k] = (G i)[m][k] (the plant's translation-only path; one exp per wave) */
+void wrench_held(const Geometry *geo, const cplx *Gi, const double p[3], int n,
+                 double *out);
 
 void wrench_model_init(WrenchModel *wm, const MotorParams *p);
 /* G of the attitude (roll, pitch, yaw), recomputed only when it changed */
