@@ -132,3 +132,34 @@ def test_plant_run_with_options_equals_python(lib, options):
                  mv.touchdowns]
     assert py[-1, 42] == 1 and py[:, 2].max() > 2e-5     # it rose and landed again
     assert_close(out, py)
+
+
+def test_plant_fmus_with_the_options_equal(python_fmus, native_fmus):
+    """A short paper run (20 ms, errors off) through both flavours of the plant FMU with the
+    Halbach field and nested turns on: every output equal within 1e-12 (SI units)."""
+    import json
+    from pathlib import Path
+
+    from cosim.api import run_scenario
+
+    scenarios = Path(__file__).resolve().parent.parent / "scenarios"
+    doc = json.loads((scenarios / "paper_takeoff_hover_landing.json").read_text())
+    doc["outputs"].pop("variables", None)
+    doc["outputs"]["plots"] = []
+    doc.pop("metrics", None)
+    doc["experiment"]["stop"] = 0.02
+    doc["fmus"]["plant"]["parameters"].update(amp_err=0.0, field_model="halbach",
+                                              coil_model="turns", x0=PAPER.tau / 2)
+    doc["fmus"]["controller"]["parameters"]["x_hat"] = PAPER.tau / 2
+    doc["fmus"]["estimator"]["parameters"]["error_model"] = "none"
+    runs = [run_scenario(doc, base_dir=scenarios, fmu_dir=next(iter(f.values())).parent,
+                         plots=False) for f in (python_fmus, native_fmus)]
+    py, nat = runs
+    assert py.columns == nat.columns and len(py.time) == len(nat.time) == 2001
+    diff = {c: float(np.max(np.abs(py[c] - nat[c]))) for c in py.columns}
+    worst = max(diff, key=diff.get)
+    assert diff[worst] <= 1e-12, (worst, diff[worst])
+    assert np.max(py["plant.z"]) > 1e-5                          # it took off
+    # the options are on: at x = tau/2 the nested turns leave a pitch torque (0.039 N.m in
+    # the first harmonic, test_physics_coils.py)
+    assert np.max(np.abs(py["plant.Ty"])) > 0.02
