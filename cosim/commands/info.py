@@ -14,8 +14,13 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
 
+def _type(v) -> str:
+    """The FMI type name; an FMI 3 array with its dimensions, e.g. Float64[3,2]."""
+    return v.type + (f"[{','.join(map(str, v.shape))}]" if v.shape else "")
+
+
 def _row(v) -> dict:
-    return {"name": v.name, "type": v.type, "causality": v.causality,
+    return {"name": v.name, "type": _type(v), "causality": v.causality,
             "variability": v.variability, "unit": v.unit, "start": v.start,
             "valueReference": v.vr, "description": v.description}
 
@@ -29,7 +34,7 @@ def run(args) -> int:
     except FmuReadError as e:
         raise BadInput(Issue(str(e), file=args.fmu)) from None
     groups = [("inputs", ("input",)), ("outputs", ("output",)),
-              ("parameters", ("parameter", "calculatedParameter"))]
+              ("parameters", ("parameter", "calculatedParameter", "structuralParameter"))]
     if args.all:
         groups.append(("locals", ("local", "independent")))
     if args.json:
@@ -59,10 +64,12 @@ def run(args) -> int:
                 extra.append(f"[{v.unit}]")
             if v.start is not None:
                 extra.append(f"start={v.start}")
-            if v.causality in ("parameter", "calculatedParameter"):
+            if v.causality in ("parameter", "calculatedParameter", "structuralParameter"):
                 extra.append(v.variability)
+            if v.causality == "structuralParameter":
+                extra.append("structural")
             if v.causality == "calculatedParameter":
                 extra.append("calculated")
             desc = f"  {v.description}" if v.description else ""
-            print(f"  {v.name:<{w}}  {v.type:<11} {' '.join(extra)}{desc}")
+            print(f"  {v.name:<{w}}  {_type(v):<11} {' '.join(extra)}{desc}")
     return 0
