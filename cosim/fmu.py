@@ -230,8 +230,9 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
             description=v.description,
             declared_type=v.declaredType.name if v.declaredType is not None else None,
             fmi=fmi,
-            shape=tuple(d.start if d.start is not None else "?" for d in v.dimensions)
-            if fmi == 3 else (),
+            shape=tuple(d.start if d.start is not None else
+                        (d.variable.name if d.variable is not None else "?")
+                        for d in v.dimensions) if fmi == 3 else (),
         )
     return info
 

@@ -468,3 +468,22 @@ def test_an_fmi3_enumeration_is_not_an_int64(flags3, feedthrough):
     assert ("type mismatch: a.e_out -> ft.Int64_input: FMI 3 Enumeration -> FMI 3 Int64 (no "
             "conversion is done; an Enumeration connects only to the same enumeration") in text
     assert "ft.Int64_output -> a.e_in: FMI 3 Int64 -> FMI 3 Enumeration" in text
+
+
+def test_arrays_and_structural_parameters_are_refused(flags3):
+    doc = flags_doc(flags3, 0, n_arr=4)
+    doc["fmus"]["b"] = {"path": flags3, "parameters": {"b_in": False, "e_in": 1}}
+    doc["connections"] = [{"from": "a.arr", "to": "b.k_in"}]
+    doc["outputs"] = {"variables": ["a.x", "a.arr"]}
+    with pytest.raises(BadInput) as e:
+        check(doc)
+    text = e.value.report()
+    assert ("a.n_arr: cannot be given a value: it is a structural parameter (FMI 3), which "
+            "needs configuration mode; cosim does not support it") in text
+    assert "a.arr -> b.k_in: FMI 3 Float64[] connections are not supported" in text
+    assert "a.arr: FMI 3 Float64[] variables cannot be recorded" in text
+    # recording every output leaves the array out
+    doc = flags_doc(flags3, 0)
+    out = run_checked(check(doc))
+    assert out.complete and "a.arr" not in out.recording.columns
+    assert out.recording.columns == ["a.x", "a.steps", "a.b_out", "a.k_out", "a.e_out"]

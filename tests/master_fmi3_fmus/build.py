@@ -56,6 +56,12 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
       variability="discrete" start="1" description="an Enumeration input"/>
     <Enumeration name="e_out" valueReference="10" declaredType="Level" causality="output"
       variability="discrete" description="equals e_in"/>
+    <Int32 name="n_arr" valueReference="11" causality="structuralParameter" variability="fixed"
+      start="3" description="length of arr (a structural parameter, never changed)"/>
+    <Float64 name="arr" valueReference="12" causality="output" variability="discrete"
+      description="an array output (cosim refuses arrays)">
+      <Dimension valueReference="11"/>
+    </Float64>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="3"/>
@@ -63,11 +69,13 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
     <Output valueReference="6"/>
     <Output valueReference="8"/>
     <Output valueReference="10"/>
+    <Output valueReference="12"/>
     <InitialUnknown valueReference="3"/>
     <InitialUnknown valueReference="4"/>
     <InitialUnknown valueReference="6"/>
     <InitialUnknown valueReference="8"/>
     <InitialUnknown valueReference="10"/>
+    <InitialUnknown valueReference="12"/>
   </ModelStructure>
 </fmiModelDescription>
 """
