@@ -14,7 +14,7 @@ from maglev.commutation import coil_currents
 from maglev.dynamics import Body
 from maglev.electrics import MU0, CurrentLoop, loops_mutual, parallel_mutual, rectangle_gmd
 from maglev.params import PAPER
-from maglev.plant import LoopOptions, Plant
+from maglev.plant import LoopOptions, Plant, ThermalOptions
 from maglev.strategy import false_gap
 
 L_COIL = 1.5e-3
@@ -210,8 +210,12 @@ def test_coupling_changes_the_transient_currents_by_more_than_one_percent():
     assert np.abs(a[-1] - b[-1]).max() <= 1e-3 * np.abs(HOVER).max()   # settled alike
 
 
-def test_energy_balance_of_a_takeoff():
-    """z free, hover current from rest (the mover lifts off), sensing noise on, coupling on:
+@pytest.mark.parametrize("temps", [ThermalOptions(), ThermalOptions(
+    enabled=True, C_th=0.5, T_magnet0=310.0, T_magnet_drift=50.0)])
+def test_energy_balance_of_a_takeoff(temps):
+    """z free, hover current from rest (the mover lifts off), sensing noise on, coupling on;
+    also with the coils heating fast (R changes every sample) and a hot, drifting magnet
+    (K_f 2-8 % low: the force and back-EMF scaled alike, so the balance holds):
     sum dt u.i_m = sum dt R i_m^2 + 1/2 i'Lm i + sum dt e.i_m to round-off (the trapezoidal
     rule's identity; a few ulps of the ~3.7 J terms per period, 3000 periods: measured
     2e-13 J, 1e-12 J allowed), and the mechanical term equals the mover's kinetic + potential
@@ -222,7 +226,7 @@ def test_energy_balance_of_a_takeoff():
     pl = Plant(PAPER, body, np.zeros(6), inductance=M[0, 0], amplifier="current_loop",
                M_adjacent=M[0, 1], M_outer=M[0, 2], seed=3,
                loop=LoopOptions(loop_rate=500e3, noise_rms=0.01, gain_err=0.01,
-                                offset_err=0.005))
+                                offset_err=0.005), temps=temps)
     cmd = coil_currents(PAPER.m * PAPER.g * 1.3, 0.0, 0, 0, PAPER.tau, PAPER.K_f0, PAPER.K2,
                         PAPER.K3)
     for _ in range(3000):
