@@ -49,8 +49,8 @@ class LoopState(ctypes.Structure):
                 ("warning_k", ctypes.c_longlong * MAX_WARNINGS),
                 ("warning_op", ctypes.c_int * MAX_WARNINGS),
                 ("flags", ctypes.c_int), ("last_successful_time", ctypes.c_double),
-                ("n_event_requests", ctypes.c_longlong), ("event_k", ctypes.c_longlong),
-                ("event_op", ctypes.c_int)]
+                ("n_event_requests", ctypes.c_longlong),
+                ("event_k", ctypes.POINTER(ctypes.c_longlong))]
 
 
 _cached: dict[str, object] = {}

@@ -122,7 +122,7 @@ class Master:
         self.instances: dict[str, Instance] = {}
         self.warnings: list[str] = []
         self._warn_count: dict[str, int] = {}
-        self._event_requests: dict[str, int] = {}   # FMI 3 eventHandlingNeeded, per instance
+        self._event_requests: set[str] = set()   # FMI 3 eventHandlingNeeded was logged
         self.k = 0  # current step (for error reports)
 
     # -- status handling ----------------------------------------------------------------------
@@ -171,12 +171,11 @@ class Master:
             "instantiates FMI 3 FMUs with earlyReturnAllowed = false and does not handle early "
             "returns)"])
 
-    def _event_request(self, inst: str, k: int, n: int = 1):
+    def _event_request(self, inst: str, k: int):
         """fmi3DoStep returned eventHandlingNeeded = true: logged once per instance (cosim
         instantiates with eventModeUsed = false, so the FMU handles its events itself)."""
-        first = inst not in self._event_requests
-        self._event_requests[inst] = self._event_requests.get(inst, 0) + n
-        if first:
+        if inst not in self._event_requests:
+            self._event_requests.add(inst)
             t = self.sc.start + k * self.sc.step
             text = (f"{inst}: fmi3DoStep returned eventHandlingNeeded = true at t={t!r} "
                     f"(step {k}); cosim does not use event mode (eventModeUsed = false), so it "
@@ -579,6 +578,9 @@ class Master:
             *[nl.RecordCopy(r.base, r.row_bytes, r.src) for r in self.plan.records])
         n_ops, n_recs = len(ops), len(self.plan.records)
         state = nl.LoopState()
+        event_k = (ctypes.c_longlong * max(n_ops, 1))(*([-1] * max(n_ops, 1)))
+        state.event_k = event_k            # per op: the first eventHandlingNeeded (FMI 3)
+        seen_event = set()
         fn = lib.cosim_loop_mixed if self.plan.fmi3 else lib.cosim_loop
 
         def run(k0, k1, start, h, dec, row, next_rec, nxt, special, finish):
@@ -597,9 +599,10 @@ class Master:
                         self._warn_count[last] = self._warn_count.get(last, 0) + \
                             state.n_warnings - nl.MAX_WARNINGS
                     if state.n_event_requests:          # cosim_loop_mixed only
-                        op = ops[state.event_op]
-                        self._event_request(op.instance, state.event_k,
-                                            state.n_event_requests)
+                        for i in range(n_ops):
+                            if event_k[i] >= 0 and i not in seen_event:
+                                seen_event.add(i)
+                                self._event_request(ops[i].instance, event_k[i])
                     if st == nl.FLAGGED:
                         op = ops[state.op]
                         self._flagged(state.status, op.instance, state.k, state.flags,

@@ -322,6 +322,18 @@ def test_event_handling_needed_is_logged_once_and_stepping_goes_on(flags3, loop,
     assert out.warnings == lines
 
 
+@pytest.mark.parametrize("loop", ["c", "python"])
+def test_event_handling_needed_of_two_instances_in_one_range(flags3, loop):
+    doc = flags_doc(flags3, 3)
+    doc["fmus"]["b"] = {"path": flags3, "parameters": {"flag": 3, "t_flag": 0.7, "b_in": True,
+                                                       "k_in": 3, "e_in": 1}}
+    out = run_checked(check(doc), loop=loop)
+    assert out.complete
+    assert [w.split(";")[0] for w in out.warnings] == [
+        "a: fmi3DoStep returned eventHandlingNeeded = true at t=0.5 (step 5)",
+        "b: fmi3DoStep returned eventHandlingNeeded = true at t=0.7000000000000001 (step 7)"]
+
+
 def test_fmi3_warnings_reach_the_fmu_log(flags3, caplog):
     doc = flags_doc(flags3, 6)
     with caplog.at_level(logging.WARNING):

@@ -62,9 +62,8 @@ typedef struct {
     /* FMI 3 only (cosim_loop_mixed) */
     int flags;                      /* out, with FLAGGED: FLAG_TERMINATE | FLAG_EARLY_RETURN */
     double last_successful_time;    /* out, with FLAGGED */
-    long long n_event_requests;     /* out: fmi3DoStep returned eventHandlingNeeded ... */
-    long long event_k;              /* ... first at this k */
-    int event_op;                   /* ... by this op */
+    long long n_event_requests;     /* out: fmi3DoStep returned eventHandlingNeeded */
+    long long *event_k;             /* in, per op: -1, or the first k it did so (kept) */
 } LoopState;
 
 #if defined(_WIN32)
@@ -92,10 +91,7 @@ static int fmi3_op(const Op *o, double t, double h, LoopState *s, int i) {
         int st = ((DoStep3Fn)o->fn)(o->component, t, h, true, &event, &terminate, &early,
                                     &last);
         if (event && st <= 1) {
-            if (s->n_event_requests == 0) {
-                s->event_k = s->k;
-                s->event_op = i;
-            }
+            if (s->event_k[i] < 0) s->event_k[i] = s->k;
             s->n_event_requests++;
         }
         if ((terminate || early) && st <= 2) {
