@@ -176,7 +176,9 @@ def _plant() -> Interface:
           _param("amp_err_per_coil", False, None,
                  "false: one error for all coils per sample (the paper's levitation-force "
                  "error); true: one per coil"),
-          _param("seed", 0, None, "seed of the amplifier error sequence"),
+          _param("seed", 0, None, "seed of the amplifier's random errors (the ideal "
+                 "amplifier's error sequence; the current loop's sensing gains, offsets and "
+                 "noise)"),
           _param("n_sub", 1, None, "RK4 steps per communication step")]
     v += _electrics_and_temperatures()
     v += _field_and_coils()
