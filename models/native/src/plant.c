@@ -15,7 +15,7 @@ void plant_options_default(PlantOptions *o) {
     o->loop.loop_rate = 100e3; o->loop.bandwidth = 2e3; o->loop.U_max = 48.0;
     o->loop.noise_bandwidth = 20e3;
     o->temps.alpha_R = 3.93e-3; o->temps.T_coil0 = T_REF; o->temps.T_mover = T_REF;
-    o->temps.C_th = 1.0; o->temps.R_th = 1.0;
+    o->temps.C_th = 21.43; o->temps.R_th = 1.6;     /* ThermalOptions of plant.py */
     o->temps.beta_Kf = -1.2e-3; o->temps.T_magnet0 = T_REF; o->temps.T_magnet_ref = T_REF;
 }
 

@@ -40,8 +40,8 @@ typedef struct {               /* what the plant is built from besides the motor
     ThermalOptions temps;
 } PlantOptions;
 
-/* the options of the paper's plant: ideal amplifier, no coupling, thermal model off (its
- * C_th and R_th then only need to be valid) */
+/* the options of the paper's plant, the defaults of plant.py: ideal amplifier, no coupling,
+ * thermal model off, every temperature at T_REF */
 void plant_options_default(PlantOptions *o);
 int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q0[6],
                const PlantOptions *opt, char *msg);
