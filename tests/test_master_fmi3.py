@@ -499,3 +499,24 @@ def test_arrays_and_structural_parameters_are_refused(flags3):
     out = run_checked(check(doc))
     assert out.complete and "a.arr" not in out.recording.columns
     assert out.recording.columns == ["a.x", "a.steps", "a.b_out", "a.k_out", "a.e_out"]
+
+
+@pytest.mark.parametrize("env, loop", [("python", "python"), ("c", "c")])
+def test_cosim_loop_env_picks_the_loop_for_fmi3_runs(flags3, feedthrough, monkeypatch, env,
+                                                     loop):
+    from cosim import native_loop
+
+    monkeypatch.setenv("COSIM_LOOP", env)
+    monkeypatch.setattr(native_loop, "_cached", {})
+    doc = flags_doc(flags3, 1)
+    doc["fmus"]["ft"] = {"path": feedthrough}
+    doc["connections"] = [{"from": "a.b_out", "to": "ft.Boolean_input"},
+                          {"from": "a.x", "to": "ft.Float64_input"}]
+    doc["experiment"].update(unconnected_inputs="use-start", one_sided_units="warn")
+    with pytest.raises(BadInput, match=r"unit mismatch: a.x -> ft.Float64_input: 's' -> '1'"):
+        check(doc)
+    doc["connections"].pop()
+    res = run_scenario(doc, plots=False)
+    assert res.summary["master"]["loop"] == loop
+    assert res.summary["ended_by"]["instance"] == "a"
+    assert list(res["ft.Boolean_output"]) == [1.0] * 6
