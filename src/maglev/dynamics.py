@@ -118,6 +118,7 @@ def _z_after(s, rk4, y, floor=0.0):
 SINGULAR = 1e-10    # a pivot below this times the matrix's largest entry: singular
 TOUCH_GAP = 1e-12   # [m] corners this close to the lowest one touch with it
 LCP_TOL = 1e-12     # relative tolerance of the complementarity tests
+MAX_EVENTS = 200    # impacts per substep at most (a guard: then the rest of it is flown)
 
 
 def _cross(a, b):
@@ -503,8 +504,14 @@ class Mover:
         vmax = 0.0
         for x in v:
             vmax = max(vmax, abs(x))
-        b = [(1.0 + ej[r]) * v[r] for r in range(len(C))]
+        # grazing (already on the surface at the step's start, below it at the end): a
+        # corner still moving up returns within the substep and is put to rest, as the
+        # origin model does: its sign flipped, the problem asks v+ <= 0 with a pull
+        d = [-1.0 if (grazing and j in N and v[r] > 0.0) else 1.0 for r, j in enumerate(C)]
+        A = [[d[r] * A[r][c] * d[c] for c in range(len(C))] for r in range(len(C))]
+        b = [d[r] * ((1.0 + ej[r]) * v[r]) for r in range(len(C))]
         T, Lam, _ = lcp(A, b, LCP_TOL * self.body.m * vmax, LCP_TOL * vmax)
+        Lam = [d[t] * Lam[r] for r, t in enumerate(T)]
         for i in range(len(qf)):
             s = qf[i]
             for r, t in enumerate(T):
@@ -519,6 +526,7 @@ class Mover:
 
     def _substep_m(self, y, hs):
         remaining = hs
+        events = 0
         while remaining > 0.0:
             if self._S:
                 self._settle(y)
@@ -527,7 +535,7 @@ class Mover:
             y_new = self._rk4_m(y, remaining)
             C = [j for j in range(len(self._corners)) if j not in self._S] if self._touch \
                 else []
-            if not C or self._min_gap(y_new, C) >= 0.0:
+            if not C or self._min_gap(y_new, C) >= 0.0 or events == MAX_EVENTS:
                 return y_new
             # touchdown of a corner inside this step: root of the lowest gap among the
             # corners that end the step below the surface, along the RK4 step map
@@ -540,6 +548,7 @@ class Mover:
             y = self._rk4_m(y, s)
             remaining -= s
             self._impact(y, C, s <= 1e-12 * hs)
+            events += 1
             if remaining <= 1e-15 * hs:
                 break
         return y

@@ -10,6 +10,7 @@
 #define SINGULAR 1e-10    /* a pivot below this times the matrix's largest entry: singular */
 #define TOUCH_GAP 1e-12   /* [m] corners this close to the lowest one touch with it */
 #define LCP_TOL 1e-12     /* relative tolerance of the complementarity tests */
+#define MAX_EVENTS 200    /* impacts per substep at most (a guard: then the rest is flown) */
 
 static double dot(const double *a, const double *b, int n) {
     double s = 0.0;
@@ -683,8 +684,9 @@ static void impact(Mover *mv, double *y, const int *Cn, int nCn, int grazing) {
     System sy;
     double gaps[MAX_CORNERS], qf[6], v[MAX_CORNERS], ej[MAX_CORNERS], b[MAX_CORNERS];
     double Lam[MAX_CORNERS], w[MAX_CORNERS], e = mv->body.restitution, vmax = 0.0, vtol;
+    double d[MAX_CORNERS], Ad[MAX_CORNERS][MAX_CORNERS];
     int N[MAX_CORNERS], nN = 0, C[MAX_CORNERS], nC = 0, T[MAX_CORNERS], nT, lo = 0, first;
-    int i, j, r, n = 0, nf = mv->nf;
+    int i, j, r, c, n = 0, nf = mv->nf;
     for (i = 0; i < nCn; i++) gaps[i] = corner_gap(y, mv->corners[Cn[i]]);
     for (i = 1; i < nCn; i++) if (gaps[i] < gaps[lo]) lo = i;
     first = Cn[lo];
@@ -699,8 +701,15 @@ static void impact(Mover *mv, double *y, const int *Cn, int nCn, int grazing) {
     for (r = 0; r < nC; r++)
         ej[r] = member(N, nN, C[r]) && !grazing && -e * v[r] > REST_SPEED ? e : 0.0;
     for (r = 0; r < nC; r++) vmax = fmax(vmax, fabs(v[r]));
-    for (r = 0; r < nC; r++) b[r] = (1.0 + ej[r]) * v[r];
-    lcp(nC, sy.A, b, LCP_TOL * mv->body.m * vmax, LCP_TOL * vmax, T, &nT, Lam, w);
+    /* grazing (already on the surface at the step's start, below it at the end): a corner
+     * still moving up returns within the substep and is put to rest, as the origin model
+     * does: its sign flipped, the problem asks v+ <= 0 with a pull */
+    for (r = 0; r < nC; r++) d[r] = grazing && member(N, nN, C[r]) && v[r] > 0.0 ? -1.0 : 1.0;
+    for (r = 0; r < nC; r++)
+        for (c = 0; c < nC; c++) Ad[r][c] = d[r] * sy.A[r][c] * d[c];
+    for (r = 0; r < nC; r++) b[r] = d[r] * ((1.0 + ej[r]) * v[r]);
+    lcp(nC, Ad, b, LCP_TOL * mv->body.m * vmax, LCP_TOL * vmax, T, &nT, Lam, w);
+    for (r = 0; r < nT; r++) Lam[r] = d[T[r]] * Lam[r];
     for (i = 0; i < nf; i++) {
         double s = qf[i];
         for (r = 0; r < nT; r++) s += sy.X[T[r]][i] * Lam[r];
@@ -717,7 +726,7 @@ static void impact(Mover *mv, double *y, const int *Cn, int nCn, int grazing) {
 
 static void substep_m(Mover *mv, double *y, double hs) {
     double remaining = hs, y_new[12];
-    int j;
+    int j, events = 0;
     while (remaining > 0.0) {
         double s;
         int C[MAX_CORNERS], nC = 0, k = 0;
@@ -726,7 +735,7 @@ static void substep_m(Mover *mv, double *y, double hs) {
         rk4_m(mv, y, remaining, 1, y_new);
         if (mv->touch)
             for (j = 0; j < mv->n_corners; j++) if (!member(mv->S, mv->nS, j)) C[nC++] = j;
-        if (!nC || min_gap(mv, y_new, C, nC) >= 0.0) {
+        if (!nC || min_gap(mv, y_new, C, nC) >= 0.0 || events == MAX_EVENTS) {
             for (j = 0; j < 12; j++) y[j] = y_new[j];
             return;
         }
@@ -745,6 +754,7 @@ static void substep_m(Mover *mv, double *y, double hs) {
         for (j = 0; j < 12; j++) y[j] = y_new[j];
         remaining -= s;
         impact(mv, y, C, nC, s <= 1e-12 * hs);
+        events++;
         if (remaining <= 1e-15 * hs) break;
     }
 }
