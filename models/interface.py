@@ -318,14 +318,24 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
     "T_id": ("s", "in-flight window at the start of the rise that identifies K_f0"),
     "T_K": ("s", "time constant of the K_f0 refinement in hover"),
     "T_settle": ("s", "hover time before the K_f0 refinement starts"),
+    "T_hold": ("s", "lift-off ramp: held at ramp_start m g this long first (R and the "
+               "amplifier gain identified over its second half, at steady current)"),
     "ramp_start": ("1", "lift-off ramp: starts at ramp_start m g"),
     "ramp_rate": ("1/s", "lift-off ramp: rises by ramp_rate m g per second"),
     "ramp_end": ("1", "lift-off ramp: gives up (nominal values) above ramp_end m g"),
     "z_lift": ("m", "estimated height that means lift-off"),
     "t_contact": ("s", "stillness during the approach that means contact"),
+    "T_v": ("s", "time constant of the low-pass speed estimate the contact detection reads"),
     "T_off": ("s", "force ramp-down after contact"),
     "meas_err": ("1", "half-width of the uniform relative error of each u and i reading, "
                  "every sample (the paper's measurement error; 0: exact)"),
+    "adc_bits": (None, "resolution of the ADC of every u and i reading in bits (bipolar, two's "
+                 "complement; 0: no ADC)"),
+    "adc_fs_u": ("V", "full scale FS of the u ADC (LSB = 2 FS / 2^bits)"),
+    "adc_fs_i": ("A", "full scale FS of the i ADC (LSB = 2 FS / 2^bits)"),
+    "adc_fs_search": ("V", "full scale of the ADC of the search coils' (B, D) voltages: they "
+                      "carry only back-EMF, so a smaller range than the drive coils'"),
+    "adc_noise": ("1", "white gaussian input noise of the ADC in LSB rms"),
 }
 
 
@@ -333,7 +343,8 @@ def _observer() -> Interface:
     from maglev.observer import ObserverSettings
 
     d = ObserverSettings()
-    v = [_param(n, getattr(d, n) if n == "identify" else float(getattr(d, n)), u, desc)
+    v = [_param(n, getattr(d, n) if n in ("identify", "adc_bits") else float(getattr(d, n)), u,
+                desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))
     v += _coil_group("u", "input", "u_", COILS, "measured terminal voltage of coil")

@@ -16,7 +16,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 
 DOC = ROOT / "docs" / "ports.md"
-ORDER = ("MaglevPlanarMotor", "PowerEstimator", "FalseGapController", "DesiredGapController")
+ORDER = ("MaglevPlanarMotor", "PowerEstimator", "FalseGapController", "DesiredGapController",
+         "ObserverController")
 
 
 @pytest.fixture(scope="module")

@@ -127,6 +127,9 @@ def test_quintic_meets_its_ends_in_both_flavours(physics_lib):
     ({"z_lift": 2e-5}, "parameter z_lift = 2e-05 must be smaller than z_approach = 1e-05"),
     ({"T_id": 0.1}, "parameter T_id = 0.1 must be smaller than T_rise = 0.06"),
     ({"meas_err": 1.0}, "parameter meas_err = 1.0 must be smaller than 1"),
+    ({"adc_bits": 40}, "parameter adc_bits = 40 must be an integer in [0, 32]"),
+    ({"adc_fs_u": 0.0}, "parameter adc_fs_u = 0.0 must be a finite number > 0"),
+    ({"adc_noise": -1.0}, "parameter adc_noise = -1.0 must be a finite number >= 0"),
 ])
 def test_bad_parameters_are_refused_alike_in_both_flavours(physics_lib, change, text):
     s = ObserverSettings()._replace(**change)
@@ -205,12 +208,13 @@ def test_off_nominal_run_meets_the_targets(off_nominal_run):
 
 def test_c_logic_equals_python_on_the_same_inputs(physics_lib):
     """Both logics fed the same recorded voltages and currents (a closed loop of the Python
-    flavour through a whole takeoff): every output equal to rounding (the commutation's cos
+    flavour through a whole takeoff; reading errors and a 16-bit ADC with 1 LSB rms noise
+    on): every output equal to rounding (the commutation's cos
     is numpy's in Python, libm's in C: a few ulps)."""
-    s = ObserverSettings(seed=3)
+    s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0)
     plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
     logic = ObserverLogic(s)
-    n, h, k_up = 30000, 1e-5, 12000
+    n, h, k_up = 35000, 1e-5, 17000
     u = np.zeros((n, 12))
     i = np.zeros((n, 12))
     lev = np.zeros(n, dtype=np.int32)

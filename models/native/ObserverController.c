@@ -46,13 +46,20 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.T_id = v->r[VR_T_id];
     s.T_K = v->r[VR_T_K];
     s.T_settle = v->r[VR_T_settle];
+    s.T_hold = v->r[VR_T_hold];
     s.ramp_start = v->r[VR_ramp_start];
     s.ramp_rate = v->r[VR_ramp_rate];
     s.ramp_end = v->r[VR_ramp_end];
     s.z_lift = v->r[VR_z_lift];
     s.t_contact = v->r[VR_t_contact];
+    s.T_v = v->r[VR_T_v];
     s.T_off = v->r[VR_T_off];
     s.meas_err = v->r[VR_meas_err];
+    s.adc_bits = v->i[VR_adc_bits];
+    s.adc_fs_u = v->r[VR_adc_fs_u];
+    s.adc_fs_i = v->r[VR_adc_fs_i];
+    s.adc_fs_search = v->r[VR_adc_fs_search];
+    s.adc_noise = v->r[VR_adc_noise];
     s.seed = v->i[VR_seed];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);

@@ -14,19 +14,24 @@ while the y, roll, pitch and yaw rates cancel in the sum. The flux linkage
 gives the height and the speed without R i^2 and without a derivative:
     D = 3 K_hat - k Lambda  (= 3 K_f0 e^{-kz}),  z_hat = -ln(D / 3 K_hat) / k,  v_hat = s / D.
 
-Identification. At rest (z = 0, no EMF) a slow ramp of the lift current: R_hat = sum u i /
-sum i^2 and the amplifier gain sum i i_cmd / sum i_cmd^2 over the lift coils; lift-off when
+Identification. At rest (z = 0, no EMF) the lift current is held at ramp_start m g for
+T_hold: over its second half (steady current: no L di/dt) R_hat = sum u i / sum i^2 and the
+amplifier gain sum i i_cmd / sum i_cmd^2 over the lift coils. Then a slow ramp; lift-off when
 z_hat >= z_lift. Past lift-off the mean force grows linearly, so z ~ (t - t0)^3 and
 v ~ (t - t0)^2: t0 = t - 3 z_hat / v_hat (independent of K_hat), and m g = K_f0 F(t0)
-gain / K_nom gives K_hat. In hover the force balance m g = (3 K_f0 - k Lambda) i_d (i_d the
-measured d-current) gives K_f0 = (m g / i_d + k Lambda) / 3 from measured quantities only;
-K_hat follows it through a first-order filter of time constant T_K.
+gain / K_nom gives a first K_hat. Then, over the first T_id of the rise in flight,
+m (g T + Delta v) = int (3 K_f0 - k Lambda) i_d dt gives K_f0 from measured quantities (the
+speeds at the window's ends rescaled with the new K_hat, three passes). In hover the force
+balance m g = (3 K_f0 - k Lambda) i_d (i_d the measured d-current) gives
+K_f0 = (m g / i_d + k Lambda) / 3 from measured quantities only; K_hat follows it through a
+first-order filter of time constant T_K.
 
 Control. Exact linearisation: F = m (g + a_ref - k_p e - k_d e_v - k_i int e), e = z_hat - z_ref,
 gains of (s + w)^3 (w = 2 pi f_bw), currents from Eqs 1-4 for (F, z_hat, K_hat). References:
 a quintic rise to z_ce over T_rise; hover at z_ce; a quintic descent to z_approach arriving
-at -v_approach; then a constant approach speed until the mover stops (contact: v_hat above
--v_approach / 2 for t_contact), and the force ramps to zero over T_off.
+at -v_approach; then a constant approach speed until the mover stops (contact: the speed
+low-passed over T_v above -v_approach / 2 for t_contact), and the force ramps to zero over
+T_off.
 
 Each update(t, u, i, levitate, h) samples the inputs at t and returns the mode that holds
 over the next sample; currents() gives the 12 coil currents for it. Written with plain
@@ -46,8 +51,12 @@ from .params import PAPER, PAPER_SCENARIO
 PHASES = (-4 * math.pi / 3, 0.0, 4 * math.pi / 3)
 AC = (0, 1, 2, 6, 7, 8)        # lift coils (units A and C)
 BD = (3, 4, 5, 9, 10, 11)      # search coils (units B and D)
+WINDOW_ITERATIONS = 3          # fixed-point passes of the in-flight K_hat (each ~1e-3 x)
+WINDOW_EDGE = 1e-3             # [s] the flux differences giving the window's end speeds
 RELEASE_START = 0.95           # the release ramp starts at most at this fraction of m g
 STREAM_MEAS = 30               # the controller's own measurement error (noise.py streams)
+STREAM_ADC_U, STREAM_ADC_I = 31, 32   # its ADC's input noise
+ADC_BITS_MAX = 32
 
 # phases of the controller (output `phase`)
 IDLE, RAMP, RISE, HOVER, DESCENT, APPROACH, RELEASE = range(7)
@@ -77,13 +86,20 @@ class ObserverSettings(NamedTuple):
     T_id: float = 0.02                      # in-flight K_hat window at the rise's start [s]
     T_K: float = 0.05                       # K_hat filter time constant in hover [s]
     T_settle: float = 0.02                  # hover time before K_hat adapts [s]
+    T_hold: float = 0.02                    # hold at ramp_start m g (R identified) [s]
     ramp_start: float = 0.95                # ramp from ramp_start m g ...
     ramp_rate: float = 0.5                  # ... rising by ramp_rate m g per second
     ramp_end: float = 1.1                   # no lift-off below ramp_end m g: give up
     z_lift: float = 1e-6                    # lift-off detection height [m]
     t_contact: float = 1e-3                 # stillness that means contact [s]
+    T_v: float = 1e-3                       # low-pass of the speed that contact looks at [s]
     T_off: float = 0.01                     # force ramp-down after contact [s]
     meas_err: float = PAPER_SCENARIO.power_err  # relative error of each u, i reading
+    adc_bits: int = 0                       # ADC of every reading (0: none)
+    adc_fs_u: float = 25.0                  # [V] its full scale on u
+    adc_fs_i: float = 5.0                   # [A] its full scale on i
+    adc_fs_search: float = 2.5              # [V] its full scale on the search coils' u
+    adc_noise: float = 0.0                  # [LSB rms] white gaussian input noise
     seed: int = 0
 
 
@@ -97,8 +113,8 @@ def _finite(name, v, positive):
 def check_settings(s: ObserverSettings) -> None:
     """Refuse bad parameters with a message naming the parameter (C: observer_init)."""
     for name in ("z_ce", "m", "g", "tau", "R_nom", "T_rise", "T_descent", "z_approach",
-                 "v_approach", "f_bw", "T_id", "T_K", "ramp_start", "ramp_rate", "z_lift",
-                 "t_contact", "T_off"):
+                 "v_approach", "f_bw", "T_id", "T_K", "T_hold", "ramp_start", "ramp_rate", "z_lift",
+                 "t_contact", "T_v", "T_off"):
         _finite(name, getattr(s, name), True)
     for name in ("T_settle", "meas_err"):
         _finite(name, getattr(s, name), False)
@@ -123,6 +139,21 @@ def check_settings(s: ObserverSettings) -> None:
                          f"T_rise = {s.T_rise!r} (the window lies inside the rise)")
     if not s.meas_err < 1.0:
         raise ValueError(f"parameter meas_err = {s.meas_err!r} must be smaller than 1")
+    if not (s.adc_bits == int(s.adc_bits) and 0 <= s.adc_bits <= ADC_BITS_MAX):
+        raise ValueError(f"parameter adc_bits = {s.adc_bits!r} must be an integer in "
+                         f"[0, {ADC_BITS_MAX}]")
+    for name in ("adc_fs_u", "adc_fs_i", "adc_fs_search"):
+        _finite(name, getattr(s, name), True)
+    _finite("adc_noise", s.adc_noise, False)
+
+
+def adc_read(x: float, noise: float, lsb: float, bits: int) -> float:
+    """A bipolar two's-complement ADC: the nearest code of x + noise (ties to even),
+    clipped to -2^(bits-1) .. 2^(bits-1) - 1, times lsb (= 2 FS / 2^bits)."""
+    top = 2.0 ** (bits - 1)
+    code = float(round((x + noise) / lsb))
+    code = -top if code < -top else (top - 1.0 if code > top - 1.0 else code)
+    return code * lsb
 
 
 def coil_weights(x_hat: float, y_hat: float, tau: float) -> tuple[list[float], list[float]]:
@@ -148,6 +179,12 @@ def d_current(i, c) -> float:
     for j in AC:
         s += c[j] * i[j]
     return s / 3.0
+
+
+def flux_height(Lambda: float, K_hat: float, k: float) -> float:
+    """z = -ln((3 K_hat - k Lambda) / 3 K_hat) / k [m] for a flux linkage Lambda [V s]."""
+    r = (3.0 * K_hat - k * Lambda) / (3.0 * K_hat)
+    return -math.log(max(r, 1e-12)) / k
 
 
 class FluxObserver:
@@ -178,8 +215,7 @@ class FluxObserver:
         return 3.0 * self.K_hat - self.k * self.Lambda
 
     def z_hat(self) -> float:
-        r = self.denominator() / (3.0 * self.K_hat)
-        return -math.log(max(r, 1e-12)) / self.k
+        return flux_height(self.Lambda, self.K_hat, self.k)
 
     def v_hat(self) -> float:
         return self.s / self.denominator()
@@ -204,6 +240,11 @@ class Quintic:
         a = s * (6.0 * self.c3 + s * (12.0 * self.c4 + s * 20.0 * self.c5))
         return z, v, a
 
+    def jerk(self, s: float) -> float:
+        """d3z/ds3 at s (clamped to [0, T])."""
+        s = min(max(s, 0.0), self.T)
+        return 6.0 * self.c3 + s * (24.0 * self.c4 + s * 60.0 * self.c5)
+
 
 class ObserverLogic:
     """The observer-based takeoff/landing controller (module docstring)."""
@@ -216,6 +257,16 @@ class ObserverLogic:
         self.kp, self.kd, self.ki = 3.0 * w * w, 3.0 * w, w * w * w
         self.c, self.w = coil_weights(s.x_hat, s.y_hat, s.tau)
         self.meas = ErrorStream(s.meas_err, "uniform", s.seed, width=24, stream=STREAM_MEAS)
+        self.bits = int(s.adc_bits)
+        self.lsb_u = 2.0 * s.adc_fs_u / 2.0 ** self.bits if self.bits else 0.0
+        self.lsb_i = 2.0 * s.adc_fs_i / 2.0 ** self.bits if self.bits else 0.0
+        lsb_s = 2.0 * s.adc_fs_search / 2.0 ** self.bits if self.bits else 0.0
+        self.lsb = [lsb_s if j in BD else self.lsb_u for j in range(12)]
+        self.noise_u = [s.adc_noise * self.lsb[j] for j in range(12)]
+        self.adc_u = ErrorStream(1.0 if self.bits and s.adc_noise > 0 else 0.0, "gaussian",
+                                 s.seed, width=12, stream=STREAM_ADC_U)   # in LSB / noise
+        self.adc_i = ErrorStream(s.adc_noise * self.lsb_i if self.bits else 0.0, "gaussian",
+                                 s.seed, width=12, stream=STREAM_ADC_I)
         self.reset()
 
     def reset(self):
@@ -232,11 +283,14 @@ class ObserverLogic:
         self.F = 0.0
         self.F_rel = 0.0
         self.z_ref = self.v_ref = 0.0
-        self.z = self.v = 0.0
+        self.z = self.v = self.v_f = 0.0
         self.gain = 1.0                   # identified amplifier gain
         self.sums = [0.0, 0.0, 0.0, 0.0]  # sum u i, sum i^2, sum i i_cmd, sum i_cmd^2
-        self.win = [0.0, 0.0, 0.0, 0.0]   # in-flight window: t_start, v_start, A, B
+        self.win = [0.0, 0.0, 0.0, 0.0, 0.0]  # in-flight window: Lambda at 0, d, N-d; A, B
         self.win_on = self.win_done = False
+        self.win_n = self.win_d = self.win_N = 0
+        self.win_s = 0.0
+        self.t_q = -1.0                   # when z_hat first reached z_lift / 8 in the ramp
         self._i = [0.0] * 12
 
     # --- helpers ------------------------------------------------------------------------
@@ -246,7 +300,7 @@ class ObserverLogic:
 
     def _ramp_force(self, t: float) -> float:
         s = self.s
-        return s.m * s.g * (s.ramp_start + s.ramp_rate * (t - self.t0))
+        return s.m * s.g * (s.ramp_start + s.ramp_rate * max(t - self.t0 - s.T_hold, 0.0))
 
     def _start_rise(self, t: float, z0: float, v0: float):
         self.phase, self.t0 = RISE, t
@@ -258,37 +312,60 @@ class ObserverLogic:
         self.armed = armed
 
     def _identify(self, t: float, h: float):
-        """At lift-off: R_hat, the amplifier gain, t0 = t - 3 z/v and K_hat."""
+        """At lift-off: R_hat, the amplifier gain, t0 = 2 t_q - t and K_hat (t_q: when
+        z_hat first reached z_lift / 8; the flux height, not the noisier speed)."""
         s, ob = self.s, self.obs
         Sui, Sii, Sic, Scc = self.sums
         if Sii > 0.0:
             ob.R_hat = Sui / Sii
         if Scc > 0.0:
             self.gain = Sic / Scc
-        z, v = ob.z_hat(), ob.v_hat()
-        t_lift = t - 3.0 * z / v if v > 0.0 else t
+        # z ~ (t - t0)^3 past lift-off: half the time to z_lift to reach z_lift / 8
+        t_lift = 2.0 * self.t_q - t if self.t_q >= 0.0 else t
         t_lift = max(t_lift, self.t0)
         F0 = self._ramp_force(t_lift - 0.5 * h)   # the mean force command around t_lift
         ob.K_hat = s.K_f0 * s.m * s.g / (self.gain * F0)
         self.identified = True
 
     def _flight_window(self, t: float, i, h: float):
-        """In flight, m (g T + v(t1) - v(t0)) = int (3 K_f0 - k Lambda) i_d dt over the
-        window: K_hat = (m (g T + Delta v) + k int Lambda i_d dt) / (3 int i_d dt). The
-        current measured at t flowed over the step ending at t, Lambda at its middle."""
+        """In flight, m (g T + v(t_b) - v(t_a)) = int_{t_a}^{t_b} (3 K_f0 - k Lambda) i_d dt:
+        K_hat = (m (g T + v_b - v_a) + k int Lambda i_d dt) / (3 int i_d dt). The speeds are
+        flux-height differences over d steps at each end of the N-step window (their
+        midpoints t_a, t_b bound the integrals), so no single noisy sample enters; they
+        scale with K_hat, hence three fixed-point passes. The current measured at a sample
+        flowed over the step ending there, Lambda at its middle."""
         s, ob = self.s, self.obs
         if not self.win_on:
             self.win_on = True
-            self.win = [t, self.v, 0.0, 0.0]
+            self.win_n = 0
+            self.win_d = 2 * max(1, int(round(WINDOW_EDGE / (2.0 * h))))
+            self.win_N = max(3 * self.win_d, int(round(s.T_id / h)))
+            self.win = [ob.Lambda, 0.0, 0.0, 0.0, 0.0]
+            self.win_s = t - self.t0          # into the rise
             return
-        t0, v0, A, B = self.win
-        i_d = d_current(i, self.c)
-        A += h * i_d
-        B += h * i_d * 0.5 * (ob.Lambda + ob.Lambda_prev)
-        self.win = [t0, v0, A, B]
-        if t - t0 >= s.T_id and A != 0.0:
-            T = t - t0
-            ob.K_hat = (s.m * (s.g * T + self.v - v0) + self.k * B) / (3.0 * A)
+        self.win_n += 1
+        n, d, N = self.win_n, self.win_d, self.win_N
+        if n == d:
+            self.win[1] = ob.Lambda
+        if n == N - d:
+            self.win[2] = ob.Lambda
+        if 2 * n > d and 2 * n <= 2 * N - d:
+            i_d = d_current(i, self.c)
+            self.win[3] += h * i_d
+            self.win[4] += h * i_d * 0.5 * (ob.Lambda + ob.Lambda_prev)
+        if n == N and self.win[3] != 0.0:
+            L0, Ld, LNd, A, B = self.win
+            T = (N - d) * h
+            # a mean speed over d h is the midpoint's + (d h)^2 / 24 jerk (the planned one)
+            dj = (d * h) * (d * h) / 24.0 * (self.traj.jerk(self.win_s + (N - 0.5 * d) * h)
+                                             - self.traj.jerk(self.win_s + 0.5 * d * h))
+            K = ob.K_hat
+            for _ in range(WINDOW_ITERATIONS):
+                z0, z1 = flux_height(L0, K, self.k), flux_height(Ld, K, self.k)
+                z2, z3 = flux_height(LNd, K, self.k), flux_height(ob.Lambda, K, self.k)
+                dv = (z3 - z2) / (d * h) - (z1 - z0) / (d * h) - dj
+                K = (s.m * (s.g * T + dv) + self.k * B) / (3.0 * A)
+            ob.K_hat = K
             self.z, self.v = ob.z_hat(), ob.v_hat()
             self.win_done = True
 
@@ -299,10 +376,15 @@ class ObserverLogic:
             e = self.meas.draw().tolist()
             u = [u[j] * (1.0 + e[j]) for j in range(12)]
             i = [i[j] * (1.0 + e[12 + j]) for j in range(12)]
+        if self.bits:
+            nu, ni = self.adc_u.draw().tolist(), self.adc_i.draw().tolist()
+            u = [adc_read(u[j], self.noise_u[j] * nu[j], self.lsb[j], self.bits)
+                 for j in range(12)]
+            i = [adc_read(i[j], ni[j], self.lsb_i, self.bits) for j in range(12)]
         ob.update(u, i, h)
         i_prev = self._i
         ph = self.phase
-        if ph == RAMP:
+        if ph == RAMP and 0.5 * s.T_hold <= t - self.t0 < s.T_hold:   # steady current
             Sui, Sii, Sic, Scc = self.sums
             for j in AC:
                 Sui += u[j] * i[j]
@@ -313,17 +395,20 @@ class ObserverLogic:
         self.z, self.v = ob.z_hat(), ob.v_hat()
         if ph == RISE and s.identify and not self.win_done and self.z >= s.z_lift:
             self._flight_window(t, i, h)
+        self.v_f += (h / s.T_v) * (self.v - self.v_f)
 
         if ph == IDLE:
             ob.reset()
-            self.z = self.v = 0.0
+            self.z = self.v = self.v_f = 0.0
             self.win_on = self.win_done = False
             if not self.identified:
-                self.phase, self.t0 = RAMP, t
+                self.phase, self.t0, self.t_q = RAMP, t, -1.0
                 self.sums = [0.0, 0.0, 0.0, 0.0]
             elif levitate:
                 self._start_rise(t, 0.0, 0.0)
         elif ph == RAMP:
+            if self.t_q < 0.0 and 8.0 * self.z >= s.z_lift:
+                self.t_q = t
             if self.z >= s.z_lift:
                 self._identify(t, h)
                 self.z, self.v = ob.z_hat(), ob.v_hat()
@@ -352,7 +437,7 @@ class ObserverLogic:
             if t - self.t0 >= s.T_descent:
                 self._start_approach(t, s.z_approach, True)
         elif ph == APPROACH:
-            if self.v > -0.5 * s.v_approach:
+            if self.v_f > -0.5 * s.v_approach:
                 self.n_still += 1
             else:
                 self.n_still, self.armed = 0, True
@@ -361,7 +446,7 @@ class ObserverLogic:
                 self.phase, self.t0 = RELEASE, t
                 self.F_rel = min(self.F, RELEASE_START * s.m * s.g)
                 ob.reset()
-                self.z = self.v = 0.0
+                self.z = self.v = self.v_f = 0.0
         elif ph == RELEASE:
             if t - self.t0 >= s.T_off:
                 self.phase, self.hop = IDLE, False
@@ -456,6 +541,7 @@ class FlightMetrics(NamedTuple):
     hover_high: float       # max(z - z_ce) there [m]
     hover_mean: float       # mean(z - z_ce) there [m]
     touchdown_speed: float  # the largest touchdown speed after the landing command [m/s]
+    #                         (an early touch counts; NaN: no touchdown after it)
     touchdown_last: float   # the speed of the last touchdown [m/s]
     landed: bool            # mode landed at the end, mover on the surface
 
@@ -488,6 +574,9 @@ def flight_metrics(t, z, mode, v_impact, z_ce: float, t_cmd: float, settle: floa
     if len(h) == 0:
         h = np.array([nan])
     landed = int(mode[-1]) == LANDED and float(z[-1]) <= 1e-9
+    # touchdowns after the landing command: where v_impact changes (it holds the last one)
+    new = np.flatnonzero(v_impact[k_dn:] != v_impact[k_dn - 1:-1])
+    td = float(v_impact[k_dn + new].max()) if len(new) else nan
     return FlightMetrics(float(t_ok - t_cmd), float(np.abs(h).max()), float(h.min()),
-                         float(h.max()), float(h.mean()), float(v_impact[k_dn:].max()),
-                         float(v_impact[-1]), bool(landed))
+                         float(h.max()), float(h.mean()), td, float(v_impact[-1]),
+                         bool(landed))

@@ -13,9 +13,11 @@ static ObserverSettings settings_of(const double *p) {
     s.z_ce = p[0]; s.m = p[1]; s.g = p[2]; s.tau = p[3]; s.K_f0 = p[4]; s.K2 = p[5];
     s.K3 = p[6]; s.x_hat = p[7]; s.y_hat = p[8]; s.R_nom = p[9]; s.identify = p[10] != 0;
     s.T_rise = p[11]; s.T_descent = p[12]; s.z_approach = p[13]; s.v_approach = p[14];
-    s.f_bw = p[15]; s.T_id = p[16]; s.T_K = p[17]; s.T_settle = p[18]; s.ramp_start = p[19];
-    s.ramp_rate = p[20]; s.ramp_end = p[21]; s.z_lift = p[22]; s.t_contact = p[23];
-    s.T_off = p[24]; s.meas_err = p[25]; s.seed = (int64_t)p[26];
+    s.f_bw = p[15]; s.T_id = p[16]; s.T_K = p[17]; s.T_settle = p[18]; s.T_hold = p[19];
+    s.ramp_start = p[20]; s.ramp_rate = p[21]; s.ramp_end = p[22]; s.z_lift = p[23];
+    s.t_contact = p[24]; s.T_v = p[25]; s.T_off = p[26]; s.meas_err = p[27];
+    s.adc_bits = (int)p[28]; s.adc_fs_u = p[29]; s.adc_fs_i = p[30]; s.adc_fs_search = p[31];
+    s.adc_noise = p[32]; s.seed = (int64_t)p[33];
     return s;
 }
 

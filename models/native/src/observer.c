@@ -19,17 +19,17 @@ static int fail2(char *msg, const char *text, const char *a, double va, const ch
 }
 
 int observer_check(const ObserverSettings *s, char *msg) {
-    const char *pos_names[16] = {"z_ce", "m", "g", "tau", "R_nom", "T_rise", "T_descent",
-                                 "z_approach", "v_approach", "f_bw", "T_id", "T_K",
-                                 "ramp_start", "ramp_rate", "z_lift", "t_contact"};
-    double pos[16];
+    const char *pos_names[18] = {"z_ce", "m", "g", "tau", "R_nom", "T_rise", "T_descent",
+                                 "z_approach", "v_approach", "f_bw", "T_id", "T_K", "T_hold",
+                                 "ramp_start", "ramp_rate", "z_lift", "t_contact", "T_v"};
+    double pos[18];
     int j;
     pos[0] = s->z_ce; pos[1] = s->m; pos[2] = s->g; pos[3] = s->tau; pos[4] = s->R_nom;
     pos[5] = s->T_rise; pos[6] = s->T_descent; pos[7] = s->z_approach;
     pos[8] = s->v_approach; pos[9] = s->f_bw; pos[10] = s->T_id; pos[11] = s->T_K;
-    pos[12] = s->ramp_start; pos[13] = s->ramp_rate; pos[14] = s->z_lift;
-    pos[15] = s->t_contact;
-    for (j = 0; j < 16; j++)
+    pos[12] = s->T_hold; pos[13] = s->ramp_start; pos[14] = s->ramp_rate; pos[15] = s->z_lift;
+    pos[16] = s->t_contact; pos[17] = s->T_v;
+    for (j = 0; j < 18; j++)
         if (check_positive(pos_names[j], pos[j], msg)) return 1;
     if (check_positive("T_off", s->T_off, msg) ||
         check_non_negative("T_settle", s->T_settle, msg) ||
@@ -56,7 +56,22 @@ int observer_check(const ObserverSettings *s, char *msg) {
                  repr_double(s->meas_err, r));
         return 1;
     }
-    return 0;
+    if (!(s->adc_bits >= 0 && s->adc_bits <= OBS_ADC_BITS_MAX)) {
+        snprintf(msg, MESSAGE_MAX, "parameter adc_bits = %d must be an integer in [0, %d]",
+                 s->adc_bits, OBS_ADC_BITS_MAX);
+        return 1;
+    }
+    return check_positive("adc_fs_u", s->adc_fs_u, msg) ||
+           check_positive("adc_fs_i", s->adc_fs_i, msg) ||
+           check_positive("adc_fs_search", s->adc_fs_search, msg) ||
+           check_non_negative("adc_noise", s->adc_noise, msg);
+}
+
+double obs_adc_read(double x, double noise, double lsb, int bits) {
+    double top = pow(2.0, bits - 1);
+    double code = rint((x + noise) / lsb);
+    code = code < -top ? -top : (code > top - 1.0 ? top - 1.0 : code);
+    return code * lsb;
 }
 
 void coil_weights(double x_hat, double y_hat, double tau, double c[12], double w[12]) {
@@ -103,10 +118,12 @@ void flux_update(FluxObserver *o, const double u[12], const double i[12], double
 
 static double flux_denominator(const FluxObserver *o) { return 3.0 * o->K_hat - o->k * o->Lambda; }
 
-double flux_z_hat(const FluxObserver *o) {
-    double r = flux_denominator(o) / (3.0 * o->K_hat);
-    return -log(r >= 1e-12 ? r : 1e-12) / o->k;
+double flux_height(double Lambda, double K_hat, double k) {
+    double r = (3.0 * K_hat - k * Lambda) / (3.0 * K_hat);
+    return -log(r >= 1e-12 ? r : 1e-12) / k;
 }
+
+double flux_z_hat(const FluxObserver *o) { return flux_height(o->Lambda, o->K_hat, o->k); }
 
 double flux_v_hat(const FluxObserver *o) { return o->s / flux_denominator(o); }
 
@@ -130,6 +147,12 @@ void quintic_at(const Quintic *q, double s, double out[3]) {
     out[2] = s * (6.0 * q->c3 + s * (12.0 * q->c4 + s * 20.0 * q->c5));
 }
 
+double quintic_jerk(const Quintic *q, double s) {
+    s = s >= 0.0 ? s : 0.0;
+    s = s <= q->T ? s : q->T;
+    return 6.0 * q->c3 + s * (24.0 * q->c4 + s * 60.0 * q->c5);
+}
+
 /* --- the controller ------------------------------------------------------------------------- */
 int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
     double w;
@@ -143,6 +166,23 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
     lg->ki = w * w * w;
     coil_weights(s->x_hat, s->y_hat, s->tau, lg->c, lg->w);
     if (error_stream_init(&lg->meas, s->meas_err, "uniform", s->seed, 24, OBS_STREAM_MEAS, msg))
+        return 1;
+    lg->bits = s->adc_bits;
+    lg->lsb_u = lg->bits ? 2.0 * s->adc_fs_u / pow(2.0, lg->bits) : 0.0;
+    lg->lsb_i = lg->bits ? 2.0 * s->adc_fs_i / pow(2.0, lg->bits) : 0.0;
+    {
+        double lsb_s = lg->bits ? 2.0 * s->adc_fs_search / pow(2.0, lg->bits) : 0.0;
+        int j;
+        for (j = 0; j < 12; j++) {
+            int search = j % 6 >= 3;     /* B and D */
+            lg->lsb[j] = search ? lsb_s : lg->lsb_u;
+            lg->noise_u[j] = s->adc_noise * lg->lsb[j];
+        }
+    }
+    if (error_stream_init(&lg->adc_u, lg->bits && s->adc_noise > 0 ? 1.0 : 0.0, "gaussian",
+                          s->seed, 12, OBS_STREAM_ADC_U, msg) ||
+        error_stream_init(&lg->adc_i, lg->bits ? s->adc_noise * lg->lsb_i : 0.0, "gaussian",
+                          s->seed, 12, OBS_STREAM_ADC_I, msg))
         return 1;
     observer_reset(lg);
     return 0;
@@ -162,10 +202,14 @@ void observer_reset(ObserverLogic *lg) {
     lg->armed = 0;
     lg->F = lg->F_rel = 0.0;
     lg->z_ref = lg->v_ref = 0.0;
-    lg->z = lg->v = 0.0;
+    lg->z = lg->v = lg->v_f = 0.0;
     lg->gain = 1.0;
-    for (j = 0; j < 4; j++) lg->sums[j] = lg->win[j] = 0.0;
+    for (j = 0; j < 4; j++) lg->sums[j] = 0.0;
+    for (j = 0; j < 5; j++) lg->win[j] = 0.0;
     lg->win_on = lg->win_done = 0;
+    lg->win_n = lg->win_d = lg->win_N = 0;
+    lg->win_s = 0.0;
+    lg->t_q = -1.0;
     for (j = 0; j < 12; j++) lg->i[j] = 0.0;
 }
 
@@ -183,7 +227,8 @@ static void currents_for(const ObserverLogic *lg, double F, double z_hat, double
 
 static double ramp_force(const ObserverLogic *lg, double t) {
     const ObserverSettings *s = &lg->s;
-    return s->m * s->g * (s->ramp_start + s->ramp_rate * (t - lg->t0));
+    double held = t - lg->t0 - s->T_hold;
+    return s->m * s->g * (s->ramp_start + s->ramp_rate * (held >= 0.0 ? held : 0.0));
 }
 
 static void start_rise(ObserverLogic *lg, double t, double z0, double v0) {
@@ -204,12 +249,11 @@ static void start_approach(ObserverLogic *lg, double t, double z0, int armed) {
 static void identify(ObserverLogic *lg, double t, double h) {
     const ObserverSettings *s = &lg->s;
     FluxObserver *ob = &lg->obs;
-    double z, v, t_lift, F0;
+    double t_lift, F0;
     if (lg->sums[1] > 0.0) ob->R_hat = lg->sums[0] / lg->sums[1];
     if (lg->sums[3] > 0.0) lg->gain = lg->sums[2] / lg->sums[3];
-    z = flux_z_hat(ob);
-    v = flux_v_hat(ob);
-    t_lift = v > 0.0 ? t - 3.0 * z / v : t;
+    /* z ~ (t - t0)^3 past lift-off: half the time to z_lift to reach z_lift / 8 */
+    t_lift = lg->t_q >= 0.0 ? 2.0 * lg->t_q - t : t;
     t_lift = t_lift >= lg->t0 ? t_lift : lg->t0;
     F0 = ramp_force(lg, t_lift - 0.5 * h);
     ob->K_hat = s->K_f0 * s->m * s->g / (lg->gain * F0);
@@ -219,22 +263,44 @@ static void identify(ObserverLogic *lg, double t, double h) {
 static void flight_window(ObserverLogic *lg, double t, const double i[12], double h) {
     const ObserverSettings *s = &lg->s;
     FluxObserver *ob = &lg->obs;
-    double i_d;
+    int n, d, N;
     if (!lg->win_on) {
+        int N_id = (int)rint(s->T_id / h);
+        int d1 = (int)rint(OBS_WINDOW_EDGE / (2.0 * h));
         lg->win_on = 1;
-        lg->win[0] = t;
-        lg->win[1] = lg->v;
-        lg->win[2] = 0.0;
-        lg->win[3] = 0.0;
+        lg->win_n = 0;
+        lg->win_d = 2 * (d1 >= 1 ? d1 : 1);
+        lg->win_N = N_id >= 3 * lg->win_d ? N_id : 3 * lg->win_d;
+        lg->win[0] = ob->Lambda;
+        lg->win[1] = lg->win[2] = lg->win[3] = lg->win[4] = 0.0;
+        lg->win_s = t - lg->t0;
         return;
     }
-    i_d = d_current(i, lg->c);
-    lg->win[2] += h * i_d;
-    lg->win[3] += h * i_d * 0.5 * (ob->Lambda + ob->Lambda_prev);
-    if (t - lg->win[0] >= s->T_id && lg->win[2] != 0.0) {
-        double T = t - lg->win[0];
-        ob->K_hat = (s->m * (s->g * T + lg->v - lg->win[1]) + lg->k * lg->win[3]) /
-                    (3.0 * lg->win[2]);
+    lg->win_n += 1;
+    n = lg->win_n;
+    d = lg->win_d;
+    N = lg->win_N;
+    if (n == d) lg->win[1] = ob->Lambda;
+    if (n == N - d) lg->win[2] = ob->Lambda;
+    if (2 * n > d && 2 * n <= 2 * N - d) {
+        double i_d = d_current(i, lg->c);
+        lg->win[3] += h * i_d;
+        lg->win[4] += h * i_d * 0.5 * (ob->Lambda + ob->Lambda_prev);
+    }
+    if (n == N && lg->win[3] != 0.0) {
+        double T = (N - d) * h;
+        double dj = (d * h) * (d * h) / 24.0 *
+                    (quintic_jerk(&lg->traj, lg->win_s + (N - 0.5 * d) * h) -
+                     quintic_jerk(&lg->traj, lg->win_s + 0.5 * d * h));
+        double K = ob->K_hat;
+        int p;
+        for (p = 0; p < OBS_WINDOW_ITERATIONS; p++) {
+            double z0 = flux_height(lg->win[0], K, lg->k), z1 = flux_height(lg->win[1], K, lg->k);
+            double z2 = flux_height(lg->win[2], K, lg->k), z3 = flux_height(ob->Lambda, K, lg->k);
+            double dv = (z3 - z2) / (d * h) - (z1 - z0) / (d * h) - dj;
+            K = (s->m * (s->g * T + dv) + lg->k * lg->win[4]) / (3.0 * lg->win[3]);
+        }
+        ob->K_hat = K;
         lg->z = flux_z_hat(ob);
         lg->v = flux_v_hat(ob);
         lg->win_done = 1;
@@ -305,10 +371,19 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             i[j] = i_in[j] * (1.0 + e[12 + j]);
         }
     }
+    if (lg->bits) {
+        double nu[12], ni[12];
+        error_stream_draw(&lg->adc_u, nu);
+        error_stream_draw(&lg->adc_i, ni);
+        for (j = 0; j < 12; j++) {
+            u[j] = obs_adc_read(u[j], lg->noise_u[j] * nu[j], lg->lsb[j], lg->bits);
+            i[j] = obs_adc_read(i[j], ni[j], lg->lsb_i, lg->bits);
+        }
+    }
     flux_update(ob, u, i, h);
     memcpy(i_prev, lg->i, sizeof i_prev);
     ph = lg->phase;
-    if (ph == OBS_RAMP) {
+    if (ph == OBS_RAMP && 0.5 * s->T_hold <= t - lg->t0 && t - lg->t0 < s->T_hold) {
         for (j = 0; j < 6; j++) {
             int c = AC[j];
             lg->sums[0] += u[c] * i[c];
@@ -321,19 +396,22 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
     lg->v = flux_v_hat(ob);
     if (ph == OBS_RISE && s->identify && !lg->win_done && lg->z >= s->z_lift)
         flight_window(lg, t, i, h);
+    lg->v_f += (h / s->T_v) * (lg->v - lg->v_f);
 
     if (ph == OBS_IDLE) {
         ob->Lambda = 0.0;
-        lg->z = lg->v = 0.0;
+        lg->z = lg->v = lg->v_f = 0.0;
         lg->win_on = lg->win_done = 0;
         if (!lg->identified) {
             lg->phase = OBS_RAMP;
             lg->t0 = t;
+            lg->t_q = -1.0;
             for (j = 0; j < 4; j++) lg->sums[j] = 0.0;
         } else if (levitate) {
             start_rise(lg, t, 0.0, 0.0);
         }
     } else if (ph == OBS_RAMP) {
+        if (lg->t_q < 0.0 && 8.0 * lg->z >= s->z_lift) lg->t_q = t;
         if (lg->z >= s->z_lift) {
             identify(lg, t, h);
             lg->z = flux_z_hat(ob);
@@ -369,7 +447,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
     } else if (ph == OBS_DESCENT) {
         if (t - lg->t0 >= s->T_descent) start_approach(lg, t, s->z_approach, 1);
     } else if (ph == OBS_APPROACH) {
-        if (lg->v > -0.5 * s->v_approach) {
+        if (lg->v_f > -0.5 * s->v_approach) {
             lg->n_still += 1;
         } else {
             lg->n_still = 0;
@@ -381,7 +459,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             lg->t0 = t;
             lg->F_rel = lg->F <= F_max ? lg->F : F_max;
             ob->Lambda = 0.0;
-            lg->z = lg->v = 0.0;
+            lg->z = lg->v = lg->v_f = 0.0;
         }
     } else if (ph == OBS_RELEASE) {
         if (t - lg->t0 >= s->T_off) {

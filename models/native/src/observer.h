@@ -9,15 +9,22 @@
 #include "rng.h"
 
 #define OBS_STREAM_MEAS 30       /* the controller's own measurement error */
-#define OBS_RELEASE_START 0.95   /* the release ramp starts at most at this fraction of m g */
+#define OBS_STREAM_ADC_U 31      /* its ADC's input noise */
+#define OBS_STREAM_ADC_I 32
+#define OBS_ADC_BITS_MAX 32
+#define OBS_RELEASE_START 0.95
+#define OBS_WINDOW_ITERATIONS 3  /* fixed-point passes of the in-flight K_hat */
+#define OBS_WINDOW_EDGE 1e-3     /* [s] the flux differences giving the window's end speeds */   /* the release ramp starts at most at this fraction of m g */
 
 enum { OBS_IDLE, OBS_RAMP, OBS_RISE, OBS_HOVER, OBS_DESCENT, OBS_APPROACH, OBS_RELEASE };
 
 typedef struct {
     double z_ce, m, g, tau, K_f0, K2, K3, x_hat, y_hat, R_nom;
     int identify;
-    double T_rise, T_descent, z_approach, v_approach, f_bw, T_id, T_K, T_settle;
-    double ramp_start, ramp_rate, ramp_end, z_lift, t_contact, T_off, meas_err;
+    double T_rise, T_descent, z_approach, v_approach, f_bw, T_id, T_K, T_settle, T_hold;
+    double ramp_start, ramp_rate, ramp_end, z_lift, t_contact, T_v, T_off, meas_err;
+    int adc_bits;
+    double adc_fs_u, adc_fs_i, adc_fs_search, adc_noise;
     int64_t seed;
 } ObserverSettings;
 
@@ -32,17 +39,21 @@ typedef struct {
     ObserverSettings s;
     double k, kp, kd, ki;
     double c[12], w[12];
-    ErrorStream meas;
+    ErrorStream meas, adc_u, adc_i;
+    int bits;
+    double lsb_u, lsb_i, lsb[12], noise_u[12];
     FluxObserver obs;
     int phase, hop, identified, mode;
     double t0;
     Quintic traj;
     double z_a, xi;
     int n_still, armed;
-    double F, F_rel, z_ref, v_ref, z, v, gain;
+    double F, F_rel, z_ref, v_ref, z, v, v_f, gain;
     double sums[4];   /* sum u i, sum i^2, sum i i_cmd, sum i_cmd^2 */
-    double win[4];    /* in-flight window: t_start, v_start, A, B */
-    int win_on, win_done;
+    double win[5];    /* in-flight window: Lambda at 0, d, N-d; A, B */
+    int win_on, win_done, win_n, win_d, win_N;
+    double win_s;     /* the window's start, into the rise */
+    double t_q;       /* when z_hat first reached z_lift / 8 in the ramp (-1: not yet) */
     double i[12];
 } ObserverLogic;
 
@@ -50,7 +61,10 @@ typedef struct {
 int observer_check(const ObserverSettings *s, char *msg);
 void coil_weights(double x_hat, double y_hat, double tau, double c[12], double w[12]);
 double d_current(const double i[12], const double c[12]);
+double obs_adc_read(double x, double noise, double lsb, int bits);
 
+/* z = -ln((3 K_hat - k Lambda) / 3 K_hat) / k for a flux linkage Lambda */
+double flux_height(double Lambda, double K_hat, double k);
 void flux_init(FluxObserver *o, double tau, double K_hat, double R_hat, const double w[12]);
 void flux_update(FluxObserver *o, const double u[12], const double i[12], double h);
 double flux_z_hat(const FluxObserver *o);
@@ -58,6 +72,7 @@ double flux_v_hat(const FluxObserver *o);
 
 void quintic_init(Quintic *q, double z0, double v0, double z1, double v1, double T);
 void quintic_at(const Quintic *q, double s, double out[3]);   /* z, v, a */
+double quintic_jerk(const Quintic *q, double s);
 
 int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg);
 void observer_reset(ObserverLogic *lg);
