@@ -22,7 +22,9 @@ class MaglevPlanarMotor(Fmi2Slave):
                                  n_turns=self.n_turns, field_model=self.field_model,
                                  halbach_order=self.halbach_order, coil_model=self.coil_model)
             body = Body.from_params(params, free=[getattr(self, f"free_{d}") for d in DOFS],
-                                    restitution=self.restitution)
+                                    restitution=self.restitution,
+                                    com=(self.com_x, self.com_y, self.com_z),
+                                    foot=(self.foot_x, self.foot_y))
             q0 = np.array([getattr(self, f"{d}0") for d in DOFS], float)
             loop = LoopOptions(self.loop_rate, self.loop_bandwidth, self.U_max, self.gain_err,
                                self.offset_err, self.noise_rms, self.noise_bandwidth)

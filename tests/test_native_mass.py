@@ -197,3 +197,58 @@ def test_plant_with_mass_options_equals_python(lib):
     np.testing.assert_allclose(out[:, :12], py[:, :12], rtol=0, atol=1e-12)
     np.testing.assert_allclose(out[:, 12:42], py[:, 12:42], rtol=0, atol=1e-11)   # V, A, N
     np.testing.assert_allclose(out[:, 45], py[:, 45], rtol=0, atol=1e-12)          # J
+
+
+# --- the plant FMU of both flavours --------------------------------------------------------
+@pytest.mark.parametrize("flavour", ["python", "native"])
+@pytest.mark.parametrize("values, text", [
+    ({"com_z": math.inf}, "parameter com_z = inf must be a finite number"),
+    ({"foot_y": -0.01}, "parameter foot_y = -0.01 must be a finite number >= 0"),
+    ({"foot_x": 0.1, "pitch0": 0.01}, "initial pose puts the footprint's lowest corner at z = "),
+])
+def test_plant_fmus_refuse_bad_mass_parameters(request, flavour, values, text):
+    from test_fmus import Host
+
+    h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"])
+    with pytest.raises(Exception, match=r"status 3 \(error\)"):
+        h.init(**values)
+    assert any(s == 3 and "MaglevPlanarMotor" in m and text in m for s, m in h.messages), \
+        h.messages
+    h.fmu.freeInstance()
+
+
+def test_plant_fmus_with_mass_options_give_the_same_run(python_fmus, native_fmus):
+    """Both plant FMUs, z, roll, pitch free, centre of mass offset, footprint, e = 0.5, no
+    amplifier error: 150 steps of a lift 10 % above the weight from flat rest (tipping up on
+    the corner nearest the centre of mass), then 250 with no current (back down onto the
+    corners). Every output at every step within 1e-12 (1e-11 for volts and newtons)."""
+    from test_fmus import Host
+
+    on = {"com_x": COM[0], "com_y": COM[1], "com_z": COM[2], "foot_x": FOOT[0],
+          "foot_y": FOOT[1], "free_roll": True, "free_pitch": True, "restitution": 0.5,
+          "amp_err": 0.0}
+    i_lift = coil_currents(1.1 * P.m * P.g, 0.0, 0, 0, P.tau, P.K_f0, P.K2, P.K3)
+    names = [f"i_{c}" for u in "ABCD" for c in (f"{u}1", f"{u}2", f"{u}3")]
+    outs = ([*"x y z roll pitch yaw vx vy vz wx wy wz".split()], 1e-12)
+    volts = ([f"u_{u}{j}" for u in "ABCD" for j in (1, 2, 3)] + "Fx Fy Fz Tx Ty Tz".split(),
+             1e-11)
+    runs = {}
+    for flavour, fmus in (("python", python_fmus), ("native", native_fmus)):
+        h = Host(fmus["MaglevPlanarMotor"], flavour)
+        h.init(**on, **dict(zip(names, i_lift.tolist(), strict=True)))
+        rows = []
+        for k in range(400):
+            if k == 150:
+                h.fmu.setReal([h.vr[n].valueReference for n in names], [0.0] * 12)
+            h.run(1)
+            rows.append([h.get(n) for n in outs[0] + volts[0]]
+                        + [h.fmu.getBoolean([h.vr["contact"].valueReference])[0]])
+        runs[flavour] = np.array(rows, float)
+        if flavour == "native":
+            h.fmu.freeInstance()
+    py, c = runs["python"], runs["native"]
+    assert py[149, 2] > 1e-6 and abs(py[149, 4]) > 1e-6 and py[-1, -1] == 1   # tipped, back
+    np.testing.assert_array_equal(c[:, -1], py[:, -1])
+    n = len(outs[0])
+    np.testing.assert_allclose(c[:, :n], py[:, :n], rtol=0, atol=outs[1])
+    np.testing.assert_allclose(c[:, n:-1], py[:, n:-1], rtol=0, atol=volts[1])

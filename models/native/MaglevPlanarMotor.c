@@ -28,6 +28,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     Body b;
     PlantOptions o;
     char why[MESSAGE_MAX] = "";
+    double com[3], foot[2];
     int j;
     p.tau = v->r[VR_tau]; p.K_f0 = v->r[VR_K_f0]; p.K2 = PAPER_K2; p.K3 = PAPER_K3;   /* not plant parameters: the defaults */
     p.m = v->r[VR_m]; p.g = v->r[VR_g]; p.R = v->r[VR_R]; p.n_turns = v->i[VR_n_turns];
@@ -40,6 +41,8 @@ int model_initialize(Values *v, void *state, char *msg) {
     b.inertia[0] = p.Ixx; b.inertia[1] = p.Iyy; b.inertia[2] = p.Izz;
     for (j = 0; j < 6; j++) b.free[j] = v->i[VR_free_x + j] != 0;
     b.restitution = v->r[VR_restitution];
+    com[0] = v->r[VR_com_x]; com[1] = v->r[VR_com_y]; com[2] = v->r[VR_com_z];
+    foot[0] = v->r[VR_foot_x]; foot[1] = v->r[VR_foot_y];
     plant_options_default(&o);
     o.inductance = v->r[VR_L_coil];
     o.amp_err = v->r[VR_amp_err];
@@ -61,7 +64,8 @@ int model_initialize(Values *v, void *state, char *msg) {
     o.temps.T_magnet_drift = v->r[VR_T_magnet_drift];
     if (motor_params_check(&p, why) ||
         motor_params_set_models(&p, v->s[SLOT_field_model], v->s[SLOT_coil_model], why) ||
-        plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why)) {
+        plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why) ||
+        mover_set_mass(&s->plant.mover, com, foot, why)) {
         snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
         return 1;
     }
