@@ -160,6 +160,18 @@ def _field_and_coils() -> list[Variable]:
     ]
 
 
+def _mass_properties() -> list[Variable]:
+    """Options of the plant (issue 13): the centre of mass and the footprint (docs/physics.md,
+    "Mass properties and corner contact"); zeros are the paper's model."""
+    com = "centre of mass in the mover frame (0: the coil-face origin; Ixx, Iyy, Izz are about it)"
+    foot = ("half-size of the mover's bottom face: with rotations free or held tilted it touches "
+            "the stator at its four corners (foot_x = foot_y = 0: at the origin, the paper's)")
+    return [_param("com_x", 0.0, "m", f"{com}: x"), _param("com_y", 0.0, "m", f"{com}: y"),
+            _param("com_z", 0.0, "m", f"{com}: z (above the coil plane: > 0)"),
+            _param("foot_x", 0.0, "m", f"{foot}: along x"),
+            _param("foot_y", 0.0, "m", f"{foot}: along y")]
+
+
 def _plant() -> Interface:
     v = [_param(n, float(getattr(PAPER, n)), u, d) for n, (u, d) in GEOMETRY.items()]
     v.append(_param("n_turns", PAPER.n_turns, None, "turns per coil"))
@@ -182,6 +194,7 @@ def _plant() -> Interface:
           _param("n_sub", 1, None, "RK4 steps per communication step")]
     v += _electrics_and_temperatures()
     v += _field_and_coils()
+    v += _mass_properties()
     v += _coil_group("i_cmd", "input", "i_", COILS, "commanded current of coil")
     v += _group("pose", "output", DOFS, ("m",) * 3 + ("rad",) * 3,
                 [f"mover pose (ZYX angles): {d}" for d in DOFS])
