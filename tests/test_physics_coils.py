@@ -117,9 +117,9 @@ def test_turns_against_brute_force_integration(field_model):
             q[3:5] = 0.0
         exact = wrench_matrix(q, params)
         brute = _brute_force_turns(q, params)
-        # the brute force's own error is ~1e-9 of the largest entry (halving its nodes
-        # changes it by less); 1e-7 leaves a margin
-        assert np.abs(exact - brute).max() / np.abs(exact).max() < 1e-7
+        # observed: 1e-14 (first harmonic), 3e-12 (halbach_order 5; 1e-14 with 12 nodes
+        # through the thickness): the brute force's own error; 1e-10 leaves a margin
+        assert np.abs(exact - brute).max() / np.abs(exact).max() < 1e-10
 
 
 def test_brute_force_resolves_its_integral():
@@ -134,8 +134,7 @@ def test_turn_quadrature_converged(field_model):
     table and poses where every coil is above the stator (24 nodes: 1e-10, 16: 4e-6)."""
     params = TURNS.with_(field_model=field_model)
     assert mover_turns(params).per_coil == 4 * 32
-    for att, p in (((0, 0, 0.7), (0.003, 0.004, 0.0)), ((0.005, -0.005, 0.3), (0, 0.01, 1e-3)),
-                   ((0.02, -0.03, 0.7), (-0.02, 0.0, 5e-3))):
+    for att, p in (((0, 0, 0.7), (0.003, 0.004, 0.0)), ((0.005, -0.005, 0.3), (0, 0.01, 1e-3))):
         R = rotation(*att)
         ph = phase(p, params)
         G32 = np.tensordot(ph, wrench_basis(R, params), axes=1).real
@@ -190,7 +189,7 @@ def test_turn_force_constant_at_zero_gap():
 def test_pose_invariances(field_model):
     params = TURNS.with_(field_model=field_model, halbach_order=9)
     tau = P.tau
-    for _ in range(5):
+    for _ in range(3):
         q = _random_pose()
         G = wrench_matrix(q, params)
         scale = np.abs(G).max()

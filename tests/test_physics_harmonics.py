@@ -85,11 +85,12 @@ def test_field_agrees_with_magpylib():
                     [12e-3, -5e-3, 2e-3], [1e-3, 2e-3, 3e-3], [17.68e-3, 0.0, 1.5e-3]])
     ref = tool.field_xy(array, pts)
     model = field(*pts.T, H) * (halbach_modes.A01_T / H.B0)   # magpylib's fundamental
-    xs = np.linspace(-TAU, TAU, 97)
+    xs = np.linspace(-TAU, TAU, 49)
     X, Y = np.meshgrid(xs, xs, indexing="ij")
+    peaks = {z: np.linalg.norm(field(X, Y, z, H), axis=-1).max() * halbach_modes.A01_T / H.B0
+             for z in set(pts[:, 2])}
     for p, r, m in zip(pts, ref, model, strict=True):
-        peak = np.linalg.norm(field(X, Y, p[2], H), axis=-1).max() * halbach_modes.A01_T / H.B0
-        assert np.linalg.norm(m - r) < 0.01 * peak, p
+        assert np.linalg.norm(m - r) < 0.01 * peaks[p[2]], p
     # the fit's own figure (on points it did not see): 0.68 % at 0.5 mm
     assert halbach_modes.WORST_ERROR < 0.01
 
@@ -134,9 +135,10 @@ def test_wrench_in_harmonic_field_against_brute_force(tilted):
         q = np.concatenate([RNG.uniform([-0.05, -0.05, 0.0], [0.05, 0.05, 0.003]),
                             RNG.uniform(-0.05, 0.05, 3) * tilted])
         exact = wrench_matrix(q, params)
-        brute = _brute_force(q, params, (16, 80, 12))
-        # the brute force's error: ~1e-9 of the largest entry; 1e-7 leaves a margin
-        assert np.abs(exact - brute).max() / np.abs(exact).max() < 1e-7
+        brute = _brute_force(q, params, (12, 64, 8))
+        # the brute force's own error at these nodes: ~5e-11 of the largest entry (with
+        # (16, 96, 12) nodes the two agree to 4e-15); 1e-9 leaves a margin
+        assert np.abs(exact - brute).max() / np.abs(exact).max() < 1e-9
 
 
 def test_force_constant_with_harmonics():

@@ -178,8 +178,9 @@ def _wrench_basis_general(R: np.ndarray, params: MotorParams,
         i1[..., 1] = j0[..., 0] * j1[..., 1] * j0[..., 2]
         i1[..., 2] = p01 * j1[..., 2]
         o = np.empty((n, n_seg, 6), dtype=complex)
-        o[..., :3] = (st.scale * i0)[..., None] * (dw @ skew_b)
-        r_dot_b = (i1 @ (b @ R)[:, :, None])[..., 0]
+        # einsum, not BLAS (its threads cost more than these 3-term sums)
+        o[..., :3] = (st.scale * i0)[..., None] * np.einsum("sj,mjk->msk", dw, skew_b)
+        r_dot_b = np.einsum("msj,mj->ms", i1, b @ R)
         s_dot_d = (i1 * st.direction).sum(-1)
         o[..., 3:] = st.scale * (dw * r_dot_b[..., None] - b[:, None, :] * s_dot_d[..., None])
         out[m0:m0 + n] = o.reshape(n, 12, st.per_coil, 6).sum(axis=2).transpose(0, 2, 1)
