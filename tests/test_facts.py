@@ -30,10 +30,16 @@ PAPER_FACTS = {
     ("PowerEstimator", "power_err"): "power_err",
     ("MaglevPlanarMotor", "amp_err"): "amp_err",
 }
+REALISTIC = "issue 14's realistic uncertainty, all at once (docs/observer.md)"
 # values a shipped scenario sets on purpose away from the start value, and why
 DELIBERATE = {
     ("naive_desired_gap.json", "plant", "amp_err"): (0.0, "Fig 3 is error-free"),
     ("naive_desired_gap.json", "estimator", "error_model"): ("none", "Fig 3 is error-free"),
+    **{("observer_realistic_uncertainty.json", inst, name): (value, REALISTIC) for inst, name, value
+       in (("plant", "amplifier", "current_loop"), ("plant", "L_coil", 1.5e-3),
+           ("plant", "M_adjacent", -0.281e-3), ("plant", "M_outer", -0.0379e-3),
+           ("plant", "noise_rms", 1.5e-4), ("plant", "thermal", True),
+           ("controller", "adc_bits", 16), ("controller", "adc_noise", 1.0))},
 }
 FREE = {"seed"}       # free choices: any value
 
@@ -106,7 +112,12 @@ def test_sweep_base_values_are_the_scenarios_and_the_fmus(path):
     spec = _load(path)
     scenario = ROOT / "scenarios" / Path(spec["scenario"]).name
     inst = _instances(_load(scenario))
-    assert set(spec["base"]) == set(spec["values"])
+    if not spec["one_at_a_time"]:       # a grid has no base point: its names must exist
+        assert spec["base"] == {}
+        for qname in spec["values"]:
+            i, name = qname.split(".", 1)
+            _start(inst[i][0], name)
+    assert set(spec["base"]) == set(spec["values"]) or not spec["one_at_a_time"]
     for qname, value in spec["base"].items():
         i, name = qname.split(".", 1)
         fmu, params = inst[i]

@@ -283,3 +283,19 @@ def test_both_flavours_give_the_same_whole_run(python_fmus, native_fmus):
         assert np.max(np.abs(py[c] - nat[c])) <= 1e-12 * max(scale, 1.0), c
     assert np.array_equal(py["controller.mode"], nat["controller.mode"])
     assert np.max(py["plant.z"]) > 0.99e-3
+
+
+@pytest.mark.parametrize("flavour", ["python", "native"])
+def test_the_fmus_refuse_a_bad_parameter_at_initialisation(python_fmus, native_fmus, flavour):
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_fmus import Host
+
+    fmus = python_fmus if flavour == "python" else native_fmus
+    h = Host(fmus["ObserverController"])
+    with pytest.raises(Exception, match=r"status 3 \(error\)"):
+        h.init(z_approach=2e-3)
+    text = "ObserverController: parameter z_approach = 0.002 must be smaller than z_ce = 0.001"
+    assert any(text in m for s, m in h.messages if s == 3), h.messages
+    h.fmu.freeInstance()
