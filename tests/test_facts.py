@@ -40,6 +40,18 @@ DELIBERATE = {
            ("plant", "M_adjacent", -0.281e-3), ("plant", "M_outer", -0.0379e-3),
            ("plant", "noise_rms", 1.5e-4), ("plant", "thermal", True),
            ("controller", "adc_bits", 16), ("controller", "adc_noise", 1.0))},
+    # the comparison set (docs/observer.md): the realistic set at one corner, for both
+    **{(f"compare_realistic_{ctl}.json", inst, name): (value, f"{REALISTIC}, at one corner")
+       for ctl, extra in (("observer", (("controller", "adc_bits", 16),
+                                        ("controller", "adc_noise", 1.0))),
+                          ("false_gap", (("estimator", "error_model", "adc"),
+                                         ("estimator", "adc_noise_u", 1.0),
+                                         ("estimator", "adc_noise_i", 1.0))))
+       for inst, name, value in (
+           ("plant", "amplifier", "current_loop"), ("plant", "L_coil", 1.5e-3),
+           ("plant", "M_adjacent", -0.281e-3), ("plant", "M_outer", -0.0379e-3),
+           ("plant", "noise_rms", 1.5e-4), ("plant", "thermal", True),
+           ("plant", "K_f0", -4.7369), ("plant", "T_coil0", 298.15), *extra)},
 }
 FREE = {"seed"}       # free choices: any value
 

@@ -12,8 +12,9 @@ DESCRIPTION = """Run the paper's cases (z_cf table, Fig 3 naive controller, Fig 
 Figs 6-8 takeoff-hover-landing over N seeds, the error-free rise against Eq 9) through the
 built FMUs and the master, print one table (quantity, paper value, value from the equations,
 simulated value, tolerance, pass/fail) and, with --report, write a Markdown report with
-figures. Exit code 1 if any check fails, 2 for bad input (unknown case, missing FMU,
-unwritable report directory)."""
+figures. --case observer (not in the default run) runs ObserverController beside the paper
+strategy against the targets of issue 14 (docs/observer.md). Exit code 1 if any check
+fails, 2 for bad input (unknown case, missing FMU, unwritable report directory)."""
 
 
 def add_arguments(p) -> None:

@@ -9,7 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import cases, report, runs
+from . import cases, observer_cases, report, runs
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -17,16 +17,22 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--report", metavar="DIR", help="write a Markdown report and figures here")
     p.add_argument("--seeds", type=int, default=20, metavar="N",
-                   help="seeds of the noisy paper run (default 20; at least 1)")
+                   help="seeds of the noisy paper run and of the observer case set "
+                        "(default 20; at least 1)")
     p.add_argument("--fmus", metavar="DIR", default=str(runs.ROOT / "fmus"),
                    help="folder of the built FMUs (default: the project's fmus/)")
     p.add_argument("--case", action="append", metavar="NAME",
-                   help=f"run only these cases ({', '.join(cases.CASES)}); repeatable")
+                   help=f"run only these cases ({', '.join(cases.CASES)}; default: all of "
+                        f"them) or the case set {observer_cases.NAME} (ObserverController "
+                        "against the issue 14 targets beside the paper strategy, 4 runs per "
+                        "seed, best with --fmus fmus/native; not in the default run); "
+                        "repeatable")
     p.add_argument("--update-readme", metavar="FILE",
                    help="with --report: put the table and figures into FILE between "
                         "<!-- validation:begin --> and <!-- validation:end -->")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
-                   help="processes for the noisy seeds (default: 2 or the cores)")
+                   help="processes for the noisy seeds and the observer case set's runs "
+                        "(default: 2 or the cores)")
 
 
 def _bad(msg: str) -> int:
@@ -36,14 +42,17 @@ def _bad(msg: str) -> int:
 
 def run(args: argparse.Namespace) -> int:
     names = args.case or list(cases.CASES)
-    unknown = [n for n in names if n not in cases.CASES]
+    known = [*cases.CASES, observer_cases.NAME]
+    unknown = [n for n in names if n not in known]
     if unknown:
         return _bad(f"--case: unknown case(s) {', '.join(unknown)}; the cases are "
-                    f"{', '.join(cases.CASES)}")
+                    f"{', '.join(known)}")
     if args.seeds < 1:
         return _bad(f"--seeds {args.seeds}: at least 1 seed")
     try:
         fmus = runs.fmu_paths(Path(args.fmus))
+        if observer_cases.NAME in names:
+            obs_fmus = observer_cases.fmu_paths(Path(args.fmus))
     except runs.MissingFMU as e:
         return _bad(str(e))
     outdir = Path(args.report) if args.report else None
@@ -53,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
             return _bad("--update-readme needs --report (the figures it links)")
         if report.BEGIN not in (readme.read_text() if readme.is_file() else ""):
             return _bad(f"--update-readme {readme}: no {report.BEGIN} block in that file")
+        if all(n == observer_cases.NAME for n in names):
+            return _bad(f"--update-readme: the {observer_cases.NAME} case set has its own "
+                        f"page ({observer_cases.PAGE} in the report), not the README's table")
     if outdir is not None:
         try:   # fail before hours of work, not after
             outdir.mkdir(parents=True, exist_ok=True)
@@ -65,17 +77,24 @@ def run(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         if name == "noisy":
             r, tr = cases.case_noisy(fmus, args.seeds, workers=args.workers)
+        elif name == observer_cases.NAME:
+            r, tr = observer_cases.case_observer(obs_fmus, args.seeds, workers=args.workers)
         else:
             r, tr = cases.CASES[name](fmus)
         rows += r
         traces.update(tr)
         print(f"[{name}: {time.perf_counter() - t0:.1f} s]", file=sys.stderr)
-    print(report.text_table(rows))
+    paper_rows = [r for r in rows if not observer_cases.owns(r)]
+    obs_rows = [r for r in rows if observer_cases.owns(r)]
+    print("\n\n".join(t for t in (paper_rows and report.text_table(paper_rows),
+                                   obs_rows and report.text_table(obs_rows,
+                                                                  observer_cases.HEAD)) if t))
     ok = all(r.passed for r in rows)
     print(f"\n{sum(r.passed for r in rows)}/{len(rows)} pass" + ("" if ok else ": FAILURES"))
     if outdir is not None:
-        files = report.write(rows, traces, outdir, args.seeds)
-        print(f"report -> {outdir / 'README.md'} ({len(files)} files)")
+        files = report.write(rows, traces, outdir, args.seeds, args.fmus)
+        pages = [f for f in files if f.endswith(".md")]
+        print(f"report -> {', '.join(str(outdir / f) for f in pages)} ({len(files)} files)")
         if readme is not None:
             report.update_readme(readme, rows, outdir, args.seeds)
             print(f"table -> {readme}")
