@@ -52,7 +52,7 @@ def test_build_is_idempotent(fmus, flavour):
     lines = []
     module = build_native if flavour == "native" else build
     module.build_all(next(iter(fmus.values())).parent, log=lines.append)
-    assert all(line.endswith("up to date") for line in lines) and len(lines) == 4
+    assert all(line.endswith("up to date") for line in lines) and len(lines) == len(MODELS)
     assert {n: p.read_bytes() for n, p in fmus.items()} == before
 
 

@@ -42,7 +42,7 @@ def test_build_layout_and_idempotent(fmi3_fmus):
     lines = []
     before = {n: p.read_bytes() for n, p in fmi3_fmus.items()}
     build_all(next(iter(fmi3_fmus.values())).parent, log=lines.append, fmi_version=3)
-    assert len(lines) == 4 and all(line.endswith("up to date") for line in lines)
+    assert len(lines) == len(INTERFACES) and all(line.endswith("up to date") for line in lines)
     assert {n: p.read_bytes() for n, p in fmi3_fmus.items()} == before
     for name, path in fmi3_fmus.items():
         names = set(zipfile.ZipFile(path).namelist())

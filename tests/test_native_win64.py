@@ -30,6 +30,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from models.interface import INTERFACES
+
 HERE = Path(__file__).resolve().parent
 
 
@@ -102,7 +104,7 @@ def exports_and_imports(text: str) -> tuple[set[str], list[str]]:
 
 def test_dlls_export_the_cs_api_and_import_only_system_dlls(fmu_dir):
     fmus = sorted(fmu_dir.glob("*.fmu"))
-    assert len(fmus) == 4
+    assert [f.stem for f in fmus] == sorted(INTERFACES)
     for fmu in fmus:
         name = fmu.stem
         dll = fmu_dir / "dll" / f"{name}.dll"

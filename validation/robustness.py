@@ -43,10 +43,20 @@ class Factor:
     name: str                     # folder under the output directory
     title: str
     axis: str                     # the physical quantity on the x axis, with its unit
-    param: str | None             # the varied FMU parameter (None: one point)
-    points: tuple                 # (x, parameter value) pairs
-    sets: dict = field(default_factory=dict)
+    param: str | None             # the varied FMU parameter; None: points carry their sets
+    points: tuple                 # (x, parameter value) or, with param None, (x, {sets})
+    sets: dict = field(default_factory=dict)    # fixed for every point
     realistic: float | None = None   # the x a real machine sees (for the headline)
+    scenario: Path = SCENARIO
+    note: str = ""                # what the reader must know about this factor's runs
+
+    def sweeps(self, outdir: Path) -> list[tuple[Path, float | None, dict]]:
+        """(folder, x or None for a varied sweep, --set values) of each sweep this factor
+        is made of: one sweep varying `param`, or one per point."""
+        if self.param is not None:
+            return [(outdir / self.name, None, dict(self.sets))]
+        return [(outdir / self.name / f"p{k}", x, {**self.sets, **sets})
+                for k, (x, sets) in enumerate(self.points)]
 
     def x_of(self, value) -> float:
         """The physical x of a parameter value as results.csv writes it."""
@@ -69,6 +79,13 @@ def _kf(dT: float) -> float:
 
 R_HAT_K = (-1.0, -0.1, -0.03, -0.01, -0.003, 0.0, 0.003, 0.01, 0.03, 0.1, 1.0)
 K_F_K = (-2.0, -1.0, -0.5, -0.25, -0.1, 0.0, 0.1, 0.25, 0.5, 1.0, 2.0)
+# the coil electrics the geometry gives (maglev.electrics: Neumann sums over nested filaments)
+L_COIL, M_ADJACENT, M_OUTER = 1.4998e-3, -0.2814e-3, -0.0379e-3
+CURRENT_LOOP = {"plant.amplifier": "current_loop", "plant.L_coil": L_COIL,
+                "plant.M_adjacent": M_ADJACENT, "plant.M_outer": M_OUTER}
+ADC_BITS = (12, 14, 16, 18, 20)
+HALBACH_ORDER = 16      # equals order 32 within 0.3 % in touchdown speed (one seed, measured)
+SHORT = ROOT / "scenarios" / "paper_short_sweep.json"
 
 FACTORS = (
     Factor("r_hat", "Resistance the estimator assumes (R̂ = R (1 + α ΔT), α = 3.93e-3 /K)",
@@ -77,6 +94,47 @@ FACTORS = (
     Factor("k_f", "Force constant of the plant off the controller's (K_f = K_f0 (1 + β ΔT), "
            "β = -1.2e-3 /K)", "magnet temperature error [K]", "plant.K_f0",
            tuple((dT, _kf(dT)) for dT in K_F_K), realistic=8.3),
+    Factor("current_loop", "Coil inductance behind a PI current loop (L = 1.50 mH with the "
+           "unit's mutual inductances, 100 kHz loop, 48 V supply)", "current-loop bandwidth "
+           "[kHz]", None, tuple((f / 1e3, {"plant.loop_bandwidth": f})
+                                for f in (500.0, 1000.0, 2000.0, 5000.0)),
+           sets=CURRENT_LOOP, note="ideal sensing in the loop: the seeds only change the "
+           "estimator's 0.1 % power error; the paper's 0.5 % amplifier error is not used"),
+    Factor("thermal", "Coil self-heating during the flight (lumped thermal model, R̂ = R at "
+           "20 °C, coils start at 20 °C)", "thermal model on", "plant.thermal",
+           ((0.0, False), (1.0, True))),
+    Factor("adc", "ADC resolution of the estimator's u and i (full scale 25 V, 5 A, 1 LSB rms "
+           "input noise, one conversion per sample)", "ADC bits", None,
+           tuple((float(b), {"estimator.adc_bits_u": b, "estimator.adc_bits_i": b})
+                 for b in ADC_BITS),
+           sets={"estimator.error_model": "adc", "estimator.adc_noise_u": 1.0,
+                 "estimator.adc_noise_i": 1.0},
+           note="the adc error model replaces the paper's 0.1 % power error"),
+    Factor("halbach", "Field harmonics of a real 2D Halbach array (modes fitted to magpylib, "
+           f"order {HALBACH_ORDER}; the fundamental as in the paper's model)",
+           "field harmonics on", None,
+           ((0.0, {"plant.field_model": "first_harmonic"}),
+            (1.0, {"plant.field_model": "halbach", "plant.halbach_order": HALBACH_ORDER}))),
+    Factor("turns", "Nested rectangular turns with end turns instead of four bars per coil",
+           "nested turns on", "plant.coil_model", ((0.0, "bars"), (1.0, "turns"))),
+    Factor("com", "Centre of mass above the coil plane with roll and pitch free, one "
+           "amplifier error per coil (30 ms hover: the short scenario)",
+           "centre of mass above the coil plane [mm]", None,
+           tuple((c * 1e3, {"plant.com_z": c}) for c in (0.0, 0.01)),
+           sets={"plant.free_roll": True, "plant.free_pitch": True,
+                 "plant.amp_err_per_coil": True, "plant.foot_x": 0.1, "plant.foot_y": 0.1},
+           scenario=SHORT, note="rotations free cost ~20 s per paper-length case in C (the "
+           "basis is recomputed at every attitude), so these points use the short scenario "
+           "(landing command 30 ms after the hover switch, stop at 0.2 s)"),
+    Factor("combined", "All at once: current loop (L, M, 2 kHz, 0.5 % gain, 1 mA offset, "
+           "1 mA noise), self-heating, magnet 1 K warm, 16-bit ADC with 1 LSB noise, nested "
+           "turns", "combined", None, ((1.0, {}),),
+           sets={**CURRENT_LOOP, "plant.loop_bandwidth": 2000.0, "plant.gain_err": 0.005,
+                 "plant.offset_err": 1e-3, "plant.noise_rms": 1e-3, "plant.thermal": True,
+                 "plant.T_magnet0": 294.15, "plant.coil_model": "turns",
+                 "estimator.error_model": "adc", "estimator.adc_noise_u": 1.0,
+                 "estimator.adc_noise_i": 1.0},
+           note="the field stays first-harmonic (the Halbach field costs 14 s per case)"),
 )
 BY_NAME = {f.name: f for f in FACTORS}
 
@@ -87,8 +145,9 @@ def _value_arg(v) -> str:
     return repr(v) if isinstance(v, float) else str(v)
 
 
-def sweep_argv(f: Factor, seeds: int, outdir: Path, fmu_dir: Path, workers: int) -> list[str]:
-    argv = ["sweep", str(SCENARIO), "--fmu-dir", str(fmu_dir), "--seeds", str(seeds),
+def sweep_argv(f: Factor, seeds: int, outdir: Path, sets: dict, fmu_dir: Path,
+               workers: int) -> list[str]:
+    argv = ["sweep", str(f.scenario), "--fmu-dir", str(fmu_dir), "--seeds", str(seeds),
             "--metrics", METRICS, "-o", str(outdir), "--workers", str(workers), "-q"]
     for p in SEED_PARAMS:
         argv += ["--seed-param", p]
@@ -96,20 +155,26 @@ def sweep_argv(f: Factor, seeds: int, outdir: Path, fmu_dir: Path, workers: int)
         argv += ["--success", c]
     if f.param is not None:
         argv += ["--vary", f"{f.param}=" + ",".join(_value_arg(v) for _, v in f.points)]
-    for k, v in f.sets.items():
+    for k, v in sets.items():
         argv += ["--set", f"{k}={_value_arg(v)}"]
     return argv
 
 
 def run_factor(f: Factor, seeds: int, outdir: Path, fmu_dir: Path, workers: int,
-               report_only: bool = False) -> int:
+               report_only: bool = False, retry_failed: bool = False) -> int:
     from cosim.cli import main
 
-    argv = sweep_argv(f, seeds, outdir / f.name, fmu_dir, workers)
-    if report_only:
-        argv.append("--report-only")
-    print(f"robustness: {f.name}: cosim {' '.join(argv)}", flush=True)
-    return main(argv)
+    for folder, _, sets in f.sweeps(outdir):
+        argv = sweep_argv(f, seeds, folder, sets, fmu_dir, workers)
+        if report_only:
+            argv.append("--report-only")
+        if retry_failed:
+            argv.append("--retry-failed")
+        print(f"robustness: {f.name}: cosim {' '.join(argv)}", flush=True)
+        rc = main(argv)
+        if rc:
+            return rc
+    return 0
 
 
 # --- the report ----------------------------------------------------------------------------
@@ -151,16 +216,11 @@ def _stats(a: np.ndarray, scale: float) -> str:
 
 
 def points_of(f: Factor, outdir: Path) -> list[Point]:
-    path = outdir / f.name / "results.csv"
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
     groups: dict[float, list[dict]] = {}
-    for r in rows:
-        if f.param is None:
-            x = 0.0
-        else:
-            x = f.x_of(r[f.param])
-        groups.setdefault(x, []).append(r)
+    for folder, x, _ in f.sweeps(outdir):
+        with open(folder / "results.csv", newline="") as fh:
+            for r in csv.DictReader(fh):
+                groups.setdefault(f.x_of(r[f.param]) if x is None else x, []).append(r)
     out = []
     for x in sorted(groups):
         rs = groups[x]
@@ -248,23 +308,38 @@ def figure(f: Factor, pts: list[Point], path: Path) -> None:
     plt.close(fig)
 
 
-def report(factors, outdir: Path, report_path: Path, seeds: int) -> str:
+def headline(done: list[tuple[Factor, list[Point]]], seeds: int) -> str:
+    """One line per factor: the tolerated range of the two-sided ones, every point's success
+    count for the others."""
+    lines = [f"Seeds per point: {seeds}; success = {' and '.join(SUCCESS)}."]
+    for f, pts in done:
+        counts = ", ".join(f"{p.x:g}: {p.successes}/{p.n}" for p in pts)
+        if any(p.x < 0 for p in pts) and any(p.x > 0 for p in pts):
+            lo, hi = tolerated(pts, -1), tolerated(pts, +1)
+            lines.append(f"- {f.axis}: ≥ 95 % success from -{lo:g} to +{hi:g} (a real "
+                         f"machine sees about ±{f.realistic:g}); per point {counts}")
+        else:
+            lines.append(f"- {f.axis}: {counts}")
+    return "\n".join(lines)
+
+
+def report(factors, outdir: Path, report_path: Path, seeds: int) -> tuple[str, str]:
+    """(headline, the whole measured part of the report) from the stored sweeps; figures
+    into the report's img/ folder."""
     img = report_path.parent / "img"
-    parts, heads = [], []
+    parts, done = [], []
     for f in factors:
-        if not (outdir / f.name / "results.csv").exists():
+        if not all((d / "results.csv").exists() for d, _, _ in f.sweeps(outdir)):
             continue
         pts = points_of(f, outdir)
+        done.append((f, pts))
         fig_path = img / f"robustness_{f.name}.png"
         figure(f, pts, fig_path)
-        parts.append(f"### {f.title}\n\n![{f.name}](img/{fig_path.name})\n\n{table(f, pts)}\n")
-        if f.param is not None and any(p.x < 0 for p in pts) and any(p.x > 0 for p in pts):
-            heads.append((f, tolerated(pts, -1), tolerated(pts, +1)))
-    lines = [f"Seeds per point: {seeds}; success = {' and '.join(SUCCESS)}.", ""]
-    for f, lo, hi in heads:
-        lines.append(f"- {f.axis}: ≥ 95 % success from -{lo:g} to +{hi:g} "
-                     f"(a real machine sees about ±{f.realistic:g})")
-    return "\n".join(lines) + "\n\n" + "\n".join(parts)
+        note = f"{f.note[0].upper()}{f.note[1:]}.\n\n" if f.note else ""
+        parts.append(f"### {f.title}\n\n{note}![{f.name}](img/{fig_path.name})\n\n"
+                     f"{table(f, pts)}\n")
+    head = headline(done, seeds)
+    return head, head + "\n\n" + "\n".join(parts)
 
 
 def main(argv=None) -> int:
@@ -273,6 +348,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=100, help="seeds per point (default 100)")
     ap.add_argument("--only", nargs="+", choices=sorted(BY_NAME), help="these factors only")
     ap.add_argument("--report-only", action="store_true", help="run nothing, write the report")
+    ap.add_argument("--retry-failed", action="store_true",
+                    help="run the failed cases of the stored sweeps again")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--fmu-dir", type=Path, default=ROOT / "fmus" / "study",
                     help="the FMUs the sweeps load (default fmus/study: a copy of fmus/native "
@@ -282,31 +359,41 @@ def main(argv=None) -> int:
     ap.add_argument("--report", type=Path, default=ROOT / "docs" / "robustness.md",
                     help="the Markdown report: its measured part between the markers is "
                          "rewritten")
+    ap.add_argument("--readme", type=Path, default=None,
+                    help="also write the headline between the robustness-headline markers "
+                         "of this file (README.md)")
     a = ap.parse_args(argv)
     factors = [BY_NAME[n] for n in a.only] if a.only else list(FACTORS)
     for f in factors:
-        rc = run_factor(f, a.seeds, a.outdir, a.fmu_dir, a.workers, a.report_only)
+        rc = run_factor(f, a.seeds, a.outdir, a.fmu_dir, a.workers, a.report_only,
+                        a.retry_failed)
         if rc:
             print(f"robustness: factor {f.name}: cosim sweep exited with {rc}", file=sys.stderr)
             return rc
-    text = report(FACTORS, a.outdir, a.report, a.seeds)
+    head, text = report(FACTORS, a.outdir, a.report, a.seeds)
     write_between_markers(a.report, text)
-    print(text.split("\n\n")[0])
+    if a.readme is not None:
+        write_between_markers(a.readme, head, README_BEGIN, README_END)
+    print(head)
     return 0
 
 
 BEGIN, END = "<!-- robustness:begin -->", "<!-- robustness:end -->"
+README_BEGIN, README_END = "<!-- robustness-headline:begin -->", "<!-- robustness-headline:end -->"
 
 
-def write_between_markers(path: Path, text: str) -> None:
+def write_between_markers(path: Path, text: str, begin: str = BEGIN, end: str = END) -> None:
+    """Replace what stands between the two markers of `path` (a new report if it has none)."""
     if path.exists():
         doc = path.read_text()
-        if BEGIN in doc and END in doc:
-            head, rest = doc.split(BEGIN, 1)
-            tail = rest.split(END, 1)[1]
-            path.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
+        if begin in doc and end in doc:
+            head, rest = doc.split(begin, 1)
+            tail = rest.split(end, 1)[1]
+            path.write_text(f"{head}{begin}\n{text}\n{end}{tail}")
             return
-    path.write_text(f"# Robustness of the paper strategy\n\n{BEGIN}\n{text}\n{END}\n")
+        if begin != BEGIN:
+            raise SystemExit(f"robustness: {path} has no {begin} ... {end} markers")
+    path.write_text(f"# Robustness of the paper strategy\n\n{begin}\n{text}\n{end}\n")
 
 
 if __name__ == "__main__":
