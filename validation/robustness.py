@@ -256,7 +256,7 @@ def tolerated(points: list[Point], side: int, rate: float = 0.95) -> float:
 
 def table(f: Factor, pts: list[Point]) -> str:
     head = (f"| {f.axis} | cases | failed | success (95 % CI) | landed | touchdown median / p95 / "
-            "max [mm/s] | hover mean - z_ce median / p95 / max [µm] | hover |z - z_ce| max: "
+            "max [mm/s] | hover mean - z_ce median / p95 / max [µm] | hover max abs(z - z_ce): "
             "median / p95 / max [µm] | hover / landing switch by zero power |")
     lines = [head, "|" + "---|" * 9]
     for p in pts:

@@ -1,0 +1,66 @@
+"""The plant-realism study (validation/robustness.py): the physical axes convert to the FMU
+parameters as documented, a factor runs end to end through `cosim sweep` and its report is
+built from what the sweep stored."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from maglev.params import PAPER
+from validation import robustness as rb
+
+
+def _point(x, successes, n=100):
+    e = np.array([])
+    return rb.Point(x, n, 0, successes, n, e, e, e, 1.0, 1.0)
+
+
+def test_axes_convert_to_the_fmu_parameters():
+    r_hat = rb.BY_NAME["r_hat"]
+    for dT, value in r_hat.points:
+        assert value == PAPER.R * (1 + 3.93e-3 * dT)
+        assert r_hat.x_of(repr(value)) == dT
+    k_f = rb.BY_NAME["k_f"]
+    # a 1 K warmer magnet weakens the force constant by 0.12 % (NdFeB)
+    assert math.isclose(dict(k_f.points)[1.0] / PAPER.K_f0, 1 - 1.2e-3, rel_tol=1e-15)
+    assert rb.BY_NAME["thermal"].x_of("true") == 1.0
+    assert rb.BY_NAME["turns"].x_of("bars") == 0.0
+
+
+def test_tolerated_range_stops_at_the_first_failing_point():
+    pts = [_point(-1, 10), _point(-0.1, 96), _point(0, 100), _point(0.1, 94), _point(1, 100)]
+    assert rb.tolerated(pts, -1) == 0.1
+    assert rb.tolerated(pts, +1) == 0.0      # 0.1 fails, so 1 does not count
+
+
+def test_per_point_sweeps_carry_the_factor_and_point_settings(tmp_path):
+    f = rb.BY_NAME["adc"]
+    sweeps = f.sweeps(tmp_path)
+    assert [x for _, x, _ in sweeps] == [float(b) for b in rb.ADC_BITS]
+    folder, _, sets = sweeps[0]
+    assert folder == tmp_path / "adc" / "p0"
+    assert sets["estimator.error_model"] == "adc" and sets["estimator.adc_bits_u"] == 12
+    argv = rb.sweep_argv(f, 3, folder, sets, tmp_path, 1)
+    assert argv[argv.index("--seeds") + 1] == "3"
+    assert "estimator.adc_bits_i=12" in argv and "--vary" not in argv
+
+
+def test_a_factor_runs_and_reports(native_fmus, tmp_path):
+    """Two points of the resistance factor, two seeds each, on the short paper scenario with
+    the native FMUs: the table holds 2 cases per point and the R̂ = R point lands softly."""
+    f = rb.Factor("r_hat_mini", "R̂ off", "R̂ error [K of copper]", "estimator.R_hat",
+                  ((0.0, rb._rhat(0.0)), (1.0, rb._rhat(1.0))), scenario=rb.SHORT)
+    fmu_dir = Path(next(iter(native_fmus.values()))).parent
+    assert rb.run_factor(f, 2, tmp_path, fmu_dir, 1) == 0
+    pts = rb.points_of(f, tmp_path)
+    assert [(p.x, p.n, p.failed) for p in pts] == [(0.0, 2, 0), (1.0, 2, 0)]
+    assert pts[0].landed == 2 and np.all(pts[0].touchdown < rb.SOFT)
+    # 1 K of copper: P_z never falls below P_zmin, both switches at the window's end
+    assert pts[1].hover_zero_power == 0.0 and pts[0].hover_zero_power == 1.0
+    head, text = rb.report([f], tmp_path, tmp_path / "docs" / "robustness.md", 2)
+    assert f"- R̂ error [K of copper]: 0: {pts[0].successes}/2, 1: {pts[1].successes}/2" in head
+    assert (tmp_path / "docs" / "img" / "robustness_r_hat_mini.png").stat().st_size > 0
+    assert text.count("| 2 | 0 |") == 2          # cases and failed of both rows
