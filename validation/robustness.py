@@ -282,18 +282,16 @@ def figure(f: Factor, pts: list[Point], path: Path) -> None:
     a1.plot(xs, [100 * p.rate for p in pts], "o-")
     a1.axhline(95, color="grey", ls=":")
     a1.set_ylabel("success [%]")
-    for q, style in ((50, "o-"), (95, "s--")):
-        a2.plot(xs, [np.nanpercentile(p.touchdown, q) * 1e3 if np.isfinite(p.touchdown).any()
-                     else np.nan for p in pts], style, label=f"p{q}")
-    a2.axhline(SOFT * 1e3, color="grey", ls=":")
-    a2.set_ylabel("touchdown speed [mm/s]")
-    a2.legend()
-    for q, style in ((50, "o-"), (95, "s--")):
-        a3.plot(xs, [np.nanpercentile(p.ripple, q) * 1e6 if np.isfinite(p.ripple).any()
-                     else np.nan for p in pts], style, label=f"p{q}")
-    a3.axhline(HOVER_BAND * 1e6, color="grey", ls=":")
-    a3.set_ylabel("hover max |z - z_ce| [µm]")
-    a3.legend()
+    for ax, metric, scale_to, limit, label in (
+            (a2, "touchdown", 1e3, SOFT, "touchdown speed [mm/s]"),
+            (a3, "ripple", 1e6, HOVER_BAND, "hover max |z - z_ce| [µm]")):
+        for q, style in ((50, "o-"), (95, "s--")):
+            vals = [getattr(p, metric) for p in pts]
+            ax.plot(xs, [np.nanpercentile(v, q) * scale_to if np.isfinite(v).any() else np.nan
+                         for v in vals], style, label=f"p{q}")
+        ax.axhline(limit * scale_to, color="grey", ls=":")
+        ax.set_ylabel(label)
+        ax.legend()
     scale = "symlog" if len(xs) > 2 and np.ptp(np.abs(xs[xs != 0])) > 30 * np.min(
         np.abs(xs[xs != 0])) else "linear"
     for a in (a1, a2, a3):
