@@ -4,8 +4,11 @@ equal to src/maglev/power.py, and both estimator FMUs run with the options on.
 Tolerances: the ADC chain (noise, conversion, clipping, averaging) and the inductive term
 are elementwise operations and sequential sums written in the same order in both flavours,
 so they must agree bit for bit. The meter's sums u.i and i.i are numpy dot products in
-Python (BLAS order) against C's sequential loops: a few ulps of terms up to ~1e3 W, so
-1e-12 W absolute (the budget of tests/test_native_physics.py and of the FMU equality tests).
+Python (BLAS: the kernel, FMA or not, is picked at run time) against C's sequential loops:
+each sum of 6 products rounds within 6 ulp of the sum of |terms|, and P_z = P_elec - P_R -
+L_hat i di/dt (then a window mean) carries that into outputs up to ~1e4 W. The terms of a
+run are bounded by a few times its largest output, so METER_ULPS ulp of each output's
+largest magnitude over the run (tests/tolerances.py).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import ctypes
 import numpy as np
 import pytest
 from test_fmus import Host
+from tolerances import assert_close_rel, column_scale
 
 from maglev import noise
 from maglev.params import PAPER, PAPER_SCENARIO
@@ -22,6 +26,8 @@ from maglev.power import SENSING, Adc, PowerMeter, adc_convert, adc_lsb, inducti
 
 D = ctypes.POINTER(ctypes.c_double)
 LIFT = [f"{u}{j}" for u in "AC" for j in (1, 2, 3)]
+# 2 sums x 6 products x a term-to-output ratio <= 4 (checked for the random rows below)
+METER_ULPS = 48
 SENSING_ORDER = ("L_hat", "adc_bits_u", "adc_bits_i", "adc_fs_u", "adc_fs_i", "adc_noise_u",
                  "adc_noise_i", "adc_samples", "dt")
 
@@ -125,7 +131,7 @@ def test_meter_with_sensing_equals_python(lib, model, opt, sens):
     u, i = rng.uniform(-30, 30, (n, 6)), rng.uniform(-6, 6, (n, 6))   # both ADCs clip
     h = np.where(rng.uniform(size=n) < 0.5, 0.0, rng.uniform(5e-6, 2e-5, n))  # 0: dt
     c, py = meter_pair(lib, model, opt, svec(**sens), u, i, h)
-    np.testing.assert_allclose(c, py, rtol=0, atol=1e-12)
+    assert_close_rel(c, py, METER_ULPS, column_scale(py), "C vs Python meter")
     assert np.abs(py).max() > 10.0
 
 
@@ -186,14 +192,14 @@ def test_both_estimator_fmus_with_the_options_on_are_equal(python_fmus, native_f
     h = np.where(np.arange(n) % 7 == 0, 2e-5, 1e-5)   # a varying step: di/dt uses it
     py, nat = fmu_run(python_fmus["PowerEstimator"], u, i, h), \
         fmu_run(native_fmus["PowerEstimator"], u, i, h)
-    assert np.max(np.abs(py - nat)) <= 1e-12
+    assert_close_rel(nat, py, METER_ULPS, column_scale(py), "native vs pythonfmu")
     # and the FMUs compute what maglev.power computes
     pm = PowerMeter(PAPER.R, "adc", PAPER_SCENARIO.power_err, window=3, seed=5,
                     **{k: v for k, v in OPTIONS.items()
                        if k.startswith("adc_") or k == "L_hat"})
     ref = np.array([pm.measure(u[k], i[k], h[k]) for k in range(n)])
     assert np.array_equal(py, ref)
-    assert np.max(np.abs(nat - ref)) <= 1e-12
+    assert_close_rel(nat, ref, METER_ULPS, column_scale(ref), "native vs maglev.power")
     # the options are on: the L_hat term is large against the exact power u.i - R i^2
     exact = (u * i).sum(1) - PAPER.R * (i * i).sum(1)
     assert np.max(np.abs(py[:, 0] - exact)) > 1.0
