@@ -1,10 +1,10 @@
 """The native physics (models/native/src, C99) held equal to src/maglev on random inputs.
 
-Tolerances: the C mirrors each Python expression in the same order, so most values agree to
-a few ulps; where numpy sums in another order (BLAS dot products, complex matmul) the
-difference stays within ~1e-15 relative per operation. 1e-12 relative is the budget for
-single evaluations; integrated runs get 1e-12 absolute in SI units (item 4 of the native
-FMU issue), random generators must agree bit for bit.
+Tolerances (tests/tolerances.py): random generators and expressions built from the same
+libm calls in the same order (math.*, not numpy's SIMD kernels) agree bit for bit. Where
+numpy computes (its own SIMD exp/cos, chosen per CPU, and BLAS sums in another order) the
+difference is bounded in ulps of the largest magnitude compared: the budget at each test
+says why; integrated runs get RUN_ULPS of each quantity's block (block_scale).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tolerances import METER_ULPS, RUN_ULPS, assert_close_rel, block_scale, column_scale
 
 from maglev import noise, strategy, wrench
 from maglev.commutation import coil_currents
@@ -28,6 +29,13 @@ PARAM_ORDER = ("tau", "K_f0", "K2", "K3", "m", "g", "R", "n_turns", "h_coil", "L
                "c_bundle", "side_spacing", "Y0", "X0", "Ixx", "Iyy", "Izz", "field_model",
                "halbach_order", "coil_model")
 MODEL_NAMES = {"field_model": FIELD_MODELS, "coil_model": COIL_MODELS}  # C: the index
+# an entry of the wrench basis sums 4 bars, each a product of ~6 factors (box moments of
+# complex exponentials, a 3-term dot or cross product): ~30 roundings per flavour, each within
+# an ulp of the largest entry (3.5 ulp seen over the 40 trials); 64 leaves a margin of 2
+BASIS_ULPS = 64
+# plant run columns: q, qd, u, i, wrench, contact, v_impact, touchdowns
+RUN_BLOCKS = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 24),
+              slice(24, 36), slice(36, 42))
 D = ctypes.POINTER(ctypes.c_double)
 
 
@@ -112,7 +120,8 @@ def test_c_error_stream_refuses_bad_input(lib):
 # --- parameters --------------------------------------------------------------------------------
 def test_B0_and_parameter_checks(lib):
     lib.t_B0.restype = ctypes.c_double
-    assert lib.t_B0(ptr(pvec())) == pytest.approx(PAPER.B0, rel=1e-15)
+    # exact: the same expression in the same order, the same libm sin/expm1 in this process
+    assert lib.t_B0(ptr(pvec())) == PAPER.B0
     for name, bad in (("m", -1.0), ("tau", 0.0), ("Y0", 0.0), ("K_f0", 0.0), ("R", np.nan)):
         p = pvec()
         p[PARAM_ORDER.index(name)] = bad
@@ -144,8 +153,8 @@ def test_wrench_basis_equals_python_at_random_attitudes(lib):
         lib.t_wrench_basis(ptr(pvec(params)), ptr(att), ptr(out))
         c = out[0::2] + 1j * out[1::2]
         py = wrench.wrench_basis(wrench.rotation(*att), params).ravel()
-        scale = np.abs(py).max()
-        assert np.abs(c - py).max() <= 1e-12 * scale, trial
+        assert_close_rel(c.real, py.real, BASIS_ULPS, np.abs(py).max(), f"trial {trial}")
+        assert_close_rel(c.imag, py.imag, BASIS_ULPS, np.abs(py).max(), f"trial {trial}")
 
 
 def test_wrench_matrix_equals_python_at_random_poses(lib):
@@ -156,7 +165,7 @@ def test_wrench_matrix_equals_python_at_random_poses(lib):
         out = np.zeros(72)
         lib.t_wrench_matrix(ptr(pvec()), ptr(pose), ptr(out))
         py = wrench.wrench_matrix(pose, PAPER).ravel()
-        assert np.abs(out - py).max() <= 1e-12 * np.abs(py).max()
+        assert_close_rel(out, py, BASIS_ULPS, what=f"pose {pose}")
 
 
 # --- commutation and strategy ------------------------------------------------------------------
@@ -169,7 +178,9 @@ def test_coil_currents_equal_python(lib):
         out = np.zeros(12)
         lib.t_coil_currents(ptr(c), ctypes.c_double(F), ctypes.c_double(z), ptr(out))
         py = coil_currents(F, z, c[4], c[5], *c[:4])
-        assert np.abs(out - py).max() <= 1e-13 * np.abs(py).max()
+        # I_dz cos(k x + phase): numpy's SIMD cos against libm, each within 1 ulp, the argument
+        # (|k x| < 2) and the dq currents' exp/products within a few more: 16 ulp of the largest
+        assert_close_rel(out, py, 16, what="coil currents")
 
 
 def test_plan_equals_python(lib):
@@ -181,13 +192,17 @@ def test_plan_equals_python(lib):
         lib.t_plan(ctypes.c_double(z_ce), ctypes.c_double(0.005), ctypes.c_double(PAPER.tau),
                    ctypes.c_double(PAPER.m), ctypes.c_double(PAPER.g), ptr(out))
         py = strategy.plan(z_ce, 0.005, PAPER.tau, PAPER.m, PAPER.g)
-        assert out[0] == pytest.approx(py.z_cf, rel=1e-15, abs=0)
+        assert out[0] == py.z_cf              # exact: the same math.log/expm1 expression
+        # t_run: two quadratures of one integral, each to ~1e-13 (numerical accuracy)
         assert out[1] == pytest.approx(py.t_run, rel=1e-12, abs=0)
-        assert out[3] == pytest.approx(py.P_zmax, rel=1e-14, abs=0)
+        # P = m g e^{k(z_cf - z)} sqrt(2 g E(z)): numpy's exp/expm1/sqrt against libm, E
+        # written to keep its relative accuracy, |k (z_cf - z)| < 1: <= 8 ulp per flavour
+        assert_close_rel(out[3], py.P_zmax, 16, what="P_zmax")
         for z in rng.uniform(0, z_ce, 5):
-            assert lib.t_rise_power(*map(ctypes.c_double, (z, z_ce, PAPER.tau, PAPER.m,
-                                                           PAPER.g))) == pytest.approx(
-                float(strategy.rise_power(z, z_ce, PAPER.tau, PAPER.m, PAPER.g)), rel=1e-14)
+            assert_close_rel(lib.t_rise_power(*map(ctypes.c_double, (z, z_ce, PAPER.tau, PAPER.m,
+                                                           PAPER.g))),
+                float(strategy.rise_power(z, z_ce, PAPER.tau, PAPER.m, PAPER.g)), 16,
+                what="rise power (as P_zmax)")
 
 
 def test_condition_messages_equal_python(lib):
@@ -233,10 +248,11 @@ def hover_currents(z_hat, n, jitter=0.0, seed=0):
     return base * (1 + jitter * rng.standard_normal((n, 1)))
 
 
-def assert_close(c, py, atol=1e-12):
-    diff = np.abs(c - py)
-    k, j = np.unravel_index(diff.argmax(), diff.shape)
-    assert diff.max() <= atol, f"step {k}, column {j}: {c[k, j]!r} vs {py[k, j]!r}"
+def assert_close(c, py):
+    """A plant run: the contact flag and touchdown count exactly (integers), the rest within
+    RUN_ULPS of each quantity's largest magnitude over the run."""
+    assert np.array_equal(c[:, [42, 44]], py[:, [42, 44]])
+    assert_close_rel(c, py, RUN_ULPS, block_scale(py, *RUN_BLOCKS), "C vs Python run")
 
 
 def test_plant_takeoff_and_landing_equals_python(lib):
@@ -267,7 +283,7 @@ def test_plant_translation_and_rotation_free_equal_python(lib):
     assert_close(c, py)
     c, py = run_both(lib, (True, True, True, True, True, True), cur[:60],
                      q0=(1e-3, -2e-3, 1e-3, 0.01, -0.02, 0.03))
-    assert_close(c, py, atol=1e-11)      # u ~ 10 V: a few ulps of the general path's sums
+    assert_close(c, py)
 
 
 def test_plant_refuses_bad_options(lib):
@@ -298,4 +314,4 @@ def test_meter_equals_python(lib, model, opt):
     pm = PowerMeter(opt[0], model, opt[1], opt[2], opt[3], opt[4], opt[5], int(opt[6]),
                     int(opt[7]))
     py = np.array([pm.measure(u[k], i[k]) for k in range(n)])
-    assert_close(out, py, atol=1e-12)
+    assert_close_rel(out, py, METER_ULPS, column_scale(py), "C vs Python meter")

@@ -7,8 +7,8 @@ so they must agree bit for bit. The meter's sums u.i and i.i are numpy dot produ
 Python (BLAS: the kernel, FMA or not, is picked at run time) against C's sequential loops:
 each sum of 6 products rounds within 6 ulp of the sum of |terms|, and P_z = P_elec - P_R -
 L_hat i di/dt (then a window mean) carries that into outputs up to ~1e4 W. The terms of a
-run are bounded by a few times its largest output, so METER_ULPS ulp of each output's
-largest magnitude over the run (tests/tolerances.py).
+run are bounded by twice its largest output (1.2x for the random rows below), so
+METER_ULPS = sum_ulps(12, 2) ulp of each output's largest magnitude over the run.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import ctypes
 import numpy as np
 import pytest
 from test_fmus import Host
-from tolerances import assert_close_rel, column_scale
+from tolerances import METER_ULPS, assert_close_rel, column_scale
 
 from maglev import noise
 from maglev.params import PAPER, PAPER_SCENARIO
@@ -26,8 +26,6 @@ from maglev.power import SENSING, Adc, PowerMeter, adc_convert, adc_lsb, inducti
 
 D = ctypes.POINTER(ctypes.c_double)
 LIFT = [f"{u}{j}" for u in "AC" for j in (1, 2, 3)]
-# 2 sums x 6 products x a term-to-output ratio <= 4 (checked for the random rows below)
-METER_ULPS = 48
 SENSING_ORDER = ("L_hat", "adc_bits_u", "adc_bits_i", "adc_fs_u", "adc_fs_i", "adc_noise_u",
                  "adc_noise_i", "adc_samples", "dt")
 
