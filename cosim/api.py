@@ -12,6 +12,7 @@ from __future__ import annotations
 import datetime
 import json
 import logging
+import os
 import platform
 import time
 from dataclasses import dataclass, field
@@ -21,18 +22,22 @@ import numpy as np
 
 from . import __version__
 from .checks import Checked, check_scenario
-from .errors import RunFailure
+from .errors import ResultsNotWritten, RunFailure, RunInterrupted
 from .plots import write_plots
 from .results import (
     SUMMARY_FILE,
     CsvStream,
+    commit,
+    cut_to_last_row,
     marked,
     prepare_outdir,
     remove_stale,
+    staged,
+    units_path,
     write_summary,
 )
 from .scenario import Overrides, Scenario, load_scenario, parse_value
-from .stepping import Outcome, Recording, run_checked
+from .stepping import Outcome, Recording, run_checked, stop_on_signals
 
 log = logging.getLogger("cosim")
 
@@ -169,43 +174,181 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
 
 
 def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
-                         plots: bool = True) -> RunResult:
-    """Step an already checked scenario; write results to outdir (if given). The rows stream
-    to disk as the run goes; a run that does not complete writes only '.incomplete' files."""
-    sc = ck.scenario
-    started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+                         plots: bool = True, signals: dict | None = None) -> RunResult:
+    """Step an already checked scenario; write results to outdir (if given).
+
+    The run owns outdir while it runs (a lock: a second run there is BadInput). The rows
+    stream to '<stem>.incomplete.csv' as the run goes, the plots and the summary are written
+    under staged names, and only a complete run renames them all to their final names, at
+    the very end (cosim.results.commit); a run that does not complete (an FMU failed, a
+    signal at any moment, a full disk) leaves only '.incomplete' files. SIGINT and SIGTERM
+    only set a flag from here to the end (signals: a caller's flag of stop_on_signals)."""
+    flag: dict = signals if signals is not None else {}
     outdir_p = Path(outdir) if outdir is not None else None
     # the metrics function is imported before any FMU runs: a bad name costs nothing, and
     # FMUs that put their own packages on sys.path (pythonfmu) cannot shadow its imports
+    sc = ck.scenario
     metrics_fn = load_metrics(sc.doc.get("metrics"), sc.file) if sc.doc.get("metrics") else None
-    stream = None
-    if outdir_p is not None:
-        prepare_outdir(outdir_p)
-        stream = CsvStream(outdir_p, sc.results_file)
-    out = run_checked(ck, progress=progress, sink=stream.flush if stream else None)
+    with stop_on_signals(flag):
+        lock = prepare_outdir(outdir_p) if outdir_p is not None else None
+        try:
+            return _run_and_write(ck, outdir_p, progress, plots, flag, metrics_fn)
+        finally:
+            if lock is not None:
+                lock.release()
+
+
+class _Writing:
+    """The output side of one run: what went wrong writing it, signals after stepping."""
+
+    def __init__(self, ck: Checked, outdir: Path, out: Outcome, flag: dict):
+        self.ck, self.outdir, self.out, self.flag = ck, outdir, out, flag
+        # signals told already: the one that stopped the stepping (a signal after the last
+        # tick of a complete stepping is honoured here)
+        self.seen = flag.get("count", 0) if out.signum is not None else 0
+        self.error: ResultsNotWritten | None = \
+            out.failure if isinstance(out.failure, ResultsNotWritten) else None
+
+    def failed(self, e: OSError, what: str) -> None:
+        """A write failed: the run ends incomplete (the first such error is the one told)."""
+        if self.error is not None:
+            return
+        out = self.out
+        self.error = ResultsNotWritten("master", f"writing {what}: {e.strerror or e}", 3,
+                                       self.ck.time_of(out.steps_done), out.steps_done, [],
+                                       directory=str(self.outdir))
+        if out.failure is None:
+            out.failure, out.complete = self.error, False
+        else:
+            out.warnings.append(self.error.report())
+
+    def signalled(self, phase: str) -> bool:
+        """A signal arrived after stepping: a complete run becomes an interrupted one (its
+        files stay .incomplete); True when the writing should stop."""
+        if self.flag.get("count", 0) <= self.seen:
+            return False
+        out = self.out
+        if out.complete:
+            signum = self.flag["signum"]
+            out.failure = RunInterrupted("master", signal_name(signum), 0,
+                                         self.ck.time_of(out.steps_done), out.steps_done, [],
+                                         phase=phase)
+            out.complete, out.signum = False, signum
+        return True
+
+
+def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bool,
+                   flag: dict, metrics_fn) -> RunResult:
+    sc = ck.scenario
+    started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    stream = CsvStream(outdir_p, sc.results_file) if outdir_p is not None else None
+
+    def sink(m) -> None:
+        try:
+            stream.flush(m)
+            err = getattr(stream, "error", None)     # the writer thread's
+            if err is not None:
+                raise err
+        except OSError as e:
+            raise ResultsNotWritten("master", f"writing {stream.path.name}: {e.strerror or e}",
+                                    3, ck.time_of(m.k), m.k, [],
+                                    directory=str(outdir_p)) from None
+
+    out = run_checked(ck, progress=progress, sink=sink if stream else None, signals=flag)
     files: dict[str, str] = {}
     timings = {"stepping_s": out.wall_time}
-    if outdir_p is not None:
+    w = _Writing(ck, outdir_p, out, flag) if outdir_p is not None else None
+    kept_rows = None
+    moves: list[tuple[Path, Path]] = []      # (staged, final): a complete run's renames
+    drawn: list[str] = []                    # the plot files drawn (staged while complete)
+    if w is not None:
         t0 = time.perf_counter()
-        files["results"] = stream.finish(out.recording, out.complete)
+        csv = outdir_p / marked(sc.results_file, False)
+        try:
+            stream.finish(out.recording, False)      # renamed with the others at the end
+        except OSError as e:
+            w.failed(e, csv.name)
+        files["results"] = csv.name
+        if w.error is not None and csv.is_file():    # no torn row: cut to the last whole one
+            kept_rows = cut_to_last_row(csv)
+            w.error.kept = f"{kept_rows} complete rows in {csv.name}"
         timings["csv_s"] = time.perf_counter() - t0
+        w.signalled("writing the CSV")
         stepped = len(out.recording.time) > 1
-        if plots and sc.plots and (out.complete or stepped):
+        if plots and sc.plots and (out.complete or stepped) and w.error is None:
             t0 = time.perf_counter()
-            files["plots"] = write_plots(outdir_p, sc.plots, out.recording, out.complete)
+            complete = out.complete
+            for p in sc.plots:
+                if w.signalled("drawing the plots"):
+                    break
+                try:
+                    write_plots(outdir_p, [p], out.recording, complete)
+                except OSError as e:
+                    staged(outdir_p / marked(p.file, complete)).unlink(missing_ok=True)
+                    w.failed(e, marked(p.file, complete))
+                    break
+                drawn.append(p.file)
             timings["plots_s"] = time.perf_counter() - t0
-        files["summary"] = marked(SUMMARY_FILE, out.complete)
+            w.signalled("drawing the plots")
+            if not out.complete:                     # the plots of an incomplete run
+                for name in drawn:
+                    src = staged(outdir_p / marked(name, complete))
+                    os.replace(src, outdir_p / marked(name, False))
+            if drawn:
+                files["plots"] = [marked(name, out.complete) for name in drawn]
         if out.complete:
-            remove_stale(outdir_p, [sc.results_file, SUMMARY_FILE,
-                                    *(p.file for p in sc.plots)])
+            moves = [(csv, outdir_p / sc.results_file),
+                     (units_path(csv), units_path(outdir_p / sc.results_file)),
+                     *((staged(outdir_p / name), outdir_p / name) for name in drawn)]
+            files["results"] = sc.results_file
     summary = summary_of(sc, ck, out, files, started)
     summary["timings"] = timings
     res = RunResult(out.complete, out.recording, summary, ck, outdir_p, files, out.failure)
     if metrics_fn is not None and out.complete:
         summary["metrics"] = run_metrics(sc.doc["metrics"], metrics_fn, res)
-    if outdir_p is not None:
+    if w is None:
+        return res
+    if out.complete:
+        files["summary"] = SUMMARY_FILE
+        final = outdir_p / SUMMARY_FILE
+        try:
+            _write_staged(final, summary)
+        except OSError as e:
+            w.failed(e, SUMMARY_FILE)
+        if not w.signalled("writing the summary") and out.complete:
+            commit([*moves, (staged(final), final)])
+            remove_stale(outdir_p, [sc.results_file, SUMMARY_FILE,
+                                    *(p.file for p in sc.plots)])
+            return res
+        staged(final).unlink(missing_ok=True)
+        for name in drawn:                           # drawn complete, kept as incomplete
+            os.replace(staged(outdir_p / name), outdir_p / marked(name, False))
+        if "plots" in files:
+            files["plots"] = [marked(name, False) for name in drawn]
+        files["results"] = marked(sc.results_file, False)
+        summary = summary_of(sc, ck, out, files, started) | {"timings": timings}
+        res = RunResult(False, out.recording, summary, ck, outdir_p, files, out.failure)
+    if kept_rows is not None:
+        summary["rows"] = kept_rows
+    files["summary"] = marked(SUMMARY_FILE, False)
+    try:
         write_summary(outdir_p / files["summary"], summary)
+    except OSError as e:
+        w.failed(e, files["summary"])
+        del files["summary"]
+    res.complete, res.failure = out.complete, out.failure
     return res
+
+
+def _write_staged(final: Path, summary: dict) -> None:
+    """The summary of a complete run under its staged name (commit() renames it)."""
+    text = json.dumps(summary, indent=2, sort_keys=False) + "\n"
+    try:
+        with open(staged(final), "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+    except OSError:
+        staged(final).unlink(missing_ok=True)
+        raise
 
 
 def load_metrics(spec: str, file: str):

@@ -13,6 +13,22 @@ from dataclasses import dataclass, field
 EXIT_OK = 0
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
+ECHO_LIMIT = 120   # characters of an echoed value (a name, a path, a string) in a message
+
+
+def shorten(value, limit: int = ECHO_LIMIT) -> str:
+    """A value as a message echoes it: its text, cut in the middle to `limit` characters
+    (a 100 MB parameter name must not become a 100 MB message)."""
+    text = value if isinstance(value, str) else str(value)
+    if len(text) <= limit:
+        return text
+    keep = max(limit - 30, 10)
+    return f"{text[:keep // 2]}...[{len(text) - keep} characters cut]...{text[-(keep // 2):]}"
+
+
+def shown(value, limit: int = ECHO_LIMIT) -> str:
+    """repr() of a value, cut like shorten()."""
+    return shorten(repr(value), limit)
 
 
 @dataclass
@@ -99,11 +115,42 @@ class RunFailure(CosimError):
 
 @dataclass
 class RunInterrupted(RunFailure):
-    """SIGINT or SIGTERM stopped the run between two steps (function: the signal's name)."""
+    """SIGINT or SIGTERM stopped the run (function: the signal's name): between two steps,
+    or after the last one while the results were being written (phase)."""
+
+    phase: str = ""        # "" while stepping, else what was being done ("writing the plots")
 
     def report(self) -> str:
+        if self.phase:
+            return (f"interrupted by {self.function} while {self.phase} (every step done, "
+                    f"t={self.time!r}): the results are kept under .incomplete names")
         return (f"interrupted by {self.function} at t={self.time!r} (step {self.step}): "
                 "stopped between two steps, the FMUs terminated")
+
+
+@dataclass
+class NonFiniteOutput(RunFailure):
+    """An FMU output (recorded or connected) became NaN or infinite: the run stops there
+    (instance: the FMU, function: the variable)."""
+
+    value: float = float("nan")
+
+    def report(self) -> str:
+        return (f"run stopped: non-finite value {self.value!r} in {self.instance}."
+                f"{self.function} at t={self.time!r} (step {self.step}); the rows up to it "
+                "are kept")
+
+
+@dataclass
+class ResultsNotWritten(RunFailure):
+    """Writing the results failed (a full disk, an I/O error): the run ends there."""
+
+    directory: str = ""
+    kept: str = ""          # what is on disk: "1234 complete rows in results.incomplete.csv"
+
+    def report(self) -> str:
+        return (f"cannot write the results in {self.directory}: {self.function}"
+                + (f"; kept {self.kept}" if self.kept else ""))
 
 
 STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}

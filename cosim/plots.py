@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .fmu import FLOAT_TYPES
-from .results import marked
+from .results import marked, staged
 from .scenario import PlotSpec
 from .stepping import Recording
 
@@ -55,6 +55,8 @@ def _draw(ax, p: PlotSpec, rec: Recording, index: dict, window=None) -> None:
 
 
 def write_plots(outdir: Path, plots: list[PlotSpec], rec: Recording, complete: bool) -> list[str]:
+    """Draw each plot into staged(outdir / its file name, marked when incomplete); returns
+    the names (the caller renames the staged files to them)."""
     if not plots:
         return []
     import matplotlib
@@ -81,7 +83,9 @@ def write_plots(outdir: Path, plots: list[PlotSpec], rec: Recording, complete: b
         name = marked(p.file, complete)             # never over a complete run's plot
         path = outdir / name
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path)
-        plt.close(fig)
+        try:        # under its staged name: the caller renames it (never a torn PNG)
+            fig.savefig(staged(path), format=path.suffix[1:] or "png")
+        finally:
+            plt.close(fig)
         written.append(name)
     return written

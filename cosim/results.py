@@ -48,27 +48,77 @@ def marked(name: str, complete: bool) -> str:
 csv_name = marked
 
 
-def prepare_outdir(outdir: Path) -> None:
-    """Create the output directory and make sure files can be written there, before the
-    run, so that a bad -o costs nothing and says so (BadInput, exit 2)."""
+STAGED_SUFFIX = ".cosim-tmp"   # a file being written; it gets its name by one rename
+
+
+def staged(path: Path) -> Path:
+    """Where `path` is written before it takes its name (never a torn file under a name)."""
+    return path.with_name(path.name + STAGED_SUFFIX)
+
+
+def prepare_outdir(outdir: Path):
+    """Create the output directory, take its lock (one run owns it, see dirlock) and make
+    sure files can be written there, before the run, so that a bad -o costs nothing and says
+    so (BadInput, exit 2). Returns the held DirLock; files a killed run left half-written are
+    removed."""
+    from .dirlock import lock_dir
     from .errors import BadInput, Issue
 
     try:
         outdir.mkdir(parents=True, exist_ok=True)
-        probe = outdir / f".cosim-write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
     except OSError as e:
         raise BadInput(Issue(f"cannot write results there: {e.strerror or e}",
                              file=str(outdir), json_path="-o/--outdir")) from None
+    lock = lock_dir(outdir)
+    try:
+        probe = outdir / f".cosim-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+        for left in outdir.glob("*" + STAGED_SUFFIX):
+            left.unlink()
+    except OSError as e:
+        lock.release()
+        raise BadInput(Issue(f"cannot write results there: {e.strerror or e}",
+                             file=str(outdir), json_path="-o/--outdir")) from None
+    return lock
 
 
 def _write_atomic(path: Path, text: str) -> None:
+    """Write a file whole or not at all: to its staged name, then renamed (an error, e.g. a
+    full disk, removes the staged file and is raised)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8", newline="\n") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    tmp = staged(path)
+    try:
+        with open(tmp, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def cut_to_last_row(path: Path) -> int:
+    """Cut a CSV after its last complete line (a write that failed half way leaves a torn
+    row); returns the number of data rows kept (the header not counted)."""
+    chunk = 1 << 20
+    with open(path, "rb+") as f:
+        end = f.seek(0, os.SEEK_END)
+        pos = end
+        while pos > 0:
+            start = max(pos - chunk, 0)
+            f.seek(start)
+            nl = f.read(pos - start).rfind(b"\n")
+            if nl >= 0:
+                pos = start + nl + 1
+                break
+            pos = start
+        if pos != end:
+            f.truncate(pos)
+        f.seek(0)
+        lines = 0
+        while block := f.read(chunk):
+            lines += block.count(b"\n")
+    return max(lines - 1, 0)
 
 
 def csv_header(rec: Recording) -> str:
@@ -171,3 +221,17 @@ def remove_stale(outdir: Path, names: list[str]) -> None:
 
 def write_summary(path: Path, summary: dict) -> None:
     _write_atomic(path, json.dumps(summary, indent=2, sort_keys=False) + "\n")
+
+
+def commit(moves: list[tuple[Path, Path]]) -> None:
+    """The renames that make a run's files final, the summary's last; SIGINT and SIGTERM wait
+    until they are all done (a run is final in all its files or in none of them)."""
+    import signal
+
+    block = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, block)
+    try:
+        for src, dst in moves:
+            os.replace(src, dst)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)

@@ -724,15 +724,22 @@ class Interrupted(Exception):
 
 @contextlib.contextmanager
 def stop_on_signals(flag: dict):
-    """SIGINT and SIGTERM only set flag["signum"] (a handler that raised would land inside an
-    FMU's own Python code); the loop looks at it every tick. Main thread only."""
+    """SIGINT and SIGTERM only set flag["signum"] and count flag["count"] (a handler that
+    raised would land inside an FMU's own Python code, or between two renames of the
+    results); the loop looks at it every tick, the writing of the results between its
+    steps. Nested uses with one flag share it. Main thread only."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+
+    def note(signum, frame):
+        flag["signum"] = signum
+        flag["count"] = flag.get("count", 0) + 1
+
     old = {}
     for name in SIGNALS:
         sig = getattr(signal, name)
-        old[sig] = signal.signal(sig, lambda signum, frame: flag.__setitem__("signum", signum))
+        old[sig] = signal.signal(sig, note)
     try:
         yield
     finally:
@@ -741,19 +748,24 @@ def stop_on_signals(flag: dict):
 
 
 def run_checked(checked: Checked, progress: bool = False, loop: str | None = None,
-                sink=None) -> Outcome:
+                sink=None, signals: dict | None = None) -> Outcome:
     """Initialize, step and terminate; never raises for FMU failures (see Outcome.failure).
     loop: "c", "python" or None (the C loop when it can be had). sink(master), if given, is
     called about every FLUSH_S seconds and at the end: the rows recorded so far can be
-    streamed out (a killed run keeps them)."""
+    streamed out (a killed run keeps them); a RunFailure it raises (results that cannot be
+    written) ends the run. A non-finite output ends it too (cosim.finite). signals: the flag
+    dict of a caller's stop_on_signals (a signal before the run stops it at once)."""
+    from .finite import FiniteGuard
+
     m = Master(checked, loop)
+    guard = FiniteGuard(checked)
     n = checked.n_steps
     t0 = _time.perf_counter()
     failure = None
     ended = None
     interrupted = None
     bar = None
-    flag: dict = {}
+    flag: dict = signals if signals is not None else {}
     with stop_on_signals(flag):
         try:
             m.initialize()
@@ -769,6 +781,7 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
                     raise Interrupted(flag["signum"])
                 if bar is not None:
                     bar.update(k - bar.n)
+                guard.check(m)
                 if sink is not None:
                     sink(m)
                 # next tick after about FLUSH_S of wall time at the pace so far
@@ -780,6 +793,7 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
             if "signum" in flag:
                 raise Interrupted(flag["signum"])
             m.loop(0, n, on_tick, min(256, max(n, 1)))
+            guard.check(m)
             if bar:
                 bar.update(n - bar.n)
         except Terminated as e:             # the FMU asked for it: a complete, shorter run
@@ -803,8 +817,19 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
             status = failure.status if isinstance(failure, RunFailure) else 0
             m.close(failed=status >= 3 and interrupted is None)
     wall = _time.perf_counter() - t0
-    if sink is not None and hasattr(m, "rec"):
-        sink(m)
+    if hasattr(m, "rec"):
+        if ended is not None:           # the rows up to where the FMU ended the run
+            try:
+                guard.check(m)
+            except RunFailure as e:
+                failure = e
+        if guard.cut is not None:       # nothing after the first non-finite row
+            m.rows_done = min(m.rows_done, guard.cut)
+        if sink is not None:
+            try:
+                sink(m)
+            except RunFailure as e:
+                failure = failure or e
     rec = m.recording() if hasattr(m, "rec") else Recording(
         np.zeros(0, np.int64), np.zeros(0), [f"{i}.{v.name}" for i, v in checked.record],
         [v.unit for _, v in checked.record], [v.type for _, v in checked.record],

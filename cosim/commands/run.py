@@ -42,25 +42,46 @@ def format_value(v) -> str:
 
 
 def run(args) -> int:
+    from ..stepping import stop_on_signals
+
+    flag: dict = {}
+    with stop_on_signals(flag):     # honoured from here to the exit, writing included
+        return _run(args, flag)
+
+
+def _run(args, flag: dict) -> int:
     from .. import api
     from ..checks import check_scenario
-    from ..errors import EXIT_OK, EXIT_RUN_FAILED
+    from ..errors import EXIT_OK, EXIT_RUN_FAILED, ResultsNotWritten
     from ..scenario import load_scenario
 
     sc = load_scenario(args.scenario, overrides_from_args(args))
     ck = check_scenario(sc)
     for w in ck.warnings:
         print(w.format(), file=sys.stderr)
+    if "signum" in flag:
+        name = signal.Signals(flag["signum"]).name
+        print(f"interrupted by {name} before the run started: nothing written",
+              file=sys.stderr)
+        return 128 + flag["signum"]
     outdir = Path(args.outdir) if args.outdir else Path("results") / Path(args.scenario).stem
     progress = not args.quiet and sys.stderr.isatty()
     res = api.run_checked_scenario(ck, outdir=outdir, progress=progress,
-                                   plots=not args.no_plots)
+                                   plots=not args.no_plots, signals=flag)
     s = res.summary
     if res.failure is not None:
         print(str(res.failure), file=sys.stderr)
-        print(f"partial results ({s['rows']} rows, {s['steps_done']} of {s['steps_total']} "
-              f"steps) in {outdir / res.files['results']}, summary in "
-              f"{outdir / res.files['summary']}", file=sys.stderr)
+        summary = (f"summary in {outdir / res.files['summary']}" if "summary" in res.files
+                   else "no summary (it could not be written)")
+        if not isinstance(res.failure, ResultsNotWritten):
+            print(f"partial results ({s['rows']} rows, {s['steps_done']} of "
+                  f"{s['steps_total']} steps) in {outdir / res.files['results']}, {summary}",
+                  file=sys.stderr)
+        else:
+            print(summary, file=sys.stderr)
+        for w in s["warnings"]:
+            if w.startswith("cannot write the results"):
+                print(w, file=sys.stderr)
         if s["interrupted_by"]:      # the shell's convention: 128 + the signal's number
             return 128 + int(getattr(signal, s["interrupted_by"]))
         return EXIT_RUN_FAILED

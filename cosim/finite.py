@@ -1,0 +1,61 @@
+"""NaN and infinities in FMU outputs stop a run: the first non-finite value of a recorded
+Real column (exact to the row) or of a connected Real output that is not recorded (seen at
+the master's ticks, about every 0.25 s of wall time) becomes a NonFiniteOutput failure
+naming the FMU, the variable and the time; the rows up to and including that one are kept.
+Used by every run (`cosim run`, the API, each case of `cosim sweep`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import NonFiniteOutput
+from .fmu import FLOAT_KINDS, FLOAT_TYPES
+
+
+def first_non_finite(values: np.ndarray, columns: list[int]) -> tuple[int, int] | None:
+    """(row, column) of the first non-finite value among `columns` of a rows x columns
+    array, row-major (the earliest row first, then the leftmost column), or None."""
+    if not columns or values.shape[0] == 0:
+        return None
+    sub = values[:, columns]
+    bad = ~np.isfinite(sub)
+    if not bad.any():
+        return None
+    row = int(np.argmax(bad.any(axis=1)))
+    return row, columns[int(np.argmax(bad[row]))]
+
+
+class FiniteGuard:
+    """Checks the rows a running Master recorded since the last check, and the connected
+    Real outputs it does not record; raises NonFiniteOutput. `cut`: the rows to keep."""
+
+    def __init__(self, checked):
+        self.ck = checked
+        self.rows = 0           # rows checked so far
+        self.cut: int | None = None
+        self.columns = [j for j, (_, v) in enumerate(checked.record) if v.type in FLOAT_TYPES]
+        recorded = {(i, v.name) for i, v in checked.record}
+        self.connected = sorted({(c.src, c.src_var.name) for c in checked.connections
+                                 if c.src_var.kind in FLOAT_KINDS
+                                 and (c.src, c.src_var.name) not in recorded})
+
+    def check(self, m) -> None:
+        rec = m.recording(first=self.rows)
+        hit = first_non_finite(rec.values, self.columns)
+        if hit is not None:
+            row, j = hit
+            inst, var = rec.columns[j].split(".", 1)
+            self.cut = self.rows + row + 1
+            k = int(rec.steps[row])
+            raise NonFiniteOutput(inst, var, 0, float(rec.time[row]), k, [],
+                                  value=float(rec.values[row, j]))
+        self.rows += len(rec.time)
+        for inst, var in self.connected:
+            kind, idx = m.slot[(inst, var)]
+            x = float(m.store_np[kind][idx])
+            if not np.isfinite(x):
+                self.cut = m.rows_done
+                raise NonFiniteOutput(inst, var, 0, self.ck.time_of(m.k), m.k, [], value=x)
+
+
+__all__ = ["FiniteGuard", "first_non_finite"]
