@@ -1,10 +1,10 @@
 """The field and coil options in C (models/native/src/wrench.c, params.c) held equal to
 src/maglev on random inputs.
 
-Tolerance 1e-12 relative to the largest entry, as in tests/test_native_physics.py: the C
-mirrors each Python expression in order; numpy's complex matmuls and its reductions over a
-coil's 96 turn segments or the ~800 plane waves sum in another order than C's loops, a few
-ulps of the largest term each.
+Tolerances (tests/tolerances.py): the C mirrors each Python expression in order; numpy's
+complex matmuls and its reductions over a coil's 96 turn segments or the ~800 plane waves
+sum in another order than C's loops (and numpy's exp/sin/cos are its own SIMD kernels):
+FIELD_ULPS of the largest entry compared.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import ctypes
 import numpy as np
 import pytest
 from test_native_physics import arr, assert_close, msgbuf, ptr, pvec, random_params
+from tolerances import assert_close_rel, assert_results_close, sum_ulps
 
 from maglev import wrench
 from maglev.commutation import coil_currents
@@ -53,6 +54,20 @@ def test_plane_waves_equal_python(lib, order):
     assert np.array_equal(w_py[:2], w1) and np.array_equal(b_py[:2], b1)
 
 
+# sums of up to ~800 plane waves or 96 segments, in another order: sum_ulps(800) = 1600 ulp
+# of the largest sum of |terms| (the basis entries barely cancel: their largest |entry|; the
+# wave sums of Gamma do, up to 11x: wave_scale)
+FIELD_ULPS = sum_ulps(800)
+
+
+def wave_scale(pose, params, i=None) -> float:
+    """The largest sum over the plane waves of |exp(w_m . p) G_m| (or |.. G_m i|): the
+    magnitude the wave sum of Gamma (or of the held wrench) rounds against."""
+    G = wrench.wrench_basis(wrench.rotation(*pose[3:6]), params)
+    terms = np.abs(wrench.phase(pose[:3], params))[:, None, None] * np.abs(G)
+    return float((terms.sum(0) if i is None else np.abs(G @ i).sum(0)).max())
+
+
 @pytest.mark.parametrize("options", OPTIONS)
 def test_wrench_basis_equals_python(lib, options):
     rng = np.random.default_rng(11)
@@ -64,7 +79,9 @@ def test_wrench_basis_equals_python(lib, options):
         py = wrench.wrench_basis(wrench.rotation(*att), params).ravel()
         assert n * 72 == len(py)
         c = cplx(out, len(py))
-        assert np.abs(c - py).max() <= 1e-12 * np.abs(py).max(), trial
+        scale = np.abs(py).max()
+        assert_close_rel(c.real, py.real, FIELD_ULPS, scale, f"basis {options} {trial}")
+        assert_close_rel(c.imag, py.imag, FIELD_ULPS, scale, f"basis {options} {trial}")
 
 
 @pytest.mark.parametrize("options", OPTIONS)
@@ -77,7 +94,7 @@ def test_wrench_matrix_and_held_wrench_equal_python(lib, options):
         out = np.zeros(72)
         lib.t_wrench_matrix(ptr(pvec(params)), ptr(pose), ptr(out))
         py = wrench.wrench_matrix(pose, params).ravel()
-        assert np.abs(out - py).max() <= 1e-12 * np.abs(py).max()
+        assert_close_rel(out, py, FIELD_ULPS, wave_scale(pose, params), f"matrix {options}")
     # the plant's held-attitude path: Re sum_m exp(w_m . p) (G_m i)
     att = arr([0.0, 0.0, 0.0])
     i = arr(rng.normal(0, 3, 12))
@@ -86,7 +103,8 @@ def test_wrench_matrix_and_held_wrench_equal_python(lib, options):
     lib.t_wrench_held(ptr(pvec(params)), ptr(att), ptr(i), ptr(pos), 20, ptr(out))
     model = wrench.WrenchModel(params)
     py = np.array([model.matrix([*p, 0, 0, 0]) @ i for p in pos])
-    assert np.abs(out - py).max() <= 1e-12 * np.abs(py).max()
+    scale = max(wave_scale([*p, 0, 0, 0], params, i) for p in pos)
+    assert_close_rel(out, py, FIELD_ULPS, scale, f"held {options}")
 
 
 def test_option_names_checked_like_python(lib):
@@ -136,7 +154,8 @@ def test_plant_run_with_options_equals_python(lib, options):
 
 def test_plant_fmus_with_the_options_equal(python_fmus, native_fmus):
     """A short paper run (20 ms, errors off) through both flavours of the plant FMU with the
-    Halbach field and nested turns on: every output equal within 1e-12 (SI units)."""
+    Halbach field and nested turns on: every output within STATE_ULPS / STEP_ULPS of its
+    block's magnitude (tests/tolerances.py)."""
     import json
     from pathlib import Path
 
@@ -156,9 +175,7 @@ def test_plant_fmus_with_the_options_equal(python_fmus, native_fmus):
                          plots=False) for f in (python_fmus, native_fmus)]
     py, nat = runs
     assert py.columns == nat.columns and len(py.time) == len(nat.time) == 2001
-    diff = {c: float(np.max(np.abs(py[c] - nat[c]))) for c in py.columns}
-    worst = max(diff, key=diff.get)
-    assert diff[worst] <= 1e-12, (worst, diff[worst])
+    assert_results_close(nat, py, "native vs pythonfmu")
     assert np.max(py["plant.z"]) > 1e-5                          # it took off
     # the options are on: at x = tau/2 the nested turns leave a pitch torque (0.039 N.m in
     # the first harmonic, test_physics_coils.py)

@@ -4,7 +4,7 @@ Tolerances (tests/tolerances.py): random generators and expressions built from t
 libm calls in the same order (math.*, not numpy's SIMD kernels) agree bit for bit. Where
 numpy computes (its own SIMD exp/cos, chosen per CPU, and BLAS sums in another order) the
 difference is bounded in ulps of the largest magnitude compared: the budget at each test
-says why; integrated runs get RUN_ULPS of each quantity's block (block_scale).
+says why; integrated runs get STATE_ULPS / STEP_ULPS of each quantity's block.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tolerances import METER_ULPS, RUN_ULPS, assert_close_rel, block_scale, column_scale
+from tolerances import METER_ULPS, STATE_ULPS, STEP_ULPS, assert_close_rel, block_scale
 
 from maglev import noise, strategy, wrench
 from maglev.commutation import coil_currents
@@ -34,6 +34,7 @@ MODEL_NAMES = {"field_model": FIELD_MODELS, "coil_model": COIL_MODELS}  # C: the
 # an ulp of the largest entry (3.5 ulp seen over the 40 trials); 64 leaves a margin of 2
 BASIS_ULPS = 64
 # plant run columns: q, qd, u, i, wrench, contact, v_impact, touchdowns
+RUN_ULPS = np.r_[[STATE_ULPS] * 12, [STEP_ULPS] * 30, 0, STATE_ULPS, 0]
 RUN_BLOCKS = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 24),
               slice(24, 36), slice(36, 42))
 D = ctypes.POINTER(ctypes.c_double)
@@ -250,7 +251,8 @@ def hover_currents(z_hat, n, jitter=0.0, seed=0):
 
 def assert_close(c, py):
     """A plant run: the contact flag and touchdown count exactly (integers), the rest within
-    RUN_ULPS of each quantity's largest magnitude over the run."""
+    STATE_ULPS (q, qd, v_impact) or STEP_ULPS (u, i, wrench) of the largest magnitude of each
+    quantity's block over the run."""
     assert np.array_equal(c[:, [42, 44]], py[:, [42, 44]])
     assert_close_rel(c, py, RUN_ULPS, block_scale(py, *RUN_BLOCKS), "C vs Python run")
 
@@ -314,4 +316,4 @@ def test_meter_equals_python(lib, model, opt):
     pm = PowerMeter(opt[0], model, opt[1], opt[2], opt[3], opt[4], opt[5], int(opt[6]),
                     int(opt[7]))
     py = np.array([pm.measure(u[k], i[k]) for k in range(n)])
-    assert_close_rel(out, py, METER_ULPS, column_scale(py), "C vs Python meter")
+    assert_close_rel(out, py, METER_ULPS, block_scale(py), "C vs Python meter")

@@ -15,17 +15,23 @@ Set TOL_REPORT=1 (pytest -s) to print each comparison's observed ulps against it
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 
 EPS = float(np.finfo(float).eps)      # 2.2e-16: one ulp of 1.0
 
 
-# C vs Python over an integrated run (<= 6000 steps of 10 us): a step's sums round within a
-# few ulp of their block's largest term; a stable or free-falling motion carries that forward
-# at most linearly in velocity (N h g / v_max x 4 ulp ~ 14 ulp for 3000 steps) and
-# quadratically in height ((N h)^2 g / 2 z_max x 4 ulp ~ 50 ulp): 256 leaves a factor 5.
-RUN_ULPS = 256
+# Integrated runs compared step by step (C vs Python, two FMU flavours), each quantity
+# against the largest magnitude of its block (block_scale, RESULT_BLOCKS):
+# - computed in a step from the state (u, i, wrench, power): sums of up to ~12 terms of the
+#   block's magnitude, a few roundings per flavour (<= 10 ulp seen); 64 leaves a margin;
+STEP_ULPS = 64
+# - the state (position, speed, impact speed): the per-step force rounding (<= 8 ulp of
+#   F_z ~ m g) integrated coherently over a run of T <= 60 ms gives a height error
+#   <= 8 eps g T^2 / 2, <= 400 ulp of the smallest height range (0.17 mm) of the runs
+#   compared (52 ulp seen over 20 ms); 1024 leaves a factor 2.5 on that worst case.
+STATE_ULPS = 1024
 
 
 def sum_ulps(n_terms: int, ratio: float = 1.0) -> float:
@@ -46,6 +52,13 @@ def column_scale(b) -> np.ndarray:
     return np.max(np.abs(np.asarray(b, dtype=float)), axis=0)
 
 
+# Result-table columns that form one block (per FMU instance), by name.
+RESULT_BLOCKS = (r"\.(x|y|z)$", r"\.(roll|pitch|yaw)$", r"\.v[xyz]$", r"\.w[xyz]$",
+                 r"\.u_[A-D][123]$", r"\.i(_meas)?_[A-D][123]$", r"\.[FT][xyz]$",
+                 r"\.P_(z|elec|R)$")
+STATE_COLUMNS = r"\.(x|y|z|roll|pitch|yaw|v[xyz]|w[xyz]|v_impact|z_hat|v_hat)$"
+
+
 def block_scale(b, *blocks: slice) -> np.ndarray:
     """Per-column scale of a run: the largest |b| over the column's block, a block being the
     columns of one quantity whose sums share terms (the 6 wrench components: a torque that
@@ -57,9 +70,9 @@ def block_scale(b, *blocks: slice) -> np.ndarray:
     return scale
 
 
-def assert_close_rel(a, b, ulps: float, scale=None, what: str = "") -> None:
-    """|a - b| <= ulps * EPS * scale elementwise, scale broadcast against a and b (default:
-    the largest |b|). NaNs must sit in the same places."""
+def assert_close_rel(a, b, ulps, scale=None, what: str = "") -> None:
+    """|a - b| <= ulps * EPS * scale elementwise, ulps and scale broadcast against a and b
+    (scale by default the largest |b|). NaNs must sit in the same places."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     assert a.shape == b.shape, f"{what}: shapes {a.shape} and {b.shape}"
@@ -69,16 +82,42 @@ def assert_close_rel(a, b, ulps: float, scale=None, what: str = "") -> None:
     if scale is None:
         scale = np.max(np.abs(b)) if b.size else 0.0
     unit = EPS * np.broadcast_to(np.asarray(scale, dtype=float), a.shape)   # one ulp
-    tol = ulps * unit
+    budget = np.broadcast_to(np.asarray(ulps, dtype=float), a.shape)
+    tol = budget * unit
     err = np.abs(a - b)
     if os.environ.get("TOL_REPORT") and a.size:
         with np.errstate(divide="ignore", invalid="ignore"):
-            seen = np.max(np.where(err > 0, err / unit, 0.0))
-        print(f"\nTOL_REPORT {what}: {seen:.3g} of {ulps:g} ulp")
+            seen = np.where(err > 0, err / unit, 0.0)
+            used = np.where(budget > 0, seen / budget, np.where(seen > 0, np.inf, 0.0))
+        k = np.unravel_index(np.argmax(used), a.shape)
+        print(f"\nTOL_REPORT {what}: {seen[k]:.3g} of {budget[k]:g} ulp")
     bad = err > tol
     if np.any(bad):
         k = np.unravel_index(np.argmax(np.where(bad, err - tol, -np.inf)), a.shape)
         raise AssertionError(
-            f"{what or 'values'} differ beyond {ulps:g} ulp of the scale at {tuple(map(int, k))}: "
+            f"{what or 'values'} differ beyond {budget[k]:g} ulp of the scale at "
+            f"{tuple(map(int, k))}: "
             f"{a[k]!r} vs {b[k]!r}, |diff| = {err[k]:.3g} > {tol[k]:.3g}; "
             f"{int(bad.sum())} of {a.size} elements")
+
+
+def assert_results_close(a, b, what: str = "") -> None:
+    """Two result tables (cosim Results: .columns, [name] arrays) with the same columns:
+    every column within STATE_ULPS (state) or STEP_ULPS (the rest) of the largest magnitude
+    of its block (RESULT_BLOCKS, per instance) over the run."""
+    assert list(a.columns) == list(b.columns), what
+    assert np.array_equal(a.time, b.time), f"{what}: the master's time grids differ"
+    cols = [c for c in b.columns if c != "time"]
+    mag = {c: float(np.max(np.abs(np.asarray(b[c], dtype=float)), initial=0.0)) for c in cols}
+    scale = dict(mag)
+    for pat in RESULT_BLOCKS:
+        groups: dict[str, list[str]] = {}
+        for c in cols:
+            if re.search(pat, c):
+                groups.setdefault(c.split(".")[0], []).append(c)
+        for members in groups.values():
+            top = max(mag[c] for c in members)
+            scale.update(dict.fromkeys(members, top))
+    for c in cols:
+        ulps = STATE_ULPS if re.search(STATE_COLUMNS, c) else STEP_ULPS
+        assert_close_rel(a[c], b[c], ulps, scale[c], f"{what} {c}")
