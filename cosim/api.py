@@ -323,20 +323,21 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
         staged(final).unlink(missing_ok=True)
         for name in drawn:                           # drawn complete, kept as incomplete
             os.replace(staged(outdir_p / name), outdir_p / marked(name, False))
-        if "plots" in files:
-            files["plots"] = [marked(name, False) for name in drawn]
-        files["results"] = marked(sc.results_file, False)
-        summary = summary_of(sc, ck, out, files, started) | {"timings": timings}
-        res = RunResult(False, out.recording, summary, ck, outdir_p, files, out.failure)
+    files["results"] = marked(sc.results_file, False)
+    if "plots" in files:
+        files["plots"] = [marked(name, False) for name in drawn]
+    files["summary"] = marked(SUMMARY_FILE, False)
+    if w.error is not None and not w.error.kept:
+        w.error.kept = f"{len(out.recording.time)} complete rows in {files['results']}"
+    summary = summary_of(sc, ck, out, files, started) | {"timings": timings}
     if kept_rows is not None:
         summary["rows"] = kept_rows
-    files["summary"] = marked(SUMMARY_FILE, False)
+    res = RunResult(False, out.recording, summary, ck, outdir_p, files, out.failure)
     try:
         write_summary(outdir_p / files["summary"], summary)
     except OSError as e:
         w.failed(e, files["summary"])
         del files["summary"]
-    res.complete, res.failure = out.complete, out.failure
     return res
 
 

@@ -100,6 +100,9 @@ class RunFailure(CosimError):
     def __post_init__(self):
         super().__init__(self.report())
 
+    def __str__(self) -> str:       # the report as it is now (fields may be filled in later)
+        return self.report()
+
     def report(self) -> str:
         name = STATUS_NAMES.get(self.status, str(self.status))
         msg = (

@@ -190,3 +190,178 @@ def test_progress_shows_only_on_a_terminal(sleeper, tmp_path):
     r = subprocess.run([*COSIM, "run", str(sc), "-o", str(tmp_path / "o")], capture_output=True,
                        text=True, env={**os.environ, "COLUMNS": "80"})
     assert r.returncode == 0 and r.stderr == ""
+
+
+# --- one run owns its output directory (issue 23, item 1) --------------------------------------
+def _lines(path: Path) -> list[str]:
+    text = path.read_text()
+    assert text.endswith("\n"), f"{path.name} ends in a torn row"
+    return text.splitlines()
+
+
+def test_a_second_run_into_a_busy_outdir_is_refused_naming_the_owner(sleeper, tmp_path):
+    """On 2db306e both ran: the CSV held rows of both (time going backwards) and one run died
+    with a traceback in os.replace."""
+    p = start(slow_doc(sleeper, "", stop=3.0), tmp_path)
+    out = tmp_path / "out"
+    wait_for_rows(out)
+    sc = tmp_path / "other.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.05, sleep_us=0.0)))
+    second = subprocess.run([*COSIM, "run", str(sc), "-o", str(out), "-q"],
+                            capture_output=True, text=True)
+    assert second.returncode == 2, second.stderr
+    assert f"{out}: -o/--outdir: the output directory is in use by another cosim run " \
+           f"(pid {p.pid})" in second.stderr and "Traceback" not in second.stderr
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 0, err
+    rows = _lines(out / "results.csv")[1:]
+    times = [float(r.split(",")[0]) for r in rows]
+    assert len(rows) == 3001 and times == sorted(times) and len(set(times)) == len(times)
+    assert not (out / ".cosim.lock").exists()
+
+
+def test_a_stale_lock_of_a_dead_run_is_taken_over_with_a_note(sleeper, tmp_path):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / ".cosim.lock").write_text(f"{dead.pid}\n")
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.05, sleep_us=0.0)))
+    r = subprocess.run([*COSIM, "run", str(sc), "-o", str(out), "-q"], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    assert f"{out}: taking over the lock of pid {dead.pid}, which ended without releasing " \
+           "it" in r.stderr
+    assert (out / "results.csv").is_file() and not (out / ".cosim.lock").exists()
+
+
+# --- signals from start to exit (item 2) -----------------------------------------------------
+# The run is slowed at one moment after stepping (the CSV draining, a plot being drawn) by a
+# wrapper in the child process, which says when it got there; the test signals then.
+SLOWED = """
+import sys, time
+import cosim.api as api
+where, ready = sys.argv[1], sys.argv[2]
+
+def slowed(fn):
+    def wrapper(*args, **kwargs):
+        open(ready, "w").close()
+        time.sleep(2.0)
+        return fn(*args, **kwargs)
+    return wrapper
+
+if where == "csv":
+    api.CsvStream.finish = slowed(api.CsvStream.finish)
+else:
+    api.write_plots = slowed(api.write_plots)
+from cosim.cli import main
+sys.exit(main(sys.argv[3:]))
+"""
+
+
+@pytest.mark.parametrize("where, phase", [("csv", "writing the CSV"),
+                                          ("plots", "drawing the plots")])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_after_stepping_leaves_the_complete_run_alone(sleeper, tmp_path, where,
+                                                               phase, sig):
+    """On 2db306e: SIGTERM killed the run without summary; during the plots the new CSV had
+    already replaced the complete run's CSV beside its old summary and PNG."""
+    out = tmp_path / "out"
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(slow_doc(sleeper, "", stop=0.02, sleep_us=0.0)))
+    assert subprocess.run([*COSIM, "run", str(good), "-o", str(out), "-q"]).returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    other = tmp_path / "other.json"                      # another run: 51 rows, not 21
+    other.write_text(json.dumps(slow_doc(sleeper, "", stop=0.05, sleep_us=0.0)))
+    ready = tmp_path / "ready"
+    p = subprocess.Popen([sys.executable, "-c", SLOWED, where, str(ready), "run", str(other),
+                          "-o", str(out), "-q"], stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while not ready.exists():
+        assert p.poll() is None and time.monotonic() - t0 < 60, "never got there"
+        time.sleep(0.02)
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    name = signal.Signals(sig).name
+    assert p.returncode == 128 + sig, err
+    assert f"interrupted by {name} while {phase} (every step done" in err, err
+    assert "Traceback" not in err
+    for f, data in before.items():
+        assert (out / f).read_bytes() == data, f
+    s = json.loads((out / "summary.incomplete.json").read_text())
+    assert s["complete"] is False and s["interrupted_by"] == name and s["rows"] == 51
+    assert len(_lines(out / "results.incomplete.csv")) == 52
+    assert not [f for f in out.iterdir() if f.name.endswith(".cosim-tmp")]
+    assert not (out / ".cosim.lock").exists()
+
+
+# --- a full disk (item 3) -----------------------------------------------------------------------
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 200 kB tmpfs; where mounting is not allowed, a 200 kB limit per file
+    (RLIMIT_FSIZE: writes beyond it fail with EFBIG, the same path as ENOSPC)."""
+    d = tmp_path / "disk"
+    d.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(d)],
+                       capture_output=True)
+    if r.returncode == 0:
+        yield d, None
+        subprocess.run(["umount", str(d)], check=True)
+        return
+
+    def limit():
+        import resource
+
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (200 * 1024, 200 * 1024))
+
+    yield d, limit
+
+
+def test_a_full_disk_ends_the_run_with_whole_rows_and_a_message(sleeper, tmp_path,
+                                                                small_disk):
+    """On 2db306e: a traceback (OSError ENOSPC), no message naming the directory, a torn
+    last row."""
+    disk, limit = small_disk
+    out = disk / "out"
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=20.0, sleep_us=0.0)))  # ~700 kB
+    r = subprocess.run([*COSIM, "run", str(sc), "-o", str(out), "-q"], capture_output=True,
+                       text=True, preexec_fn=limit)
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    csv = out / "results.incomplete.csv"
+    rows = _lines(csv)
+    assert rows[0] == "time,s.y" and all(len(x.split(",")) == 2 for x in rows)
+    assert f"cannot write the results in {out}: writing results.incomplete.csv: " in r.stderr
+    assert f"kept {len(rows) - 1} complete rows in results.incomplete.csv" in r.stderr
+    assert 1000 < len(rows) < 20001
+    assert not (out / "results.csv").exists() and not list(out.glob("*.png"))
+    assert not list(out.glob("*.cosim-tmp")) and not (out / ".cosim.lock").exists()
+
+
+def test_a_plot_that_does_not_fit_leaves_no_png_under_a_final_name(sleeper, tmp_path,
+                                                                   small_disk):
+    """On 2db306e: a traceback, and the CSV already under its final name without a summary."""
+    disk, limit = small_disk
+    out = disk / "out"
+    if limit is None:     # the tmpfs: leave 16 kB, enough for the CSV and summary, not the PNG
+        (disk / "filler").write_bytes(bytes(184 * 1024))
+    else:                 # a limit per file: below the PNG's ~27 kB, above the others
+        def limit():
+            import resource
+
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (12 * 1024, 12 * 1024))
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.05, sleep_us=0.0)))
+    r = subprocess.run([*COSIM, "run", str(sc), "-o", str(out), "-q"], capture_output=True,
+                       text=True, preexec_fn=limit)
+    assert r.returncode == 1, r.stderr
+    assert f"cannot write the results in {out}: writing y.png: " in r.stderr
+    assert "kept 51 complete rows in results.incomplete.csv" in r.stderr
+    assert sorted(f.name for f in out.iterdir()) == [
+        "results.incomplete.csv", "results.incomplete.units.csv", "summary.incomplete.json"]
+    s = json.loads((out / "summary.incomplete.json").read_text())
+    assert s["complete"] is False and "writing y.png" in s["error"]
