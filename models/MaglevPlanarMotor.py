@@ -6,6 +6,7 @@ from fmu_glue import Model as Fmi2Slave
 from fmu_glue import fail
 from interface import DOFS, GEOMETRY
 
+from maglev.domain import current_error
 from maglev.dynamics import Body
 from maglev.params import MotorParams
 from maglev.plant import LoopOptions, Plant, ThermalOptions
@@ -41,8 +42,13 @@ class MaglevPlanarMotor(Fmi2Slave):
         self._publish()
 
     def do_step(self, current_time, step_size):
-        self.plant.step(self._i_cmd, step_size)
-        self._publish()
+        why, t = current_error(self._i_cmd), current_time
+        if why is None:
+            self.plant.step(self._i_cmd, step_size)
+            why, t = self.plant.domain_error(), current_time + step_size
+            self._publish()
+        if why:     # fmi2Error with the message (maglev.domain: where the model holds)
+            fail("MaglevPlanarMotor", f"at t = {t:.9g} s: {why}")
         return True
 
     def _publish(self):

@@ -54,7 +54,7 @@ PLATFORMS3 = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}   # FMI 3 bi
 # the physics files each model needs besides its own file and the glue
 PHYSICS_FILES = {
     "MaglevPlanarMotor": ["params.c", "rng.c", "wrench.c", "dynamics.c", "electrics.c",
-                          "thermal.c", "plant.c"],
+                          "thermal.c", "domain.c", "plant.c"],
     "PowerEstimator": ["params.c", "rng.c", "power.c"],
     "FalseGapController": ["params.c", "commutation.c", "strategy.c", "controller.c",
                            "../controller_ports.c"],

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "domain.h"
 #include "model.h"
 #include "plant.h"
 
@@ -69,14 +70,29 @@ int model_initialize(Values *v, void *state, char *msg) {
         snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
         return 1;
     }
+    if (plant_domain_error(&s->plant, why)) {
+        snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: initial pose: %s", why);
+        snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
+        return 1;
+    }
     publish(v, &s->plant);
     return 0;
 }
 
+/* "MaglevPlanarMotor: at t = <t> s: <why>" (a longer message is cut at MESSAGE_MAX) */
+static int step_failed(char *msg, double t, const char *why) {
+    if (snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: at t = %.9g s: %s", t, why) >= MESSAGE_MAX)
+        msg[MESSAGE_MAX - 1] = '\0';
+    return 1;
+}
+
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {
     State *s = state;
-    (void)t; (void)msg;
+    char why[MESSAGE_MAX];
+    if (domain_current_error(&v->r[GROUP_i_cmd], why)) return step_failed(msg, t, why);
     plant_step(&s->plant, &v->r[GROUP_i_cmd], h);
     publish(v, &s->plant);
+    if (plant_domain_error(&s->plant, why))    /* src/domain.c: where the model holds */
+        return step_failed(msg, t + h, why);
     return 0;
 }

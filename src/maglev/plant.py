@@ -23,13 +23,15 @@ the back-EMF. Every option off (the defaults) runs the paper's arithmetic unchan
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import thermal
+from . import domain, thermal
 from .dynamics import Body, Mover
 from .electrics import AMPLIFIERS, CurrentLoop, inductance_matrix
+from .fixedla import dot, mat_vec, vec_mat
 from .noise import STREAMS, ErrorStream
 from .params import MotorParams
 
@@ -105,6 +107,17 @@ class Plant:
         self.u = np.zeros(12)
         self.wrench = np.zeros(6)
         self._update_outputs(np.zeros(12), 1.0)
+        self._footprint = body.corners()
+        self._coils = domain.coil_outline(params)
+        self._below = domain.below_tolerance(params)
+        self._z_max = domain.z_max(params)
+        if not self.mover.rotating:     # the attitude is held: the drops are constants
+            roll, pitch = float(self.mover.q[3]), float(self.mover.q[4])
+            self._drops = (domain.drop(roll, pitch, self._footprint),
+                           domain.drop(roll, pitch, self._coils))
+        why = self.domain_error()
+        if why:
+            raise ValueError(f"initial pose: {why}")
 
     def _kf_scale(self) -> float:
         if not self.scaled:
@@ -132,6 +145,18 @@ class Plant:
         if self.scaled:
             self.s = self._kf_scale()
 
+    def domain_error(self) -> str | None:
+        """Why the state has left the model's valid domain (domain.py), or None."""
+        mv = self.mover
+        if not mv.rotating:             # the paper's case: a few float comparisons
+            q, qd = mv.q, mv.qd
+            z = float(q[2])
+            if (math.isfinite(float(q[0] + q[1] + qd[0] + qd[1] + qd[2]) + z)
+                    and z - self._drops[0] >= -self._below
+                    and z - self._drops[1] >= -self._below and z <= self._z_max):
+                return None
+        return domain.state_error(self.params, mv.q, mv.twist(), self._footprint, self._coils)
+
     def _heat(self, P, h):
         t = self.temps
         self.T = thermal.thermal_step(self.T, P, t.T_mover, t.C_th, t.R_th, h)
@@ -140,7 +165,7 @@ class Plant:
     def _emf(self):
         mv = self.mover
         gamma = mv.model.matrix(mv.q)
-        emf = gamma.T @ mv.twist()
+        emf = vec_mat(mv.twist(), gamma)
         return gamma, (self.s * emf if self.scaled else emf)
 
     def _step_loop(self, i_cmd, h):
@@ -154,13 +179,14 @@ class Plant:
             u = loop.control(i_cmd, dt)
             i_m = loop.coil_step(u, emf, dt, R)
             joule += R * i_m * i_m * dt
-            self.energy += [dt * float(u @ i_m), dt * float(R @ (i_m * i_m)),
-                            dt * float(emf @ i_m), dt]
+            ul, il = u.tolist(), i_m.tolist()
+            self.energy += [dt * dot(ul, il), dt * dot(R.tolist(), (i_m * i_m).tolist()),
+                            dt * dot(emf.tolist(), il), dt]
             mv.step(self.s * i_m if self.scaled else i_m, dt)
         self.i = loop.i.copy()
         self.u = loop.u.copy()
         gamma, _ = self._emf()
-        self.wrench = gamma @ (self.s * self.i if self.scaled else self.i)
+        self.wrench = mat_vec(gamma, self.s * self.i if self.scaled else self.i)
         if self.temps.enabled:
             self._heat(joule / h, h)
 
@@ -170,7 +196,7 @@ class Plant:
             emf = self.s * emf
         u = self.R * self.i + emf
         if self.coupled and self.loop is None:
-            u += self.Lm @ (self.i - i_prev) / h
+            u += mat_vec(self.Lm, self.i - i_prev) / h   # zeros off the unit: no change
         elif self.L:
             u += self.L * (self.i - i_prev) / h
         self.u = u

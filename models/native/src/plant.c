@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "domain.h"
 #include "message.h"
 #include "params.h"
 
@@ -175,4 +176,21 @@ void plant_step(Plant *pl, const double i_cmd[N_COILS], double h) {
     }
     pl->time += h;
     if (pl->scaled) pl->s = kf_scale_now(pl);
+}
+
+int plant_domain_error(Plant *pl, char *msg) {
+    const Mover *mv = &pl->mover;
+    double foot[4][2], coils[N_OUTLINE][2], twist[6];
+    double fx = mv->foot[0], fy = mv->foot[1];
+    int n_foot = 1;
+    foot[0][0] = 0.0; foot[0][1] = 0.0;       /* Body.corners of src/maglev/dynamics.py */
+    if (fx != 0.0 || fy != 0.0) {
+        n_foot = 4;
+        foot[0][0] = fx;  foot[0][1] = fy;  foot[1][0] = -fx; foot[1][1] = fy;
+        foot[2][0] = -fx; foot[2][1] = -fy; foot[3][0] = fx;  foot[3][1] = -fy;
+    }
+    domain_coil_outline(&pl->params, coils);
+    mover_twist(mv, twist);
+    return domain_state_error(&pl->params, mv->q, twist, n_foot, (const double (*)[2])foot,
+                              (const double (*)[2])coils, msg);
 }

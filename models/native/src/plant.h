@@ -47,5 +47,8 @@ int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q
                const PlantOptions *opt, char *msg);
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h);
 double plant_T_magnet(const Plant *pl);
+/* 0, or 1 with the reason in msg (MESSAGE_MAX) when the state has left the model's valid
+ * domain (domain.h) */
+int plant_domain_error(Plant *pl, char *msg);
 
 #endif

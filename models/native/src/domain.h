@@ -1,0 +1,25 @@
+/* Where the plant model holds, and how a state that left it is reported (mirrors
+ * src/maglev/domain.py, which gives the reasons for each bound). */
+#ifndef DOMAIN_H
+#define DOMAIN_H
+
+#include "params.h"
+
+#define FIELD_EXCESS 0.01     /* the field extrapolated below the surface: at most 1 % too large */
+#define N_OUTLINE 16          /* four corners per unit */
+
+double domain_below_tolerance(const MotorParams *p);   /* ln(1.01) / k [m] */
+double domain_z_max(const MotorParams *p);             /* one pole pitch [m] */
+/* corners (x, y) of each unit's bounding rectangle, units A, B, C, D */
+void domain_coil_outline(const MotorParams *p, double out[N_OUTLINE][2]);
+/* how far the lowest of n bottom-face points sits below the origin [m] */
+double domain_drop(double roll, double pitch, int n, const double pts[][2]);
+/* 0, or 1 with "input i_A1 = nan is not finite" in msg */
+int domain_current_error(const double i_cmd[12], char *msg);
+/* 0, or 1 with the reason in msg: pose q, twist, the footprint's n_foot contact points and
+ * the coil outline */
+int domain_state_error(const MotorParams *p, const double q[6], const double twist[6],
+                       int n_foot, const double foot[][2], const double coils[N_OUTLINE][2],
+                       char *msg);
+
+#endif
