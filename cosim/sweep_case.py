@@ -27,20 +27,6 @@ def final_values(result) -> dict:
     return {c: float(result[c][-1]) for c in result.columns} if len(result.time) else {}
 
 
-def _non_finite(result) -> str | None:
-    import numpy as np
-
-    vals = result.values
-    if vals.size == 0:
-        return None
-    bad = ~np.isfinite(vals)
-    if not bad.any():
-        return None
-    k, j = np.argwhere(bad)[0]
-    return (f"non-finite value {float(vals[k, j])!r} in {result.columns[j]} at "
-            f"t={float(result.time[k])!r}")
-
-
 def clean_metrics(raw: dict) -> dict:
     out = {}
     for k, v in dict(raw).items():
@@ -65,10 +51,8 @@ def run_case(spec: dict) -> dict:
                            fmus=spec.get("fmus") or {}, stop_time=spec.get("stop_time"),
                            step=spec.get("step"), algorithm=spec.get("algorithm"),
                            base_dir=spec.get("base_dir"), plots=False, raise_on_failure=False)
-        if res.failure is not None:
+        if res.failure is not None:         # a non-finite output too (cosim.finite)
             rec["error"] = str(res.failure)
-        elif (msg := _non_finite(res)) is not None:
-            rec["error"] = msg
         else:
             try:
                 rec["metrics"] = clean_metrics(metrics(res))
