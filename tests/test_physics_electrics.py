@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import assert_close_rel
 
 from maglev import electrics
 from maglev.commutation import coil_currents
@@ -187,7 +188,7 @@ def test_saturation_clamps_u_and_the_integrator_does_not_wind_up():
                                  rel=1e-4)       # trapezoidal rule, dt = 1 us
     # no wind-up: no overshoot (a wound-up integrator overshoots); the integrator, held at
     # 0 while saturated, then brings in the missing R I on the coil's time constant L/R
-    assert i.max() <= 5.0 and abs(i[-1] - 5.0) <= 1e-4
+    assert i.max() <= 5.0 and abs(i[-1] - 5.0) <= 2e-5 * 5.0    # settled: 20 ppm of 5 A
 
 
 def test_coupling_changes_the_transient_currents_by_more_than_one_percent():
@@ -217,8 +218,9 @@ def test_energy_balance_of_a_takeoff(temps):
     also with the coils heating fast (R changes every sample) and a hot, drifting magnet
     (K_f 2-8 % low: the force and back-EMF scaled alike, so the balance holds):
     sum dt u.i_m = sum dt R i_m^2 + 1/2 i'Lm i + sum dt e.i_m to round-off (the trapezoidal
-    rule's identity; a few ulps of the ~3.7 J terms per period, 3000 periods: measured
-    2e-13 J, 1e-12 J allowed), and the mechanical term equals the mover's kinetic + potential
+    rule's identity: each of 15000 loop periods adds <= 1/2 ulp to each of 4 running totals
+    <= supply, so <= 2 ulp of supply per period; measured 264 ulp = 2e-13 J of 3.7 J), and
+    the mechanical term equals the mover's kinetic + potential
     energy up to the scheme's O(dt) error of taking e at the period's start (measured
     -5e-5 relative with dt = 2 us; 5e-4 allowed)."""
     M = electrics.unit_inductance_matrix(PAPER)
@@ -233,7 +235,8 @@ def test_energy_balance_of_a_takeoff(temps):
         pl.step(cmd, 1e-5)
     supply, resist, mech, _ = pl.energy
     magnetic = pl.loop.magnetic_energy()
-    assert abs(supply - resist - magnetic - mech) <= 1e-12
+    periods = round(3000 * 1e-5 * 500e3)
+    assert_close_rel(supply - resist - magnetic, mech, 2 * periods, supply, "energy balance")
     mv = pl.mover
     assert not mv.contact and mv.q[2] > 1e-5        # it flew
     kinetic_potential = 0.5 * PAPER.m * mv.qd[2] ** 2 + PAPER.m * PAPER.g * mv.q[2]
@@ -252,7 +255,11 @@ def test_outputs_satisfy_the_coil_equation():
         pl.step(cmd, 1e-5)
         i_m = (i_prev + pl.i) / 2
         lhs = PAPER.R * i_m + L_COIL * (pl.i - i_prev) / 1e-5 + e
-        assert np.abs(pl.u - lhs).max() <= 1e-12 * max(1.0, np.abs(pl.u).max())
+        # a 3-term sum on each side; the rounding of i (1 ulp) returns through L/h, so the
+        # scale is the largest of |R i_m| + L/h (|i| + |i_prev|) + |e|: 8 ulp of it
+        terms = np.abs(PAPER.R * i_m) + L_COIL / 1e-5 * (np.abs(pl.i) + np.abs(i_prev)) \
+            + np.abs(e)
+        assert_close_rel(pl.u, lhs, 8, terms.max(), "coil equation")
     assert pl.mover.qd[2] > 0
 
 
@@ -321,4 +328,5 @@ def test_ideal_amplifier_with_coupling_adds_the_unit_matrix_term():
     di = 2.0 / 1e-5
     expect = np.zeros(12)
     expect[:3] = [M[0, 1] * di, PAPER.R * 2.0 + L_COIL * di, M[0, 1] * di]
-    np.testing.assert_allclose(pl.u, expect, rtol=1e-15, atol=1e-12)
+    # two or three roundings per entry (products and one sum): 4 ulp of the largest voltage
+    assert_close_rel(pl.u, expect, 4, what="coupled ideal amplifier")
