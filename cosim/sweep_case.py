@@ -13,6 +13,7 @@ dict of numbers/booleans) is the only place that knows what the scenario models.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 import traceback
@@ -20,6 +21,24 @@ import traceback
 from .plugins import load_function
 
 MARK = "@@cosim-sweep-record@@ "
+PARENT_ENV = "COSIM_SWEEP_PARENT"   # pid of the sweep process that started this case
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """Linux: SIGKILL this process when the sweep that started it dies, however it dies
+    (SIGKILL included: no case runs on unattended); a parent already gone ends it now."""
+    parent = os.environ.get(PARENT_ENV)
+    if not parent or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) != 0:
+        return                          # not allowed here: the sweep's own kill still works
+    if os.getppid() != int(parent):     # it died before the prctl
+        os._exit(1)
 
 
 def final_values(result) -> dict:
@@ -67,6 +86,7 @@ def run_case(spec: dict) -> dict:
 
 
 def main() -> int:
+    die_with_parent()
     spec = json.loads(sys.stdin.read())
     rec = run_case(spec)
     # json writes NaN/Infinity literally (read back by json.loads): metrics may be NaN

@@ -365,3 +365,68 @@ def test_a_plot_that_does_not_fit_leaves_no_png_under_a_final_name(sleeper, tmp_
         "results.incomplete.csv", "results.incomplete.units.csv", "summary.incomplete.json"]
     s = json.loads((out / "summary.incomplete.json").read_text())
     assert s["complete"] is False and "writing y.png" in s["error"]
+
+
+# --- a killed sweep leaves nothing behind (item 8) ---------------------------------------------
+def _children(pid: int) -> list[int]:
+    out = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        text = (task / "children").read_text().split()
+        out += [int(x) for x in text]
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state not in ("Z", "X")
+
+
+def _sweep(sleeper, tmp_path, stop, n_cases):
+    sc = tmp_path / "slow.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=stop)))
+    values = ",".join(str(1000 + i) for i in range(n_cases))
+    return subprocess.Popen([*COSIM, "sweep", str(sc), "--vary", f"s.sleep_us={values}",
+                             "-o", str(tmp_path / "sw"), "--workers", "2", "-q", "--no-plots"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_cases(p, n, timeout=60.0) -> list[int]:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        kids = _children(p.pid)
+        if len(kids) >= n:
+            return kids
+        time.sleep(0.05)
+    raise AssertionError("the sweep started no cases")
+
+
+def test_a_sigkilled_sweep_leaves_no_case_running(sleeper, tmp_path):
+    """On 2db306e its case processes ran on to their end after the sweep was SIGKILLed."""
+    p = _sweep(sleeper, tmp_path, stop=20.0, n_cases=4)     # cases of ~20 s each
+    kids = _wait_for_cases(p, 2)
+    p.kill()
+    p.communicate(timeout=60)
+    t0 = time.monotonic()
+    while any(_alive(k) for k in kids) and time.monotonic() - t0 < 10:
+        time.sleep(0.05)
+    assert not [k for k in kids if _alive(k)]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, sig):
+    p = _sweep(sleeper, tmp_path, stop=0.2, n_cases=12)
+    cases = tmp_path / "sw" / "cases.jsonl"
+    t0 = time.monotonic()
+    while not (cases.is_file() and cases.read_text().count("\n") >= 2):
+        assert p.poll() is None and time.monotonic() - t0 < 60
+        time.sleep(0.02)
+    kids = _children(p.pid)
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 1, err
+    n = len(cases.read_text().splitlines())
+    assert f"sweep: {n}/12 cases in " in out and "left; rerun the same command" in err
+    assert not [k for k in kids if _alive(k)]

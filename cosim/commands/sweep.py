@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from ..errors import BadInput, Issue
@@ -141,20 +142,28 @@ def sidecar_of(scenario: Path):
 
 def run(args) -> int:
     from .. import sweep
+    from ..dirlock import lock_dir
 
     spec = build_spec(args)
     outdir = Path(args.outdir) if args.outdir else Path("sweeps") / spec.scenario.stem
     try:
         outdir.mkdir(parents=True, exist_ok=True)
-        probe = outdir / ".write-test"
+        probe = outdir / f".write-test-{os.getpid()}"
         probe.write_text("")
         probe.unlink()
     except OSError as e:
         raise BadInput(Issue(f"cannot write the output directory {outdir}: {e}",
                              json_path="--outdir")) from None
-    out = sweep.run_sweep(spec, outdir, workers=args.workers, scheduler=args.scheduler,
-                          progress=not args.quiet, retry_failed=args.retry_failed,
-                          plots=not args.no_plots, report_only=args.report_only)
+    # one sweep runs in OUTDIR at a time; --report-only only reads the cases (and writes
+    # the tables atomically), so it may run beside one
+    lock = None if args.report_only else lock_dir(outdir, "--outdir")
+    try:
+        out = sweep.run_sweep(spec, outdir, workers=args.workers, scheduler=args.scheduler,
+                              progress=not args.quiet, retry_failed=args.retry_failed,
+                              plots=not args.no_plots, report_only=args.report_only)
+    finally:
+        if lock is not None:
+            lock.release()
     n = len(out.cases)
     done = len(out.records)
     line = (f"sweep: {done}/{n} cases in {outdir} ({out.ran} run now in "

@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from typing import TYPE_CHECKING
 
 from ..errors import BadInput, Issue
-from ..sweep_case import MARK
+from ..sweep_case import MARK, PARENT_ENV
 
 if TYPE_CHECKING:
     from .cases import Case
@@ -33,6 +33,7 @@ def run_in_subprocess(spec: dict, timeout: float | None = None) -> dict:
     if extra:
         env["PYTHONPATH"] = os.pathsep.join([*extra, env.get("PYTHONPATH", "")]).rstrip(
             os.pathsep)
+    env[PARENT_ENV] = str(os.getpid())      # the case dies with this process (sweep_case)
     cwd = spec.get("cwd")       # the submitting directory, when it exists here too
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "cosim.sweep_case"], stdin=subprocess.PIPE,

@@ -3,6 +3,7 @@ metric against each varied parameter. matplotlib is imported when drawing, not b
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -48,7 +49,7 @@ def write_plots(spec: SweepSpec, rows: list[dict], outdir: Path) -> list[str]:
             ax.legend(fontsize=6)
         name = f"hist_{_safe(m)}.png"
         fig.tight_layout()
-        fig.savefig(outdir / name, dpi=100)
+        _save(fig, outdir / name)
         plt.close(fig)
         written.append(name)
     for v in spec.varies:
@@ -87,10 +88,20 @@ def write_plots(spec: SweepSpec, rows: list[dict], outdir: Path) -> list[str]:
             axes[-1, 0].set_xscale("log")
         fig.tight_layout()
         name = f"vs_{_safe(v.name)}.png"
-        fig.savefig(outdir / name, dpi=100)
+        _save(fig, outdir / name)
         plt.close(fig)
         written.append(name)
     return written
+
+
+def _save(fig, path: Path) -> None:
+    """Under a temporary name first: a killed sweep leaves no torn PNG under the name."""
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(tmp, dpi=100, format="png")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _safe(name: str) -> str:

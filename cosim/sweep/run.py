@@ -61,7 +61,9 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     cases = spec.cases()
-    (outdir / SWEEP_FILE).write_text(json.dumps(spec.describe(), indent=2) + "\n")
+    tmp = outdir / f"{SWEEP_FILE}.{os.getpid()}.tmp"
+    tmp.write_text(json.dumps(spec.describe(), indent=2) + "\n")
+    os.replace(tmp, outdir / SWEEP_FILE)
     if report_only:
         done = read_records(outdir / CASES_FILE)
         records = {c.id: done[c.id] for c in cases if c.id in done}
@@ -111,6 +113,10 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
             bar.close()
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
+    # the counts are cases.jsonl's: an interrupt may have landed between a record's append
+    # and its bookkeeping here
+    on_disk = read_records(path)
+    records = {c.id: on_disk[c.id] for c in cases if c.id in on_disk}
     out = SweepOutcome(cases, records, len(records) - skipped, skipped, interrupted,
                        time.perf_counter() - t0)
     out.files = write_outputs(spec, out, outdir, plots=plots)

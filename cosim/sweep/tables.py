@@ -73,7 +73,7 @@ def write_csv_rows(path: Path, rows: list[dict]) -> None:
         for k in r:
             if k not in cols:
                 cols.append(k)
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")   # a --report-only may run beside
     with open(tmp, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(cols)
