@@ -15,7 +15,8 @@ class DesiredGapController(Fmi2Slave):
 
     def exit_initialization_mode(self):
         try:
-            self.logic = DesiredGapLogic(self.z_ce, self.m, self.g, ports.commutation(self))
+            self.logic = DesiredGapLogic(self.z_ce, self.m, self.g, ports.commutation(self),
+                                         i_max=self.i_max)
         except ValueError as e:
             fail("DesiredGapController", str(e))
         self.z_cf, self.t_run = self.z_ce, 0.0

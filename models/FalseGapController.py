@@ -17,7 +17,7 @@ class FalseGapController(Fmi2Slave):
         try:
             self.logic = FalseGapLogic(self.z_ce, self.P_zmin, self.dT_frac, self.m, self.g,
                                        ports.commutation(self), t_c=self.t_c,
-                                       power_err=self.power_err)
+                                       power_err=self.power_err, i_max=self.i_max)
         except ValueError as e:
             fail("FalseGapController", str(e))
         if self.logic.violations:

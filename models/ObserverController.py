@@ -29,6 +29,7 @@ class ObserverController(Fmi2Slave):
         self.t_run = lg.s.T_rise
         self.z_hat, self.v_hat, self.z_ref = lg.z, lg.v, lg.z_ref
         self.K_hat, self.R_hat = lg.obs.K_hat, lg.obs.R_hat
+        self.saturated = lg.saturated
 
     def do_step(self, current_time, step_size):
         self.logic.update(current_time, self._u, self._i_meas, self.levitate, step_size)

@@ -56,11 +56,11 @@ PHYSICS_FILES = {
     "MaglevPlanarMotor": ["params.c", "rng.c", "wrench.c", "dynamics.c", "electrics.c",
                           "thermal.c", "domain.c", "plant.c"],
     "PowerEstimator": ["params.c", "rng.c", "power.c"],
-    "FalseGapController": ["params.c", "commutation.c", "strategy.c", "controller.c",
-                           "../controller_ports.c"],
-    "DesiredGapController": ["params.c", "commutation.c", "strategy.c", "controller.c",
-                             "../controller_ports.c"],
-    "ObserverController": ["params.c", "rng.c", "commutation.c", "observer.c"],
+    "FalseGapController": ["params.c", "commutation.c", "strategy.c", "limits.c",
+                           "controller.c", "../controller_ports.c"],
+    "DesiredGapController": ["params.c", "commutation.c", "strategy.c", "limits.c",
+                             "controller.c", "../controller_ports.c"],
+    "ObserverController": ["params.c", "rng.c", "commutation.c", "limits.c", "observer.c"],
 }
 # values a model needs that are not its FMI variables (one source: maglev.params)
 CONSTANTS = {"MaglevPlanarMotor": {"PAPER_K2": PAPER.K2, "PAPER_K3": PAPER.K3}}

@@ -13,3 +13,4 @@ def step(model, current_time):
     model.mode = logic.update(current_time, model.P_z, model.levitate)
     model._currents[:] = logic.currents().tolist()
     model.F_z_cmd = logic.force_command()
+    model.saturated = logic.saturated()

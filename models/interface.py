@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from maglev.limits import I_MAX
 from maglev.params import PAPER, PAPER_SCENARIO
 from maglev.plant import LoopOptions, ThermalOptions
 from maglev.power import SENSING
@@ -263,6 +264,18 @@ def _estimator() -> Interface:
 
 
 # --- controllers ---------------------------------------------------------------------------
+def _limit() -> Variable:
+    """Every controller's current limit (maglev.limits)."""
+    return _param("i_max", I_MAX, "A", "limit of every coil's commanded current: a larger "
+                  "command is scaled down as a whole, the force command with it "
+                  "(maglev.limits; default the amplifier's U_max / R = 48 V / 2.65 Ohm)")
+
+
+def _saturated() -> Variable:
+    return Variable("saturated", "output", False, None, "the command hit the current limit "
+                    "i_max (scaled down)")
+
+
 def _controller_ports() -> list[Variable]:
     """The takeoff/landing controller's contract and commutation parameters (both)."""
     v = [_param("z_ce", PAPER_SCENARIO.z_ce, "m", "desired air gap"),
@@ -274,6 +287,7 @@ def _controller_ports() -> list[Variable]:
          _param("K3", PAPER.K3, "1", "torque coefficient K3 / K_t (Eq 4)"),
          _param("x_hat", 0.0, "m", "in-plane position x the commutation uses"),
          _param("y_hat", 0.0, "m", "in-plane position y the commutation uses"),
+         _limit(),
          Variable("P_z", "input", 0.0, "W", "measured mechanical output power of the lift coils"),
          Variable("levitate", "input", False, None, "true: go up and hover; false: go down")]
     v += _coil_group("currents", "output", "i_", COILS, "commanded current of coil")
@@ -281,7 +295,8 @@ def _controller_ports() -> list[Variable]:
           Variable("z_cf", "output", 0.0, "m", "false air-gap point (Eq 14)"),
           Variable("t_run", "output", 0.0, "s", "rise and descent time (Eq 15)"),
           Variable("F_z_cmd", "output", 0.0, "N",
-                   "lift force the current distribution is computed for")]
+                   "lift force the current distribution is computed for"),
+          _saturated()]
     return v
 
 
@@ -360,6 +375,7 @@ def _observer() -> Interface:
                 desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))
+    v.append(_limit())
     v += _coil_group("u", "input", "u_", COILS, "measured terminal voltage of coil")
     v += _coil_group("i_meas", "input", "i_meas_", COILS, "measured current of coil")
     v.append(Variable("levitate", "input", False, None, "true: go up and hover; false: go "
@@ -377,7 +393,8 @@ def _observer() -> Interface:
           Variable("v_hat", "output", 0.0, "m/s", "estimated vertical speed (search-coil EMF)"),
           Variable("z_ref", "output", 0.0, "m", "planned height"),
           Variable("K_hat", "output", 0.0, "N/A", "identified force constant at zero gap"),
-          Variable("R_hat", "output", 0.0, "Ohm", "identified coil resistance")]
+          Variable("R_hat", "output", 0.0, "Ohm", "identified coil resistance"),
+          _saturated()]
     return Interface(
         "ObserverController",
         "Sensorless takeoff and landing by a search-coil flux observer (issue 14): height "

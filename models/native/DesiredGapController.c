@@ -11,7 +11,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     State *s = state;
     Commutation com = ports_commutation(v);
     char why[MESSAGE_MAX] = "";
-    if (desired_gap_init(&s->logic, v->r[VR_z_ce], v->r[VR_m], v->r[VR_g], &com, why)) {
+    if (desired_gap_init(&s->logic, v->r[VR_z_ce], v->r[VR_m], v->r[VR_g], &com, v->r[VR_i_max], why)) {
         snprintf(msg, MESSAGE_MAX, "DesiredGapController: %s", why);
         return 1;
     }

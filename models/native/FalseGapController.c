@@ -12,7 +12,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     Commutation com = ports_commutation(v);
     char why[MESSAGE_MAX] = "";
     if (false_gap_init(&s->logic, v->r[VR_z_ce], v->r[VR_P_zmin], v->r[VR_dT_frac], v->r[VR_m],
-                       v->r[VR_g], &com, v->r[VR_t_c], v->r[VR_power_err], why)) {
+                       v->r[VR_g], &com, v->r[VR_t_c], v->r[VR_power_err], v->r[VR_i_max], why)) {
         snprintf(msg, MESSAGE_MAX, "FalseGapController: %s", why);
         return 1;
     }

@@ -21,6 +21,7 @@ static void outputs(Values *v, const ObserverLogic *lg) {
     v->r[VR_z_ref] = lg->z_ref;
     v->r[VR_K_hat] = lg->obs.K_hat;
     v->r[VR_R_hat] = lg->obs.R_hat;
+    v->i[VR_saturated] = lg->saturated;
 }
 
 int model_initialize(Values *v, void *state, char *msg) {
@@ -61,6 +62,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.adc_fs_search = v->r[VR_adc_fs_search];
     s.adc_noise = v->r[VR_adc_noise];
     s.seed = v->i[VR_seed];
+    s.i_max = v->r[VR_i_max];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;

@@ -15,4 +15,5 @@ void ports_step(Values *v, Logic *lg, double t) {
     v->i[VR_mode] = logic_update(lg, t, v->r[VR_P_z], v->i[VR_levitate]);
     logic_currents(lg, &v->r[GROUP_currents]);
     v->r[VR_F_z_cmd] = logic_force_command(lg);
+    v->i[VR_saturated] = logic_saturated(lg);
 }

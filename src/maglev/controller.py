@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .commutation import coil_currents
+from .limits import I_MAX, check_limit, limit_command
 from .params import PAPER_SCENARIO
 from .strategy import Plan, Violation, check_conditions, plan, power_accuracy
 
@@ -37,6 +38,17 @@ class Commutation(NamedTuple):
                              self.K2, self.K3)
 
 
+def _limited(currents: dict, F_z: float, i_max: float):
+    """Each mode's currents limited to +-i_max (limits.py): (currents, forces, saturated)
+    by mode; the landed mode has none."""
+    force, sat = {LANDED: 0.0}, {LANDED: False}
+    for mode, i in list(currents.items()):
+        if mode != LANDED:
+            lim, force[mode], sat[mode] = limit_command(i, F_z, i_max)
+            currents[mode] = np.asarray(lim, float)
+    return currents, force, sat
+
+
 def _positive(**values):
     for name, v in values.items():
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -54,7 +66,7 @@ class FalseGapLogic:
 
     def __init__(self, z_ce: float, P_zmin: float, dT_frac: float, m: float, g: float,
                  com: Commutation, t_c: float = PAPER_SCENARIO.t_c,
-                 power_err: float = PAPER_SCENARIO.power_err):
+                 power_err: float = PAPER_SCENARIO.power_err, i_max: float = I_MAX):
         _positive(z_ce=z_ce, P_zmin=P_zmin, dT_frac=dT_frac, m=m, g=g, tau=com.tau)
         for name, v in (("t_c", t_c), ("power_err", power_err)):
             if not (math.isfinite(v) and v >= 0):
@@ -73,6 +85,8 @@ class FalseGapLogic:
                    RISING: com.currents(self.F_z, self.plan.z_cf),
                    HOVERING: com.currents(self.F_z, z_ce)}
         self._i[DESCENDING] = self._i[RISING]
+        check_limit(i_max)
+        self._i, self._F, self._sat = _limited(self._i, self.F_z, i_max)
         self.reset()
 
     def reset(self):
@@ -100,7 +114,10 @@ class FalseGapLogic:
         return self._i[self.mode]
 
     def force_command(self) -> float:
-        return 0.0 if self.mode == LANDED else self.F_z
+        return self._F[self.mode]
+
+    def saturated(self) -> bool:
+        return self._sat[self.mode]
 
 
 class DesiredGapLogic:
@@ -109,13 +126,15 @@ class DesiredGapLogic:
     Its modes are landed (no current) and hovering (the z_ce current: what it believes).
     """
 
-    def __init__(self, z_ce: float, m: float, g: float, com: Commutation):
+    def __init__(self, z_ce: float, m: float, g: float, com: Commutation,
+                 i_max: float = I_MAX):
         _positive(z_ce=z_ce, m=m, g=g, tau=com.tau)
         if not (math.isfinite(com.K_f0) and com.K_f0 != 0):
             raise ValueError(f"parameter K_f0 = {com.K_f0!r} must be finite and non-zero")
+        check_limit(i_max)
         self.z_ce, self.F_z = z_ce, m * g
-        self._on = com.currents(self.F_z, z_ce)
-        self._off = np.zeros(12)
+        self._i, self._F, self._sat = _limited(
+            {LANDED: np.zeros(12), HOVERING: com.currents(self.F_z, z_ce)}, self.F_z, i_max)
         self.violations: list[Violation] = []
         self.reset()
 
@@ -127,7 +146,10 @@ class DesiredGapLogic:
         return self.mode
 
     def currents(self) -> np.ndarray:
-        return self._on if self.mode == HOVERING else self._off
+        return self._i[self.mode]
 
     def force_command(self) -> float:
-        return self.F_z if self.mode == HOVERING else 0.0
+        return self._F[self.mode]
+
+    def saturated(self) -> bool:
+        return self._sat[self.mode]

@@ -45,6 +45,7 @@ from typing import NamedTuple
 
 from .commutation import coil_currents
 from .controller import DESCENDING, HOVERING, LANDED, RISING
+from .limits import I_MAX, check_limit, limit_command
 from .noise import ErrorStream
 from .params import PAPER, PAPER_SCENARIO
 
@@ -101,6 +102,7 @@ class ObserverSettings(NamedTuple):
     adc_fs_search: float = 2.5              # [V] its full scale on the search coils' u
     adc_noise: float = 0.0                  # [LSB rms] white gaussian input noise
     seed: int = 0
+    i_max: float = I_MAX                    # [A] limit of every coil's current (limits.py)
 
 
 def _finite(name, v, positive):
@@ -145,6 +147,7 @@ def check_settings(s: ObserverSettings) -> None:
     for name in ("adc_fs_u", "adc_fs_i", "adc_fs_search"):
         _finite(name, getattr(s, name), True)
     _finite("adc_noise", s.adc_noise, False)
+    check_limit(s.i_max)
 
 
 def adc_read(x: float, noise: float, lsb: float, bits: int) -> float:
@@ -281,6 +284,7 @@ class ObserverLogic:
         self.n_still = 0
         self.armed = False
         self.F = 0.0
+        self.saturated = False            # the last command hit the current limit
         self.F_rel = 0.0
         self.z_ref = self.v_ref = 0.0
         self.z = self.v = self.v_f = 0.0
@@ -456,19 +460,29 @@ class ObserverLogic:
         return self.mode
 
     def _command(self, t: float, h: float):
+        """The phase's command within the current limit (limits.py); the height error's
+        integrator is held while the command saturates (no wind-up)."""
+        xi = self._demand(t, h)
+        self._i, self.F, self.saturated = limit_command(self._i, self.F, self.s.i_max)
+        if xi is not None and not self.saturated:
+            self.xi = xi
+
+    def _demand(self, t: float, h: float) -> float | None:
+        """self.F and self._i the phase asks for; the integrator's next value (None: the
+        phase has no feedback)."""
         s, ph = self.s, self.phase
         if ph == IDLE:
             self.F = 0.0
             self._i = [0.0] * 12
-            return
+            return None
         if ph == RAMP:
             self.F = self._ramp_force(t)
             self._i = self._currents_for(self.F, 0.0, s.K_f0)
-            return
+            return None
         if ph == RELEASE:
             self.F = self.F_rel * max(0.0, 1.0 - (t - self.t0) / s.T_off)
             self._i = self._currents_for(self.F, 0.0, self.obs.K_hat)
-            return
+            return None
         if ph == HOVER:
             z_ref, v_ref, a_ref = s.z_ce, 0.0, 0.0
         elif ph == APPROACH:
@@ -477,10 +491,11 @@ class ObserverLogic:
             z_ref, v_ref, a_ref = self.traj.at(t - self.t0)
         self.z_ref, self.v_ref = z_ref, v_ref
         e = self.z - z_ref
-        self.xi += h * e
-        a = a_ref - self.kp * e - self.kd * (self.v - v_ref) - self.ki * self.xi
+        xi = self.xi + h * e
+        a = a_ref - self.kp * e - self.kd * (self.v - v_ref) - self.ki * xi
         self.F = s.m * (s.g + a)
         self._i = self._currents_for(self.F, max(self.z, 0.0), self.obs.K_hat)
+        return xi
 
     def _mode(self) -> int:
         ph = self.phase

@@ -32,6 +32,7 @@ from . import domain, thermal
 from .dynamics import Body, Mover
 from .electrics import AMPLIFIERS, CurrentLoop, inductance_matrix
 from .fixedla import dot, mat_vec, vec_mat
+from .limits import U_MAX
 from .noise import STREAMS, ErrorStream
 from .params import MotorParams
 
@@ -42,7 +43,7 @@ class LoopOptions:
 
     loop_rate: float = 100e3        # [Hz] PI update rate
     bandwidth: float = 2e3          # [Hz] closed-loop bandwidth
-    U_max: float = 48.0             # [V] supply voltage limit
+    U_max: float = U_MAX            # [V] supply voltage limit (limits.py: i_max from it)
     gain_err: float = 0.0           # standard deviation of the sensor's relative gain error
     offset_err: float = 0.0         # [A] standard deviation of the sensor's offset
     noise_rms: float = 0.0          # [A] rms of the sensor noise

@@ -17,7 +17,7 @@ static ObserverSettings settings_of(const double *p) {
     s.ramp_start = p[20]; s.ramp_rate = p[21]; s.ramp_end = p[22]; s.z_lift = p[23];
     s.t_contact = p[24]; s.T_v = p[25]; s.T_off = p[26]; s.meas_err = p[27];
     s.adc_bits = (int)p[28]; s.adc_fs_u = p[29]; s.adc_fs_i = p[30]; s.adc_fs_search = p[31];
-    s.adc_noise = p[32]; s.seed = (int64_t)p[33];
+    s.adc_noise = p[32]; s.seed = (int64_t)p[33]; s.i_max = p[34];
     return s;
 }
 

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "limits.h"
 #include "message.h"
 #include "params.h"
 
@@ -13,11 +14,13 @@ static int check_commutation(const Commutation *com, char *msg) {
 }
 
 int false_gap_init(Logic *lg, double z_ce, double P_zmin, double dT_frac, double m, double g,
-                   const Commutation *com, double t_c, double power_err, char *msg) {
+                   const Commutation *com, double t_c, double power_err, double i_max,
+                   char *msg) {
     if (check_positive("z_ce", z_ce, msg) || check_positive("P_zmin", P_zmin, msg) ||
         check_positive("dT_frac", dT_frac, msg) || check_positive("m", m, msg) ||
         check_positive("g", g, msg) || check_non_negative("t_c", t_c, msg) ||
-        check_non_negative("power_err", power_err, msg) || check_commutation(com, msg))
+        check_non_negative("power_err", power_err, msg) || check_commutation(com, msg) ||
+        check_limit(i_max, msg))
         return 1;
     memset(lg, 0, sizeof *lg);
     lg->z_ce = z_ce;
@@ -27,21 +30,26 @@ int false_gap_init(Logic *lg, double z_ce, double P_zmin, double dT_frac, double
     lg->F_z = m * g;
     coil_currents(com, lg->F_z, lg->plan.z_cf, lg->i_rise);
     coil_currents(com, lg->F_z, z_ce, lg->i_hover);
+    lg->F_rise = lg->F_hover = lg->F_z;
+    lg->sat_rise = limit_command(lg->i_rise, &lg->F_rise, i_max);
+    lg->sat_hover = limit_command(lg->i_hover, &lg->F_hover, i_max);
     lg->mode = LANDED;
     return check_conditions(lg->plan.t_run, lg->plan.dT, t_c, lg->P_zt, P_zmin,
                             lg->plan.P_zmax, msg) != 0;
 }
 
 int desired_gap_init(Logic *lg, double z_ce, double m, double g, const Commutation *com,
-                     char *msg) {
+                     double i_max, char *msg) {
     if (check_positive("z_ce", z_ce, msg) || check_positive("m", m, msg) ||
-        check_positive("g", g, msg) || check_commutation(com, msg))
+        check_positive("g", g, msg) || check_commutation(com, msg) || check_limit(i_max, msg))
         return 1;
     memset(lg, 0, sizeof *lg);
     lg->naive = 1;
     lg->z_ce = z_ce;
     lg->F_z = m * g;
     coil_currents(com, lg->F_z, z_ce, lg->i_hover);
+    lg->F_hover = lg->F_z;
+    lg->sat_hover = limit_command(lg->i_hover, &lg->F_hover, i_max);
     lg->mode = LANDED;
     return 0;
 }
@@ -78,4 +86,12 @@ void logic_currents(const Logic *lg, double out[12]) {
     for (j = 0; j < 12; j++) out[j] = src ? src[j] : 0.0;
 }
 
-double logic_force_command(const Logic *lg) { return lg->mode == LANDED ? 0.0 : lg->F_z; }
+double logic_force_command(const Logic *lg) {
+    if (lg->mode == HOVERING) return lg->F_hover;
+    return lg->mode == LANDED ? 0.0 : lg->F_rise;
+}
+
+int logic_saturated(const Logic *lg) {
+    if (lg->mode == HOVERING) return lg->sat_hover;
+    return lg->mode == LANDED ? 0 : lg->sat_rise;
+}

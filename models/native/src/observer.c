@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "controller.h"
+#include "limits.h"
 #include "message.h"
 #include "params.h"
 
@@ -64,7 +65,7 @@ int observer_check(const ObserverSettings *s, char *msg) {
     return check_positive("adc_fs_u", s->adc_fs_u, msg) ||
            check_positive("adc_fs_i", s->adc_fs_i, msg) ||
            check_positive("adc_fs_search", s->adc_fs_search, msg) ||
-           check_non_negative("adc_noise", s->adc_noise, msg);
+           check_non_negative("adc_noise", s->adc_noise, msg) || check_limit(s->i_max, msg);
 }
 
 double obs_adc_read(double x, double noise, double lsb, int bits) {
@@ -201,6 +202,7 @@ void observer_reset(ObserverLogic *lg) {
     lg->n_still = 0;
     lg->armed = 0;
     lg->F = lg->F_rel = 0.0;
+    lg->saturated = 0;
     lg->z_ref = lg->v_ref = 0.0;
     lg->z = lg->v = lg->v_f = 0.0;
     lg->gain = 1.0;
@@ -307,7 +309,9 @@ static void flight_window(ObserverLogic *lg, double t, const double i[12], doubl
     }
 }
 
-static void command(ObserverLogic *lg, double t, double h) {
+/* lg->F and lg->i the phase asks for; 1 with the integrator's next value in *xi, or 0
+ * when the phase has no feedback */
+static int demand(ObserverLogic *lg, double t, double h, double *xi) {
     const ObserverSettings *s = &lg->s;
     double ref[3], e, a, z_hat;
     int j;
@@ -315,16 +319,16 @@ static void command(ObserverLogic *lg, double t, double h) {
     case OBS_IDLE:
         lg->F = 0.0;
         for (j = 0; j < 12; j++) lg->i[j] = 0.0;
-        return;
+        return 0;
     case OBS_RAMP:
         lg->F = ramp_force(lg, t);
         currents_for(lg, lg->F, 0.0, s->K_f0, lg->i);
-        return;
+        return 0;
     case OBS_RELEASE: {
         double f = 1.0 - (t - lg->t0) / s->T_off;
         lg->F = lg->F_rel * (f > 0.0 ? f : 0.0);
         currents_for(lg, lg->F, 0.0, lg->obs.K_hat, lg->i);
-        return;
+        return 0;
     }
     case OBS_HOVER:
         ref[0] = s->z_ce; ref[1] = 0.0; ref[2] = 0.0;
@@ -340,11 +344,20 @@ static void command(ObserverLogic *lg, double t, double h) {
     lg->z_ref = ref[0];
     lg->v_ref = ref[1];
     e = lg->z - ref[0];
-    lg->xi += h * e;
-    a = ref[2] - lg->kp * e - lg->kd * (lg->v - ref[1]) - lg->ki * lg->xi;
+    *xi = lg->xi + h * e;
+    a = ref[2] - lg->kp * e - lg->kd * (lg->v - ref[1]) - lg->ki * *xi;
     lg->F = s->m * (s->g + a);
     z_hat = lg->z >= 0.0 ? lg->z : 0.0;
     currents_for(lg, lg->F, z_hat, lg->obs.K_hat, lg->i);
+    return 1;
+}
+
+/* the phase's command within the current limit; the integrator held while it saturates */
+static void command(ObserverLogic *lg, double t, double h) {
+    double xi = 0.0;
+    int feedback = demand(lg, t, h, &xi);
+    lg->saturated = limit_command(lg->i, &lg->F, lg->s.i_max);
+    if (feedback && !lg->saturated) lg->xi = xi;
 }
 
 static int mode_of(const ObserverLogic *lg) {

@@ -26,6 +26,7 @@ typedef struct {
     int adc_bits;
     double adc_fs_u, adc_fs_i, adc_fs_search, adc_noise;
     int64_t seed;
+    double i_max;              /* [A] limit of every coil's current (limits.h) */
 } ObserverSettings;
 
 typedef struct {
@@ -49,6 +50,7 @@ typedef struct {
     double z_a, xi;
     int n_still, armed;
     double F, F_rel, z_ref, v_ref, z, v, v_f, gain;
+    int saturated;    /* the last command hit the current limit */
     double sums[4];   /* sum u i, sum i^2, sum i i_cmd, sum i_cmd^2 */
     double win[5];    /* in-flight window: Lambda at 0, d, N-d; A, B */
     int win_on, win_done, win_n, win_d, win_N;
