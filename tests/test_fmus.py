@@ -12,17 +12,9 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
-from fmpy.fmi2 import calloc as fmi_calloc
-from fmpy.fmi2 import free as fmi_free
+from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
+from helpers import Host
 
 from maglev.commutation import coil_currents
 from maglev.dynamics import Body, Mover
@@ -252,46 +244,6 @@ def test_naive_controller(fmus):
 
 
 # --- robustness in a host ----------------------------------------------------------------
-
-class Host:
-    """One FMU instance through fmpy's FMU2Slave, with its log messages kept."""
-
-    def __init__(self, path, name="inst"):
-        self.md = read_model_description(str(path))
-        self.dir = extract(str(path))
-        self.vr = {v.name: v for v in self.md.modelVariables}
-        self.messages = []
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(
-            lambda env, n, status, cat, msg: self.messages.append((status, msg.decode())))
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmi_calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmi_free)
-        self._cb = cb
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName=name)
-        self.fmu.instantiate(callbacks=cb, loggingOn=True)
-
-    def init(self, **values):
-        self.t = 0.0
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        for k, v in values.items():
-            var = self.vr[k]
-            {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-             "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[var.type](
-                [var.valueReference], [v])
-        self.fmu.exitInitializationMode()
-
-    def get(self, name):
-        return self.fmu.getReal([self.vr[name].valueReference])[0]
-
-    def run(self, n, h=1e-5):
-        """n steps on from where the instance is (the native glue refuses other times)."""
-        for _ in range(n):
-            self.fmu.doStep(self.t, h)
-            self.t += h
-
 
 def test_two_instances_are_independent(fmus):
     a, b = Host(fmus["MaglevPlanarMotor"], "a"), Host(fmus["MaglevPlanarMotor"], "b")

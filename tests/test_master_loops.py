@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_master_stepping import chain  # noqa: E402
+from helpers import chain
 
 from cosim import native_loop
 from cosim.api import check

@@ -9,7 +9,7 @@ import sys
 import types
 
 import pytest
-from test_master_stepping import chain  # noqa: E402
+from helpers import chain
 
 from cosim.cli import main
 

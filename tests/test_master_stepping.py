@@ -13,38 +13,12 @@ import random
 import numpy as np
 import pytest
 from fmpy.util import read_csv
+from helpers import H, N, chain
 
 from cosim import run_scenario
 from cosim.cli import main
 
-H = 0.1
-N = 10
 GAIN_INPUTS = {"v": 0.0, "w": 0.0, "n": 0, "b": False, "enable": True}
-
-
-def chain(algorithm="gauss-seidel", order=None, events=(), decimation=1, **exp):
-    """src (Ramp, gain 2, offset 1) -> g (Gain, k 3), y -> u, count -> n, high -> b."""
-    doc = {
-        "format": "1.0",
-        "fmus": {
-            "src": {"path": "Ramp", "parameters": {"gain": 2.0, "offset": 1.0,
-                                                   "label": "a string parameter"}},
-            "g": {"path": "Gain", "parameters": {"k": 3.0, "v": 0.0, "w": 0.0,
-                                                 "enable": True}},
-        },
-        "connections": [
-            {"from": "src.y", "to": "g.u"},
-            {"from": "src.count", "to": "g.n"},
-            {"from": "src.high", "to": "g.b"},
-        ],
-        "experiment": {"start": 0.0, "stop": N * H, "step": H, "algorithm": algorithm, **exp},
-        "events": list(events),
-        "outputs": {"variables": ["src.y", "src.count", "src.high", "g.u", "g.y", "g.ny",
-                                  "g.flag", "g.enable"], "decimation": decimation},
-    }
-    if order:
-        doc["experiment"]["order"] = order
-    return doc
 
 
 def ks(n=N):
