@@ -14,21 +14,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import PARAM_ORDER, arr, msgbuf, ptr, pvec
 from tolerances import METER_ULPS, STATE_ULPS, STEP_ULPS, assert_close_rel, block_scale
 
 from maglev import noise, strategy, wrench
 from maglev.commutation import coil_currents
 from maglev.dynamics import Body
-from maglev.params import COIL_MODELS, FIELD_MODELS, PAPER
+from maglev.params import PAPER
 from maglev.plant import Plant
 from maglev.power import PowerMeter
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "models" / "native" / "src"
-PARAM_ORDER = ("tau", "K_f0", "K2", "K3", "m", "g", "R", "n_turns", "h_coil", "L_side",
-               "c_bundle", "side_spacing", "Y0", "X0", "Ixx", "Iyy", "Izz", "field_model",
-               "halbach_order", "coil_model")
-MODEL_NAMES = {"field_model": FIELD_MODELS, "coil_model": COIL_MODELS}  # C: the index
 # an entry of the wrench basis sums 4 bars, each a product of ~6 factors (box moments of
 # complex exponentials, a 3-term dot or cross product): ~30 roundings per flavour, each within
 # an ulp of the largest entry (3.5 ulp seen over the 40 trials); 64 leaves a margin of 2
@@ -37,29 +34,11 @@ BASIS_ULPS = 64
 RUN_ULPS = np.r_[[STATE_ULPS] * 12, [STEP_ULPS] * 30, 0, STATE_ULPS, 0]
 RUN_BLOCKS = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 24),
               slice(24, 36), slice(36, 42))
-D = ctypes.POINTER(ctypes.c_double)
 
 
 @pytest.fixture(scope="module")
 def lib(physics_lib):
     return physics_lib
-
-
-def arr(x) -> np.ndarray:
-    return np.ascontiguousarray(x, dtype=float)
-
-
-def ptr(a: np.ndarray):
-    return a.ctypes.data_as(D)
-
-
-def pvec(params=PAPER) -> np.ndarray:
-    return arr([float(MODEL_NAMES[n].index(getattr(params, n)) if n in MODEL_NAMES
-                      else getattr(params, n)) for n in PARAM_ORDER])
-
-
-def msgbuf():
-    return ctypes.create_string_buffer(1024)
 
 
 # --- random numbers: bit for bit --------------------------------------------------------------
