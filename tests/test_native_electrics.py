@@ -3,8 +3,9 @@ plant.c) held equal to src/maglev on random inputs and over whole runs.
 
 Tolerances as in test_native_physics.py: the C mirrors each Python expression in the same
 order, so the loop and thermal functions agree bit for bit where numpy computes elementwise
-(asserted exactly); whole runs get 1e-12 absolute in SI units (numpy's BLAS sums of
-Gamma i and Lm di differ from C's sequential loops by ulps)."""
+(asserted exactly); whole runs (numpy's BLAS sums of Gamma i and Lm di differ from C's
+sequential loops by ulps) get STATE_ULPS / STEP_ULPS of each quantity's block
+(tests/tolerances.py)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import ctypes
 import numpy as np
 import pytest
 from test_native_physics import arr, assert_close, hover_currents, msgbuf, ptr, pvec
+from tolerances import assert_results_close
 
 from maglev import electrics, thermal
 from maglev.dynamics import Body
@@ -192,7 +194,8 @@ def test_plant_refuses_bad_options_like_python(lib):
 # --- the plant FMU of both flavours with the options on ----------------------------------------
 def test_plant_fmus_of_both_flavours_equal_with_the_options_on(python_fmus, native_fmus):
     """Current loop with the unit's coupling and sensing errors, coil heating, a warm
-    drifting magnet: every Real output of both flavours within 1e-12 (SI units)."""
+    drifting magnet: every Real output of both flavours within STATE_ULPS / STEP_ULPS of its
+    block's magnitude (temperatures: state)."""
     from fmpy import read_model_description, simulate_fmu
 
     from maglev.commutation import coil_currents
@@ -212,8 +215,7 @@ def test_plant_fmus_of_both_flavours_equal_with_the_options_on(python_fmus, nati
                         output_interval=1e-5, output=outs, start_values=start)
            for f in (python_fmus, native_fmus)]
     assert max(res[0]["z"]) > 1e-5 and res[0]["T_A2"][-1] > 300.5   # it flew and heated
-    for name in outs:
-        assert np.max(np.abs(res[0][name] - res[1][name])) <= 1e-12, name
+    assert_results_close(res[1], res[0], "native vs pythonfmu")
 
 
 @pytest.mark.parametrize("values, text", [

@@ -1,12 +1,13 @@
 """The mass-properties and corner-contact model in C (models/native/src/dynamics.c) held
 equal to src/maglev/dynamics.py on random inputs and over whole runs.
 
-Tolerances: the C mirrors each Python expression in the same order; numpy's rotation (its own
-sin/cos) and matrix products give a few ulps. Single evaluations: 1e-13 relative. Whole runs
-with rotations free, impacts and resting corners: 1e-12 absolute in SI units (m, m/s, rad,
-rad/s), 1e-11 on voltages (~10 V) and forces (~42 N), i.e. a few ulps of each. The discrete
-decisions (which corners touch, rest, carry force) must be the same: contact and the
-touchdown count are compared exactly.
+Tolerances (tests/tolerances.py): the C mirrors each Python expression in the same order;
+the contact solver runs on Python floats in both (equal bit for bit); numpy's rotation (its
+own SIMD sin/cos, per CPU) and matrix products give a few ulps of the largest entry. Whole
+runs with rotations free, impacts and resting corners: the state within STATE_ULPS, per-step
+quantities within STEP_ULPS of their block's magnitude. The discrete decisions (which
+corners touch, rest, carry force) must be the same: contact and the touchdown count are
+compared exactly.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ import math
 
 import numpy as np
 import pytest
-from test_native_physics import arr, msgbuf, ptr, pvec
+from test_native_physics import RUN_BLOCKS, RUN_ULPS, arr, msgbuf, ptr, pvec
+from tolerances import STATE_ULPS, STEP_ULPS, assert_close_rel, block_scale
 
 from maglev.commutation import coil_currents
 from maglev.dynamics import Body, Mover, corner_gap, corner_row, lcp, mass_terms, mechanical_energy
@@ -45,8 +47,10 @@ def test_mass_terms_equal_python(lib):
         lib.t_mass_terms(ptr(arr([P.m, P.g, P.Ixx, P.Iyy, P.Izz])), ptr(com), ptr(q), ptr(qd),
                          ptr(w), ptr(M), ptr(rhs))
         Mp, rp = mass_terms(q, qd, w, body)
-        assert np.abs(M - np.ravel(Mp)).max() <= 1e-13 * np.abs(Mp).max()
-        assert np.abs(rhs - np.array(rp)).max() <= 1e-13 * np.abs(rp).max()
+        # rotation entries (sin/cos, 1 ulp each) times inertia and offsets, sums of <= 9
+        # terms that do not cancel beyond 2x (the wrench and weight dominate rhs): 32 ulp
+        assert_close_rel(M, np.ravel(Mp), 32, what="mass matrix")
+        assert_close_rel(rhs, rp, 32, what="mass rhs")
 
 
 def test_corner_rows_and_complementarity_equal_python(lib):
@@ -70,8 +74,17 @@ def test_corner_rows_and_complementarity_equal_python(lib):
             T, lam, w = lcp(A.tolist(), b.tolist(), 1e-12, 1e-12)
             nT = int(out[0])
             assert [int(t) for t in out[1:1 + nT]] == T
-            np.testing.assert_allclose(out[5:5 + nT], lam, rtol=1e-13, atol=1e-15)
-            np.testing.assert_allclose(out[9:9 + n], w, rtol=1e-13, atol=1e-15)
+            # exact: the same enumeration and elimination on Python floats as in C
+            np.testing.assert_array_equal(out[5:5 + nT], lam)
+            np.testing.assert_array_equal(out[9:9 + n], w)
+
+
+# mass run columns: q, qd, contact, v_impact, touchdowns, contact force
+MASS_RUN_ULPS = np.r_[[STATE_ULPS] * 12, 0, STATE_ULPS, 0, STEP_ULPS]
+MASS_RUN_BLOCKS = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12))
+# plant run columns as in test_native_physics, then the mechanical energy (of the state)
+PLANT_RUN_ULPS = np.r_[RUN_ULPS, STATE_ULPS]
+PLANT_RUN_BLOCKS = RUN_BLOCKS
 
 
 def run_both(lib, free, currents, q0, qd0=(0,) * 6, com=COM, foot=FOOT, restitution=0.0,
@@ -93,13 +106,9 @@ def run_both(lib, free, currents, q0, qd0=(0,) * 6, com=COM, foot=FOOT, restitut
     return out, py
 
 
-def assert_runs_equal(c, py, atol=1e-12, force_atol=1e-11):
+def assert_runs_equal(c, py):
     np.testing.assert_array_equal(c[:, [12, 14]], py[:, [12, 14]])    # contact, touchdowns
-    for cols, tol in (([*range(12), 13], atol), ([15], force_atol)):
-        d = np.abs(c[:, cols] - py[:, cols])
-        k, j = np.unravel_index(d.argmax(), d.shape)
-        assert d.max() <= tol, f"step {k}, column {cols[j]}: {c[k, cols[j]]!r} vs " \
-                               f"{py[k, cols[j]]!r}"
+    assert_close_rel(c, py, MASS_RUN_ULPS, block_scale(py, *MASS_RUN_BLOCKS), "C vs Python")
 
 
 def lift(F, n, jitter=0.0, seed=0):
@@ -194,9 +203,7 @@ def test_plant_with_mass_options_equals_python(lib):
                  mv.touchdowns, mechanical_energy(mv.q, mv.qd, body)]
     assert py[-1, 2] > 0 and abs(py[-1, 4]) > 1e-7      # lifted and tilted
     np.testing.assert_array_equal(out[:, 42:45:2], py[:, 42:45:2])
-    np.testing.assert_allclose(out[:, :12], py[:, :12], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(out[:, 12:42], py[:, 12:42], rtol=0, atol=1e-11)   # V, A, N
-    np.testing.assert_allclose(out[:, 45], py[:, 45], rtol=0, atol=1e-12)          # J
+    assert_close_rel(out, py, PLANT_RUN_ULPS, block_scale(py, *PLANT_RUN_BLOCKS), "C vs Python")
 
 
 # --- the plant FMU of both flavours --------------------------------------------------------
@@ -221,7 +228,8 @@ def test_plant_fmus_with_mass_options_give_the_same_run(python_fmus, native_fmus
     """Both plant FMUs, z, roll, pitch free, centre of mass offset, footprint, e = 0.5, no
     amplifier error: 150 steps of a lift 10 % above the weight from flat rest (tipping up on
     the corner nearest the centre of mass), then 250 with no current (back down onto the
-    corners). Every output at every step within 1e-12 (1e-11 for volts and newtons)."""
+    corners). Every output at every step within STATE_ULPS (the state) or STEP_ULPS (volts,
+    the wrench) of its block's magnitude."""
     from test_fmus import Host
 
     on = {"com_x": COM[0], "com_y": COM[1], "com_z": COM[2], "foot_x": FOOT[0],
@@ -229,9 +237,9 @@ def test_plant_fmus_with_mass_options_give_the_same_run(python_fmus, native_fmus
           "amp_err": 0.0}
     i_lift = coil_currents(1.1 * P.m * P.g, 0.0, 0, 0, P.tau, P.K_f0, P.K2, P.K3)
     names = [f"i_{c}" for u in "ABCD" for c in (f"{u}1", f"{u}2", f"{u}3")]
-    outs = ([*"x y z roll pitch yaw vx vy vz wx wy wz".split()], 1e-12)
+    outs = ([*"x y z roll pitch yaw vx vy vz wx wy wz".split()], [STATE_ULPS] * 12)
     volts = ([f"u_{u}{j}" for u in "ABCD" for j in (1, 2, 3)] + "Fx Fy Fz Tx Ty Tz".split(),
-             1e-11)
+             [STEP_ULPS] * 18)
     runs = {}
     for flavour, fmus in (("python", python_fmus), ("native", native_fmus)):
         h = Host(fmus["MaglevPlanarMotor"], flavour)
@@ -249,6 +257,6 @@ def test_plant_fmus_with_mass_options_give_the_same_run(python_fmus, native_fmus
     py, c = runs["python"], runs["native"]
     assert py[149, 2] > 1e-6 and abs(py[149, 4]) > 1e-6 and py[-1, -1] == 1   # tipped, back
     np.testing.assert_array_equal(c[:, -1], py[:, -1])
-    n = len(outs[0])
-    np.testing.assert_allclose(c[:, :n], py[:, :n], rtol=0, atol=outs[1])
-    np.testing.assert_allclose(c[:, n:-1], py[:, n:-1], rtol=0, atol=volts[1])
+    blocks = (*RUN_BLOCKS[:4], slice(12, 24), slice(24, 30))      # q, qd, u, wrench
+    assert_close_rel(c[:, :-1], py[:, :-1], outs[1] + volts[1], block_scale(py[:, :-1], *blocks),
+                     "native vs pythonfmu")

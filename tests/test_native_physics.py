@@ -231,9 +231,13 @@ def hover_currents(z_hat, n, jitter=0.0, seed=0):
 def assert_close(c, py):
     """A plant run: the contact flag and touchdown count exactly (integers), the rest within
     STATE_ULPS (q, qd, v_impact) or STEP_ULPS (u, i, wrench) of the largest magnitude of each
-    quantity's block over the run."""
+    quantity's block over the run; columns beyond the 45 (the thermal options' temperatures,
+    a state) as one block within STATE_ULPS."""
     assert np.array_equal(c[:, [42, 44]], py[:, [42, 44]])
-    assert_close_rel(c, py, RUN_ULPS, block_scale(py, *RUN_BLOCKS), "C vs Python run")
+    extra = py.shape[1] - len(RUN_ULPS)
+    ulps = np.r_[RUN_ULPS, [STATE_ULPS] * extra]
+    blocks = (*RUN_BLOCKS, slice(len(RUN_ULPS), None)) if extra else RUN_BLOCKS
+    assert_close_rel(c, py, ulps, block_scale(py, *blocks), "C vs Python run")
 
 
 def test_plant_takeoff_and_landing_equals_python(lib):

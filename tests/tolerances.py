@@ -52,11 +52,12 @@ def column_scale(b) -> np.ndarray:
     return np.max(np.abs(np.asarray(b, dtype=float)), axis=0)
 
 
-# Result-table columns that form one block (per FMU instance), by name.
-RESULT_BLOCKS = (r"\.(x|y|z)$", r"\.(roll|pitch|yaw)$", r"\.v[xyz]$", r"\.w[xyz]$",
-                 r"\.u_[A-D][123]$", r"\.i(_meas)?_[A-D][123]$", r"\.[FT][xyz]$",
-                 r"\.P_(z|elec|R)$")
-STATE_COLUMNS = r"\.(x|y|z|roll|pitch|yaw|v[xyz]|w[xyz]|v_impact|z_hat|v_hat)$"
+# Result-table columns that form one block (per FMU instance), by name ("plant.z" or "z").
+RESULT_BLOCKS = tuple(r"(^|\.)" + p for p in (
+    r"(x|y|z)$", r"(roll|pitch|yaw)$", r"v[xyz]$", r"w[xyz]$", r"u_[A-D][123]$",
+    r"i(_meas)?_[A-D][123]$", r"[FT][xyz]$", r"P_(z|elec|R)$"))
+STATE_COLUMNS = (r"(^|\.)(x|y|z|roll|pitch|yaw|v[xyz]|w[xyz]|v_impact|z_hat|v_hat"
+                 r"|T_[A-D][123]|T_magnet)$")
 
 
 def block_scale(b, *blocks: slice) -> np.ndarray:
@@ -102,19 +103,21 @@ def assert_close_rel(a, b, ulps, scale=None, what: str = "") -> None:
 
 
 def assert_results_close(a, b, what: str = "") -> None:
-    """Two result tables (cosim Results: .columns, [name] arrays) with the same columns:
-    every column within STATE_ULPS (state) or STEP_ULPS (the rest) of the largest magnitude
-    of its block (RESULT_BLOCKS, per instance) over the run."""
-    assert list(a.columns) == list(b.columns), what
-    assert np.array_equal(a.time, b.time), f"{what}: the master's time grids differ"
-    cols = [c for c in b.columns if c != "time"]
+    """Two result tables with the same columns (cosim Results, or fmpy's structured arrays):
+    the time grids equal, every other column within STATE_ULPS (the state) or STEP_ULPS (the
+    rest) of the largest magnitude of its block (RESULT_BLOCKS, per instance) over the run."""
+    names = list(b.columns) if hasattr(b, "columns") else list(b.dtype.names)
+    assert (list(a.columns) if hasattr(a, "columns") else list(a.dtype.names)) == names, what
+    time = (a.time, b.time) if hasattr(b, "time") else (a["time"], b["time"])
+    assert np.array_equal(*time), f"{what}: the time grids differ"
+    cols = [c for c in names if c != "time"]
     mag = {c: float(np.max(np.abs(np.asarray(b[c], dtype=float)), initial=0.0)) for c in cols}
     scale = dict(mag)
     for pat in RESULT_BLOCKS:
         groups: dict[str, list[str]] = {}
         for c in cols:
             if re.search(pat, c):
-                groups.setdefault(c.split(".")[0], []).append(c)
+                groups.setdefault(c.rpartition(".")[0], []).append(c)
         for members in groups.values():
             top = max(mag[c] for c in members)
             scale.update(dict.fromkeys(members, top))
