@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from tolerances import assert_close_rel, sum_ulps
 
 from maglev.closed_loop import paper_setup, simulate
 from maglev.commutation import coil_currents
@@ -36,8 +37,9 @@ def test_rise_with_false_gap_current_matches_ode():
     t = h * np.arange(1, n + 1)
     ref = solve_ivp(lambda t, y: [y[1], P.g * (math.exp(K * (z_cf - y[0])) - 1)],
                     [0, t[-1]], [0.0, 0.0], t_eval=t, rtol=1e-13, atol=1e-18, method="DOP853")
-    assert np.abs(z - ref.y[0]).max() < 1e-12
-    assert z.max() == pytest.approx(z_ce, abs=1e-9)
+    # integration accuracy: 1e-9 of the 1 mm rise (1 pm), the peak within 1e-6 (1 nm)
+    assert np.abs(z - ref.y[0]).max() < 1e-9 * z_ce
+    assert z.max() == pytest.approx(z_ce, rel=1e-6)
 
 
 def test_resting_mover_stays_and_lifts_off_only_above_weight():
@@ -114,7 +116,7 @@ def test_torque_free_rotation_conserves_energy_and_momentum():
     E1, L1 = invariants()
     # the field's torque on zero current is zero: E and L are invariants of the motion
     assert E1 == pytest.approx(E0, rel=1e-9)
-    np.testing.assert_allclose(L1, L0, rtol=1e-8, atol=1e-12)
+    assert np.abs(L1 - L0).max() <= 1e-8 * np.abs(L0).max()   # of the largest component
 
 
 def test_held_dof_stays():
@@ -130,16 +132,18 @@ def test_plant_voltage_is_resistive_plus_back_emf():
     for _ in range(100):
         pl.step(i, 1e-5)
     W, e = pl.mover.coil_outputs()
-    np.testing.assert_allclose(pl.u, P.R * i + e, rtol=1e-14)
-    # the back-EMF power of the lift coils is F_z v_z
-    assert e @ i == pytest.approx(W[2] * pl.mover.qd[2], rel=1e-12)
+    assert np.array_equal(pl.u, P.R * i + e)     # exact: the plant's own expression
+    # the back-EMF power of the lift coils is F_z v_z: two orders of one 12-term sum
+    assert_close_rel(e @ i, W[2] * pl.mover.qd[2], sum_ulps(12), np.abs(e * i).sum(),
+                     "back-EMF power")
 
 
 def test_plant_inductive_voltage():
     pl = Plant(P, Body.from_params(P, free=(False,) * 6), np.zeros(6), inductance=1e-3)
     i = np.linspace(-1, 1, 12)
     pl.step(i, 1e-5)
-    np.testing.assert_allclose(pl.u, P.R * i + 1e-3 * i / 1e-5, rtol=1e-12)
+    # exact: the plant's expression R i + L (i - 0) / h in the same order
+    assert np.array_equal(pl.u, P.R * i + 1e-3 * i / 1e-5)
 
 
 def test_amplifier_error_is_seeded_and_bounded():
@@ -163,4 +167,4 @@ def test_integrator_step_halving_changes_z_by_less_than_a_nanometre():
     for n_sub in (1, 2):
         ctl, plant, meter = paper_setup(P, PAPER_SCENARIO, plant_seed=3, meter_seed=4, n_sub=n_sub)
         runs.append(simulate(ctl, plant, meter, 1.05, 1e-5, 0.9, decimation=10)["z"])
-    assert np.abs(runs[0] - runs[1]).max() < 1e-9
+    assert np.abs(runs[0] - runs[1]).max() < 1e-9    # integration accuracy: 1 nm of 2 mm
