@@ -59,6 +59,6 @@ class MaglevPlanarMotor(Fmi2Slave):
         self._u[:] = p.u.tolist()
         self._i[:] = p.i.tolist()
         self._wrench[:] = p.wrench.tolist()
-        self.contact = mv.contact
+        self.contact = p.contact
         self.v_impact = mv.v_impact
         self._temperatures[:] = p.T.tolist()

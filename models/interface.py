@@ -206,7 +206,9 @@ def _plant() -> Interface:
     v += _group("wrench", "output", WRENCH, ("N",) * 3 + ("N.m",) * 3,
                 [f"coil wrench on the mover (world axes, torque about the mover origin): {w}"
                  for w in WRENCH])
-    v += [Variable("contact", "output", True, None, "the mover rests on the stator surface"),
+    v += [Variable("contact", "output", True, None, "the mover rests on the stator "
+                   "surface at the step's end, or touched it during the step (then v_impact "
+                   "changes at the same sample)"),
           Variable("v_impact", "output", 0.0, "m/s", "speed at the last touchdown")]
     v += _group("temperatures", "output", [f"T_{c}" for c in COILS], "K",
                 [f"temperature of coil {c} (T_coil0 while the thermal model is off)"

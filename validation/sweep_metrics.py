@@ -3,9 +3,10 @@
 `paper(result)` is called by the generic sweep in the case's own process
 (`cosim sweep ... --metrics validation.sweep_metrics:paper`, the default of the shipped paper
 scenarios through their .sweep.json files). It needs plant.z, plant.v_impact and
-controller.mode recorded. Metrics (SI units):
+controller.mode recorded (and reads plant.contact when recorded). Metrics (SI units):
 - landed: the controller cut the current after descending and the mover sits on the stator;
-- touchdown_speed [m/s]: |v_z| at the last touchdown (NaN when not landed);
+- touchdown_speed [m/s]: |v_z| at the last touchdown (NaN when not landed): v_impact at the
+  last contact onset when plant.contact is recorded (metrics.landing), else its last value;
 - fall_height [m]: the height at the current cut-off, i.e. the last free fall;
 - switch_dz [m]: height at the rising -> hovering switch minus z_ce;
 - ripple_low / ripple_high [m]: min / max of z - z_ce while hovering; ripple = the larger
@@ -71,13 +72,21 @@ def _paper(result) -> tuple[dict, metrics.Hover | None]:
     except ValueError:      # never hovered
         pass
     try:
-        ld = metrics.landing(t, z, mode, v_imp)
+        ld = metrics.landing(t, z, mode, v_imp, _recorded(result, "plant.contact"))
         landed = int(mode[-1]) == LANDED and float(z[-1]) <= 1e-9
         out.update(landed=landed, fall_height=ld.fall_height,
                    touchdown_speed=ld.touchdown_speed if landed else NAN)
     except ValueError:
         pass
     return out, h
+
+
+def _recorded(result, name: str):
+    """The column if the run recorded it, else None."""
+    try:
+        return result[name]
+    except KeyError:
+        return None
 
 
 def _controller_value(result, name: str) -> float:

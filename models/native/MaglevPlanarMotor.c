@@ -18,7 +18,7 @@ static void publish(Values *v, Plant *pl) {
     memcpy(&v->r[GROUP_u], pl->u, sizeof pl->u);
     memcpy(&v->r[GROUP_i], pl->i, sizeof pl->i);
     memcpy(&v->r[GROUP_wrench], pl->wrench, sizeof pl->wrench);
-    v->i[VR_contact] = pl->mover.contact;
+    v->i[VR_contact] = plant_contact(pl);
     v->r[VR_v_impact] = pl->mover.v_impact;
     memcpy(&v->r[GROUP_temperatures], pl->T, sizeof pl->T);
 }

@@ -94,8 +94,19 @@ def oscillation_frequency(t, z, lag_time: float = 5e-3) -> float:
     return math.acos(b / 2) / (lag * dt) / (2 * math.pi)
 
 
-def landing(t, z, mode, v_impact) -> Landing:
-    """The last descent: height at the current cut-off and the touchdown speed after it."""
+def touchdowns(contact) -> np.ndarray:
+    """The samples of the touchdowns: the contact onsets. The plant's `contact` is true at
+    every sample in whose interval the mover touched the stator (a bounce or a lift-off
+    within the step included), and its `v_impact` records that touchdown at the same
+    sample, so v_impact changes only at contact samples."""
+    c = np.asarray(contact).astype(bool)
+    return np.flatnonzero(c[1:] & ~c[:-1]) + 1
+
+
+def landing(t, z, mode, v_impact, contact=None) -> Landing:
+    """The last descent: height at the current cut-off and the touchdown speed after it:
+    v_impact at the last contact onset when `contact` is given (and has one), else its last
+    value; the two agree when the mover lands and stays."""
     t, z, mode, v_impact = map(np.asarray, (t, z, mode, v_impact))
     k = None
     start = 0
@@ -106,7 +117,12 @@ def landing(t, z, mode, v_impact) -> Landing:
         k, start = nxt, nxt + 1
     if k is None:
         raise ValueError("the trajectory never switches from descending to landed")
-    return Landing(float(t[k - 1]), float(z[k - 1]), float(v_impact[-1]))
+    speed = float(v_impact[-1])
+    if contact is not None:
+        onsets = touchdowns(contact)
+        if len(onsets):
+            speed = float(v_impact[onsets[-1]])
+    return Landing(float(t[k - 1]), float(z[k - 1]), speed)
 
 
 ZERO_POWER, WINDOW_END = "zero power", "window end"

@@ -94,6 +94,7 @@ class Plant:
         self.scaled = t.beta_Kf != 0 and (t.T_magnet0 != t.T_magnet_ref
                                           or t.T_magnet_drift != 0)
         self.time = 0.0
+        self._touchdowns0 = 0        # the mover's touchdown count at the step's start
         self.s = self._kf_scale()
         self.coupled = M_adjacent != 0 or M_outer != 0
         self.loop = None
@@ -132,7 +133,15 @@ class Plant:
         t = self.temps
         return t.T_magnet0 + t.T_magnet_drift * self.time
 
+    @property
+    def contact(self) -> bool:
+        """The `contact` output: the mover rests on the stator at the step's end or touched
+        it during the step, so that a touchdown between two samples shows at the sample
+        whose v_impact records it (a bounce, or a lift-off within the step)."""
+        return self.mover.contact or self.mover.touchdowns != self._touchdowns0
+
     def step(self, i_cmd, h: float) -> None:
+        self._touchdowns0 = self.mover.touchdowns
         if self.loop is not None:
             self._step_loop(np.asarray(i_cmd, float), h)
         else:

@@ -154,8 +154,13 @@ static void step_loop(Plant *pl, const double i_cmd[N_COILS], double h) {
     }
 }
 
+int plant_contact(const Plant *pl) {
+    return pl->mover.contact || pl->mover.touchdowns != pl->touchdowns0;
+}
+
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h) {
     int j;
+    pl->touchdowns0 = pl->mover.touchdowns;
     if (pl->loop_on) {
         step_loop(pl, i_cmd, h);
     } else {

@@ -25,6 +25,7 @@ typedef struct {
     ThermalOptions temps;
     double T[N_COILS], R[N_COILS];   /* coil temperatures [K], resistances [ohm] */
     double time, s;                  /* elapsed time [s], K_f scale */
+    int touchdowns0;                 /* the mover's touchdown count at the step's start */
     double i[N_COILS], u[N_COILS], wrench[6];
 } Plant;
 
@@ -47,6 +48,8 @@ int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q
                const PlantOptions *opt, char *msg);
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h);
 double plant_T_magnet(const Plant *pl);
+/* the contact output: resting at the step's end or touched down during the step */
+int plant_contact(const Plant *pl);
 /* 0, or 1 with the reason in msg (MESSAGE_MAX) when the state has left the model's valid
  * domain (domain.h) */
 int plant_domain_error(Plant *pl, char *msg);
