@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import assert_close_rel, sum_ulps
 
 from maglev import thermal
 from maglev.commutation import coil_currents
@@ -27,8 +28,10 @@ def held_plant(temps: ThermalOptions, **kw) -> Plant:
 
 def test_copper_resistance_law():
     assert thermal.resistance(2.65, thermal.ALPHA_CU, thermal.T_REF) == 2.65
-    assert thermal.resistance(2.65, thermal.ALPHA_CU, thermal.T_REF + 10) == pytest.approx(
-        2.65 * 1.0393, rel=1e-15)
+    # 1 + 0.00393 (T - T_ref) and the literal 1.0393 differ by <= 1 ulp (T - T_ref = 10 to
+    # an ulp of 303 K, times alpha), then one product each: 2 ulp
+    assert_close_rel(thermal.resistance(2.65, thermal.ALPHA_CU, thermal.T_REF + 10),
+                     2.65 * 1.0393, 2, what="R(T_ref + 10 K)")
 
 
 def test_default_heat_capacity_and_thermal_resistance():
@@ -106,8 +109,8 @@ def test_thermal_model_off_keeps_temperatures_and_R():
         pl.step(HOVER_1MM, 1e-5)
     assert np.all(pl.T == 313.15)
     # a coil started at 40 degC has R(40 degC) for good: u = R(T0) i (held: no back-EMF)
-    np.testing.assert_allclose(pl.u, PAPER.R * (1 + thermal.ALPHA_CU * 20) * pl.i,
-                               rtol=1e-15, atol=1e-15)
+    # 313.15 - 293.15 is 20 to an ulp of 313 K, times alpha: under an ulp of R; products: 4
+    assert_close_rel(pl.u, PAPER.R * (1 + thermal.ALPHA_CU * 20) * pl.i, 4, what="u = R(T0) i")
     pl = held_plant(ThermalOptions(), amp_err=0.0)
     assert pl.R == PAPER.R and not pl.R_of_T and not pl.scaled   # the paper's path
 
@@ -118,27 +121,36 @@ def test_magnet_temperature_scales_force_and_back_emf():
     body = Body.from_params(PAPER)
     hot = Plant(PAPER, body, np.zeros(6), temps=ThermalOptions(T_magnet0=thermal.T_REF + 10))
     s = 1 + thermal.BETA_NDFEB * 10
-    assert hot.s == pytest.approx(s, rel=1e-15)
+    assert_close_rel(hot.s, s, 2, what="s")      # T_m - T_ref = 10 to an ulp of 303 K, x beta
     cmd = HOVER_1MM * 1.1
     for _ in range(2000):
         hot.step(cmd, 1e-5)
     assert hot.mover.qd[2] != 0
     gamma = hot.mover.model.matrix(hot.mover.q)
     twist = hot.mover.twist()
-    np.testing.assert_allclose(hot.wrench, s * gamma @ hot.i, rtol=1e-14, atol=1e-14)
+    # the plant's held path (a wave sum of G_m i) against Gamma i: 12-term sums in two orders
+    # and a few products, of the sum of |terms|
+    assert_close_rel(hot.wrench, s * gamma @ hot.i, sum_ulps(16),
+                     s * (np.abs(gamma) @ np.abs(hot.i)).max(), "wrench")
+    # the back-EMF recovered as u - R i: the rounding of u (~8 V) against a small emf
     emf = hot.u - PAPER.R * hot.i
-    np.testing.assert_allclose(emf, s * gamma.T @ twist, rtol=1e-12, atol=1e-14)
-    assert emf @ hot.i == pytest.approx(twist @ hot.wrench, rel=1e-12)
+    assert_close_rel(emf, s * gamma.T @ twist, 8, np.abs(hot.u).max(), "emf")
+    assert_close_rel(emf @ hot.i, twist @ hot.wrench, sum_ulps(12, 2),
+                     np.abs(hot.u * hot.i).sum(), "sum e i = twist . wrench")
     assert hot.wrench[2] < (gamma @ hot.i)[2]          # a hotter magnet lifts less
 
 
 def test_magnet_drift_is_linear_in_time():
     temps = ThermalOptions(T_magnet_drift=0.5)           # 0.5 K/s
     pl = held_plant(temps)
-    for _ in range(1000):
+    steps = 1000
+    for _ in range(steps):
         pl.step(np.zeros(12), 1e-3)
-    assert pl.T_magnet == pytest.approx(thermal.T_REF + 0.5, rel=1e-12)
-    assert pl.s == pytest.approx(1 + thermal.BETA_NDFEB * 0.5, rel=1e-12)
+    # the drift accumulated step by step: <= 1/2 ulp of T per step; s carries it times beta
+    T_ulps = steps / 2 + 2
+    assert_close_rel(pl.T_magnet, thermal.T_REF + 0.5, T_ulps, what="T_magnet")
+    assert_close_rel(pl.s, 1 + thermal.BETA_NDFEB * 0.5,
+                     T_ulps * thermal.T_REF * abs(thermal.BETA_NDFEB) + 2, what="s")
 
 
 def test_bad_thermal_parameters_are_refused():
