@@ -14,7 +14,7 @@ import ctypes
 import numpy as np
 import pytest
 from test_native_physics import arr, assert_close, msgbuf, ptr, pvec, random_params
-from tolerances import assert_close_rel, assert_results_close, sum_ulps
+from tolerances import assert_close_rel, assert_results_close, sum_ulps, wave_scale
 
 from maglev import wrench
 from maglev.commutation import coil_currents
@@ -58,14 +58,6 @@ def test_plane_waves_equal_python(lib, order):
 # of the largest sum of |terms| (the basis entries barely cancel: their largest |entry|; the
 # wave sums of Gamma do, up to 11x: wave_scale)
 FIELD_ULPS = sum_ulps(800)
-
-
-def wave_scale(pose, params, i=None) -> float:
-    """The largest sum over the plane waves of |exp(w_m . p) G_m| (or |.. G_m i|): the
-    magnitude the wave sum of Gamma (or of the held wrench) rounds against."""
-    G = wrench.wrench_basis(wrench.rotation(*pose[3:6]), params)
-    terms = np.abs(wrench.phase(pose[:3], params))[:, None, None] * np.abs(G)
-    return float((terms.sum(0) if i is None else np.abs(G @ i).sum(0)).max())
 
 
 @pytest.mark.parametrize("options", OPTIONS)

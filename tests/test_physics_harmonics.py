@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tolerances import assert_close_rel, sum_ulps, wave_scale
 
 from maglev import halbach_modes
 from maglev.field import field, plane_waves
@@ -41,7 +42,8 @@ def test_table_is_the_c_table():
 def test_fundamental_is_the_first_harmonic():
     pts = RNG.uniform([-0.05, -0.05, 0.0], [0.05, 0.05, 0.003], (50, 3)).T
     one = field(*pts, H.with_(halbach_order=1))
-    np.testing.assert_allclose(one, field(*pts, PAPER), rtol=0, atol=1e-15)
+    # one pair of plane waves against the closed form: a few roundings each (1 ulp seen)
+    assert_close_rel(one, field(*pts, PAPER), 8, what="order 1 vs first harmonic")
     w1, b1 = plane_waves(PAPER)
     w, b = plane_waves(H)
     assert np.array_equal(w[:2], w1) and np.array_equal(b[:2], b1)
@@ -68,10 +70,14 @@ def test_field_divergence_and_curl_free():
 def test_field_symmetries():
     x, y, z = RNG.uniform([-0.03, -0.03, 0.0], [0.03, 0.03, 3e-3], (40, 3)).T
     B = field(x, y, z, H)
-    np.testing.assert_allclose(field(y, x, z, H), B[:, [1, 0, 2]], atol=1e-12)   # x <-> y
-    np.testing.assert_allclose(field(-x, y, z, H), B * [-1, 1, 1], atol=1e-12)   # mirror
-    np.testing.assert_allclose(field(x + 2 * TAU, y, z, H), B, atol=1e-12)        # period
-    np.testing.assert_allclose(field(x + TAU, y + TAU, z, H), -B, atol=1e-12)     # N <-> S
+    # the moved point rounds to an ulp of |x| + 2 tau: a phase error k (|x| + 2 tau) ~ 10 ulp
+    # of the fundamental (more in the weak harmonics), then the mode sum: 64 ulp of max |B|
+    # (5.4 seen)
+    for moved, expect, what in ((field(y, x, z, H), B[:, [1, 0, 2]], "x <-> y"),
+                                (field(-x, y, z, H), B * [-1, 1, 1], "mirror"),
+                                (field(x + 2 * TAU, y, z, H), B, "period"),
+                                (field(x + TAU, y + TAU, z, H), -B, "N <-> S")):
+        assert_close_rel(moved, expect, 64, np.abs(B).max(), what)
 
 
 def test_field_agrees_with_magpylib():
@@ -156,10 +162,15 @@ def test_pose_invariances_and_energy_balance():
         q = np.concatenate([RNG.uniform([-0.1, -0.1, 0.0], [0.1, 0.1, 0.003]),
                             RNG.uniform(-0.05, 0.05, 3)])
         G = wrench_matrix(q, H)
-        scale = np.abs(G).max()
-        assert np.abs(wrench_matrix(q + [2 * TAU, 0, 0, 0, 0, 0], H) - G).max() < 1e-12 * scale
-        assert np.abs(wrench_matrix(q + [TAU, TAU, 0, 0, 0, 0], H) + G).max() < 1e-12 * scale
+        # two 800-wave sums: sum_ulps(800) of their |terms| (37 seen)
+        scale = wave_scale(q, H)
+        assert_close_rel(wrench_matrix(q + [2 * TAU, 0, 0, 0, 0, 0], H), G, sum_ulps(800),
+                         scale, "period")
+        assert_close_rel(wrench_matrix(q + [TAU, TAU, 0, 0, 0, 0], H), -G, sum_ulps(800),
+                         scale, "N <-> S")
         i = RNG.normal(0, 3, 12)
         twist = RNG.normal(0, 0.1, 6)
         W, e = wrench_and_emf(q, twist, i, H)
-        assert e @ i == pytest.approx(twist @ W, rel=1e-12, abs=1e-12 * np.abs(twist * W).sum())
+        # e.i = twist.Gamma.i = twist.W in two orders of 72 products
+        assert_close_rel(e @ i, twist @ W, sum_ulps(72),
+                         np.abs(twist[:, None] * wrench_matrix(q, H) * i).sum(), "power")

@@ -71,6 +71,18 @@ def block_scale(b, *blocks: slice) -> np.ndarray:
     return scale
 
 
+def wave_scale(pose, params, i=None) -> float:
+    """The largest sum over the plane waves of |exp(w_m . p) G_m| (or |exp(w_m . p) G_m i|):
+    the magnitude that the wave sum of Gamma (or of the held wrench) rounds against; up to
+    ~12x the largest entry of Gamma for the Halbach field's 800 waves."""
+    from maglev import wrench
+
+    G = wrench.wrench_basis(wrench.rotation(*pose[3:6]), params)
+    ph = np.abs(wrench.phase(pose[:3], params))
+    terms = ph[:, None, None] * np.abs(G) if i is None else ph[:, None] * np.abs(G @ i)
+    return float(terms.sum(0).max())
+
+
 def assert_close_rel(a, b, ulps, scale=None, what: str = "") -> None:
     """|a - b| <= ulps * EPS * scale elementwise, ulps and scale broadcast against a and b
     (scale by default the largest |b|). NaNs must sit in the same places."""
