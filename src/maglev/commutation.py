@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-PHASES = np.array([-4 * math.pi / 3, 0.0, 4 * math.pi / 3])
+PHASES = (-4 * math.pi / 3, 0.0, 4 * math.pi / 3)
 
 
 def dq_currents(F_z: float, z_hat: float, x_hat: float, tau: float, K_f0: float,
@@ -30,6 +30,6 @@ def coil_currents(F_z: float, z_hat: float, x_hat: float, y_hat: float, tau: flo
                   K_f0: float, K2: float, K3: float) -> np.ndarray:
     """The 12 coil currents A1..A3, B1..B3, C1..C3, D1..D3 [A] of Eqs (1)-(2)."""
     I_dz, I_qz = dq_currents(F_z, z_hat, x_hat, tau, K_f0, K2, K3)
-    i_ac = I_dz * np.cos(math.pi * x_hat / tau + PHASES)
-    i_bd = I_qz * np.cos(math.pi * y_hat / tau + PHASES)
-    return np.concatenate([i_ac, i_bd, i_ac, -i_bd])
+    i_ac = [I_dz * math.cos(math.pi * x_hat / tau + ph) for ph in PHASES]   # libm, as C
+    i_bd = [I_qz * math.cos(math.pi * y_hat / tau + ph) for ph in PHASES]
+    return np.array([*i_ac, *i_bd, *i_ac, *(-v for v in i_bd)])

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from .fixedla import mat_vec, vec_mat
 from .params import MotorParams
 from .wrench import WrenchModel, held, rotation
 
@@ -95,18 +96,31 @@ def accelerations(q, qd, wrench, body: Body, free_mask: np.ndarray) -> np.ndarra
         acc[2] -= body.g
         qdd[:3] = np.where(ft, acc, 0.0)
     fr = free_mask[3:]
-    if fr.any():
-        R = rotation(*q[3:6])
-        I_w = R @ np.diag(body.inertia) @ R.T
-        E, dcols = angular_jacobian(q[3:6])
-        ed = qd[3:6]
-        omega = E @ ed
+    if fr.any():          # written out as dynamics.c (no BLAS: maglev.fixedla)
+        R = rotation(q[3], q[4], q[5]).tolist()
+        In = body.inertia
+        I_w = [[R[r][0] * In[0] * R[c][0] + R[r][1] * In[1] * R[c][1]
+                + R[r][2] * In[2] * R[c][2] for c in range(3)] for r in range(3)]
+        E, dc = angular_jacobian(q[3:6])
+        E, dc = E.tolist(), dc.tolist()
+        ed = (float(qd[3]), float(qd[4]), float(qd[5]))
+        om = _mat_vec(E, ed)
         # E_dot e_dot: column 0 depends on pitch and yaw, column 1 on yaw
-        Ed_ed = ed[0] * (ed[1] * dcols[0] + ed[2] * dcols[1]) + ed[1] * ed[2] * dcols[2]
-        rhs = E.T @ (wrench[3:] - np.cross(omega, I_w @ omega) - I_w @ Ed_ed)
-        M = E.T @ I_w @ E
-        idx = np.flatnonzero(fr)
-        qdd[3 + idx] = np.linalg.solve(M[np.ix_(idx, idx)], rhs[idx])
+        Ed_ed = [ed[0] * (ed[1] * dc[0][r] + ed[2] * dc[1][r]) + ed[1] * ed[2] * dc[2][r]
+                 for r in range(3)]
+        Iom, IEd = _mat_vec(I_w, om), _mat_vec(I_w, Ed_ed)
+        t = [wrench[3] - (om[1] * Iom[2] - om[2] * Iom[1]) - IEd[0],
+             wrench[4] - (om[2] * Iom[0] - om[0] * Iom[2]) - IEd[1],
+             wrench[5] - (om[0] * Iom[1] - om[1] * Iom[0]) - IEd[2]]
+        rhs = [E[0][r] * t[0] + E[1][r] * t[1] + E[2][r] * t[2] for r in range(3)]
+        EI = [[E[0][r] * I_w[0][c] + E[1][r] * I_w[1][c] + E[2][r] * I_w[2][c]
+               for c in range(3)] for r in range(3)]
+        M = [[EI[r][0] * E[0][c] + EI[r][1] * E[1][c] + EI[r][2] * E[2][c] for c in range(3)]
+             for r in range(3)]
+        idx = [j for j in range(3) if fr[j]]
+        x = solve([[M[r][c] for c in idx] for r in idx], [rhs[r] for r in idx])
+        for r, j in enumerate(idx):
+            qdd[3 + j] = x[r]
     return qdd
 
 
@@ -134,6 +148,33 @@ def _dot(a, b):
     for x, y in zip(a, b, strict=True):
         s += x * y
     return s
+
+
+def solve(A, b):
+    """x with A x = b (Gaussian elimination, partial pivoting; dynamics.c solve)."""
+    n = len(b)
+    A = [list(r) for r in A]
+    b = list(b)
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(A[r][c]) > abs(A[piv][c]):
+                piv = r
+        if piv != c:
+            A[c], A[piv] = A[piv], A[c]
+            b[c], b[piv] = b[piv], b[c]
+        for r in range(c + 1, n):
+            f = A[r][c] / A[c][c]
+            for j in range(c, n):
+                A[r][j] -= f * A[c][j]
+            b[r] -= f * b[c]
+    x = [0.0] * n
+    for r in range(n - 1, -1, -1):
+        s = b[r]
+        for j in range(r + 1, n):
+            s -= A[r][j] * x[j]
+        x[r] = s / A[r][r]
+    return x
 
 
 def solve_checked(A, b):
@@ -258,7 +299,8 @@ def mechanical_energy(q, qd, body: Body) -> float:
     T = 0.0
     for r in range(6):
         T += 0.5 * qd[r] * _dot(M[r], qd)
-    z_com = q[2] + float(rotation(q[3], q[4], q[5])[2] @ np.asarray(body.com))
+    R2, c = rotation(q[3], q[4], q[5])[2].tolist(), body.com
+    z_com = q[2] + (R2[0] * c[0] + R2[1] * c[1] + R2[2] * c[2])
     return T + body.m * body.g * z_com
 
 
@@ -326,18 +368,21 @@ class Mover:
         self._i = np.asarray(currents, float)
         if not self.rotating:
             G = self.model.basis(self.q[3:6])
-            if self.model.n_waves != 2:    # field_model = "halbach": no BLAS threads
-                self._Gi = np.einsum("mkj,j->mk", G, self._i)
-            else:
-                self._Gi = G @ self._i                                # (2, 6) complex
+            self._Gi = np.empty(G.shape[:2], dtype=complex)          # (M, 6)
+            self._Gi.real, self._Gi.imag = mat_vec(self.model.G_ri, self._i)
             self._Fc = self._Gi[:, :3].ravel().tolist()
 
     def wrench(self, q) -> np.ndarray:
         if self._Gi is not None:
             if self.model.n_waves != 2:    # field_model = "halbach"
                 return held(self.model.w, self._Gi, q[:3])
-            return (np.exp(self.model.w @ q[:3]) @ self._Gi).real
-        return self.model.matrix(q) @ self._i
+            k = self.params.k              # as _acc_t (dynamics.c wrench_at)
+            ez = math.exp(-k * q[2])
+            e0 = complex(ez * math.cos(k * q[0]), ez * math.sin(k * q[0]))
+            e1 = complex(ez * math.cos(k * q[1]), ez * math.sin(k * q[1]))
+            g0, g1 = self._Gi.tolist()
+            return np.array([(e0 * a + e1 * b).real for a, b in zip(g0, g1, strict=True)])
+        return mat_vec(self.model.matrix(q), self._i)
 
     # translation only (attitude held): state s = (x, y, z, vx, vy, vz) as floats
     def _acc_t(self, x, y, z, zfree):
@@ -592,12 +637,12 @@ class Mover:
         if not self.rotating:
             return np.concatenate([self.qd[:3], np.zeros(3)])
         E, _ = angular_jacobian(self.q[3:6])
-        return np.concatenate([self.qd[:3], E @ self.qd[3:6]])
+        return np.concatenate([self.qd[:3], _mat_vec(E.tolist(), self.qd[3:6].tolist())])
 
     def coil_outputs(self):
         """(wrench (6,), back-EMF (12,)) at the current state and held currents."""
         gamma = self.model.matrix(self.q)
-        return gamma @ self._i, gamma.T @ self.twist()
+        return mat_vec(gamma, self._i), vec_mat(self.twist(), gamma)
 
     def contact_force(self) -> float:
         """Normal force of the stator on the mover [N] (0 when airborne)."""

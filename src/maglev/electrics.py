@@ -33,6 +33,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .fixedla import dot, mat_vec
 from .noise import STREAMS, ErrorStream
 from .params import MotorParams
 
@@ -272,4 +273,4 @@ class CurrentLoop:
         return i_m
 
     def magnetic_energy(self) -> float:
-        return 0.5 * float(self.i @ self.Lm @ self.i)
+        return 0.5 * dot(self.i.tolist(), mat_vec(self.Lm, self.i).tolist())

@@ -12,6 +12,7 @@ counter-clockwise seen from above (the paper's convention).
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -94,12 +95,35 @@ class Segments(NamedTuple):
     turns: int
 
 
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes (ascending) and weights on [-1, 1]: Newton on P_n from the
+    Chebyshev guess, the C flavour's expressions (numpy's leggauss agrees to a few ulps but
+    solves an eigenvalue problem with LAPACK, whose kernels differ per CPU)."""
+    t, wt = [0.0] * n, [0.0] * n
+    for i in range(n):
+        x, dp = math.cos(math.pi * (i + 0.75) / (n + 0.5)), 1.0
+        for _ in range(100):
+            p0, p1 = 1.0, x
+            for j in range(2, n + 1):
+                p0, p1 = p1, ((2 * j - 1) * x * p1 - (j - 1) * p0) / j
+            if n == 1:
+                p1, p0 = x, 1.0
+            dp = n * (x * p1 - p0) / (x * x - 1)
+            dx = p1 / dp
+            x -= dx
+            if abs(dx) < 1e-17:
+                break
+        t[n - 1 - i] = x
+        wt[n - 1 - i] = 2 / ((1 - x * x) * dp * dp)
+    return np.array(t), np.array(wt)
+
+
 @lru_cache(maxsize=16)
 def mover_turns(params: MotorParams, nodes: int = TURN_NODES) -> Segments:
     tau, L, c, s, h = (params.tau, params.L_side, params.c_bundle, params.side_spacing,
                        params.h_coil)
     pitch = 4 * tau / 3
-    t, wt = np.polynomial.legendre.leggauss(nodes)
+    t, wt = gauss_legendre(nodes)
     xis, wts = (c / 2) * t, (c / 2) * wt
     centre, half, direction, radial, weight = [], [], [], [], []
     for unit, (ux, uy) in unit_centres(params).items():

@@ -13,6 +13,7 @@ from collections import deque
 
 import numpy as np
 
+from .fixedla import dot
 from .noise import STREAMS, ErrorStream
 from .params import PAPER_SCENARIO
 
@@ -28,8 +29,9 @@ SENSING = {"L_hat": 0.0, "adc_bits_u": 16, "adc_bits_i": 16, "adc_fs_u": 25.0,
 
 def lift_power(u: np.ndarray, i: np.ndarray, R_hat: float) -> tuple[float, float, float]:
     """(P_z, P_elec, P_R) [W] for voltages u and currents i of the A and C coils."""
-    P_elec = float(u @ i)
-    P_R = R_hat * float(i @ i)
+    u, i = np.asarray(u, float).tolist(), np.asarray(i, float).tolist()
+    P_elec = dot(u, i)
+    P_R = R_hat * dot(i, i)
     return P_elec - P_R, P_elec, P_R
 
 

@@ -13,6 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .fixedla import libm
+
 
 def _check_gap(z_ce: float, tau: float) -> None:
     if not (math.isfinite(z_ce) and z_ce > 0):
@@ -47,13 +49,14 @@ def _energy(z, z_ce: float, tau: float):
     """The bracket of Eq (12), v^2 / 2g, with z_cf from Eq (14) substituted exactly.
 
     Written about whichever end is nearer, so that it keeps its relative accuracy where it
-    vanishes (z -> 0 and z -> z_ce).
+    vanishes (z -> 0 and z -> z_ce). libm's expm1 (maglev.fixedla): the controller's plan
+    must not depend on the CPU.
     """
     k = math.pi / tau
     A = z_ce / -math.expm1(-k * z_ce)           # = e^{k z_cf} / k
     z = np.asarray(z, float)
-    near_top = A * math.exp(-k * z_ce) * -np.expm1(k * (z_ce - z)) + (z_ce - z)
-    near_floor = -A * np.expm1(-k * z) - z
+    near_top = A * math.exp(-k * z_ce) * -libm(math.expm1, k * (z_ce - z)) + (z_ce - z)
+    near_floor = -A * libm(math.expm1, -k * z) - z
     return np.where(z > z_ce / 2, near_top, near_floor)
 
 
@@ -93,7 +96,7 @@ def rise_power(z, z_ce: float, tau: float, m: float, g: float, *, z_cf: float | 
     z = np.asarray(z, float)
     if z_cf is None:
         z_cf = false_gap(z_ce, tau)
-    return m * g * np.exp(k * (z_cf - z)) * rise_speed(z, z_ce, tau, g)
+    return m * g * libm(math.exp, k * (z_cf - z)) * rise_speed(z, z_ce, tau, g)
 
 
 def max_power(z_ce: float, tau: float, m: float, g: float, *,

@@ -27,105 +27,101 @@ from typing import NamedTuple
 import numpy as np
 
 from .field import plane_waves
+from .fixedla import libm, mat_vec, vec_mat
 from .geometry import TURN_NODES, mover_bars, mover_turns
 from .params import MotorParams
 
 _SERIES = 0.1  # |x| below which sinhc and its derivative use their Taylor series
+_CHUNK = 2 ** 15   # waves x segments per chunk of wrench_basis: bounded memory
 
 
 def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll): mover axes in world coordinates."""
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
                      [-sp, cp * sr, cp * cr]])
 
 
-def _box_moments(u: np.ndarray, c: np.ndarray, d: np.ndarray):
-    # u, c, d of one shape (no broadcasting here: it costs more than the arithmetic)
-    """1D integrals over [c - d, c + d] of e^{u s} and s e^{u s}, elementwise, complex u.
+# Complex arithmetic on (re, im) pairs of float64 arrays, written as models/native/src/cplx.h
+# (numpy's complex128 kernels fuse multiply-adds on some CPUs: maglev.fixedla).
+def _mul(a, b):
+    return a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0]
+
+
+def _scale(s, a):
+    return s * a[0], s * a[1]
+
+
+def _add(a, b):
+    return a[0] + b[0], a[1] + b[1]
+
+
+def _sub(a, b):
+    return a[0] - b[0], a[1] - b[1]
+
+
+def _div(a, b):
+    d = b[0] * b[0] + b[1] * b[1]
+    return (a[0] * b[0] + a[1] * b[1]) / d, (a[1] * b[0] - a[0] * b[1]) / d
+
+
+def _one_plus(a):
+    return 1.0 + a[0], 0.0 + a[1]
+
+
+def _exp(a):
+    re, im = np.asarray(a[0], float), np.asarray(a[1], float)
+    n, im_l = re.size, im.ravel().tolist()
+    e = np.fromiter(map(math.exp, re.ravel().tolist()), float, n).reshape(re.shape)
+    return (e * np.fromiter(map(math.cos, im_l), float, n).reshape(re.shape),
+            e * np.fromiter(map(math.sin, im_l), float, n).reshape(re.shape))
+
+
+def _box_moments(u, c, d):
+    """1D integrals over [c - d, c + d] of e^{u s} and s e^{u s}, elementwise, complex u as
+    (re, im); c, d arrays of u's shape.
 
     Away from u d = 0: j0 = (E+ - E-)/u, j1 = ((c + d) E+ - (c - d) E-)/u - j0/u with
     E+- = e^{u (c +- d)}; near it (|u d| < 0.1) the Taylor series of sinh(x)/x and of its
-    derivative, which do not cancel.
+    derivative, which do not cancel (the C flavour's expressions, in its order).
     """
-    x = u * d
-    small = np.abs(x) < _SERIES
-    us = np.where(small, 1.0, u)
-    cp, cm = c + d, c - d
-    ep = np.exp(us * cp)
-    em = np.exp(us * cm)
-    j0 = (ep - em) / us
-    j1 = (cp * ep - cm * em - j0) / us
+    x = _scale(d, u)
+    small = libm(math.hypot, *x) < _SERIES
+    j0 = [np.empty_like(c), np.empty_like(c)]
+    j1 = [np.empty_like(c), np.empty_like(c)]
+    big = ~small
+    if big.any():
+        ub, cb, db = (u[0][big], u[1][big]), c[big], d[big]
+        cp, cm = cb + db, cb - db
+        ep, em = _exp(_scale(cp, ub)), _exp(_scale(cm, ub))
+        a0 = _div(_sub(ep, em), ub)
+        a1 = _div(_sub(_sub(_scale(cp, ep), _scale(cm, em)), a0), ub)
+        for k in (0, 1):
+            j0[k][big], j1[k][big] = a0[k], a1[k]
     if small.any():
-        x2 = x * x
-        f = 1 + x2 / 6 * (1 + x2 / 20 * (1 + x2 / 42 * (1 + x2 / 72 * (1 + x2 / 110))))
-        g = x / 3 * (1 + x2 / 10 * (1 + x2 / 28 * (1 + x2 / 54 * (1 + x2 / 88))))
-        e = np.exp(u * c) * (2 * d)
-        j0 = np.where(small, e * f, j0)
-        j1 = np.where(small, e * (c * f + d * g), j1)
+        xs, us, cs, ds = (x[0][small], x[1][small]), (u[0][small], u[1][small]), c[small], \
+            d[small]
+        x2 = _mul(xs, xs)
+        f = _one_plus(_scale(1.0 / 110, x2))
+        for r in (72, 42, 20, 6):
+            f = _one_plus(_mul(_scale(1.0 / r, x2), f))
+        g = _one_plus(_scale(1.0 / 88, x2))
+        for r in (54, 28, 10):
+            g = _one_plus(_mul(_scale(1.0 / r, x2), g))
+        g = _mul(_scale(1.0 / 3, xs), g)
+        e = _scale(2 * ds, _exp(_scale(cs, us)))
+        a0, a1 = _mul(e, f), _mul(e, _add(_scale(cs, f), _scale(ds, g)))
+        for k in (0, 1):
+            j0[k][small], j1[k][small] = a0[k], a1[k]
     return j0, j1
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """S (..., 3, 3) for each row of v with a @ S = a x v."""
-    z = np.zeros(v.shape[:-1], dtype=v.dtype)
-    x, y, w = v[..., 0], v[..., 1], v[..., 2]
-    # rows of S such that (a @ S) = a x v
-    return np.stack([np.stack([z, -w, y], -1), np.stack([w, z, -x], -1),
-                     np.stack([-y, x, z], -1)], -2)
-
-
-class _Static(NamedTuple):
-    w: np.ndarray          # (2, 3) wave vectors
-    b: np.ndarray          # (2, 3) amplitudes
-    skew_b: np.ndarray     # (2, 3, 3): a @ skew_b[m] = a x b_m
-    centre: np.ndarray     # (2, 48, 3) bar centres, repeated per wave
-    half: np.ndarray       # (2, 48, 3)
-    direction: np.ndarray  # (48, 3)
-    scale: float           # turns / conductor area
-
-
-@lru_cache(maxsize=16)
-def _static(params: MotorParams) -> _Static:
-    w, b = plane_waves(params)
-    bars = mover_bars(params)
-    rep = lambda a: np.ascontiguousarray(np.broadcast_to(a, (2, 48, 3)))  # noqa: E731
-    return _Static(w, b, _skew(b), rep(bars.centre), rep(bars.half), bars.direction,
-                   bars.turns / bars.area)
-
-
-def wrench_basis(R: np.ndarray, params: MotorParams) -> np.ndarray:
-    """G (M, 6, 12) complex, M plane waves (2 for the first harmonic):
-    Gamma(p, R) = Re sum_m exp(w_m . p) G_m."""
-    if params.field_model != "first_harmonic" or params.coil_model != "bars":
-        return _wrench_basis_general(R, params)
-    st = _static(params)
-    b = st.b
-    u = np.repeat((st.w @ R)[:, None, :], 48, axis=1)        # u_m = R^T w_m, per bar
-    j0, j1 = _box_moments(u, st.centre, st.half)              # (2, 48, 3) per axis
-    p01 = j0[..., 0] * j0[..., 1]
-    i0 = p01 * j0[..., 2]                         # int_box e^{u.s} ds     (2, 48)
-    i1 = np.empty_like(j1)                        # int_box s e^{u.s} ds   (2, 48, 3)
-    i1[..., 0] = j1[..., 0] * j0[..., 1] * j0[..., 2]
-    i1[..., 1] = j0[..., 0] * j1[..., 1] * j0[..., 2]
-    i1[..., 2] = p01 * j1[..., 2]
-    scale = st.scale
-    dw = st.direction @ R.T                       # (48, 3) current direction, world
-    out = np.empty((2, 48, 6), dtype=complex)
-    out[..., :3] = (scale * i0)[..., None] * (dw @ st.skew_b)         # (R d) x b_m
-    r_dot_b = (i1 @ (b @ R)[:, :, None])[..., 0]  # int (R s) . b_m e^{..}
-    s_dot_d = (i1 * st.direction).sum(-1)         # int (s . d) e^{..}
-    out[..., 3:] = scale * (dw * r_dot_b[..., None] - b[:, None, :] * s_dot_d[..., None])
-    return out.reshape(2, 12, 4, 6).sum(axis=2).transpose(0, 2, 1)
-
-
-class _General(NamedTuple):
-    w: np.ndarray          # (M, 3)
-    b: np.ndarray          # (M, 3)
-    skew_b: np.ndarray     # (M, 3, 3)
+class _Geometry(NamedTuple):
+    w: np.ndarray          # (M, 3) complex wave vectors
+    b: np.ndarray          # (M, 3) complex amplitudes
     centre: np.ndarray     # (S, 3) conductor boxes or turn segments
     half: np.ndarray       # (S, 3)
     direction: np.ndarray  # (S, 3)
@@ -136,81 +132,123 @@ class _General(NamedTuple):
 
 
 @lru_cache(maxsize=16)
-def _general(params: MotorParams, nodes: int = TURN_NODES) -> _General:
+def _geometry(params: MotorParams, nodes: int = TURN_NODES) -> _Geometry:
     w, b = plane_waves(params)
     if params.coil_model == "turns":
         t = mover_turns(params, nodes)
-        return _General(w, b, _skew(b), t.centre, t.half, t.direction, t.radial, t.weight,
-                        t.per_coil, t.turns / t.area)
+        return _Geometry(w, b, t.centre, t.half, t.direction, t.radial, t.weight, t.per_coil,
+                         t.turns / t.area)
     bars = mover_bars(params)
-    return _General(w, b, _skew(b), bars.centre, bars.half, bars.direction, None, None, 4,
-                    bars.turns / bars.area)
+    return _Geometry(w, b, bars.centre, bars.half, bars.direction, None, None, 4,
+                     bars.turns / bars.area)
+
+
+def wrench_basis(R: np.ndarray, params: MotorParams) -> np.ndarray:
+    """G (M, 6, 12) complex, M plane waves (2 for the first harmonic):
+    Gamma(p, R) = Re sum_m exp(w_m . p) G_m."""
+    return _wrench_basis_general(R, params)
 
 
 def _wrench_basis_general(R: np.ndarray, params: MotorParams,
                           nodes: int = TURN_NODES) -> np.ndarray:
-    """wrench_basis for any number of plane waves and either coil model, in chunks of
-    waves (bounded memory). A turn segment's moment across the bundle is its Gauss-Legendre
-    node: weight e^{u xi} (and xi times that), the other two axes exact as for a bar."""
-    st = _general(params, nodes)
-    n_seg = len(st.centre)
-    M = len(st.w)
-    out = np.empty((M, 6, 12), dtype=complex)
-    dw = st.direction @ R.T                       # (S, 3) current direction, world
-    step = max(1, 2 ** 15 // n_seg)
+    """wrench_basis for any number of plane waves and either coil model: the expressions of
+    models/native/src/wrench.c (wrench_basis) in its order, vectorised over waves (in chunks:
+    bounded memory) and segments. A turn segment's moment across the bundle is its
+    Gauss-Legendre node: weight e^{u xi} (and xi times that), the other two axes exact as
+    for a bar."""
+    st = _geometry(params, nodes)
+    R = np.asarray(R, float).tolist()
+    n_seg, M = len(st.centre), len(st.w)
+    d = [st.direction[:, a] for a in range(3)]
+    dw = [R[a][0] * d[0] + R[a][1] * d[1] + R[a][2] * d[2] for a in range(3)]  # R d, (S,)
+    G = np.empty((M, 6, 12), dtype=complex)
+    step = max(1, _CHUNK // n_seg)
     for m0 in range(0, M, step):
-        w, b, skew_b = st.w[m0:m0 + step], st.b[m0:m0 + step], st.skew_b[m0:m0 + step]
+        w, b = st.w[m0:m0 + step], st.b[m0:m0 + step]
         n = len(w)
-        shape = (n, n_seg, 3)
-        u = np.repeat((w @ R)[:, None, :], n_seg, axis=1)           # (n, S, 3)
-        centre = np.ascontiguousarray(np.broadcast_to(st.centre, shape))
-        j0, j1 = _box_moments(u, centre, np.ascontiguousarray(np.broadcast_to(st.half, shape)))
-        if st.radial is not None:
-            for ax in (0, 1):
-                sel = st.radial == ax
-                e = st.weight[sel] * np.exp(u[:, sel, ax] * centre[:, sel, ax])
-                j0[:, sel, ax] = e
-                j1[:, sel, ax] = centre[:, sel, ax] * e
-        p01 = j0[..., 0] * j0[..., 1]
-        i0 = p01 * j0[..., 2]
-        i1 = np.empty_like(j1)
-        i1[..., 0] = j1[..., 0] * j0[..., 1] * j0[..., 2]
-        i1[..., 1] = j0[..., 0] * j1[..., 1] * j0[..., 2]
-        i1[..., 2] = p01 * j1[..., 2]
-        o = np.empty((n, n_seg, 6), dtype=complex)
-        # einsum, not BLAS (its threads cost more than these 3-term sums)
-        o[..., :3] = (st.scale * i0)[..., None] * np.einsum("sj,mjk->msk", dw, skew_b)
-        r_dot_b = np.einsum("msj,mj->ms", i1, b @ R)
-        s_dot_d = (i1 * st.direction).sum(-1)
-        o[..., 3:] = st.scale * (dw * r_dot_b[..., None] - b[:, None, :] * s_dot_d[..., None])
-        out[m0:m0 + n] = o.reshape(n, 12, st.per_coil, 6).sum(axis=2).transpose(0, 2, 1)
-    return out
+        shape = (n, n_seg)
+        wc = [(w[:, i].real, w[:, i].imag) for i in range(3)]
+        bc = [(b[:, i].real[:, None], b[:, i].imag[:, None]) for i in range(3)]
+        j0, j1 = [], []
+        for a in range(3):     # u_a = (R^T w)_a per wave, broadcast over the segments
+            ua = (0.0 + R[0][a] * wc[0][0] + R[1][a] * wc[1][0] + R[2][a] * wc[2][0],
+                  0.0 + R[0][a] * wc[0][1] + R[1][a] * wc[1][1] + R[2][a] * wc[2][1])
+            u = tuple(np.broadcast_to(v[:, None], shape) for v in ua)
+            c = np.broadcast_to(st.centre[:, a], shape)
+            node = np.broadcast_to(st.radial == a if st.radial is not None else False, shape)
+            box = ~node
+            m0a = [np.empty(shape), np.empty(shape)]
+            m1a = [np.empty(shape), np.empty(shape)]
+            bm0, bm1 = _box_moments((u[0][box], u[1][box]), c[box],
+                                    np.broadcast_to(st.half[:, a], shape)[box])
+            if node.any():     # the Gauss-Legendre node across the bundle
+                e = _scale(np.broadcast_to(st.weight, shape)[node],
+                           _exp(_scale(c[node], (u[0][node], u[1][node]))))
+            for k in (0, 1):
+                m0a[k][box], m1a[k][box] = bm0[k], bm1[k]
+                if node.any():
+                    m0a[k][node], m1a[k][node] = e[k], c[node] * e[k]
+            j0.append(tuple(m0a))
+            j1.append(tuple(m1a))
+        bR = [(0.0 + R[0][a] * bc[0][0] + R[1][a] * bc[1][0] + R[2][a] * bc[2][0],
+               0.0 + R[0][a] * bc[0][1] + R[1][a] * bc[1][1] + R[2][a] * bc[2][1])
+              for a in range(3)]                                   # R^T b_m
+        p01 = _mul(j0[0], j0[1])
+        i0 = _mul(p01, j0[2])                                      # int e^{u.s} ds
+        i1 = [_mul(_mul(j1[0], j0[1]), j0[2]), _mul(_mul(j0[0], j1[1]), j0[2]),
+              _mul(p01, j1[2])]                                    # int s e^{u.s} ds
+        sc = _scale(st.scale, i0)
+        out = [_mul(sc, _sub(_scale(dw[1], bc[2]), _scale(dw[2], bc[1]))),   # (R d) x b_m
+               _mul(sc, _sub(_scale(dw[2], bc[0]), _scale(dw[0], bc[2]))),
+               _mul(sc, _sub(_scale(dw[0], bc[1]), _scale(dw[1], bc[0])))]
+        r_dot_b = _add(_add(_mul(i1[0], bR[0]), _mul(i1[1], bR[1])), _mul(i1[2], bR[2]))
+        s_dot_d = tuple(0.0 + i1[0][k] * d[0] + i1[1][k] * d[1] + i1[2][k] * d[2]
+                        for k in (0, 1))
+        for a in range(3):     # torque about the origin: (R d) int (R s).b - b int (s.d)
+            out.append(_scale(st.scale, _sub(_scale(dw[a], r_dot_b), _mul(bc[a], s_dot_d))))
+        for k in range(6):     # each coil's segments summed in order, from 0 (as C)
+            parts = [np.add.accumulate(v.reshape(n, 12, st.per_coil), axis=2)[..., -1] + 0.0
+                     for v in out[k]]
+            G[m0:m0 + n, k].real, G[m0:m0 + n, k].imag = parts
+    return G
+
+
+def phases(w: np.ndarray, p) -> tuple[np.ndarray, np.ndarray]:
+    """exp(w_m . p) as (re, im) arrays (M,): the C flavour's wrench_phases."""
+    p = np.asarray(p, float).tolist()
+    wr, wi = w.real, w.imag
+    return _exp((wr[:, 0] * p[0] + wr[:, 1] * p[1] + wr[:, 2] * p[2],
+                 wi[:, 0] * p[0] + wi[:, 1] * p[1] + wi[:, 2] * p[2]))
 
 
 def phase(p: np.ndarray, params: MotorParams) -> np.ndarray:
     """exp(w_m . p) for the plane waves, shape (M,)."""
     w, _ = plane_waves(params)
-    return np.exp(w @ np.asarray(p, float))
+    out = np.empty(len(w), dtype=complex)
+    out.real, out.imag = phases(w, p)
+    return out
 
 
 def wrench_matrix(pose, params: MotorParams) -> np.ndarray:
     """Gamma(q) (6, 12) [N/A, N.m/A] at pose q = (x, y, z, roll, pitch, yaw)."""
-    pose = np.asarray(pose, float)
-    G = wrench_basis(rotation(*pose[3:6]), params)
-    return np.tensordot(phase(pose[:3], params), G, axes=1).real
+    return WrenchModel(params).matrix(np.asarray(pose, float))
 
 
 def wrench_and_emf(pose, twist, currents, params: MotorParams):
     """(wrench (6,), back-EMF (12,)) from one evaluation of Gamma."""
     gamma = wrench_matrix(pose, params)
-    return gamma @ np.asarray(currents, float), gamma.T @ np.asarray(twist, float)
+    return mat_vec(gamma, currents), vec_mat(twist, gamma)
 
 
 def held(w: np.ndarray, Gi: np.ndarray, p) -> np.ndarray:
     """Re sum_m exp(w_m . p) Gi[m]: the wrench (or Gamma) at position p with the attitude
-    held, one exp per wave. einsum, not a BLAS product: BLAS threads cost more than the
-    arithmetic at this size (and stall on a loaded machine)."""
-    return np.einsum("m,m...->...", np.exp(w @ np.asarray(p, float)), Gi).real
+    held, one exp per wave, summed over the waves in order from 0 (the C flavour's
+    wrench_held)."""
+    e = phases(w, p)
+    Gi = np.asarray(Gi)
+    shape = (-1,) + (1,) * (Gi.ndim - 1)
+    terms = e[0].reshape(shape) * Gi.real - e[1].reshape(shape) * Gi.imag
+    return np.add.accumulate(terms, axis=0)[-1] + 0.0
 
 
 class WrenchModel:
@@ -226,13 +264,14 @@ class WrenchModel:
         self.n_waves = len(self.w)
         self._k = params.k
         self._attitude = None
-        self.G = None
+        self.G = self.G_ri = None
         self._Gr = None
 
     def basis(self, attitude) -> np.ndarray:
         att = (float(attitude[0]), float(attitude[1]), float(attitude[2]))
         if att != self._attitude:
             self.G = wrench_basis(rotation(*att), self.params)
+            self.G_ri = np.stack([self.G.real, self.G.imag])      # (2, M, 6, 12)
             if self.n_waves != 2:
                 self._Gr = self.G.reshape(self.n_waves, 72)
                 self._attitude = att
@@ -250,6 +289,5 @@ class WrenchModel:
         k = self._k
         ez = math.exp(-k * pose[2])
         kx, ky = k * pose[0], k * pose[1]
-        ph = np.array([ez * math.cos(kx), ez * math.sin(kx), ez * math.cos(ky),
-                       ez * math.sin(ky)])
-        return (ph @ self._Gr).reshape(6, 12)
+        ph = (ez * math.cos(kx), ez * math.sin(kx), ez * math.cos(ky), ez * math.sin(ky))
+        return vec_mat(ph, self._Gr).reshape(6, 12)
