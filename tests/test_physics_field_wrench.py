@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import assert_close_rel, sum_ulps
 
 from maglev.commutation import coil_currents
 from maglev.field import field
@@ -41,16 +42,17 @@ def test_field_decays_exponentially():
 
 def test_field_form():
     B = field(0.0, 0.0, 0.0, P)
-    np.testing.assert_allclose(B, [0, 0, 2 * P.B0], atol=1e-15)
+    np.testing.assert_array_equal(B, [0, 0, 2 * P.B0])   # exact: sin 0 = 0, cos 0 = e^0 = 1
 
 
 def test_force_constant_at_zero_gap():
     # coil A2 centred at x = 0: F_z per ampere = K(0) cos(0) = K_f0
     G = wrench_matrix([0, 0, 0, 0, 0, 0], P)
-    assert G[2, COIL_NAMES.index("A2")] == pytest.approx(-4.69, rel=1e-12)
+    # K_f0 -> B0 -> the basis and back: ~30 roundings of K_f0's magnitude
+    assert_close_rel(G[2, COIL_NAMES.index("A2")], -4.69, 32, what="K(0)")
     # and falls as e^{-kz} (K_f of Eq 4 with the corrected exponent)
     G1 = wrench_matrix([0, 0, 1e-3, 0, 0, 0], P)
-    assert G1[2, 1] == pytest.approx(P.K_f(1e-3), rel=1e-12)
+    assert_close_rel(G1[2, 1], P.K_f(1e-3), 32, what="K(1 mm)")
 
 
 def test_coil_force_law():
@@ -59,8 +61,10 @@ def test_coil_force_law():
         G = wrench_matrix([x, 0.01, z, 0, 0, 0], P)
         for j, off in enumerate((-4 * P.tau / 3, 0, 4 * P.tau / 3)):
             xc = x + off
-            assert G[2, j] == pytest.approx(P.K_f(z) * math.cos(K * xc), abs=1e-12)
-            assert G[0, j] == pytest.approx(P.K_f(z) * math.sin(K * xc), abs=1e-12)
+            # k xc up to ~25 rad: its rounding (an ulp of 25) is ~16 ulp of |K_f(z)|, plus the
+            # basis: 64 ulp of |K_f(z)|
+            assert_close_rel(G[2, j], P.K_f(z) * math.cos(K * xc), 64, abs(P.K_f(z)), "Fz/A")
+            assert_close_rel(G[0, j], P.K_f(z) * math.sin(K * xc), 64, abs(P.K_f(z)), "Fx/A")
 
 
 def _paper_currents(x, y, z_hat, F_z):
@@ -108,14 +112,18 @@ def test_energy_balance():
         twist = RNG.normal(0, 0.1, 6)
         W, e = wrench_and_emf(q, twist, i, P)
         lhs, rhs = e @ i, twist @ W
-        assert lhs == pytest.approx(rhs, rel=1e-12, abs=1e-12 * np.abs(twist * W).sum())
+        # e.i = twist.Gamma.i = twist.W in two orders of 72 products
+        assert_close_rel(lhs, rhs, sum_ulps(72),
+                         np.abs(twist[:, None] * wrench_matrix(q, P) * i).sum(), "power")
 
 
 def test_cached_model_equals_direct():
     model = WrenchModel(P)
     for _ in range(20):
         q = _random_pose()
-        np.testing.assert_allclose(model.matrix(q), wrench_matrix(q, P), rtol=0, atol=1e-13)
+        # the cached basis times the phases vs the direct product: a few roundings of each
+        # of 2 waves' terms, 16 ulp of the largest entry
+        assert_close_rel(model.matrix(q), wrench_matrix(q, P), 16, what="cached Gamma")
 
 
 def _brute_force(q, params, nodes=(12, 48, 8)):
