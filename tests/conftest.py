@@ -136,6 +136,18 @@ def native_fmus(tmp_path_factory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def native3_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The native C flavour as FMI 3.0 FMUs (cosim build --native --fmi3): model name ->
+    .fmu path."""
+    from models.build_native import build_all
+    from models.interface import INTERFACES
+
+    dest = tmp_path_factory.mktemp("fmus_native3")
+    build_all(dest, log=lambda *a: None, fmi_version=3)
+    return {name: dest / f"{name}.fmu" for name in INTERFACES}
+
+
+@pytest.fixture(scope="session")
 def physics_lib(tmp_path_factory):
     """models/native/src and every tests/native_physics/*.c in one shared library (ctypes):
     the flat entry points the C-vs-Python equality tests call."""

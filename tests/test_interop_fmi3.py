@@ -54,15 +54,6 @@ PAPER_MODELS = ("FalseGapController", "MaglevPlanarMotor", "PowerEstimator")
 
 
 @pytest.fixture(scope="module")
-def native3(tmp_path_factory) -> dict[str, Path]:
-    from models.build_native import build_all
-
-    dest = tmp_path_factory.mktemp("fmus_native3_interop")
-    build_all(dest, log=lambda *a: None, fmi_version=3)
-    return {m: dest / f"{m}.fmu" for m in PAPER_MODELS}
-
-
-@pytest.fixture(scope="module")
 def fmi2_jacobi_z(native_fmus):
     """z(t) of cosim's Jacobi run of the FMI 2 native set: the reference."""
     res = run_scenario(paper_docs.short_paper(native_fmus, stop=STOP, errors=False),
@@ -72,8 +63,8 @@ def fmi2_jacobi_z(native_fmus):
     return z
 
 
-def _fmi3_ssp(native3, tmp_path, probe=None):
-    doc = paper_docs.short_paper(native3, stop=STOP, errors=False, probe=probe)
+def _fmi3_ssp(native3_fmus, tmp_path, probe=None):
+    doc = paper_docs.short_paper(native3_fmus, stop=STOP, errors=False, probe=probe)
     files = export_ssp(check(doc), tmp_path / "system.ssp")
     with zipfile.ZipFile(files["ssp"]) as z:
         fmus = [n for n in z.namelist() if n.endswith(".fmu")]
@@ -87,25 +78,25 @@ def _fmi3_ssp(native3, tmp_path, probe=None):
 
 # --- ecos, the project's FMI 3 FMUs -------------------------------------------------------
 
-def test_ecos_python_api_runs_the_fmi3_paper_scenario(native3, fmi2_jacobi_z, tmp_path):
-    files = _fmi3_ssp(native3, tmp_path)
+def test_ecos_python_api_runs_the_fmi3_paper_scenario(native3_fmus, fmi2_jacobi_z, tmp_path):
+    files = _fmi3_ssp(native3_fmus, tmp_path)
     r = run_ecos_python(files["ssp"], H, N, files["events"], record=["plant::z"], tmp=tmp_path)
     z = np.array(r["values"]["plant::z"])
     assert len(z) == N + 1
     # bit for bit: the same model code and the same Jacobi order of calls, against cosim on
     # the FMI 2 set and cosim on the same FMI 3 set
     assert np.array_equal(z, fmi2_jacobi_z), np.max(np.abs(z - fmi2_jacobi_z))
-    res = run_scenario(paper_docs.short_paper(native3, stop=STOP, errors=False), plots=False)
+    res = run_scenario(paper_docs.short_paper(native3_fmus, stop=STOP, errors=False), plots=False)
     assert np.array_equal(z, np.asarray(res["plant.z"]))
 
 
-def test_ecos_cli_runs_the_fmi3_paper_scenario_with_an_fmi2_recorder(native3, fmi2_jacobi_z,
+def test_ecos_cli_runs_the_fmi3_paper_scenario_with_an_fmi2_recorder(native3_fmus, fmi2_jacobi_z,
                                                                       tmp_path):
     """The standalone ecos binary on FMI 3 FMUs plus one FMI 2 FMU (the Recorder, fed by
     plant.z, writing every value at full precision)."""
     rec = vendor.recorder(tmp_path / "vendor", unit="m")
     out = tmp_path / "ecos_probe.txt"
-    files = _fmi3_ssp(native3, tmp_path, probe=(rec, out))
+    files = _fmi3_ssp(native3_fmus, tmp_path, probe=(rec, out))
     p = run_ecos_cli(files["ssp"], H, STOP, tmp_path, files["events"])
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     values, last = read_recorder(out)
@@ -279,14 +270,14 @@ print(json.dumps(out))
 '''
 
 
-def test_libcosim_cannot_load_fmi3_fmus(native3, fmi3_test_fmus, tmp_path):
+def test_libcosim_cannot_load_fmi3_fmus(native3_fmus, fmi3_test_fmus, tmp_path):
     """libcosimpy 0.0.6 (the newest on PyPI) bundles a libcosim whose importer recognises
     fmiVersion 1.0 and 2.0 only: every FMI 3 FMU, ours and the test ones, is refused with
     errc::unsupported_feature "Unsupported FMI version for FMU '...'", as a local slave and
     inside an SSP. When a libcosim with FMI 3 reaches PyPI this test fails: then compare it
     numerically instead."""
-    files = _fmi3_ssp(native3, tmp_path)
-    fmus = [*native3.values(), *fmi3_test_fmus.values()]
+    files = _fmi3_ssp(native3_fmus, tmp_path)
+    fmus = [*(native3_fmus[m] for m in PAPER_MODELS), *fmi3_test_fmus.values()]
     p = subprocess.run([sys.executable, "-c", LIBCOSIM_PROBE, files["ssp"], *map(str, fmus)],
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]

@@ -21,22 +21,11 @@ from cosim.cli import main
 from cosim.errors import BadInput
 from cosim.fmu import read_model_info
 from cosim.stepping import Master, run_checked
-from models.build_native import build_all
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 PAPER = "paper_takeoff_hover_landing.json"
 MODEL_OF = {"controller": "FalseGapController", "plant": "MaglevPlanarMotor",
             "estimator": "PowerEstimator"}
-
-
-@pytest.fixture(scope="module")
-def native3(tmp_path_factory) -> dict[str, Path]:
-    """The four native models as FMI 3.0 FMUs (cosim build --native --fmi3)."""
-    from models.interface import INTERFACES
-
-    dest = tmp_path_factory.mktemp("fmus_native3")
-    build_all(dest, log=lambda *a: None, fmi_version=3)
-    return {name: dest / f"{name}.fmu" for name in INTERFACES}
 
 
 @pytest.fixture(scope="module")
@@ -50,26 +39,32 @@ def feedthrough(fmi3_test_fmus) -> str:
     return str(fmi3_test_fmus["Feedthrough"])
 
 
-def paper(paths: dict[str, Path], every_output: bool = True, **experiment) -> dict:
-    """The paper scenario with the given instance -> FMU paths (every output recorded)."""
+def paper(paths: dict[str, Path], every_output: bool = True, short: bool = False,
+          **experiment) -> dict:
+    """The paper scenario with the given instance -> FMU paths (every output recorded);
+    short: to 0.2 s with the landing command at 0.1 s (takeoff, hover, landing, landed: every
+    mode and both contact states, in a fifth of the steps)."""
     doc = json.loads((SCENARIOS / PAPER).read_text())
     doc.pop("metrics", None)
     if every_output:
         doc["outputs"] = {}
     for inst, path in paths.items():
         doc["fmus"][inst]["path"] = str(path)
+    if short:
+        doc["experiment"]["stop"] = 0.2
+        doc["events"][1]["time"] = 0.1
     doc["experiment"].update(experiment)
     return doc
 
 
-def versions(native_fmus, native3, plant: int, others: int) -> dict[str, Path]:
-    sets = {2: native_fmus, 3: native3}
+def versions(native_fmus, native3_fmus, plant: int, others: int) -> dict[str, Path]:
+    sets = {2: native_fmus, 3: native3_fmus}
     return {inst: sets[plant if inst == "plant" else others][model]
             for inst, model in MODEL_OF.items()}
 
 
-def test_model_info_reads_fmi3_types_units_causalities(native3, flags3):
-    info = read_model_info(native3["FalseGapController"])
+def test_model_info_reads_fmi3_types_units_causalities(native3_fmus, flags3):
+    info = read_model_info(native3_fmus["FalseGapController"])
     assert info.fmi_version == "3.0" and info.fmi == 3
     v = info.variables
     assert (v["P_z"].type, v["P_z"].kind, v["P_z"].unit, v["P_z"].causality) == \
@@ -83,7 +78,7 @@ def test_model_info_reads_fmi3_types_units_causalities(native3, flags3):
 
 
 @pytest.mark.parametrize("flavour", ["all FMI 3", "FMI 3 plant, FMI 2 estimator and controller"])
-def test_paper_csv_equals_the_fmi2_run_byte_for_byte(native_fmus, native3, tmp_path, flavour):
+def test_paper_csv_equals_the_fmi2_run_byte_for_byte(native_fmus, native3_fmus, tmp_path, flavour):
     """The scenario as shipped (its CSV columns, its events, its metrics) through cosim's API:
     the same CSV bytes as on the FMI 2 native FMUs."""
     doc = json.loads((SCENARIOS / PAPER).read_text())
@@ -91,11 +86,11 @@ def test_paper_csv_equals_the_fmi2_run_byte_for_byte(native_fmus, native3, tmp_p
                        outdir=tmp_path / "fmi2", plots=False)
     if flavour == "all FMI 3":
         res = run_scenario(doc, base_dir=SCENARIOS,
-                           fmu_dir=native3["MaglevPlanarMotor"].parent,
+                           fmu_dir=native3_fmus["MaglevPlanarMotor"].parent,
                            outdir=tmp_path / "fmi3", plots=False)
     else:
         res = run_scenario(doc, base_dir=SCENARIOS,
-                           fmus={k: str(p) for k, p in versions(native_fmus, native3, 3,
+                           fmus={k: str(p) for k, p in versions(native_fmus, native3_fmus, 3,
                                                                  2).items()},
                            outdir=tmp_path / "fmi3", plots=False)
     name = doc["outputs"]["file"]
@@ -113,36 +108,37 @@ def test_paper_csv_equals_the_fmi2_run_byte_for_byte(native_fmus, native3, tmp_p
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("plant, others", [(3, 3), (3, 2), (2, 3)])
-def test_every_output_equal_in_both_loops(native_fmus, native3, algorithm, plant, others):
+def test_every_output_equal_in_both_loops(native_fmus, native3_fmus, algorithm, plant, others):
     """Every output of every FMU, C loop and Python loop, against the FMI 2 run."""
-    ref = run_checked(check(paper(versions(native_fmus, native3, 2, 2), algorithm=algorithm)),
-                      loop="c")
-    ck = check(paper(versions(native_fmus, native3, plant, others), algorithm=algorithm))
+    ref = run_checked(check(paper(versions(native_fmus, native3_fmus, 2, 2), short=True,
+                                  algorithm=algorithm)), loop="c")
+    ck = check(paper(versions(native_fmus, native3_fmus, plant, others), short=True,
+                     algorithm=algorithm))
     for loop in ("c", "python"):
         out = run_checked(ck, loop=loop)
         assert out.complete and out.loop == loop
         assert out.recording.columns == ref.recording.columns
         assert np.array_equal(out.recording.values, ref.recording.values), loop
     z = out.recording.values[:, out.recording.columns.index("plant.z")]
-    assert len(z) == 100001 and z.max() > 0.9e-3
+    assert len(z) == 20001 and z.max() > 0.9e-3 and z[-1] == 0.0
 
 
-def test_naive_scenario_on_the_fmi3_desired_gap_controller(native_fmus, native3):
+def test_naive_scenario_on_the_fmi3_desired_gap_controller(native_fmus, native3_fmus):
     doc = json.loads((SCENARIOS / "naive_desired_gap.json").read_text())
     doc.pop("metrics", None)
     doc["outputs"] = {}
     a = run_scenario(doc, base_dir=SCENARIOS, fmu_dir=native_fmus["MaglevPlanarMotor"].parent,
                      plots=False)
-    b = run_scenario(doc, base_dir=SCENARIOS, fmu_dir=native3["MaglevPlanarMotor"].parent,
+    b = run_scenario(doc, base_dir=SCENARIOS, fmu_dir=native3_fmus["MaglevPlanarMotor"].parent,
                      plots=False)
     assert "DesiredGapController" in str(b.summary["fmus"]["controller"]["path"])
     assert a.columns == b.columns and np.array_equal(a.values, b.values)
 
 
-def test_the_fmi2_plan_keeps_the_fmi2_loop(native_fmus, native3):
+def test_the_fmi2_plan_keeps_the_fmi2_loop(native_fmus, native3_fmus):
     """FMI 2 plans run cosim_loop (no FMI 3 branch in it); FMI 3 ones cosim_loop_mixed."""
     for plant, fmi3 in ((2, False), (3, True)):
-        m = Master(check(paper(versions(native_fmus, native3, plant, 2), stop=0.001)))
+        m = Master(check(paper(versions(native_fmus, native3_fmus, plant, 2), stop=0.001)))
         m.initialize()
         assert m.plan.fmi3 is fmi3
         fns = {op.function for op in m.plan.ops() if hasattr(op, "function")}
@@ -151,11 +147,11 @@ def test_the_fmi2_plan_keeps_the_fmi2_loop(native_fmus, native3):
 
 
 def relay_doc(native_fmus, flags3) -> dict:
-    """The paper run on the FMI 2 native FMUs with two FMI 3 Flags3 instances: `relay` carries
+    """The short paper run on the FMI 2 native FMUs with two FMI 3 Flags3 instances: `relay` carries
     the levitate command (events on its FMI 3 Boolean input, its output to the FMI 2
     controller's Boolean input), `probe` takes the FMI 2 plant's Boolean contact and the
     controller's Integer mode into its FMI 3 Boolean and Int32 inputs."""
-    doc = paper(versions(native_fmus, None, 2, 2), every_output=False)
+    doc = paper(versions(native_fmus, None, 2, 2), every_output=False, short=True)
     del doc["fmus"]["controller"]["parameters"]["levitate"]
     doc["fmus"]["relay"] = {"path": flags3, "parameters": {"b_in": False, "e_in": 1}}
     doc["fmus"]["probe"] = {"path": flags3, "parameters": {"e_in": 1}}
@@ -172,8 +168,8 @@ def relay_doc(native_fmus, flags3) -> dict:
 
 @pytest.mark.parametrize("loop", ["c", "python"])
 def test_booleans_and_integers_cross_the_versions(native_fmus, flags3, loop):
-    ref = run_checked(check(paper(versions(native_fmus, None, 2, 2), every_output=False)),
-                      loop="c")
+    ref = run_checked(check(paper(versions(native_fmus, None, 2, 2), every_output=False,
+                                  short=True)), loop="c")
     out = run_checked(check(relay_doc(native_fmus, flags3)), loop=loop)
     assert out.complete
     rec = out.recording
@@ -344,21 +340,21 @@ def test_fmi3_warnings_reach_the_fmu_log(flags3, caplog):
     assert "a: fmi3DoStep returned Warning at t=0.5 (step 5)" in out.warnings
 
 
-def test_info_shows_the_fmi_version_and_fmi3_types(native3, capsys):
-    assert main(["info", str(native3["FalseGapController"])]) == 0
+def test_info_shows_the_fmi_version_and_fmi3_types(native3_fmus, capsys):
+    assert main(["info", str(native3_fmus["FalseGapController"])]) == 0
     text = capsys.readouterr().out
     assert "FMI 3.0" in text
     assert any(ln.split()[:2] == ["P_z", "Float64"] for ln in text.splitlines())
     assert any(ln.split()[:2] == ["mode", "Int32"] for ln in text.splitlines())
-    assert main(["info", "--json", str(native3["FalseGapController"])]) == 0
+    assert main(["info", "--json", str(native3_fmus["FalseGapController"])]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["fmi_version"] == "3.0"
     assert {r["name"]: r["type"] for r in doc["inputs"]} == {"P_z": "Float64",
                                                              "levitate": "Boolean"}
 
 
-def test_check_initialises_fmi3_fmus(native_fmus, native3, tmp_path, capsys):
-    doc = paper(versions(native_fmus, native3, 3, 3))
+def test_check_initialises_fmi3_fmus(native_fmus, native3_fmus, tmp_path, capsys):
+    doc = paper(versions(native_fmus, native3_fmus, 3, 3))
     path = tmp_path / "s.json"
     path.write_text(json.dumps(doc))
     assert main(["check", str(path)]) == 0
@@ -373,8 +369,8 @@ def test_check_initialises_fmi3_fmus(native_fmus, native3, tmp_path, capsys):
     assert "window = 0 must be >= 1" in err
 
 
-def test_ssp_export_and_import_of_a_mixed_scenario(native_fmus, native3, tmp_path, capsys):
-    paths = versions(native_fmus, native3, 3, 2)
+def test_ssp_export_and_import_of_a_mixed_scenario(native_fmus, native3_fmus, tmp_path, capsys):
+    paths = versions(native_fmus, native3_fmus, 3, 2)
     doc = paper(paths, every_output=False, stop=0.05)
     doc["events"] = doc["events"][:1]
     path = tmp_path / "s.json"

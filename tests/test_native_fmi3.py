@@ -31,20 +31,13 @@ CS_FUNCTIONS = [
 ]
 
 
-@pytest.fixture(scope="module")
-def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
-    dest = tmp_path_factory.mktemp("fmus_native3")
-    build_all(dest, log=lambda *a: None, fmi_version=3)
-    return {name: dest / f"{name}.fmu" for name in MODELS}
-
-
-def test_build_layout_and_idempotent(fmi3_fmus):
+def test_build_layout_and_idempotent(native3_fmus):
     lines = []
-    before = {n: p.read_bytes() for n, p in fmi3_fmus.items()}
-    build_all(next(iter(fmi3_fmus.values())).parent, log=lines.append, fmi_version=3)
+    before = {n: p.read_bytes() for n, p in native3_fmus.items()}
+    build_all(next(iter(native3_fmus.values())).parent, log=lines.append, fmi_version=3)
     assert len(lines) == len(INTERFACES) and all(line.endswith("up to date") for line in lines)
-    assert {n: p.read_bytes() for n, p in fmi3_fmus.items()} == before
-    for name, path in fmi3_fmus.items():
+    assert {n: p.read_bytes() for n, p in native3_fmus.items()} == before
+    for name, path in native3_fmus.items():
         names = set(zipfile.ZipFile(path).namelist())
         assert {"modelDescription.xml", f"binaries/x86_64-linux/{name}.so",
                 "sources/buildDescription.xml", "sources/fmi3_glue.c",
@@ -55,13 +48,13 @@ def test_build_layout_and_idempotent(fmi3_fmus):
 
 
 @pytest.mark.parametrize("name", MODELS)
-def test_fmpy_validate_finds_no_problem(fmi3_fmus, name):
-    assert validate_fmu(str(fmi3_fmus[name])) == []
+def test_fmpy_validate_finds_no_problem(native3_fmus, name):
+    assert validate_fmu(str(native3_fmus[name])) == []
 
 
 @pytest.mark.parametrize("name", MODELS)
-def test_interface_equals_fmi2_native(fmi3_fmus, native_fmus, name):
-    md3 = read_model_description(str(fmi3_fmus[name]))
+def test_interface_equals_fmi2_native(native3_fmus, native_fmus, name):
+    md3 = read_model_description(str(native3_fmus[name]))
     md2 = read_model_description(str(native_fmus[name]))
     assert md3.fmiVersion == "3.0" and md2.fmiVersion == "2.0"
     assert md3.coSimulation.modelIdentifier == name
@@ -85,10 +78,10 @@ def test_interface_equals_fmi2_native(fmi3_fmus, native_fmus, name):
         md2.defaultExperiment.stopTime, md2.defaultExperiment.stepSize)
 
 
-def test_plant_bit_identical_to_fmi2(fmi3_fmus, native_fmus):
+def test_plant_bit_identical_to_fmi2(native3_fmus, native_fmus):
     kw = dict(stop_time=2000 * 1e-5, step_size=1e-5, output_interval=1e-5,
               start_values=PLANT_START)
-    r3 = simulate_fmu(str(fmi3_fmus["MaglevPlanarMotor"]), **kw)
+    r3 = simulate_fmu(str(native3_fmus["MaglevPlanarMotor"]), **kw)
     r2 = simulate_fmu(str(native_fmus["MaglevPlanarMotor"]), **kw)
     assert len(r3) == len(r2) == 2001
     outputs = [v.name for v in INTERFACES["MaglevPlanarMotor"].variables
@@ -99,10 +92,10 @@ def test_plant_bit_identical_to_fmi2(fmi3_fmus, native_fmus):
     assert np.ptp(r3["z"]) > 0      # it moved: the comparison is not of constants
 
 
-def test_controllers_and_meter_equal_fmi2(fmi3_fmus, native_fmus):
+def test_controllers_and_meter_equal_fmi2(native3_fmus, native_fmus):
     for name in ("PowerEstimator", "FalseGapController", "DesiredGapController"):
         kw = dict(stop_time=2e-3, step_size=1e-5, output_interval=1e-5)
-        r3 = simulate_fmu(str(fmi3_fmus[name]), **kw)
+        r3 = simulate_fmu(str(native3_fmus[name]), **kw)
         r2 = simulate_fmu(str(native_fmus[name]), **kw)
         for out in r2.dtype.names:
             assert np.array_equal(r3[out], r2[out]), (name, out)
@@ -119,16 +112,16 @@ def _slave(path: Path, tmp_path: Path, messages: list):
     return fmu, vr
 
 
-def test_bad_parameter_reports_the_model_message(fmi3_fmus, tmp_path):
+def test_bad_parameter_reports_the_model_message(native3_fmus, tmp_path):
     messages = []
     with pytest.raises(FMICallException):
-        simulate_fmu(str(fmi3_fmus["MaglevPlanarMotor"]), stop_time=1e-4, step_size=1e-5,
+        simulate_fmu(str(native3_fmus["MaglevPlanarMotor"]), stop_time=1e-4, step_size=1e-5,
                      start_values={"m": -1.0},
                      logger=lambda env, status, cat, msg: messages.append(msg.decode()))
     assert any("parameter m = -1.0 must be > 0" in m for m in messages), messages
     # and directly: fmi3Error, the message, then only getters and reset
     messages = []
-    fmu, vr = _slave(fmi3_fmus["MaglevPlanarMotor"], tmp_path, messages)
+    fmu, vr = _slave(native3_fmus["MaglevPlanarMotor"], tmp_path, messages)
     fmu.setFloat64([vr["m"]], [-1.0])
     fmu.enterInitializationMode()
     with pytest.raises(FMICallException, match="status 3"):       # fmi3Error
@@ -143,9 +136,9 @@ def test_bad_parameter_reports_the_model_message(fmi3_fmus, tmp_path):
     fmu.freeInstance()
 
 
-def test_unsupported_entry_points_are_logged_errors(fmi3_fmus, tmp_path):
+def test_unsupported_entry_points_are_logged_errors(native3_fmus, tmp_path):
     messages = []
-    fmu, vr = _slave(fmi3_fmus["PowerEstimator"], tmp_path, messages)
+    fmu, vr = _slave(native3_fmus["PowerEstimator"], tmp_path, messages)
     with pytest.raises(FMICallException):
         fmu.enterEventMode()
     assert "not supported" in messages[-1][2]
@@ -153,7 +146,7 @@ def test_unsupported_entry_points_are_logged_errors(fmi3_fmus, tmp_path):
         fmu.fmi3EnterContinuousTimeMode(fmu.component)
     assert "co-simulation only" in messages[-1][2]
     int_vr = next(v.valueReference for v in read_model_description(
-        str(fmi3_fmus["PowerEstimator"])).modelVariables if v.type == "Int32")
+        str(native3_fmus["PowerEstimator"])).modelVariables if v.type == "Int32")
     with pytest.raises(FMICallException):       # a variable of another type is refused
         fmu.setFloat64([int_vr], [1.0])
     assert "is of type Int32, not Float64" in messages[-1][2]
@@ -163,9 +156,9 @@ def test_unsupported_entry_points_are_logged_errors(fmi3_fmus, tmp_path):
     fmu.freeInstance()
 
 
-def test_fmu_state_restores_a_run(fmi3_fmus, tmp_path):
+def test_fmu_state_restores_a_run(native3_fmus, tmp_path):
     messages = []
-    fmu, vr = _slave(fmi3_fmus["MaglevPlanarMotor"], tmp_path, messages)
+    fmu, vr = _slave(native3_fmus["MaglevPlanarMotor"], tmp_path, messages)
     for k, v in PLANT_START.items():
         (fmu.setInt32 if k == "seed" else fmu.setFloat64)([vr[k]], [v])
     fmu.enterInitializationMode(startTime=0.0)
@@ -205,9 +198,9 @@ def test_fmu_state_restores_a_run(fmi3_fmus, tmp_path):
 
 
 @pytest.mark.skipif(not shutil.which("x86_64-w64-mingw32-objdump"), reason="no mingw objdump")
-def test_win64_dll_exports_fmi3_functions(fmi3_fmus, tmp_path):
+def test_win64_dll_exports_fmi3_functions(native3_fmus, tmp_path):
     name = "MaglevPlanarMotor"
-    with zipfile.ZipFile(fmi3_fmus[name]) as z:
+    with zipfile.ZipFile(native3_fmus[name]) as z:
         dll = tmp_path / f"{name}.dll"
         dll.write_bytes(z.read(f"binaries/x86_64-windows/{name}.dll"))
     out = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(dll)], capture_output=True,
