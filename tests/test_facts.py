@@ -1,6 +1,7 @@
 """One source for each fact: the shipped scenarios and sweeps keep their values explicit (users
-read them), and this checks them against the sources (maglev.params through the FMUs' start
-values in models.interface), so that neither can drift from the other silently."""
+read them), and this checks them against the sources (the FMUs' start values in
+models.interface, built from maglev.params), so that neither can drift from the other
+silently; and the sources against the paper's printed numbers, copied here."""
 
 from __future__ import annotations
 
@@ -19,17 +20,28 @@ SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.json")
 SIDECARS = sorted((ROOT / "scenarios").glob("*.sweep.json"))
 SWEEPS = sorted((ROOT / "sweeps").glob("*/sweep.json"))
 
-# FMU variable -> the PaperScenario field its start value is
-PAPER_FACTS = {
-    ("FalseGapController", "z_ce"): "z_ce",
-    ("FalseGapController", "P_zmin"): "P_zmin",
-    ("FalseGapController", "dT_frac"): "dT_frac",
-    ("FalseGapController", "t_c"): "t_c",
-    ("FalseGapController", "power_err"): "power_err",
-    ("DesiredGapController", "z_ce"): "z_ce",
-    ("PowerEstimator", "power_err"): "power_err",
-    ("MaglevPlanarMotor", "amp_err"): "amp_err",
+# The paper's printed numbers (Lu & Ruan 2017: the parameter list after Eq 6 and section 4,
+# as listed in shared/paper/READING_NOTES.md, "Parameters" and "Reference values"), by the
+# FMU variable that carries each one in any of the FMUs.
+PAPER_PRINTED = {
+    "tau": 17.68e-3,       # pole pitch tau_n 17.68 mm
+    "h_coil": 7.4e-3,      # coil thickness h 7.4 mm
+    "n_turns": 175,        # turns n 175
+    "R": 2.65,             # coil resistance R 2.65 ohm (the plant's) ...
+    "R_hat": 2.65,         # ... the estimator's value of it ...
+    "R_nom": 2.65,         # ... and the observer controller's
+    "K_f0": -4.69,         # force coefficient K_f -4.69 N/A (read as K_f at z = 0)
+    "m": 4.31,             # mover mass m 4.31 kg
+    "g": 9.8,              # g 9.8 m/s^2
+    "z_ce": 1e-3,          # desired gap (section 4) 1 mm
+    "dT_frac": 0.005,      # window Delta T = 0.005 t_run
+    "P_zmin": 0.001,       # zero-power threshold P_zmin 0.001 W
+    "amp_err": 0.005,      # levitation force output error 0.5 %
+    "power_err": 0.001,    # power measurement error 0.1 %
 }
+PAPER_STEP = 1e-5          # sampling period 10 us
+PAPER_HOVER = 0.8          # hover time (section 4) 0.8 s
+PAPER_T_RUN = "0.0753"     # t_run for z_ce = 1 mm [s], as printed (4 digits)
 REALISTIC = "issue 14's realistic uncertainty, all at once (docs/observer.md)"
 # values a shipped scenario sets on purpose away from the start value, and why
 DELIBERATE = {
@@ -76,15 +88,28 @@ def _load(path: Path) -> dict:
     return json.loads(path.read_text())
 
 
-@pytest.mark.parametrize(("fmu", "name"), sorted(PAPER_FACTS))
-def test_fmu_start_values_are_the_paper_scenario(fmu, name):
-    assert _start(fmu, name) == getattr(PAPER_SCENARIO, PAPER_FACTS[(fmu, name)])
+@pytest.mark.parametrize("fmu", sorted(INTERFACES))
+def test_fmu_start_values_and_step_are_the_papers_printed_numbers(fmu):
+    starts = {v.name: v.start for v in INTERFACES[fmu].variables if v.causality == "parameter"}
+    carried = sorted(set(starts) & set(PAPER_PRINTED))
+    assert carried, f"{fmu} carries none of the paper's parameters"
+    for name in carried:
+        want = PAPER_PRINTED[name]
+        assert starts[name] == want and type(starts[name]) is type(want), (fmu, name)
+    assert INTERFACES[fmu].step_size == PAPER_STEP
 
 
-def test_fmu_step_and_plant_parameters_are_the_paper_values():
-    assert all(i.step_size == PAPER_SCENARIO.dt for i in INTERFACES.values())
-    for name in ("tau", "K_f0", "m", "g", "R", "n_turns"):
-        assert _start("MaglevPlanarMotor", name) == getattr(PAPER, name)
+def test_every_printed_number_is_a_parameter_of_the_model():
+    """maglev.params holds each of them (the FMUs' start values come from there) and some
+    FMU carries each, under the name used above."""
+    names = {v.name for i in INTERFACES.values() for v in i.variables
+             if v.causality == "parameter"}
+    assert set(PAPER_PRINTED) <= names
+    for name, want in PAPER_PRINTED.items():
+        for source in (PAPER, PAPER_SCENARIO):
+            if hasattr(source, name):
+                assert getattr(source, name) == want, name
+    assert PAPER_SCENARIO.dt == PAPER_STEP and PAPER_SCENARIO.hover_time == PAPER_HOVER
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
@@ -102,12 +127,14 @@ def test_scenario_values_are_the_fmus_start_values(path):
 
 
 def test_paper_scenario_lands_after_the_paper_hover():
-    from validation import cases, runs
+    """The scenario file's landing command: the rise (t_run, the paper's 0.0753 s) and then
+    the paper's 0.8 s of hover."""
+    from validation import runs
 
     t_land = runs.landing_time(ROOT / "scenarios" / "paper_takeoff_hover_landing.json")
-    t_run = run_time(PAPER_SCENARIO.z_ce, PAPER.tau, PAPER.g)
-    assert t_land == round(t_run + PAPER_SCENARIO.hover_time, 4)
-    assert cases.LAND == t_land
+    t_run = run_time(PAPER_PRINTED["z_ce"], PAPER_PRINTED["tau"], PAPER_PRINTED["g"])
+    assert f"{t_run:.4f}" == PAPER_T_RUN
+    assert t_land == round(t_run + PAPER_HOVER, 4) == 0.8753
 
 
 @pytest.mark.parametrize("path", SIDECARS, ids=lambda p: p.name)
