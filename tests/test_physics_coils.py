@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import EPS, assert_close_rel, sum_ulps, wave_scale
 
 from maglev.commutation import coil_currents
 from maglev.field import field
@@ -169,12 +170,15 @@ def test_turns_differ_from_bars_as_measured():
         q = [x, y, z, 0, 0, 0]
         a, b = wrench_matrix(q, P), wrench_matrix(q, TURNS)
         worst = max(worst, np.abs(b - a)[:3].max() / abs(P.K_f(z)))
-        W = b @ coil_currents(F, z, x, y, P.tau, P.K_f0, P.K2, P.K3)
-        assert W[2] == pytest.approx(F, rel=1e-12)
-        assert np.abs(W[:2]).max() < 1e-12 * F
-        torque.append(np.abs(W[3:]).max())
+        i = coil_currents(F, z, x, y, P.tau, P.K_f0, P.K2, P.K3)
+        W = b @ i
+        # the three phases cancel to rounding: 12-term sums, of their |terms|
+        terms = np.abs(b) @ np.abs(i)
+        assert_close_rel(W[:3], [0.0, 0.0, F], sum_ulps(12), terms[:3], "unit force")
+        torque.append((np.abs(W[3:]).max(), np.abs(W[3:]).max() / (EPS * terms[3:].max())))
     assert 0.034 < worst < 0.035        # per coil, relative to K(z); the same in e = Gamma^T v
-    assert 0.039 < max(torque) < 0.040 and min(torque) < 1e-12
+    # largest 0.039 N.m; at x = 0 it vanishes to rounding (ulps of its terms)
+    assert 0.039 < max(torque)[0] < 0.040 and min(t for _, t in torque) <= sum_ulps(12)
 
 
 def test_turn_force_constant_at_zero_gap():
@@ -192,15 +196,17 @@ def test_pose_invariances(field_model):
     for _ in range(3):
         q = _random_pose()
         G = wrench_matrix(q, params)
-        scale = np.abs(G).max()
+        # the shifted x rounds to an ulp of |x| + 4 tau (k times that: ~12 ulp of the
+        # fundamental's phase), then the same wave sum: 64 ulp of its |terms| (7 seen)
+        scale = wave_scale(q, params)
         # the array is periodic with 2 tau along x and y ...
         for dx, dy in ((2 * tau, 0), (0, 2 * tau), (-2 * tau, 4 * tau)):
             Gs = wrench_matrix(q + [dx, dy, 0, 0, 0, 0], params)
             # the torque is about the mover origin, which moved with it: equal
-            assert np.abs(Gs - G).max() < 1e-12 * scale
+            assert_close_rel(Gs, G, 64, scale, "period")
         # ... and its field changes sign under a shift by (tau, tau)
         Gn = wrench_matrix(q + [tau, tau, 0, 0, 0, 0], params)
-        assert np.abs(Gn + G).max() < 1e-12 * scale
+        assert_close_rel(Gn, -G, 64, scale, "N <-> S")
 
 
 def test_turns_energy_balance():
@@ -209,7 +215,9 @@ def test_turns_energy_balance():
         i = RNG.normal(0, 3, 12)
         twist = RNG.normal(0, 0.1, 6)
         W, e = wrench_and_emf(q, twist, i, TURNS)
-        assert e @ i == pytest.approx(twist @ W, rel=1e-12, abs=1e-12 * np.abs(twist * W).sum())
+        # e.i = twist.Gamma.i = twist.W in two orders of 72 products
+        assert_close_rel(e @ i, twist @ W, sum_ulps(72),
+                         np.abs(twist[:, None] * wrench_matrix(q, TURNS) * i).sum(), "power")
 
 
 def test_bad_options_raise():
