@@ -78,7 +78,7 @@ class RunResult:
         except ValueError:
             raise KeyError(f"{name!r} was not recorded; recorded: "
                            f"{', '.join(self.recording.columns)}") from None
-        return self.recording.values[:, j]
+        return self.recording.column(j)
 
     def __contains__(self, name: str) -> bool:
         return name == "time" or name in self.recording.columns
@@ -151,7 +151,7 @@ def summary_of(sc: Scenario, ck: Checked, out: Outcome, files: dict, started: st
         "wall_time_s": out.wall_time,
         "steps_total": out.n_steps,
         "steps_done": out.steps_done,
-        "rows": len(out.recording.time),
+        "rows": out.recording.n_rows,
         "experiment": {"start": sc.start, "stop": sc.stop, "step": sc.step,
                        "algorithm": sc.algorithm, "order": ck.order,
                        "order_derived": ck.order_derived, "decimation": sc.decimation},
@@ -256,7 +256,7 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
 
     out = run_checked(ck, progress=progress, sink=sink if stream else None, signals=flag)
     files: dict[str, str] = {}
-    timings = {"stepping_s": out.wall_time}
+    timings = {"stepping_s": out.wall_time, **out.timings}
     w = _Writing(ck, outdir_p, out, flag) if outdir_p is not None else None
     kept_rows = None
     moves: list[tuple[Path, Path]] = []      # (staged, final): a complete run's renames
@@ -273,8 +273,10 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
             kept_rows = cut_to_last_row(csv)
             w.error.kept = f"{kept_rows} complete rows in {csv.name}"
         timings["csv_s"] = time.perf_counter() - t0
+        # the writer thread's own time (beside the loop), and the loop's waits for it
+        timings.update(recording_s=stream.busy_s, recording_wait_s=stream.wait_s)
         w.signalled("writing the CSV")
-        stepped = len(out.recording.time) > 1
+        stepped = out.recording.n_rows > 1
         if plots and sc.plots and (out.complete or stepped) and w.error is None:
             t0 = time.perf_counter()
             complete = out.complete
@@ -328,7 +330,7 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
         files["plots"] = [marked(name, False) for name in drawn]
     files["summary"] = marked(SUMMARY_FILE, False)
     if w.error is not None and not w.error.kept:
-        w.error.kept = f"{len(out.recording.time)} complete rows in {files['results']}"
+        w.error.kept = f"{out.recording.n_rows} complete rows in {files['results']}"
     summary = summary_of(sc, ck, out, files, started) | {"timings": timings}
     if kept_rows is not None:
         summary["rows"] = kept_rows

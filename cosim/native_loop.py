@@ -1,11 +1,14 @@
-"""The C stepping loop (cosim/native/loop.c): compiled on first use, cached, loaded with ctypes.
+"""The C stepping loop (cosim/native/loop.c) and CSV writer (cosim/native/csvwrite.c):
+compiled on first use into one library, cached, loaded with ctypes.
 
 `cosim_loop` runs plans of FMI 2 calls only; `cosim_loop_mixed` (the same body compiled with
-the FMI 3 ops) runs plans with FMI 3 calls.
+the FMI 3 ops) runs plans with FMI 3 calls; `cosim_csv_rows` writes recorded rows as CSV
+lines (the bytes of cosim/results.py format_rows), `cosim_csv_columns` reads columns back
+(cosim/native/csvread.c).
 
 The library is built with the system C compiler (cc, gcc or clang; $CC first) into the user's
 cache folder ($COSIM_CACHE, else $XDG_CACHE_HOME/cosim, else ~/.cache/cosim), named by a hash
-of the source and the compiler, so an edit of loop.c or another compiler builds a new one.
+of the sources, the flags and the compiler, so an edit or another compiler builds a new one.
 Without a compiler (or with COSIM_LOOP=python) `library()` returns None and cosim steps with
 its Python loop; both give the same results bit for bit.
 """
@@ -24,7 +27,10 @@ from pathlib import Path
 
 log = logging.getLogger("cosim")
 
-SOURCE = Path(__file__).resolve().parent / "native" / "loop.c"
+NATIVE = Path(__file__).resolve().parent / "native"
+SOURCES = (NATIVE / "loop.c", NATIVE / "csvwrite.c", NATIVE / "csvread.c")
+# ISO C (no contraction of a * b + c into an fma: the time grid start + k h as Python has it)
+CFLAGS = ["-std=c99", "-O2", "-ffp-contract=off"]
 MAX_WARNINGS = 64
 OP_MOVE, OP_SET, OP_GET, OP_STEP = 0, 1, 2, 3
 OP_SET3, OP_GET3, OP_STEP3, OP_BOOL_TO_INT, OP_INT_TO_BOOL = 4, 5, 6, 7, 8
@@ -50,7 +56,19 @@ class LoopState(ctypes.Structure):
                 ("warning_op", ctypes.c_int * MAX_WARNINGS),
                 ("flags", ctypes.c_int), ("last_successful_time", ctypes.c_double),
                 ("n_event_requests", ctypes.c_longlong),
-                ("event_k", ctypes.POINTER(ctypes.c_longlong))]
+                ("event_k", ctypes.POINTER(ctypes.c_longlong)),
+                ("ring", ctypes.c_longlong)]
+
+
+# csvwrite.c's value kinds, by the recording's C type
+CSV_TYPE = {ctypes.c_double: 0, ctypes.c_float: 1, ctypes.c_int8: 2, ctypes.c_uint8: 3,
+            ctypes.c_int16: 4, ctypes.c_uint16: 5, ctypes.c_int32: 6, ctypes.c_uint32: 7,
+            ctypes.c_int64: 8, ctypes.c_uint64: 9}
+
+
+class CsvColumn(ctypes.Structure):
+    _fields_ = [("base", ctypes.c_void_p), ("row_bytes", ctypes.c_size_t),
+                ("offset", ctypes.c_size_t), ("type", ctypes.c_int)]
 
 
 _cached: dict[str, object] = {}
@@ -72,7 +90,7 @@ def _compiler() -> str | None:
 
 
 def _build(cc: str) -> Path:
-    src = SOURCE.read_bytes()
+    src = b"".join(p.read_bytes() for p in SOURCES) + " ".join(CFLAGS).encode()
     digest = hashlib.sha256(src + cc.encode() + sys.platform.encode()).hexdigest()[:16]
     suffix = ".dll" if sys.platform == "win32" else ".so"
     target = cache_dir() / f"loop-{digest}{suffix}"
@@ -81,9 +99,10 @@ def _build(cc: str) -> Path:
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
         out = Path(tmp) / target.name
-        cmd = [cc, "-std=c99", "-O2", "-shared", str(SOURCE), "-o", str(out)]
+        cmd = [cc, *CFLAGS, "-shared", *map(str, SOURCES), "-o", str(out)]
         if sys.platform != "win32":
-            cmd[3:3] = ["-fPIC", "-fvisibility=hidden"]
+            cmd[len(CFLAGS) + 1:len(CFLAGS) + 1] = ["-fPIC", "-fvisibility=hidden"]
+            cmd.append("-lm")
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
             raise RuntimeError(f"{' '.join(cmd)} failed:\n{res.stderr.strip()}")
@@ -107,6 +126,19 @@ def library():
                                ctypes.c_int, ctypes.c_longlong, ctypes.c_double,
                                ctypes.c_double, ctypes.c_longlong, ctypes.POINTER(LoopState)]
                 fn.restype = ctypes.c_int
+            lib.cosim_csv_rows.argtypes = [
+                ctypes.c_int, ctypes.POINTER(CsvColumn), ctypes.c_int, ctypes.c_longlong,
+                ctypes.c_longlong, ctypes.c_longlong, ctypes.c_longlong, ctypes.c_double,
+                ctypes.c_double, ctypes.POINTER(ctypes.c_longlong)]
+            lib.cosim_csv_rows.restype = ctypes.c_int
+            lib.cosim_repr_many.argtypes = [ctypes.c_void_p, ctypes.c_longlong,
+                                            ctypes.c_char_p]
+            lib.cosim_repr_many.restype = ctypes.c_longlong
+            lib.cosim_csv_columns.argtypes = [
+                ctypes.c_int, ctypes.c_longlong, ctypes.c_int, ctypes.POINTER(ctypes.c_int),
+                ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_void_p),
+                ctypes.c_longlong, ctypes.POINTER(ctypes.c_longlong)]
+            lib.cosim_csv_columns.restype = ctypes.c_longlong
         except (RuntimeError, OSError) as e:
             log.warning("cosim: stepping with the Python loop (slower, same results): the C "
                         "loop is not available: %s", e)
@@ -115,7 +147,8 @@ def library():
     return lib
 
 
-__all__ = ["Op", "RecordCopy", "LoopState", "library", "cache_dir", "MAX_WARNINGS",
+__all__ = ["Op", "RecordCopy", "LoopState", "CsvColumn", "CSV_TYPE", "library", "cache_dir",
+           "MAX_WARNINGS",
            "OP_MOVE", "OP_SET", "OP_GET", "OP_STEP", "OP_SET3", "OP_GET3", "OP_STEP3",
            "OP_BOOL_TO_INT", "OP_INT_TO_BOOL", "FLAGGED", "FLAG_TERMINATE",
            "FLAG_EARLY_RETURN"]

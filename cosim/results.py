@@ -16,22 +16,26 @@ Nothing a complete run wrote is damaged by a later run that does not complete: s
 writes only files marked '.incomplete' ('<stem>.incomplete.csv' and its units,
 'summary.incomplete.json', plots '<name>.incomplete.png', and plots only when it stepped).
 While a run goes, its rows stream to '<stem>.incomplete.csv' (CsvStream, flushed every
-tick), so a killed run keeps what it had computed; a complete run renames that file to
+tick; the run keeps only a bounded ring of rows in memory), so a killed run keeps what it had
+computed; a complete run renames that file to
 '<stem>.csv' and removes stale '.incomplete' files of the same names.
 """
 
 from __future__ import annotations
 
+import ctypes
 import json
 import os
-import queue
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
 
+from . import native_loop
 from .fmu import FLOAT_TYPES
-from .stepping import Recording
+from .readback import CsvReader
+from .stepping import C_TYPE, Recording, StreamedRecording
 
 SUMMARY_FILE = "summary.json"
 INCOMPLETE_SUFFIX = ".incomplete"
@@ -157,50 +161,102 @@ def write_csv(path: Path, rec: Recording) -> None:
 
 
 class CsvStream:
-    """A running run's rows, appended to '<stem>.incomplete.csv' at every flush.
+    """A running run's rows, appended to '<stem>.incomplete.csv' at every flush (a tick).
 
-    The rows are formatted and written by a thread of their own: the C loop releases the
-    GIL in its long runs, so on a second core the CSV costs the stepping nothing. flush()
-    only copies the new rows out of the recording."""
+    flush() hands the rows recorded since the last one to a writer thread and returns; the
+    next flush first waits for that thread, so a Master's ring of rows (stepping.py,
+    ring_bytes) is never overwritten before its rows are written, and one batch at most is
+    in flight. With the C loop the thread formats the rows straight from the ring in C
+    (native/csvwrite.c, the GIL released: on a second core the CSV costs the stepping
+    nothing); with the Python loop it formats a copy with format_rows. Both give the same
+    bytes. finish() binds the file, opened for reading, to a StreamedRecording: its values
+    are read back from the file (readback.py) when asked for."""
 
     def __init__(self, outdir: Path, results_file: str):
         self.path = outdir / marked(results_file, False)
         self.final = outdir / results_file
-        self.rows = 0
-        self.f = None
-        self.queue: queue.Queue = queue.Queue()
-        self.writer = threading.Thread(target=self._write, name="cosim-csv", daemon=True)
-        self.error: BaseException | None = None
+        self.rows = 0               # rows handed to the writer
+        self.written = 0            # rows whose bytes are all in the file
+        self.fd: int | None = None
+        self.thread: threading.Thread | None = None
+        self.error: OSError | None = None
+        self.busy_s = 0.0           # the writer's time (formatting, writing)
+        self.wait_s = 0.0           # flush() waiting for the writer: the ring was full
+        self._native = None         # (library, columns, ring, decimation, start, step)
 
-    def _write(self) -> None:
-        while (rec := self.queue.get()) is not None:
-            try:
-                self.f.write(format_rows(rec))
-                self.f.flush()      # now the kernel's: a killed process keeps it
-            except BaseException as e:  # noqa: BLE001 - reported by finish()
-                self.error = e
+    def _open(self, master) -> None:
+        rec = master.recording(first=master.rows_done)       # the names, no rows
+        self.fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC
+                          | getattr(os, "O_BINARY", 0), 0o666)
+        _write_fd(self.fd, csv_header(rec).encode())
+        write_units(self.path, rec)
+        lib = native_loop.library() if master.loop_kind == "c" else None
+        if lib is not None:
+            cols = (native_loop.CsvColumn * max(len(master.ck.record), 1))()
+            for c, (inst, v) in zip(cols, master.ck.record, strict=False):
+                K, idx = master.slot[(inst, v.name)]
+                arr = master.rec[K]
+                c.base, c.row_bytes = arr.ctypes.data, arr.strides[0]
+                c.offset, c.type = idx * arr.itemsize, native_loop.CSV_TYPE[C_TYPE[K]]
+            sc = master.sc
+            self._native = (lib, cols, len(master.ck.record), master.ring, sc.decimation,
+                            sc.start, sc.step)
+
+    def _write_native(self, first: int, n: int) -> None:
+        lib, cols, n_cols, ring, dec, start, step = self._native
+        done = ctypes.c_longlong(0)
+        err = lib.cosim_csv_rows(self.fd, cols, n_cols, first, n, ring, dec, start, step,
+                                 ctypes.byref(done))
+        self.written += done.value
+        if err:
+            self.error = OSError(err, os.strerror(err), str(self.path))
+
+    def _write_python(self, rec: Recording) -> None:
+        try:
+            _write_fd(self.fd, format_rows(rec).encode())
+            self.written += rec.n_rows
+        except OSError as e:
+            self.error = e
+
+    def _run(self, fn, *args) -> None:
+        t0 = time.perf_counter()
+        fn(*args)
+        self.busy_s += time.perf_counter() - t0
+
+    def _join(self) -> None:
+        if self.thread is not None:
+            t0 = time.perf_counter()
+            self.thread.join()
+            self.wait_s += time.perf_counter() - t0
+            self.thread = None
 
     def flush(self, master) -> None:
-        rec = master.recording(first=self.rows)
-        if self.f is None:
-            self.f = open(self.path, "w", encoding="utf-8", newline="\n")
-            self.f.write(csv_header(rec))
-            self.f.flush()
-            write_units(self.path, rec)
-            self.writer.start()
-        if len(rec.time):
-            self.rows += len(rec.time)
-            self.queue.put(rec)
+        if self.fd is None:
+            self._open(master)
+        self._join()                # the batch before is written: its ring rows are free
+        first, last = self.rows, master.rows_done
+        if last <= first or self.error is not None:
+            return
+        if self._native is not None:
+            job = (self._write_native, first, last - first)
+        else:
+            job = (self._write_python, master.recording(first=first))
+        self.rows = last
+        self.thread = threading.Thread(target=self._run, args=job, name="cosim-csv",
+                                       daemon=True)
+        self.thread.start()
 
-    def finish(self, rec: Recording, complete: bool) -> str:
-        """Wait for the writer, close; a complete run's file takes the final name. Returns
-        the name written."""
-        if self.f is None:           # the run never reached its first row
+    def finish(self, rec, complete: bool) -> str:
+        """Wait for the writer, close; a complete run's file takes the final name. A
+        StreamedRecording `rec` gets the file to read its values from (the rows wholly
+        written). Returns the name written; raises the OSError of a failed write."""
+        if self.fd is None:           # the run never reached its first row
             write_csv(self.path, rec)
         else:
-            self.queue.put(None)
-            self.writer.join()
-            self.f.close()
+            self._join()
+            os.close(self.fd)
+            if isinstance(rec, StreamedRecording):
+                rec.bind(CsvReader(self.path), self.written)
             if self.error is not None:
                 raise self.error
         if not complete:
@@ -208,6 +264,12 @@ class CsvStream:
         os.replace(self.path, self.final)
         os.replace(units_path(self.path), units_path(self.final))
         return self.final.name
+
+
+def _write_fd(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
 
 
 def remove_stale(outdir: Path, names: list[str]) -> None:

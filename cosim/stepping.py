@@ -9,7 +9,8 @@ Everything is prepared before the first step so that the loop only makes ctypes 
   are memmove'd into a small input buffer at the end of the store first;
 * value-reference arrays and buffer pointers are ctypes objects made once;
 * events are a schedule of step indices; recording copies the store's get-region into a
-  preallocated numpy row (one memmove per kind) every `decimation` steps;
+  preallocated numpy row (one memmove per kind) every `decimation` steps: of the whole run,
+  or of a ring of rows (row r at r % ring) when the rows stream to a file (ring_rows);
 * the calls of one macro step are a named plan (cosim/plan.py), executed by the C loop
   (cosim/native/loop.c, compiled on first use) or, without a C compiler, by Python source
   generated for the plan (Master._compile): calls unrolled, every object a local, one
@@ -89,6 +90,99 @@ class Recording:
     # Enumeration), which float64 holds exactly only up to 2**53
     exact: dict[int, np.ndarray] = field(default_factory=dict)
 
+    @property
+    def n_rows(self) -> int:
+        return len(self.steps)
+
+    def column(self, j: int) -> np.ndarray:
+        """Column j's values (float64, one per row)."""
+        return self.values[:, j]
+
+    def rows_before(self, t: float) -> int:
+        """The number of rows recorded before time t."""
+        return int(np.searchsorted(self.time, t, side="left"))
+
+    def chunks(self, columns: list[int], rows: int = 1 << 16):
+        """(first row, time, values[:, columns]) of consecutive blocks of at most `rows`
+        rows: what a reader that must stay bounded in memory walks through."""
+        for a in range(0, self.n_rows, rows):
+            yield a, self.time[a:a + rows], self.values[a:a + rows][:, columns]
+
+
+class StreamedRecording:
+    """The rows of a run that streamed them to its results file (Master with ring_rows):
+    the names, units and types at once, the values read back from the file when asked for
+    (results.py binds the reader when the file is complete). Same interface as Recording."""
+
+    def __init__(self, columns, units, types, n_rows: int, start: float, step: float,
+                 dec: int, exact_dtypes: dict[int, np.dtype]):
+        self.columns, self.units, self.types = columns, units, types
+        self.exact_dtypes = exact_dtypes      # column -> int64/uint64: read exactly
+        self.n_rows = n_rows
+        self.start, self.step, self.dec = start, step, dec
+        self.reader = None          # results.ResultsReader, bound by CsvStream.finish
+        self._cache: dict = {}
+
+    def bind(self, reader, n_rows: int) -> None:
+        self.reader, self.n_rows = reader, n_rows
+        self._cache.clear()
+
+    @property
+    def steps(self) -> np.ndarray:
+        return np.arange(self.n_rows, dtype=np.int64) * self.dec
+
+    @property
+    def time(self) -> np.ndarray:
+        return grid_time(self.start, self.step, self.steps)
+
+    def _read(self, j: int, exact: bool = False) -> np.ndarray:
+        dtype = self.exact_dtypes[j] if exact else np.dtype(np.float64)
+        if (j, exact) not in self._cache:
+            if self.reader is None:
+                if self.n_rows:
+                    raise RuntimeError("the streamed rows are not readable before the "
+                                       "results file is finished")
+                return np.zeros(0, dtype=dtype)
+            self._cache[(j, exact)] = self.reader.column(j, self.n_rows, dtype)
+        return self._cache[(j, exact)]
+
+    def column(self, j: int) -> np.ndarray:
+        return self._read(j)
+
+    def rows_before(self, t: float) -> int:
+        lo, hi = 0, self.n_rows           # bisect over the grid's own float arithmetic
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if self.start + float(mid * self.dec) * self.step < t:
+                lo = mid + 1
+            else:
+                hi = mid
+        return lo
+
+    @property
+    def values(self) -> np.ndarray:
+        out = np.empty((self.n_rows, len(self.columns)), dtype=np.float64)
+        for j in range(len(self.columns)):
+            out[:, j] = self._read(j)
+        return out
+
+    @property
+    def exact(self) -> dict[int, np.ndarray]:
+        return {j: self._read(j, True) for j in self.exact_dtypes}
+
+    def chunks(self, columns: list[int], rows: int = 1 << 16):
+        if self.reader is None or not self.n_rows:
+            return
+        for a, block in self.reader.blocks(columns, self.n_rows, rows):
+            yield a, grid_time(self.start, self.step,
+                               np.arange(a, a + len(block), dtype=np.int64) * self.dec), block
+
+
+def grid_time(start: float, step: float, steps: np.ndarray) -> np.ndarray:
+    """t_k = start + k * h for the step indices k, as Python's float arithmetic gives it
+    (float(k) * h, then + start: two roundings, no fma)."""
+    return start + steps.astype(np.float64) * step
+
 
 @dataclass
 class Outcome:
@@ -102,6 +196,9 @@ class Outcome:
     ended_by: Terminated | None = None    # an FMU ended the run early, cleanly
     loop: str = "python"                  # which loop stepped: "c" or "python"
     signum: int | None = None             # SIGINT/SIGTERM that stopped the run
+    # wall seconds: "initialisation_s" (instantiate, start values, initialisation mode),
+    # "loop_s" (the steps, with the ticks that stream the rows)
+    timings: dict = field(default_factory=dict)
 
 
 def _vr_array(vrs):
@@ -111,8 +208,12 @@ def _vr_array(vrs):
 class Master:
     """Builds the call plan for a checked scenario and runs it."""
 
-    def __init__(self, checked: Checked, loop: str | None = None):
-        """loop: "c", "python", or None for the C loop when it can be had."""
+    def __init__(self, checked: Checked, loop: str | None = None,
+                 ring_bytes: int | None = None):
+        """loop: "c", "python", or None for the C loop when it can be had. ring_bytes: keep
+        only the recorded rows that fit this many bytes (they stream to a file and are read
+        out at every tick; see recording())."""
+        self.ring_bytes = ring_bytes
         if loop not in (None, "c", "python"):
             raise ValueError(f"loop must be 'c' or 'python', not {loop!r}")
         self.loop_wanted = loop
@@ -407,10 +508,14 @@ class Master:
         ck = self.ck
         d = self.sc.decimation
         self.n_rows = ck.n_steps // d + 1
+        self.ring = self.n_rows
+        if self.ring_bytes:
+            row_bytes = sum(self.n_get[K] * NP_DTYPE[K].itemsize for K in KINDS) or 1
+            self.ring = min(self.n_rows, max(self.ring_bytes // row_bytes, 64))
         self.rec = {}
         for K in KINDS:
             if self.n_get[K]:
-                self.rec[K] = np.zeros((self.n_rows, self.n_get[K]), dtype=NP_DTYPE[K])
+                self.rec[K] = np.zeros((self.ring, self.n_get[K]), dtype=NP_DTYPE[K])
                 arr = self.rec[K]
                 self.plan.records.append(RecordRow(arr.ctypes.data, arr.strides[0],
                                                    ctypes.addressof(self.stores[K])))
@@ -444,7 +549,7 @@ class Master:
 
     def _record(self, row):
         for K, arr in self.rec.items():
-            arr[row] = self.store_np[K][: self.n_get[K]]
+            arr[row % self.ring] = self.store_np[K][: self.n_get[K]]
         self.rows_done = row + 1
 
     # -- the run ------------------------------------------------------------------------------
@@ -521,8 +626,8 @@ class Master:
             lines.append(f"{ind}    status(st, {op.instance!r}, {op.function!r}, k)")
         body = lines
         lines = []
-        rec = [f"                memmove({r.base} + row * {r.row_bytes}, {r.src}, {r.row_bytes})"
-               for r in self.plan.records]
+        rec = [f"                memmove({r.base} + (row % {self.ring}) * {r.row_bytes}, "
+               f"{r.src}, {r.row_bytes})" for r in self.plan.records]
         bound = ", ".join(f"{k}={k}" for k in env)  # defaults: locals, not globals
         head = [
             f"def loop(k0, k1, start, h, dec, row, next_rec, nxt, special, finish, {bound}):",
@@ -578,6 +683,7 @@ class Master:
             *[nl.RecordCopy(r.base, r.row_bytes, r.src) for r in self.plan.records])
         n_ops, n_recs = len(ops), len(self.plan.records)
         state = nl.LoopState()
+        state.ring = self.ring
         event_k = (ctypes.c_longlong * max(n_ops, 1))(*([-1] * max(n_ops, 1)))
         state.event_k = event_k            # per op: the first eventHandlingNeeded (FMI 3)
         seen_event = set()
@@ -632,7 +738,10 @@ class Master:
             self._next_rec = 0
         dec = self.sc.decimation
         ev_steps = sorted(s for s in self.event_sched if s >= k0)
-        state = {"ev_i": 0, "next_tick": k0 + tick if tick else n_steps + 1, "tick": tick}
+        # a ring of rows is read out at every tick: at most half of it between two ticks
+        most = max((self.ring // 2 - 2) * dec, 1) if self.ring < self.n_rows else n_steps + 1
+        state = {"ev_i": 0, "next_tick": k0 + min(tick, most) if tick else n_steps + 1,
+                 "tick": tick}
         never = n_steps + 1
 
         def next_special():
@@ -646,7 +755,7 @@ class Master:
                 state["ev_i"] += 1
             if k == state["next_tick"]:
                 state["tick"] = on_tick(k) or state["tick"]   # it may say when to call next
-                state["next_tick"] += state["tick"]
+                state["next_tick"] += min(state["tick"], most)
             return next_special()
 
         def finish(k, row, next_rec):
@@ -667,25 +776,39 @@ class Master:
             self._record(k // dec)
             self._next_rec = k + dec
 
-    def recording(self, first: int = 0) -> Recording:
-        """The rows recorded so far, from row `first` on."""
+    def recording(self, first: int | None = None):
+        """The rows recorded so far, from row `first` on (a copy). With a ring (ring_rows)
+        only the rows of the last ring are there: recording() without `first` is then a
+        StreamedRecording of all rows, whose values come back from the results file."""
         ck = self.ck
         rows = self.rows_done
         dec = self.sc.decimation
+        cols = [f"{inst}.{v.name}" for inst, v in ck.record]
+        units = [v.unit for _, v in ck.record]
+        types = [v.type for _, v in ck.record]
+        if first is None:
+            if self.ring < self.n_rows:
+                exact = {j: NP_DTYPE[self.slot[(inst, v.name)][0]]
+                         for j, (inst, v) in enumerate(ck.record)
+                         if self.slot[(inst, v.name)][0] in ("Int64", "UInt64")}
+                return StreamedRecording(cols, units, types, rows, self.sc.start,
+                                         self.sc.step, dec, exact)
+            first = 0
+        if first < rows - self.ring:
+            raise RuntimeError(f"rows {first}..{rows - self.ring - 1} were overwritten in the "
+                               f"ring of {self.ring} rows before they were read")
         steps = np.arange(first, max(rows, first), dtype=np.int64) * dec
-        times = np.array([self.sc.start + int(k) * self.sc.step for k in steps], dtype=float)
-        cols, units, types = [], [], []
+        slots = np.arange(first, max(rows, first)) % self.ring
         values = np.empty((len(steps), len(ck.record)), dtype=np.float64)
         exact = {}
         for j, (inst, v) in enumerate(ck.record):
             K, idx = self.slot[(inst, v.name)]
-            values[:, j] = self.rec[K][first:rows, idx]
+            col = self.rec[K][slots, idx]
+            values[:, j] = col
             if K in ("Int64", "UInt64"):
-                exact[j] = self.rec[K][first:rows, idx].copy()
-            cols.append(f"{inst}.{v.name}")
-            units.append(v.unit)
-            types.append(v.type)
-        return Recording(steps, times, cols, units, types, values, exact)
+                exact[j] = col
+        return Recording(steps, grid_time(self.sc.start, self.sc.step, steps), cols, units,
+                         types, values, exact)
 
     def close(self, failed: bool = False):
         for inst in self.instances.values():
@@ -708,6 +831,7 @@ def initialise_only(checked: Checked) -> RunFailure | None:
 
 
 FLUSH_S = 0.25   # wall seconds between ticks: progress, streamed rows, signals
+RING_BYTES = 8 << 20   # the recorded rows a streaming run (a sink) keeps in memory
 SIGNALS = ("SIGINT", "SIGTERM")
 
 
@@ -757,7 +881,8 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
     dict of a caller's stop_on_signals (a signal before the run stops it at once)."""
     from .finite import FiniteGuard
 
-    m = Master(checked, loop)
+    m = Master(checked, loop, ring_bytes=RING_BYTES if sink is not None else None)
+    clocks = {}
     guard = FiniteGuard(checked)
     n = checked.n_steps
     t0 = _time.perf_counter()
@@ -769,6 +894,7 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
     with stop_on_signals(flag):
         try:
             m.initialize()
+            clocks["init"] = _time.perf_counter()
             if progress:
                 from tqdm import tqdm
 
@@ -793,6 +919,7 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
             if "signum" in flag:
                 raise Interrupted(flag["signum"])
             m.loop(0, n, on_tick, min(256, max(n, 1)))
+            clocks["loop"] = _time.perf_counter()
             guard.check(m)
             if bar:
                 bar.update(n - bar.n)
@@ -835,8 +962,12 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
         [v.unit for _, v in checked.record], [v.type for _, v in checked.record],
         np.zeros((0, len(checked.record))))
     steps_done = n if failure is None and ended is None else m.k
+    t_init = clocks.get("init", t0 + wall)
+    timings = {"initialisation_s": t_init - t0,
+               "loop_s": clocks.get("loop", t0 + wall) - t_init}
     return Outcome(rec, failure is None, steps_done, n, wall, failure, m.warnings, ended,
-                   m.loop_kind or "python", interrupted)
+                   m.loop_kind or "python", interrupted, timings)
 
 
-__all__ = ["Master", "Outcome", "Recording", "Terminated", "run_checked", "STATUS_NAMES"]
+__all__ = ["Master", "Outcome", "Recording", "StreamedRecording", "Terminated", "grid_time",
+           "run_checked", "STATUS_NAMES"]

@@ -1,6 +1,7 @@
 /*
  * cosim's stepping loop in C: the call plan of one macro step (cosim/plan.py) run over a
- * range of grid points, with the recording copies, and back to Python only when a call
+ * range of grid points, with the recording copies (into a ring of rows: row r at r % ring, so
+ * that a run streamed to its results file holds a bounded number of rows), and back to Python only when a call
  * returns something worse than Warning or the range ends (events and progress ticks are
  * range ends). Compiled on first use by cosim/native_loop.py; the Python loop in
  * cosim/stepping.py does the same calls in the same order, so both give the same bits.
@@ -64,6 +65,7 @@ typedef struct {
     double last_successful_time;    /* out, with FLAGGED */
     long long n_event_requests;     /* out: fmi3DoStep returned eventHandlingNeeded */
     long long *event_k;             /* in, per op: -1, or the first k it did so (kept) */
+    long long ring;                 /* in: rows in the recording (row r is at r % ring) */
 } LoopState;
 
 #if defined(_WIN32)
@@ -129,9 +131,9 @@ BODY int loop_body(const Op *ops, int n_ops, const RecordCopy *rec, int n_rec,
         double t;
         int i;
         if (s->k == s->next_rec) {
+            size_t slot = (size_t)(s->row % s->ring);
             for (i = 0; i < n_rec; i++)
-                memmove(rec[i].base + (size_t)s->row * rec[i].row_bytes, rec[i].src,
-                        rec[i].row_bytes);
+                memmove(rec[i].base + slot * rec[i].row_bytes, rec[i].src, rec[i].row_bytes);
             s->row++;
             s->next_rec += dec;
         }
