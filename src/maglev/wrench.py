@@ -251,6 +251,14 @@ def held(w: np.ndarray, Gi: np.ndarray, p) -> np.ndarray:
     return np.add.accumulate(terms, axis=0)[-1] + 0.0
 
 
+@lru_cache(maxsize=16)
+def _basis_at(params: MotorParams, attitude: tuple[float, float, float]) -> np.ndarray:
+    """wrench_basis at an attitude, kept for the next model at the same one (read-only)."""
+    G = wrench_basis(rotation(*attitude), params)
+    G.setflags(write=False)
+    return G
+
+
 class WrenchModel:
     """Gamma(q) with the attitude-dependent basis cached: the plant's fast path.
 
@@ -270,7 +278,7 @@ class WrenchModel:
     def basis(self, attitude) -> np.ndarray:
         att = (float(attitude[0]), float(attitude[1]), float(attitude[2]))
         if att != self._attitude:
-            self.G = wrench_basis(rotation(*att), self.params)
+            self.G = _basis_at(self.params, att)
             self.G_ri = np.stack([self.G.real, self.G.imag])      # (2, M, 6, 12)
             if self.n_waves != 2:
                 self._Gr = self.G.reshape(self.n_waves, 72)
