@@ -188,7 +188,8 @@ def test_ecos_python_api_equals_cosim_jacobi(fmus, cosim_jacobi, tmp_path):
     z_ecos = np.array(r["values"]["plant::z"])
     z = cosim_jacobi["plant.z"]
     assert len(z_ecos) == len(z) == N + 1
-    assert np.max(np.abs(z_ecos - z)) <= 1e-12
+    # exact: the same FMUs fed the same values by the same Jacobi steps on this machine
+    assert np.array_equal(z_ecos, z)
     # a real trajectory: takeoff to z_ce = 1 mm, landing after the event at 0.1 s
     assert z.max() == pytest.approx(1e-3, rel=1e-3) and z[-1] == 0.0
 
@@ -216,8 +217,9 @@ def test_ecos_cli_equals_cosim_jacobi(fmus, recorder, tmp_path):
     done = len(values)
     assert done in (N - 1, N) and sorted(values) == list(range(done))
     got = np.array([values[k] for k in range(done)])
-    assert np.max(np.abs(got - z[:done])) <= 1e-12
-    assert abs(last - z[done]) <= 1e-12
+    # exact: the same FMUs, the same Jacobi steps; the recorder keeps full precision
+    assert np.array_equal(got, z[:done])
+    assert last == z[done]
     # the recorder saw the same values in cosim: it does not disturb the loop
     cv, _ = read_recorder(rec_cosim)
     assert np.array_equal(np.array([cv[k] for k in range(N)]), z[:N])

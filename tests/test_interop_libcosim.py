@@ -20,6 +20,7 @@ sys.path.insert(0, str(HERE))
 
 import paper_docs  # noqa: E402
 from interop_libcosim import run_libcosim  # noqa: E402
+from tolerances import STATE_ULPS, assert_close_rel  # noqa: E402
 
 STOP, H = 0.2, 1e-5
 N = round(STOP / H)
@@ -42,6 +43,9 @@ def test_libcosim_runs_our_ssp_like_cosim_jacobi(request, flavour, tmp_path):
                      tmp=tmp_path)
     got = np.array(r["rows"])
     assert got.shape == (N + 1, 2)
-    assert np.max(np.abs(got[:, 0] - ref["plant.z"])) <= 1e-15
-    assert np.max(np.abs(got[:, 1] - ref["estimator.P_z"])) <= 1e-9   # W, of ~1 W
+    # not bit for bit (libcosim sums its own time, which the FMUs see): the state within
+    # STATE_ULPS of the rise; P_z = P_elec - P_R is the ~1 W remainder of ~86 W (100 W
+    # scale), and it follows the state's speed: STATE_ULPS of that scale
+    assert_close_rel(got[:, 0], ref["plant.z"], STATE_ULPS, what="plant.z")
+    assert_close_rel(got[:, 1], ref["estimator.P_z"], STATE_ULPS, 100.0, "estimator.P_z")
     assert ref["plant.z"].max() == pytest.approx(1e-3, rel=1e-2) and ref["plant.z"][-1] == 0
