@@ -13,7 +13,7 @@ class DesiredGapController(Fmi2Slave):
         super().__init__(**kwargs)
         self.logic = None
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         try:
             self.logic = DesiredGapLogic(self.z_ce, self.m, self.g, ports.commutation(self),
                                          i_max=self.i_max)

@@ -13,7 +13,7 @@ class FalseGapController(Fmi2Slave):
         super().__init__(**kwargs)
         self.logic = None
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         try:
             self.logic = FalseGapLogic(self.z_ce, self.P_zmin, self.dT_frac, self.m, self.g,
                                        ports.commutation(self), t_c=self.t_c,

@@ -17,7 +17,7 @@ class MaglevPlanarMotor(Fmi2Slave):
         super().__init__(**kwargs)
         self.plant = None
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         try:
             params = MotorParams(**{n: getattr(self, n) for n in GEOMETRY},
                                  n_turns=self.n_turns, field_model=self.field_model,

@@ -12,7 +12,7 @@ class ObserverController(Fmi2Slave):
         super().__init__(**kwargs)
         self.logic = None
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         settings = ObserverSettings(**{f: getattr(self, f) for f in ObserverSettings._fields})
         try:
             self.logic = ObserverLogic(settings)

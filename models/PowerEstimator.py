@@ -13,7 +13,7 @@ class PowerEstimator(Fmi2Slave):
         super().__init__(**kwargs)
         self.meter = None
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         try:
             self.meter = PowerMeter(
                 self.R_hat, self.error_model, self.power_err, self.sigma_u, self.sigma_i,

@@ -99,10 +99,11 @@ def source_hash(name: str) -> str:
 
 
 def _model_meta(name: str) -> dict:
-    """name -> (unit, description) of every variable, from the interface declaration."""
+    """name -> (unit, description, min, max) of every variable, from the interface
+    declaration."""
     from models.interface import INTERFACES
 
-    return {v.name: (v.unit, v.description) for v in INTERFACES[name].variables}
+    return {v.name: (v.unit, v.description, v.min, v.max) for v in INTERFACES[name].variables}
 
 
 def fix_model_description(xml: bytes, meta: dict, guid: str) -> bytes:
@@ -113,7 +114,7 @@ def fix_model_description(xml: bytes, meta: dict, guid: str) -> bytes:
         name = sv.get("name")
         if name not in meta:
             raise BuildError(f"variable {name} has no unit/description entry")
-        unit, description = meta[name]
+        unit, description, lo, hi = meta[name]
         if description and not sv.get("description"):
             sv.set("description", description)
         real = sv.find("Real")
@@ -123,6 +124,9 @@ def fix_model_description(xml: bytes, meta: dict, guid: str) -> bytes:
             if unit not in UNITS:
                 raise BuildError(f"variable {name}: unit {unit!r} not in UnitDefinitions")
             real.set("unit", unit)
+            if lo is not None:      # the physical range (interface.RANGES), as the native XML
+                real.set("min", f"{lo:.16g}")
+                real.set("max", f"{hi:.16g}")
             used.add(unit)
     # UnitDefinitions right after CoSimulation (schema order)
     units = ET.Element("UnitDefinitions")

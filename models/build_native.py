@@ -37,7 +37,7 @@ from xml.etree import ElementTree as ET
 
 from maglev.params import PAPER
 from models.build import UNITS, BuildError, recorded_hash
-from models.interface import AUTHOR, INTERFACES, Interface, Variable
+from models.interface import AUTHOR, INTERFACES, Interface, Variable, range_unit
 
 ROOT = Path(__file__).resolve().parent.parent
 NATIVE = ROOT / "models" / "native"
@@ -54,13 +54,14 @@ PLATFORMS3 = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}   # FMI 3 bi
 # the physics files each model needs besides its own file and the glue
 PHYSICS_FILES = {
     "MaglevPlanarMotor": ["params.c", "rng.c", "wrench.c", "dynamics.c", "electrics.c",
-                          "thermal.c", "domain.c", "plant.c"],
-    "PowerEstimator": ["params.c", "rng.c", "power.c"],
+                          "thermal.c", "domain.c", "plant.c", "../ranges.c"],
+    "PowerEstimator": ["params.c", "rng.c", "power.c", "../ranges.c"],
     "FalseGapController": ["params.c", "commutation.c", "strategy.c", "limits.c",
-                           "controller.c", "../controller_ports.c"],
+                           "controller.c", "../controller_ports.c", "../ranges.c"],
     "DesiredGapController": ["params.c", "commutation.c", "strategy.c", "limits.c",
-                             "controller.c", "../controller_ports.c"],
-    "ObserverController": ["params.c", "rng.c", "commutation.c", "limits.c", "observer.c"],
+                             "controller.c", "../controller_ports.c", "../ranges.c"],
+    "ObserverController": ["params.c", "rng.c", "commutation.c", "limits.c", "observer.c",
+                           "../ranges.c"],
 }
 # values a model needs that are not its FMI variables (one source: maglev.params)
 CONSTANTS = {"MaglevPlanarMotor": {"PAPER_K2": PAPER.K2, "PAPER_K3": PAPER.K3}}
@@ -96,6 +97,13 @@ def xml_start(v: Variable) -> str:
     return str(v.start)
 
 
+def range_attributes(v: Variable) -> dict[str, str]:
+    """min and max of a ranged Real (interface.RANGES), as pythonfmu writes numbers."""
+    if v.min is None:
+        return {}
+    return {"min": f"{v.min:.16g}", "max": f"{v.max:.16g}"}
+
+
 def variables_header(iface: Interface, guid: str) -> str:
     """variables.h: what models/native/fmi2/model.h says it holds."""
     vs = iface.variables
@@ -124,6 +132,12 @@ def variables_header(iface: Interface, guid: str) -> str:
         slot = strings.index(v) if v.type == "String" else -1
         lines.append(f"    {{{_c_string(v.name)}, {types[v.type]}, "
                      f"CAUSALITY_{v.causality.upper()}, {real}, {integer}, {string}, {slot}}},")
+    lines += ["};"]
+    ranged = [(vr, v) for vr, v in enumerate(vs) if v.min is not None]
+    lines += ["", f"#define N_RANGES {len(ranged)}",
+              f"static const RangeInfo RANGES[{max(len(ranged), 1)}] = {{"]
+    lines += [f"    {{{vr}, {v.min!r}, {v.max!r}, {_c_string(range_unit(v))}}},"
+              for vr, v in ranged] or ["    {-1, 0.0, 0.0, \"\"},"]
     lines += ["};", "", "#endif", ""]
     return "\n".join(lines)
 
@@ -172,6 +186,7 @@ def model_description(iface: Interface, guid: str, sources: list[str]) -> bytes:
             attrs["start"] = xml_start(v)
         if v.type == "Real":
             attrs["unit"] = v.unit
+            attrs.update(range_attributes(v))
         ET.SubElement(sv, v.type, attrs)
     ms = ET.SubElement(root, "ModelStructure")
     for tag in ("Outputs", "InitialUnknowns"):
@@ -190,6 +205,7 @@ def source_files(name: str, fmi_version: int = 2) -> list[Path]:
     headers = sorted(PHYSICS.glob("*.h")) + [GLUE / "model.h"]
     if any("controller_ports" in f for f in PHYSICS_FILES[name]):
         headers.append(NATIVE / "controller_ports.h")
+    headers.append(NATIVE / "ranges.h")
     return c_files + headers
 
 
@@ -340,6 +356,7 @@ def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> b
             attrs["start"] = xml_start(v)
         if v.type == "Real":
             attrs["unit"] = v.unit
+            attrs.update(range_attributes(v))
         attrs["description"] = v.description
         el = ET.SubElement(mv, FMI3_TYPES[v.type], attrs)
         if has_start and v.type == "String":

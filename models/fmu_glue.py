@@ -2,14 +2,16 @@
 declaration (models/interface.py), grouped array ports, and lean get/set. No physics here.
 
 A model script subclasses `Model` under the name `Fmi2Slave` (pythonfmu's loader finds the
-class with the regex `class X(Fmi2Slave):`); its class name picks its interface. Plain
+class with the regex `class X(Fmi2Slave):`); its class name picks its interface. It sets
+itself up in `initialize` (at fmi2ExitInitializationMode), after which the parameters'
+physical ranges (interface.RANGES) are checked. Plain
 variables become attributes; each group of consecutive Reals (the 12 coil channels, the
 pose, ...) becomes one list `self._<group>`, to be read or written whole in do_step.
 """
 
 from __future__ import annotations
 
-from interface import AUTHOR, INTERFACES
+from interface import AUTHOR, INTERFACES, range_error
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 
@@ -48,6 +50,23 @@ class Model(Fmi2Slave):
             self._register(v, getter, setter)
         for g, values in lists.items():
             setattr(self, f"_{g}", values)
+
+    def exit_initialization_mode(self):
+        """The model's own checks and set-up, then the physical ranges: a value the physics
+        takes but its range refuses fails here (the same order as the native flavour)."""
+        try:
+            self.initialize()
+        except ArithmeticError:     # an absurd value overflowed before its range was read
+            self._check_ranges()
+            raise
+        self._check_ranges()
+
+    def _check_ranges(self):
+        iface = INTERFACES[type(self).__name__]
+        why = range_error(iface, {v.name: getattr(self, v.name) for v in iface.variables
+                                  if v.min is not None})
+        if why:
+            fail(iface.name, why)
 
     def _register(self, v, getter, setter):
         kind = KINDS[v.type]

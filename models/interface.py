@@ -29,6 +29,8 @@ class Variable:
     unit: str | None                    # Reals only
     description: str
     group: str | None = None            # consecutive Reals read/written as one array
+    min: float | None = None            # physical range of a Real parameter (RANGES)
+    max: float | None = None
 
     @property
     def type(self) -> str:
@@ -60,8 +62,51 @@ class Interface:
         return out
 
 
+# Physical ranges of Real parameters (issue 23), inclusive, by name in every FMU that has the
+# parameter. A value the physics accepts but the range does not is refused at initialisation
+# with the range in the message (range_error; C: models/native/ranges.c, from the table the
+# build writes into variables.h); both flavours write them as min/max in modelDescription.xml.
+TEMPERATURE = (200.0, 500.0)   # [K] where the linear R(T) of copper and K_f(T) of NdFeB are used
+RANGES = {
+    "m": (1e-3, 1e3),            # [kg] a mover of 1 g to 1 t (the paper's: 4.31 kg)
+    "g": (0.1, 100.0),           # [m/s2]
+    "Ixx": (1e-6, 1e3), "Iyy": (1e-6, 1e3), "Izz": (1e-6, 1e3),   # [kg m2]
+    "R": (1e-3, 1e3), "R_hat": (1e-3, 1e3), "R_nom": (1e-3, 1e3),  # [Ohm]
+    "T_coil0": TEMPERATURE, "T_mover": TEMPERATURE, "T_magnet0": TEMPERATURE,
+    "T_magnet_ref": TEMPERATURE,
+    # conductors' resistance rises with temperature; <= 0.01 / K keeps R(T) > 0 down to
+    # 193 K, below every temperature of the range (copper: 3.93e-3)
+    "alpha_R": (0.0, 0.01),
+    # every magnet's remanence falls with temperature (NdFeB -1.2e-3, ferrite -2e-3 / K);
+    # >= -3e-3 / K keeps K_f > 0 across the 300 K of the range
+    "beta_Kf": (-3e-3, 0.0),
+    # positions within a stator of at most 2 m x 2 m (the field model is the infinite
+    # array's, periodic in x and y)
+    "x0": (-1.0, 1.0), "y0": (-1.0, 1.0), "x_hat": (-1.0, 1.0), "y_hat": (-1.0, 1.0),
+}
+
+
 def _param(name, start, unit, description):
-    return Variable(name, "parameter", start, unit, description)
+    lo, hi = RANGES.get(name, (None, None)) if isinstance(start, float) else (None, None)
+    return Variable(name, "parameter", start, unit, description, min=lo, max=hi)
+
+
+def range_error(iface: Interface, values) -> str | None:
+    """The first parameter outside its range, as 'parameter m = 1e+300 is outside its range
+    [0.001, 1000.0] kg', or None; values: name -> value."""
+    for v in iface.variables:
+        if v.min is None:
+            continue
+        x = float(values[v.name])
+        if not v.min <= x <= v.max:
+            return (f"parameter {v.name} = {x!r} is outside its range [{v.min!r}, {v.max!r}]"
+                    + range_unit(v))
+    return None
+
+
+def range_unit(v: Variable) -> str:
+    """' kg' after a range, nothing for dimensionless values."""
+    return "" if v.unit in (None, "1") else f" {v.unit}"
 
 
 def _group(group, causality, names, unit, descriptions):

@@ -3,6 +3,7 @@
 #include <stdio.h>
 
 #include "controller_ports.h"
+#include "ranges.h"
 
 typedef struct { Logic logic; } State;
 const size_t MODEL_STATE_SIZE = sizeof(State);
@@ -17,7 +18,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     }
     v->r[VR_z_cf] = v->r[VR_z_ce];
     v->r[VR_t_run] = 0.0;
-    return 0;
+    return check_ranges(v, msg);
 }
 
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {

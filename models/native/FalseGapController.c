@@ -3,6 +3,7 @@
 #include <stdio.h>
 
 #include "controller_ports.h"
+#include "ranges.h"
 
 typedef struct { Logic logic; } State;
 const size_t MODEL_STATE_SIZE = sizeof(State);
@@ -20,7 +21,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     v->r[VR_t_run] = s->logic.plan.t_run;
     v->r[VR_dT] = s->logic.plan.dT;
     v->r[VR_P_zmax] = s->logic.plan.P_zmax;
-    return 0;
+    return check_ranges(v, msg);
 }
 
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {

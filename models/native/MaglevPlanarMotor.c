@@ -6,6 +6,7 @@
 #include "domain.h"
 #include "model.h"
 #include "plant.h"
+#include "ranges.h"
 
 typedef struct { Plant plant; } State;
 const size_t MODEL_STATE_SIZE = sizeof(State);
@@ -75,6 +76,7 @@ int model_initialize(Values *v, void *state, char *msg) {
         snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
         return 1;
     }
+    if (check_ranges(v, msg)) return 1;
     publish(v, &s->plant);
     return 0;
 }

@@ -4,6 +4,7 @@
 
 #include "model.h"
 #include "observer.h"
+#include "ranges.h"
 
 typedef struct { ObserverLogic logic; } State;
 const size_t MODEL_STATE_SIZE = sizeof(State);
@@ -68,7 +69,7 @@ int model_initialize(Values *v, void *state, char *msg) {
         return 1;
     }
     outputs(v, &st->logic);
-    return 0;
+    return check_ranges(v, msg);
 }
 
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {

@@ -4,6 +4,7 @@
 
 #include "model.h"
 #include "power.h"
+#include "ranges.h"
 
 typedef struct { PowerMeter meter; } State;
 const size_t MODEL_STATE_SIZE = sizeof(State);
@@ -34,7 +35,7 @@ int model_initialize(Values *v, void *state, char *msg) {
         snprintf(msg, MESSAGE_MAX, "PowerEstimator: %s", why);
         return 1;
     }
-    return 0;
+    return check_ranges(v, msg);
 }
 
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {

@@ -36,6 +36,13 @@ typedef struct {
     int slot;               /* String: index in Values.s; -1 otherwise */
 } VariableInfo;
 
+/* A Real parameter's physical range (models/interface.py RANGES), checked by ranges.c */
+typedef struct {
+    int vr;
+    double min, max;
+    const char *unit;       /* " kg" as the message writes it; "" when dimensionless */
+} RangeInfo;
+
 #include "variables.h"
 
 /* Every variable's value, by value reference (Strings by slot). Plain data: the glue copies

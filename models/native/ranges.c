@@ -1,0 +1,23 @@
+/* The physical ranges of a model's Real parameters (models/interface.py RANGES, written into
+ * variables.h by the build): the same check and message as interface.range_error. */
+#include "ranges.h"
+
+#include <stdio.h>
+
+#include "params.h"
+
+int check_ranges(const Values *v, char *msg) {
+    int k;
+    for (k = 0; k < N_RANGES; k++) {
+        const RangeInfo *r = &RANGES[k];
+        double x = v->r[r->vr];
+        if (!(r->min <= x && x <= r->max)) {
+            char a[32], b[32], c[32];
+            snprintf(msg, MESSAGE_MAX, "%s: parameter %s = %s is outside its range [%s, %s]%s",
+                     MODEL_IDENTIFIER_STRING, VARIABLES[r->vr].name, repr_double(x, a),
+                     repr_double(r->min, b), repr_double(r->max, c), r->unit);
+            return 1;
+        }
+    }
+    return 0;
+}

@@ -1,0 +1,11 @@
+/* The physical ranges of a model's Real parameters, checked after the model's own checks at
+ * initialisation (compiled with each model's variables.h). */
+#ifndef RANGES_H
+#define RANGES_H
+
+#include "model.h"
+
+/* 0, or 1 with "<Model>: parameter m = 1e+300 is outside its range [0.001, 1000.0] kg" */
+int check_ranges(const Values *v, char *msg);
+
+#endif
