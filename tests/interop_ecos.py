@@ -60,6 +60,7 @@ json.dump({"values": values, "wall_step_s": wall, "t_end": t_end}, open(out, "w"
 
 def ecos_binary() -> Path:
     """The standalone ecos CLI shipped in the ecospy wheel, made executable."""
+    preload_tbb()        # importing ecospy loads its library, which needs libtbb
     import ecospy
 
     exe = Path(ecospy.__file__).parent / "binaries" / "ecos"

@@ -2,10 +2,11 @@
 Python-free, rebuildable from the sources it ships, and running in hosts without Python.
 
 Tolerances (issue "portable native FMUs", item 4): with the random errors off every output of
-every FMU over the whole paper scenario agrees within 1e-12 in SI units; with the errors on
-(one portable generator in both flavours) the height traces agree within 1e-9 m. Both are
-far above what the C mirror of src/maglev actually differs by (a few ulps, see
-tests/test_native_physics.py), and far below anything the validation looks at (um, mm/s).
+every FMU over the shortened paper scenario (takeoff, hover, landing) agrees within 1e-12 in
+SI units; with the errors on (one portable generator in both flavours) the height traces
+agree within 1e-9 m. Both are far above what the C mirror of src/maglev actually differs by
+(a few ulps, see tests/test_native_physics.py), and far below anything the validation looks
+at (um, mm/s).
 """
 
 from __future__ import annotations
@@ -35,13 +36,13 @@ sys.path.insert(0, str(HERE / "vendor_fmus"))
 
 import paper_docs  # noqa: E402
 import vendor_build as vendor  # noqa: E402
+from helpers import Host  # noqa: E402
 from interop_ecos import (  # noqa: E402
     ecos_lib_env,
     read_recorder,
     run_ecos_cli,
     run_ecos_python,
 )
-from test_fmus import Host  # noqa: E402
 
 MODELS = list(INTERFACES)
 FMI2_CS_FUNCTIONS = [
@@ -142,8 +143,15 @@ def test_sources_compile_alone_into_a_working_fmu(native_fmus, name, tmp_path):
 
 # --- the same numbers ------------------------------------------------------------------------
 def scenario(file: str, errors: bool = True) -> dict:
-    """A shipped scenario recording every output of every FMU; errors off on request."""
+    """A shipped scenario shortened to 0.2 s (a landing command moved to 0.1 s), recording
+    every output of every FMU; errors off on request. The paper scenario: takeoff, hover,
+    landing and landed, every mode and both switch rules' paths; the naive one: its first
+    rise to 2 z_ce and fall back onto the stator (a full period)."""
     doc = json.loads((SCENARIOS / file).read_text())
+    doc["experiment"]["stop"] = 0.2
+    for e in doc["events"]:
+        if e["value"] is False:
+            e["time"] = 0.1
     doc["outputs"].pop("variables", None)
     doc["outputs"]["plots"] = []
     if not errors:
@@ -165,7 +173,6 @@ def largest_differences(py, nat) -> dict[str, float]:
     return {c: float(np.max(np.abs(py[c] - nat[c]))) for c in py.columns}
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("file", ["paper_takeoff_hover_landing.json", "naive_desired_gap.json"])
 def test_every_output_equal_with_errors_off(python_fmus, native_fmus, file):
     py, nat = both(scenario(file, errors=False), python_fmus, native_fmus)
@@ -176,11 +183,11 @@ def test_every_output_equal_with_errors_off(python_fmus, native_fmus, file):
     assert np.max(py["plant.z"]) > 0.9e-3               # a real takeoff
 
 
-@pytest.mark.slow
 def test_same_seed_same_errors_in_both_flavours(python_fmus, native_fmus):
     py, nat = both(scenario("paper_takeoff_hover_landing.json"), python_fmus, native_fmus)
     assert np.max(np.abs(py["plant.z"] - nat["plant.z"])) <= 1e-9
     assert np.array_equal(py["controller.mode"], nat["controller.mode"])
+    assert set(np.unique(nat["controller.mode"])) == {0, 1, 2, 3}     # up, hover, down, landed
     # the amplifier error is really on: delivered currents differ from commanded ones
     # (Gauss-Seidel: row k holds the command the plant used in the step that ended there)
     on = nat["controller.i_A2"] != 0
