@@ -180,3 +180,22 @@ def test_fmi3_plant_fails_the_step_with_fmi3_error(tmp_path):
     assert messages[-1][0] == 3
     assert "is beyond the field model's range" in messages[-1][1]
     fmu.freeInstance()
+
+
+def test_the_yaw_stiffness_of_the_lift_pattern_is_the_documented_one():
+    """dT_z/dpsi at the hover currents from the wrench matrix (central difference, 1e-5 rad:
+    the truncation error is O(1e-10) relative) and the e-folding time docs/physics.md gives."""
+    from maglev.commutation import coil_currents
+    from maglev.params import PAPER_SCENARIO
+    from maglev.wrench import WrenchModel
+
+    wm = WrenchModel(PAPER)
+    i = coil_currents(PAPER.m * PAPER.g, PAPER_SCENARIO.z_ce, 0.0, 0.0, PAPER.tau, PAPER.K_f0,
+                      PAPER.K2, PAPER.K3)
+    z, d = PAPER_SCENARIO.z_ce, 1e-5
+    Tz = [float((wm.matrix(np.array([0, 0, z, 0, 0, s * d])) @ i)[5]) for s in (1, -1)]
+    k = (Tz[0] - Tz[1]) / (2 * d)
+    assert round(k, 2) == 39.76
+    assert round(1e3 * math.sqrt(PAPER.Izz / k), 1) == 26.9
+    doc = (ROOT / "docs" / "physics.md").read_text(encoding="utf-8")
+    assert "dT_z/dψ = +39.76 N·m/rad" in doc and "26.9 ms" in doc
