@@ -3,7 +3,8 @@ comparison reported as the median of its pairwise ratios with min and max.
 
     .venv/bin/python benchmarks/run_all.py [--pairs 5] [--stop T] [--trivial-steps N]
                                            [--overhead-steps N]
-                                           [--only paper|trivial|native|overhead] [--skip ...]
+                                           [--only paper|trivial|native|overhead|recording]
+                                           [--skip ...]
                                            [--json benchmarks/results.json] [--readme README.md]
 
 Both flavours of the FMUs are built into temporary folders first (the pythonfmu flavour by
@@ -37,7 +38,17 @@ models.build_native.build_all); fmus/ is not used.
    the plan for a no-op C function; cosim's Master.loop with its C loop and with its Python
    loop against a bare C loop over the same (nullified) plan (native_host.py, timed=False).
 
+7. recording (native flavour, `cosim run --no-plots`, alternating in each round): the paper
+   scenario recording its variables every step, with `outputs.decimation = 1000` (101 rows),
+   and with no recording to speak of (decimation = the number of steps: the first and last
+   rows only); summary.json's timings (stepping_s, loop_s, recording_s: the CSV writer
+   thread's time beside the loop, recording_wait_s: the loop waiting for it), and in process
+   the time inside the FMUs' functions (native_host.py, the same plan) that the loop is
+   compared with.
+
 `--only native` measures item 5 alone (with the pythonfmu runs it is compared with).
+`--only` with some parts keeps the other parts' figures of the --json file and fills in the
+measured ones (each part's own date and machine kept with it).
 
 Every round runs each command once, in a fixed order; ratios are taken within a round.
 Prints one table, writes the JSON (all samples) and, with --readme, the block between
@@ -83,8 +94,11 @@ STEPPING_PER_SIM_S = 0.1      # item 5: cosim run's stepping_s per simulated sec
 NATIVE_PROCESS_S = 1.5        # item 5: the whole `cosim run` process (CSV, no plots), native
 INSIDE_RATIO = 1.02           # item 1: cosim (C loop) / time inside the FMUs' functions
 OVERHEAD_C_US = 0.05          # item 6: C loop minus the bare C loop, per FMU-step
+RECORD_PER_SIM_S = 0.1        # item 7: stepping_s per simulated second, every step recorded
+RECORD_INSIDE_RATIO = 1.5     # item 7: loop_s / time inside the FMUs' functions
+RECORD_DECIMATED_RATIO = 1.3  # item 7: stepping_s every step / stepping_s decimation 1000
 BEGIN, END = "<!-- figures:begin -->", "<!-- figures:end -->"
-PARTS = ["paper", "trivial", "native", "overhead"]
+PARTS = ["paper", "trivial", "native", "overhead", "recording"]
 
 # ecos's Python API in a fresh process: the SSP, its events, a CSV of the given variables
 ECOS_PY = r'''
@@ -321,7 +335,7 @@ def cosim_cli(scenario: Path, stop, outdir: Path, fmu_dir=None, plots=False) -> 
     s = json.loads((outdir / "summary.json").read_text())
     tm = s["timings"]
     return {"process_s": wall, "run_s": tm["stepping_s"], "csv_s": tm.get("csv_s"),
-            "plots_s": tm.get("plots_s"), "loop": s["master"]["loop"],
+            "plots_s": tm.get("plots_s"), "timings": tm, "loop": s["master"]["loop"],
             "steps": s["steps_done"], "csv": str(outdir / s["files"]["results"]),
             "generation_tools": sorted({f["generation_tool"] for f in s["fmus"].values()})}
 
@@ -612,9 +626,71 @@ def overhead_part(pairs: int, steps: int, tmp: Path, log) -> dict:
             "ops_per_step": len(ops), "plan": ops}
 
 
+RECORDINGS = {"every step": 1, "decimation 1000": 1000, "no recording": None}
+
+
+def recording_part(pairs: int, stop, tmp: Path, log, native: Path) -> dict:
+    """Item 7: `cosim run` of the paper scenario (native FMUs) recording every step, every
+    1000th, and only the first and last rows, and the time inside the FMUs' functions, each
+    once per round in that order."""
+    doc = json.loads(PAPER.read_text())
+    ck = check(PAPER, stop_time=stop, fmu_dir=native)
+    files = {}
+    for label, dec in RECORDINGS.items():
+        d = json.loads(json.dumps(doc))
+        d["outputs"]["decimation"] = dec or ck.n_steps
+        d["outputs"]["plots"] = []
+        files[label] = tmp / f"paper_recording_{dec or 0}.json"
+        files[label].write_text(json.dumps(d))
+    S: dict[str, list] = {label: [] for label in RECORDINGS} | {"inside_fmu_s": [],
+                                                                 "native_plan_s": []}
+    for r in range(pairs):
+        for label, dec in RECORDINGS.items():
+            log(f"recording round {r + 1}/{pairs}: cosim run, {label}")
+            S[label].append(cosim_cli(files[label], stop, tmp / f"rec_{r}_{dec}", native))
+        log("  time inside the FMUs' functions (native host over cosim's plan)")
+        wall, plan = native_loop(ck)
+        S["inside_fmu_s"].append(plan.inside_s())
+        S["native_plan_s"].append(wall)
+    return {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "machine": machine(), "stop": ck.scenario.stop, "steps": ck.n_steps,
+            "recorded": [f"{i}.{v.name}" for i, v in ck.record], "samples": S}
+
+
+def recording_rows(R: dict, ratio_row, value_row) -> None:
+    S, stop = R["samples"], R["stop"]
+    every, dec, none = (S[k] for k in RECORDINGS)
+    step = {k: [x["run_s"] for x in S[k]] for k in RECORDINGS}
+    loop = {k: [x["timings"]["loop_s"] for x in S[k]] for k in RECORDINGS}
+    value_row("7. recording every step, stepping per simulated second",
+              "timings.stepping_s / stop", [x / stop for x in step["every step"]], "s",
+              target=f"<= {RECORD_PER_SIM_S:g} s")
+    for k in ("decimation 1000", "no recording"):
+        ratio_row("7. recording every step / less, stepping", "every step (stepping_s)",
+                  step["every step"], f"{k} (stepping_s)", step[k],
+                  target=f"<= {RECORD_DECIMATED_RATIO:g}" if k == "decimation 1000" else None)
+    ratio_row("7. recording: the loop / the FMUs' own functions", "every step (loop_s)",
+              loop["every step"], "time inside the FMI calls", S["inside_fmu_s"],
+              target=f"<= {RECORD_INSIDE_RATIO:g}")
+    ratio_row("7. recording: the loop / the FMUs' own functions", "no recording (loop_s)",
+              loop["no recording"], "time inside the FMI calls", S["inside_fmu_s"])
+    ratio_row("7. recording: stepping / the FMUs' own functions", "every step (stepping_s)",
+              step["every step"], "time inside the FMI calls", S["inside_fmu_s"])
+    for k, xs in (("every step", every), ("decimation 1000", dec), ("no recording", none)):
+        value_row(f"7. recording {k}: where stepping_s goes", "initialisation_s",
+                  [x["timings"]["initialisation_s"] for x in xs], "s")
+        value_row(f"7. recording {k}: where stepping_s goes", "loop_s", loop[k], "s")
+    value_row("7. recording every step: the CSV writer", "recording_s (its thread, beside "
+              "the loop)", [x["timings"]["recording_s"] for x in every], "s")
+    value_row("7. recording every step: the CSV writer", "recording_wait_s (the loop "
+              "waiting for it)", [x["timings"]["recording_wait_s"] for x in every], "s")
+    value_row("7. recording every step: the CSV writer", "csv_s (after the loop)",
+              [x["csv_s"] for x in every], "s")
+
+
 # -- the table --------------------------------------------------------------------------------
 
-def rows_of(P: dict, T: dict, O: dict | None = None) -> list[dict]:
+def rows_of(P: dict, T: dict, O: dict | None = None, R: dict | None = None) -> list[dict]:
     rows = []
 
     def ratio_row(what, a_label, a, b_label, b, unit="s", target=None):
@@ -748,6 +824,8 @@ def rows_of(P: dict, T: dict, O: dict | None = None) -> list[dict]:
                   target=f"<= {OVERHEAD_C_US:g} us")
         value_row("6. master overhead over a bare C loop", "Python loop - bare C loop",
                   [a - b for a, b in zip(py, bare, strict=True)], "us per FMU-step")
+    if R:
+        recording_rows(R, ratio_row, value_row)
     return rows
 
 
@@ -798,6 +876,24 @@ def targets(rows) -> list[tuple[str, bool, str]]:
     if r:
         out.append(("trivial FMUs: Python-loop master overhead <= 2 us per FMU-step above "
                     "the raw calls", r["median"] <= 2.0, f"{r['median']:.2f} us"))
+    r = find("7. recording every step, stepping per simulated second",
+             "timings.stepping_s / stop", "")
+    if r:
+        out.append((f"paper native, every step recorded: stepping <= {RECORD_PER_SIM_S:g} s "
+                    "per simulated second", r["median"] <= RECORD_PER_SIM_S,
+                    f"{r['median']:.3f} s"))
+    r = find("7. recording: the loop / the FMUs' own functions", "every step (loop_s)",
+             "time inside the FMI calls")
+    if r:
+        out.append((f"paper native, every step recorded: loop <= {RECORD_INSIDE_RATIO:g} x "
+                    "the time inside the FMUs' functions", r["median"] <= RECORD_INSIDE_RATIO,
+                    f"{r['median']:.3f} x"))
+    r = find("7. recording every step / less, stepping", "every step (stepping_s)",
+             "decimation 1000 (stepping_s)")
+    if r:
+        out.append((f"paper native: stepping every step recorded <= "
+                    f"{RECORD_DECIMATED_RATIO:g} x decimation 1000",
+                    r["median"] <= RECORD_DECIMATED_RATIO, f"{r['median']:.3f} x"))
     return out
 
 
@@ -834,7 +930,7 @@ def table_lines(rows, markdown: bool) -> list[str]:
 
 def readme_block(res: dict, rows) -> str:
     mc, cfg = res["machine"], res["config"]
-    P, T, O = res.get("paper"), res.get("trivial"), res.get("overhead")
+    P, T, O, R = res.get("paper"), res.get("trivial"), res.get("overhead"), res.get("recording")
     lines = [BEGIN, "",
              f"Generated by `{cfg['command']}` on {res['date']} (UTC).",
              f"Machine: `{mc['platform']}`, {mc['cpus']} CPUs (shared with other work), load "
@@ -870,6 +966,15 @@ def readme_block(res: dict, rows) -> str:
                      f"({O['steps_c']} steps, recording every step) and its Python loop "
                      f"({O['steps_py']} steps) against a bare C loop over the same plan "
                      f"(native_host.py, no clocks, no recording), {cfg['pairs']} rounds.")
+    if R:
+        lines.append(f"Recording (7.): measured {R['date']} (load average at start "
+                     f"{R['machine']['load_avg_start'][0]:.2f}): `cosim run --no-plots` of the "
+                     f"paper scenario with the native FMUs ({R['steps']} steps), recording "
+                     f"its {len(R['recorded'])} variables every step, every 1000th, or only "
+                     "the first and last rows (decimation = the steps), then the time inside "
+                     "the FMUs' functions (native_host.py), alternating in each round; "
+                     "loop_s, recording_s (the C writer's thread beside the loop) and "
+                     "recording_wait_s from summary.json's timings.")
     lines += ["",
               "Each round runs every command once (A B A B ...); \"median\" is the median of "
               "the per-round ratios A/B (or of the values), min and max over the rounds; "
@@ -934,6 +1039,14 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench-all-") as tmp:
         tmp = Path(tmp)
         fmus = build_flavours(tmp / "fmus", log) if parts & {"paper", "native"} else None
+        if "recording" in parts:
+            if fmus is None:
+                from models.build_native import build_all as build_native
+
+                log("building the native FMUs")
+                build_native(tmp / "fmus" / "native", force=True, log=lambda *a: None)
+            res["recording"] = recording_part(a.pairs, a.stop, tmp, log,
+                                              tmp / "fmus" / "native")
         if "trivial" in parts:
             res["trivial"] = trivial_part(a.pairs, a.trivial_steps, tmp, log)
         if "overhead" in parts:
@@ -943,7 +1056,11 @@ def main(argv=None) -> int:
     res["machine"]["load_avg_end"] = list(os.getloadavg())
     res["crashes"] = CRASHES
     res["elapsed_s"] = time.perf_counter() - t0
-    rows = rows_of(res.get("paper"), res.get("trivial"), res.get("overhead"))
+    if a.only and Path(a.json).is_file():     # the other parts' figures stay as they were
+        old = json.loads(Path(a.json).read_text())
+        res = old | {part: res[part] for part in parts if part in res}
+    rows = rows_of(res.get("paper"), res.get("trivial"), res.get("overhead"),
+                   res.get("recording"))
     res["rows"] = rows
     res["targets"] = [{"target": t, "met": ok, "value": v} for t, ok, v in targets(rows)]
     mc = res["machine"]

@@ -56,6 +56,10 @@ def doubles() -> dict[str, np.ndarray]:
             rng.uniform(0, 1000, 50_000), rng.integers(1, 17, 50_000), strict=True)]),
         "integers as floats": np.arange(-50_000, 50_000, dtype=np.float64) * 7.0,
         "powers of two": np.ldexp(1.0, np.arange(-1074, 1024)),
+        # each binade [2^E, 2^(E+1)) of the fast path's shifts (54 - E = 3 .. 127) and a few
+        # beyond, 500 doubles each
+        "each binade": np.ldexp(rng.uniform(1, 2, (136, 500)),
+                                np.arange(-76, 60)[:, None]).ravel(),
         "subnormals": np.concatenate([rng.integers(1, 2**52, 20_000, dtype=np.uint64),
                                       np.array([1, 2, 3, 2**52 - 1], dtype=np.uint64)]
                                      ).view(np.float64),

@@ -197,33 +197,20 @@ static const uint64_t POW10_128[39][2] = {
     {0x0785ee10d5da46d9ULL, 0x00f436a000000000ULL},
     {0x4b3b4ca85a86c47aULL, 0x098a224000000000ULL}};
 
-/* floor(w / 2^sh) of the 192-bit w (w[0] least significant) for 3 <= sh < 192, known to
+/* floor(w / 2^sh) of the 192-bit w (w[0] least significant) for 3 <= sh < 128, known to
  * fit 64 bits; *rest: 0 if the remainder is 0, else 1 below a half, 2 at a half, 3 above */
-static uint64_t shift_down(const uint64_t w[3], int sh, int *rest) {
-    uint64_t q, r[3] = {w[0], w[1], w[2]}, half_hi;
-    int limb = sh / 64, bit = sh % 64, i, any;
-    /* quotient */
-    if (bit == 0) q = r[limb];
-    else q = (r[limb] >> bit) | (limb + 1 < 3 ? r[limb + 1] << (64 - bit) : 0);
-    /* remainder: the low sh bits; compare with 2^(sh-1) */
-    if (bit == 0) {
-        for (i = limb; i < 3; i++) r[i] = 0;
+static inline uint64_t shift_down(const uint64_t w[3], int sh, int *rest) {
+    u128 r, half = (u128)1 << (sh - 1);
+    uint64_t q;
+    if (sh < 64) {
+        q = (uint64_t)((((u128)w[1] << 64) | w[0]) >> sh);
+        r = w[0] & ((1ULL << sh) - 1);
     } else {
-        r[limb] &= (1ULL << bit) - 1;
-        for (i = limb + 1; i < 3; i++) r[i] = 0;
+        q = (uint64_t)((((u128)w[2] << 64) | w[1]) >> (sh - 64));
+        uint64_t mask = sh == 64 ? 0 : (1ULL << (sh - 64)) - 1;
+        r = ((u128)(w[1] & mask) << 64) | w[0];
     }
-    {
-        int hb = sh - 1, hl = hb / 64;
-        half_hi = 1ULL << (hb % 64);
-        any = 0;
-        for (i = 0; i < 3; i++) any |= r[i] != 0;
-        if (!any) *rest = 0;
-        else if (r[hl] & half_hi) {
-            int low = (r[hl] & (half_hi - 1)) != 0;
-            for (i = 0; i < hl; i++) low |= r[i] != 0;
-            *rest = low ? 3 : 2;
-        } else *rest = 1;
-    }
+    *rest = r == 0 ? 0 : r < half ? 1 : r == half ? 2 : 3;
     return q;
 }
 
@@ -243,7 +230,7 @@ static int fast_digits(uint64_t m, int e, int lower_half, char *d, int *decpt) {
     /* x in [2^E, 2^(E+1)): floor(log10 x) is k or k + 1 */
     k = (int)floor((double)(e + 52) * 0.30102999566398120);
     j = 17 - k;                 /* x 10^j in [1e17, 1e19) */
-    if (j < 0 || j > 38) return 0;
+    if (j < 0 || j > 38 || sh >= 128) return 0;
     p = ((u128)POW10_128[j][0] << 64) | POW10_128[j][1];
     /* interval [(4m - 2 or 4m - 1) 2^(e-2), (4m + 2) 2^(e-2)], all times 10^j */
     mul_64_128(4 * m, p, w);
