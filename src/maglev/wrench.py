@@ -90,33 +90,37 @@ def _box_moments(u, c, d):
     """
     x = _scale(d, u)
     small = libm(math.hypot, *x) < _SERIES
-    j0 = [np.empty_like(c), np.empty_like(c)]
-    j1 = [np.empty_like(c), np.empty_like(c)]
-    big = ~small
-    if big.any():
-        ub, cb, db = (u[0][big], u[1][big]), c[big], d[big]
-        cp, cm = cb + db, cb - db
-        ep, em = _exp(_scale(cp, ub)), _exp(_scale(cm, ub))
-        a0 = _div(_sub(ep, em), ub)
-        a1 = _div(_sub(_sub(_scale(cp, ep), _scale(cm, em)), a0), ub)
-        for k in (0, 1):
-            j0[k][big], j1[k][big] = a0[k], a1[k]
-    if small.any():
-        xs, us, cs, ds = (x[0][small], x[1][small]), (u[0][small], u[1][small]), c[small], \
-            d[small]
-        x2 = _mul(xs, xs)
-        f = _one_plus(_scale(1.0 / 110, x2))
-        for r in (72, 42, 20, 6):
-            f = _one_plus(_mul(_scale(1.0 / r, x2), f))
-        g = _one_plus(_scale(1.0 / 88, x2))
-        for r in (54, 28, 10):
-            g = _one_plus(_mul(_scale(1.0 / r, x2), g))
-        g = _mul(_scale(1.0 / 3, xs), g)
-        e = _scale(2 * ds, _exp(_scale(cs, us)))
-        a0, a1 = _mul(e, f), _mul(e, _add(_scale(cs, f), _scale(ds, g)))
-        for k in (0, 1):
-            j0[k][small], j1[k][small] = a0[k], a1[k]
+    if not small.any():
+        return _moments_exact(u, c, d)
+    j0 = [np.empty(c.shape), np.empty(c.shape)]
+    j1 = [np.empty(c.shape), np.empty(c.shape)]
+    for sel, moments in ((~small, _moments_exact), (small, _moments_series)):
+        if sel.any():
+            a0, a1 = moments((u[0][sel], u[1][sel]), c[sel], d[sel])
+            for k in (0, 1):
+                j0[k][sel], j1[k][sel] = a0[k], a1[k]
     return j0, j1
+
+
+def _moments_exact(u, c, d):
+    cp, cm = c + d, c - d
+    ep, em = _exp(_scale(cp, u)), _exp(_scale(cm, u))
+    j0 = _div(_sub(ep, em), u)
+    return j0, _div(_sub(_sub(_scale(cp, ep), _scale(cm, em)), j0), u)
+
+
+def _moments_series(u, c, d):
+    x = _scale(d, u)
+    x2 = _mul(x, x)
+    f = _one_plus(_scale(1.0 / 110, x2))
+    for r in (72, 42, 20, 6):
+        f = _one_plus(_mul(_scale(1.0 / r, x2), f))
+    g = _one_plus(_scale(1.0 / 88, x2))
+    for r in (54, 28, 10):
+        g = _one_plus(_mul(_scale(1.0 / r, x2), g))
+    g = _mul(_scale(1.0 / 3, x), g)
+    e = _scale(2 * d, _exp(_scale(c, u)))
+    return _mul(e, f), _mul(e, _add(_scale(c, f), _scale(d, g)))
 
 
 class _Geometry(NamedTuple):
@@ -175,18 +179,19 @@ def _wrench_basis_general(R: np.ndarray, params: MotorParams,
                   0.0 + R[0][a] * wc[0][1] + R[1][a] * wc[1][1] + R[2][a] * wc[2][1])
             u = tuple(np.broadcast_to(v[:, None], shape) for v in ua)
             c = np.broadcast_to(st.centre[:, a], shape)
-            node = np.broadcast_to(st.radial == a if st.radial is not None else False, shape)
-            box = ~node
-            m0a = [np.empty(shape), np.empty(shape)]
-            m1a = [np.empty(shape), np.empty(shape)]
-            bm0, bm1 = _box_moments((u[0][box], u[1][box]), c[box],
-                                    np.broadcast_to(st.half[:, a], shape)[box])
-            if node.any():     # the Gauss-Legendre node across the bundle
+            half = np.broadcast_to(st.half[:, a], shape)
+            if st.radial is None:      # bars: a box along every axis
+                m0a, m1a = _box_moments(u, c, half)
+            else:                      # turns: the Gauss-Legendre node across the bundle
+                node = np.broadcast_to(st.radial == a, shape)
+                box = ~node
+                m0a = [np.empty(shape), np.empty(shape)]
+                m1a = [np.empty(shape), np.empty(shape)]
+                bm0, bm1 = _box_moments((u[0][box], u[1][box]), c[box], half[box])
                 e = _scale(np.broadcast_to(st.weight, shape)[node],
                            _exp(_scale(c[node], (u[0][node], u[1][node]))))
-            for k in (0, 1):
-                m0a[k][box], m1a[k][box] = bm0[k], bm1[k]
-                if node.any():
+                for k in (0, 1):
+                    m0a[k][box], m1a[k][box] = bm0[k], bm1[k]
                     m0a[k][node], m1a[k][node] = e[k], c[node] * e[k]
             j0.append(tuple(m0a))
             j1.append(tuple(m1a))
