@@ -17,9 +17,11 @@ Policies (documented in docs/master.md):
 from __future__ import annotations
 
 import math
+import posixpath
+import re
 from dataclasses import dataclass, field
 
-from .errors import BadInput, Issue
+from .errors import BadInput, Issue, shown
 from .fmu import KIND_CTYPE, FmuReadError, ModelInfo, Variable, read_model_info, type_label
 from .scenario import (
     Scenario,
@@ -33,6 +35,7 @@ from .scenario import (
 from .units import display_scale
 
 GRID_TOL = 1e-6  # tolerance, in steps, for a time to count as a grid point
+MAX_STEPS = 10**9  # a run of more steps would not end in any sensible time (~1e7 steps/s)
 
 CONNECTABLE = ("Real", "Integer", "Enumeration", "Boolean")   # FMI 2 (see connectable)
 REAL_TYPES = ("Real", "Float64", "Float32")
@@ -215,6 +218,13 @@ class _Checker:
         # an error caused by the command line names the option, not the file's value
         stop_at = "--stop-time" if ov.stop_time is not None else "$.experiment.stop"
         step_at = "--step" if ov.step is not None else "$.experiment.step"
+        bad = [(what, x, at) for what, x, at in (
+            ("start", sc.start, "$.experiment.start"), ("stop", sc.stop, stop_at),
+            ("step size", sc.step, step_at)) if not math.isfinite(x)]
+        for what, x, at in bad:
+            self.err(f"{what} ({x!r}) must be a finite number", at)
+        if bad:
+            return None
         span = sc.stop - sc.start
         if span <= 0:
             self.err(f"stop ({sc.stop!r}) must be greater than start ({sc.start!r})", stop_at)
@@ -226,6 +236,10 @@ class _Checker:
                      f"({x!r} steps); choose stop = {sc.start + max(n, 1) * sc.step!r} "
                      f"or another step", step_at if ov.step is not None or
                      ov.stop_time is None else stop_at)
+            return None
+        if n > MAX_STEPS:
+            self.err(f"stop - start = {span!r} s is {n} steps of {sc.step!r} s; cosim runs at "
+                     f"most {MAX_STEPS} steps: choose a larger step or a shorter run", stop_at)
             return None
         return n
 
@@ -569,6 +583,26 @@ class _Checker:
             return
         series.scale = scale
 
+    def check_outputs(self) -> None:
+        """The results file and the plots: names inside the output directory (relative, no
+        '..' out of it), one file each."""
+        sc = self.sc
+        files = [(sc.results_file, "$.outputs.file")] + [(p.file, f"{p.origin}.file")
+                                                         for p in sc.plots]
+        seen: dict[str, str] = {}
+        for name, where in files:
+            norm = posixpath.normpath(name.replace("\\", "/"))
+            if (posixpath.isabs(norm) or re.match(r"^[A-Za-z]:", norm) or norm == ".."
+                    or norm.startswith("../") or norm in (".", "")):
+                self.err(f"{shown(name)} is outside the output directory (give a file name "
+                         "relative to it, without ..)", where)
+                continue
+            if norm in seen:
+                self.err(f"{shown(norm)} is also the file of {seen[norm]} (give each its own "
+                         "file)", where)
+                continue
+            seen[norm] = where
+
     def report_swaps(self):
         for inst, missing in self.swap_missing.items():
             info = self.infos[inst]
@@ -592,6 +626,7 @@ class _Checker:
         events = self.check_events(n_steps)
         record = self.check_record()
         order, derived = self.check_order(conns)
+        self.check_outputs()
         self.report_swaps()
         errors = [i for i in self.issues if i.severity == "error"]
         if errors:

@@ -13,7 +13,9 @@ from dataclasses import dataclass, field
 EXIT_OK = 0
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
-ECHO_LIMIT = 120   # characters of an echoed value (a name, a path, a string) in a message
+ECHO_LIMIT = 120   # characters of an echoed value (a name, a string) in a message
+PATH_LIMIT = 400   # ... of a file path or a JSON path
+LINE_LIMIT = 1000  # ... of one line of a message (that may echo several values)
 
 
 def shorten(value, limit: int = ECHO_LIMIT) -> str:
@@ -43,19 +45,22 @@ class Issue:
     severity: str = "error"  # "error" or "warning"
 
     def format(self) -> str:
+        """One readable report: every part cut to a readable length (shorten)."""
         where = []
         if self.file:
-            where.append(str(self.file))
+            where.append(shorten(str(self.file), PATH_LIMIT))
         if self.json_path:
-            where.append(self.json_path)
+            where.append(shorten(self.json_path, PATH_LIMIT))
         loc = ": ".join(where)
         subject = ""
-        if self.fmu and self.variable:
-            subject = f"{self.fmu}.{self.variable}: "
-        elif self.fmu:
-            subject = f"{self.fmu}: "
+        fmu, var = shorten(self.fmu or ""), shorten(self.variable or "")
+        if fmu and var:
+            subject = f"{fmu}.{var}: "
+        elif fmu:
+            subject = f"{fmu}: "
         head = f"{self.severity}: " + (f"{loc}: " if loc else "")
-        return head + subject + self.message
+        message = "\n".join(shorten(line, LINE_LIMIT) for line in self.message.split("\n"))
+        return head + subject + message
 
 
 class CosimError(Exception):

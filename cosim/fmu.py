@@ -147,11 +147,29 @@ def _unit_of(v) -> str | None:
     return unit or None
 
 
+def unsafe_entry(name: str) -> bool:
+    """A zip entry that would land outside the folder it is extracted to (an absolute path,
+    a drive, '..' climbing out)."""
+    norm = name.replace("\\", "/")
+    if norm.startswith("/") or (len(norm) > 1 and norm[1] == ":"):
+        return True
+    depth = 0
+    for part in norm.split("/"):
+        depth += -1 if part == ".." else (part not in ("", "."))
+        if depth < 0:
+            return True
+    return False
+
+
 def read_model_info(path: str | os.PathLike) -> ModelInfo:
     """Read an FMU's interface; raise FmuReadError with a readable message on any problem."""
     path = Path(path)
-    if not path.exists():
-        raise FmuReadError(f"FMU file not found: {path}")
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        raise FmuReadError(f"FMU file not found: {path}") from None
+    except OSError as e:            # a name too long, a loop of links, a folder not readable
+        raise FmuReadError(f"cannot read the FMU file: {e.strerror or e}: {path}") from None
     if path.is_dir():
         raise FmuReadError(f"FMU path is a directory, not an .fmu file: {path}")
     if not os.access(path, os.R_OK):
@@ -160,9 +178,14 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
         raise FmuReadError(f"not an FMU (not a zip archive): {path}")
     try:
         with zipfile.ZipFile(path) as z:
-            names = set(z.namelist())
+            listed = z.namelist()
     except (OSError, zipfile.BadZipFile) as e:
         raise FmuReadError(f"cannot open FMU {path}: {e}") from e
+    for name in listed:             # extraction must stay inside the extraction folder
+        if unsafe_entry(name):
+            raise FmuReadError(f"unsafe path in the FMU (outside its folder): {name!r} "
+                               f"in {path}")
+    names = set(listed)
     if "modelDescription.xml" not in names:
         raise FmuReadError(f"not an FMU (no modelDescription.xml): {path}")
     problems: list[str] = []
@@ -218,6 +241,10 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
         binary=binary,
     )
     for v in md.modelVariables:
+        if v.name in info.variables:
+            raise FmuReadError(f"two variables named {v.name!r} in {path.name} (value "
+                               f"references {info.variables[v.name].vr} and "
+                               f"{v.valueReference}): {path}")
         info.variables[v.name] = Variable(
             name=v.name,
             vr=int(v.valueReference),

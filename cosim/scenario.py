@@ -10,6 +10,7 @@ import copy
 import difflib
 import hashlib
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from importlib import resources
@@ -18,7 +19,7 @@ from typing import Any
 
 import jsonschema
 
-from .errors import BadInput, Issue
+from .errors import BadInput, Issue, shorten
 
 FORMAT_VERSION = "1.0"
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -194,34 +195,101 @@ def _read(source, base_dir, step=None, stop=None) -> tuple[dict, str, Path, str]
         raise BadInput(Issue("scenario file not found", file=label)) from None
     except OSError as e:
         raise BadInput(Issue(f"cannot read scenario file: {e.strerror}", file=label)) from None
+    doc = parse_json(raw, label)
+    base = Path(base_dir) if base_dir is not None else path.resolve().parent
+    return doc, label, base, hashlib.sha256(raw).hexdigest()
+
+
+MAX_DEPTH = 64      # levels of nesting a scenario may have (it needs about 6)
+
+
+def parse_json(raw: bytes, label: str):
+    """A JSON document as cosim reads it: UTF-8, no duplicate keys, no NaN or Infinity, no
+    number beyond a double's range, at most MAX_DEPTH levels deep; else BadInput."""
     try:
-        doc = json.loads(raw.decode("utf-8"), parse_constant=_NonFinite)
+        doc = json.loads(raw.decode("utf-8"), parse_constant=_NonFinite,
+                         parse_float=_float, object_pairs_hook=_object)
     except UnicodeDecodeError as e:
         raise BadInput(Issue(f"not UTF-8 text: {e}", file=label)) from None
     except json.JSONDecodeError as e:
         raise BadInput(Issue(f"invalid JSON at line {e.lineno} column {e.colno}: {e.msg}",
                              file=label)) from None
-    bad = [Issue(f"{v} is not a number JSON allows (write a finite number)", file=label,
-                 json_path=json_path(where)) for where, v in _non_finite(doc)]
+    except RecursionError:
+        doc = None
+    if doc is None or _depth(doc) > MAX_DEPTH:
+        raise BadInput(Issue(f"the JSON is nested too deeply (more than {MAX_DEPTH} levels)",
+                             file=label))
+    bad = [Issue(msg, file=label, json_path=json_path(where)) for where, msg in _suspect(doc)]
     if bad:
         raise BadInput(bad)
-    base = Path(base_dir) if base_dir is not None else path.resolve().parent
-    return doc, label, base, hashlib.sha256(raw).hexdigest()
+    return doc
 
 
 class _NonFinite(str):
     """NaN, Infinity or -Infinity as Python's json module reads them (JSON has none)."""
 
 
-def _non_finite(node, where=()):
+class _Overflow(str):
+    """A number beyond a double's range (1e400), which float() reads as infinity."""
+
+
+class _Object(dict):
+    """A JSON object; `twice`: the keys it had more than once (json keeps the last)."""
+
+    twice: list
+
+
+def _float(text: str):
+    x = float(text)
+    return _Overflow(text) if math.isinf(x) else x
+
+
+def _object(pairs):
+    obj = _Object(pairs)
+    obj.twice = []
+    if len(obj) != len(pairs):
+        seen = set()
+        obj.twice = [k for k, _ in pairs if k in seen or seen.add(k)]
+    return obj
+
+
+def _depth(doc) -> int:
+    """Levels of nesting, counted without recursion (a deep document must not blow the
+    stack of the code that reads it)."""
+    deepest, stack = 0, [(doc, 1)]
+    while stack:
+        node, d = stack.pop()
+        if isinstance(node, (dict, list)):
+            deepest = max(deepest, d)
+            stack.extend((v, d + 1) for v in (node.values() if isinstance(node, dict)
+                                             else node))
+    return deepest
+
+
+def _suspect(node, where=()):
+    """(path, message) of every value JSON or a double cannot hold, every duplicate key."""
     if isinstance(node, _NonFinite):
-        yield list(where), str(node)
+        yield list(where), f"{node} is not a number JSON allows (write a finite number)"
+    elif isinstance(node, _Overflow):
+        yield list(where), f"{shorten(str(node))} is beyond a double's range"
     elif isinstance(node, dict):
+        for k in getattr(node, "twice", ()):
+            yield list(where), f"duplicate key {json.dumps(shorten(k))} (give each key once)"
         for k, v in node.items():
-            yield from _non_finite(v, (*where, k))
+            yield from _suspect(v, (*where, k))
     elif isinstance(node, list):
         for i, v in enumerate(node):
-            yield from _non_finite(v, (*where, i))
+            yield from _suspect(v, (*where, i))
+
+
+def read_document(source) -> dict:
+    """A scenario file's document, read and checked against the schema as `cosim run` reads
+    it (BadInput otherwise); no overrides, no checks against the FMUs."""
+    doc, label, _, _ = _read(source, None)
+    issues = validate_schema(doc, label)
+    if issues:
+        raise BadInput(issues)
+    return doc
 
 
 def validate_schema(doc, label: str) -> list[Issue]:

@@ -26,14 +26,16 @@ from __future__ import annotations
 
 import atexit
 import hashlib
+import math
 import shutil
 import tempfile
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .errors import BadInput, Issue
+from .errors import BadInput, Issue, shown
 from .ssp_format import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS
+from .units import PREFIXES
 
 SSD = "SystemStructure.ssd"
 VALUE_TAGS = ("Real", "Integer", "Boolean", "String", "Enumeration")
@@ -65,6 +67,63 @@ def _unpack(path: Path) -> Path:
     return folder
 
 
+def _number(text: str, where: str, label: str) -> float:
+    """A finite number from an XML attribute (BadInput naming the element otherwise)."""
+    try:
+        x = float(text)
+    except (TypeError, ValueError):
+        raise BadInput(Issue(f"{shown(text)} is not a number", file=label,
+                             json_path=where)) from None
+    if not math.isfinite(x):
+        raise BadInput(Issue(f"{shown(text)} is not a finite number", file=label,
+                             json_path=where))
+    return x
+
+
+def _in_fmu_unit(value: float, unit: str, own: str | None) -> float | None:
+    """A value given in `unit` as the FMU's unit `own` wants it, when `unit` is `own` with
+    an SI prefix (mm for m: the value / 1000, exact to the last bit as a division by an exact
+    integer is); None when it is not."""
+    if unit == own:
+        return value
+    for prefix, factor in PREFIXES.items():
+        if own and prefix and unit == prefix + own:
+            return value * factor if factor >= 1 else value / round(1 / factor)
+    return None
+
+
+def _event(e: ET.Element, where: str, label: str) -> dict:
+    """One cosim:Event of cosim's annotation: time, variable, type, value."""
+    if e.get("time") is None:
+        raise BadInput(Issue("an event without a time", file=label, json_path=where))
+    time = _number(e.get("time"), f"{where}/@time", label)
+    variable, vtype, text = e.get("variable"), e.get("type"), e.get("value")
+    for attr, v in (("variable", variable), ("type", vtype), ("value", text)):
+        if v is None:
+            raise BadInput(Issue(f"an event without a {attr}", file=label, json_path=where))
+    at = f"{where}/@value"
+    if vtype == "Boolean":
+        if text not in ("true", "false", "1", "0"):
+            raise BadInput(Issue(f"{shown(text)} is not a Boolean (true, false, 1, 0)",
+                                 file=label, json_path=at))
+        value = text in ("true", "1")
+    elif vtype == "Real":
+        value = _number(text, at, label)
+    elif vtype in ("Integer", "Enumeration"):
+        try:
+            value = int(text)
+        except ValueError:
+            raise BadInput(Issue(f"{shown(text)} is not an integer", file=label,
+                                 json_path=at)) from None
+    elif vtype == "String":
+        value = text
+    else:
+        raise BadInput(Issue(f"unknown event type {shown(vtype)} (Real, Integer, "
+                             "Enumeration, Boolean, String)", file=label,
+                             json_path=f"{where}/@type"))
+    return {"time": time, "variable": variable, "value": value}
+
+
 def _value(el: ET.Element, where: str, label: str):
     for tag in VALUE_TAGS:
         v = el.find(_q("ssv", tag))
@@ -75,7 +134,7 @@ def _value(el: ET.Element, where: str, label: str):
             raise BadInput(Issue(f"{tag} without a value", file=label, json_path=where))
         try:
             if tag == "Real":
-                return float(text), v.get("unit")
+                return _number(text, where, label), v.get("unit")
             if tag in ("Integer", "Enumeration"):
                 return int(text), None
             if tag == "Boolean":
@@ -173,6 +232,7 @@ def scenario_from_ssp(path, parameter_set: str | None = None,
 
     fmus: dict[str, dict] = {}
     units_of: dict[str, dict[str, tuple[str | None, str]]] = {}
+    param_units: list[tuple[str, str, str, str]] = []     # (instance, variable, unit, where)
     elements = system.find(_q("ssd", "Elements"))
     for comp in (list(elements) if elements is not None else []):
         name = comp.get("name")
@@ -219,7 +279,7 @@ def scenario_from_ssp(path, parameter_set: str | None = None,
                     var = pname[len(prefix):] if prefix and pname.startswith(prefix) else pname
                     params[var] = value
                     if unit:
-                        units_of[name].setdefault(var, (unit, pw))
+                        param_units.append((name, var, unit, pw))
         if params:
             spec["parameters"] = params
         fmus[name] = spec
@@ -227,18 +287,34 @@ def scenario_from_ssp(path, parameter_set: str | None = None,
         issues.append(Issue("the system has no FMU components", file=ssd_label,
                             json_path=f"{sys_where}/ssd:Elements"))
 
-    # declared units must be the FMUs' own units
-    for inst, declared in units_of.items():
-        if inst not in fmus:
-            continue
+    # connector units must be the FMUs' own units; parameter values are converted to them
+    own_units: dict[str, dict[str, str | None]] = {}
+    for inst in fmus:
         try:
-            own = _fmu_units(Path(fmus[inst]["path"]))
+            own_units[inst] = _fmu_units(Path(fmus[inst]["path"]))
         except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError):
-            continue    # the FMU checks of the scenario say what is wrong with the file
+            pass        # the FMU checks of the scenario say what is wrong with the file
+    for inst, declared in units_of.items():
+        own = own_units.get(inst)
+        if own is None:
+            continue
         for var, (unit, where) in declared.items():
             if var in own and own[var] is not None and own[var] != unit:
                 issues.append(Issue(f"unit {unit!r} differs from the FMU's unit {own[var]!r}",
                                     file=ssd_label, json_path=where, fmu=inst, variable=var))
+    for inst, var, unit, where in param_units:
+        own = own_units.get(inst)
+        if own is None or var not in own:
+            continue    # unknown variables are reported by the checks, with closest names
+        value = fmus[inst]["parameters"][var]
+        converted = _in_fmu_unit(value, unit, own[var])
+        if converted is None:
+            has = f"the FMU's unit {own[var]!r}" if own[var] else "the FMU's unit (it has none)"
+            issues.append(Issue(f"unit {shown(unit)} cannot be converted to {has} (only SI "
+                                "prefixes of it)", file=ssd_label, json_path=where, fmu=inst,
+                                variable=var))
+        else:
+            fmus[inst]["parameters"][var] = converted
 
     connections = []
     conns = system.find(_q("ssd", "Connections"))
@@ -261,24 +337,22 @@ def scenario_from_ssp(path, parameter_set: str | None = None,
 
     experiment: dict = {"algorithm": "jacobi"}
     events = []
+    exp_where = "ssd:DefaultExperiment"
+    ann_where = f"{exp_where}/ssd:Annotations/ssc:Annotation/cosim:Experiment"
     if exp_el is not None:
-        if exp_el.get("startTime") is not None:
-            experiment["start"] = float(exp_el.get("startTime"))
-        if exp_el.get("stopTime") is not None:
-            experiment["stop"] = float(exp_el.get("stopTime"))
+        for attr, key in (("startTime", "start"), ("stopTime", "stop")):
+            if exp_el.get(attr) is not None:
+                experiment[key] = _number(exp_el.get(attr), f"{exp_where}/@{attr}", ssd_label)
     if ann is not None:
         if ann.get("stepSize"):
-            experiment["step"] = float(ann.get("stepSize"))
+            experiment["step"] = _number(ann.get("stepSize"), f"{ann_where}/@stepSize",
+                                         ssd_label)
         if ann.get("algorithm"):
             experiment["algorithm"] = ann.get("algorithm")
         if ann.get("order"):
             experiment["order"] = ann.get("order").split()
-        for e in ann.findall(f"{{{COSIM_NS}}}Event"):
-            vtype, text = e.get("type"), e.get("value")
-            value = {"Real": float, "Integer": int, "Enumeration": int}.get(vtype, str)(text) \
-                if vtype != "Boolean" else text == "true"
-            events.append({"time": float(e.get("time")), "variable": e.get("variable"),
-                           "value": value})
+        for j, e in enumerate(ann.findall(f"{{{COSIM_NS}}}Event")):
+            events.append(_event(e, f"{ann_where}/cosim:Event[{j + 1}]", ssd_label))
     if step is not None:
         experiment["step"] = float(step)
     if stop is not None:

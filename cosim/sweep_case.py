@@ -18,6 +18,9 @@ import sys
 import time
 import traceback
 
+import numpy as np
+
+from .errors import shorten
 from .plugins import load_function
 
 MARK = "@@cosim-sweep-record@@ "
@@ -47,14 +50,21 @@ def final_values(result) -> dict:
 
 
 def clean_metrics(raw: dict) -> dict:
+    """A metrics dict as the table takes it: numbers and booleans (ValueError naming the
+    first metric that is something else, e.g. a run summary's list or words)."""
+    import numbers
+
     out = {}
     for k, v in dict(raw).items():
-        if isinstance(v, bool):
-            out[str(k)] = v
-        elif isinstance(v, int):
+        if isinstance(v, (bool, np.bool_)):
+            out[str(k)] = bool(v)
+        elif isinstance(v, numbers.Integral):
             out[str(k)] = int(v)
-        else:
+        elif isinstance(v, numbers.Real):
             out[str(k)] = float(v)
+        else:
+            raise ValueError(f"metric {shorten(str(k))!r} is {shorten(repr(v))} "
+                             f"({type(v).__name__}): a sweep metric is a number or a boolean")
     return out
 
 

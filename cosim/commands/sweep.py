@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
-from ..errors import BadInput, Issue
+from ..errors import BadInput, Issue, shorten
 from ._common import add_override_arguments, err, overrides_from_args
 
 NAME = "sweep"
@@ -70,15 +69,18 @@ def add_arguments(p) -> None:
 
 def build_spec(args):
     from .. import sweep
+    from ..scenario import read_document
 
     scenario = Path(args.scenario)
     if not scenario.is_file():
-        raise BadInput(Issue(f"scenario file not found: {args.scenario}", json_path="SCENARIO"))
+        raise BadInput(Issue(f"scenario file not found: {shorten(args.scenario)}",
+                             json_path="SCENARIO"))
+    if scenario.suffix.lower() == ".ssp":
+        raise BadInput(Issue("cosim sweep takes a scenario JSON file, not an SSP package "
+                             "(its cases are --set values on the scenario's document)",
+                             file=str(scenario), json_path="SCENARIO"))
+    doc = read_document(scenario)       # as cosim run reads it: BadInput for what it refuses
     scenario = scenario.resolve()
-    try:
-        doc = json.loads(scenario.read_text())
-    except json.JSONDecodeError as e:
-        raise BadInput(Issue(f"not valid JSON: {e}", file=str(scenario))) from None
     defaults, _ = sidecar_of(scenario)
     issues = []
     if args.seeds < 1:
@@ -127,8 +129,9 @@ def build_spec(args):
         seed_params=seed_params, one_at_a_time=args.one_at_a_time, base=base,
         sets=dict(ov.set), fmus=fmus, stop_time=ov.stop_time, step=ov.step,
         algorithm=ov.algorithm,
-        metrics=(args.metrics or defaults.get("metrics") or doc.get("metrics")
-                 or sweep.DEFAULT_METRICS),
+        # not the scenario's own "metrics": that is a run's summary (lists, words), not the
+        # numbers of a sweep's table
+        metrics=args.metrics or defaults.get("metrics") or sweep.DEFAULT_METRICS,
         success=success, timeout=args.timeout)
     sweep.check_spec(spec)
     return spec

@@ -5,7 +5,6 @@ of a one-at-a-time sweep, and the checks made before any case runs."""
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import operator
 import os
@@ -17,7 +16,7 @@ import numpy as np
 
 from ..errors import BadInput, Issue
 from ..plugins import load_function
-from ..scenario import parse_value
+from ..scenario import parse_json, parse_value
 from .cases import Case, Vary, expand
 
 DEFAULT_METRICS = "cosim.sweep_case:final_values"
@@ -173,10 +172,7 @@ def sidecar(scenario: Path) -> tuple[dict, Path | None]:
     p = scenario.with_name(scenario.stem + ".sweep.json")
     if not p.is_file():
         return {}, None
-    try:
-        doc = json.loads(p.read_text())
-    except json.JSONDecodeError as e:
-        raise BadInput(Issue(f"not valid JSON: {e}", file=str(p))) from None
+    doc = parse_json(p.read_bytes(), str(p))
     if not isinstance(doc, dict):
         raise BadInput(Issue("expected an object", file=str(p)))
     known = {"metrics", "seed_params", "success", "description"}
@@ -209,7 +205,8 @@ def base_values(doc: dict, varies: list[Vary], sets: dict, file: str) -> dict:
 
 def check_spec(spec: SweepSpec) -> None:
     """Bad input before anything runs: the scenario, the variables, the metrics function."""
-    from ..api import check
+    from ..api import check, load_metrics
+    from ..checks import INT_TYPES
 
     issues = []
     for name in spec.seed_params:
@@ -234,5 +231,19 @@ def check_spec(spec: SweepSpec) -> None:
     sets = {**spec.sets, **(first.sets() if first else {})}
     for v in spec.varies:        # every varied variable, with its first grid value
         sets.setdefault(v.name, v.values[0])
-    check(spec.scenario, sets=sets, fmus=spec.fmus, stop_time=spec.stop_time, step=spec.step,
-          algorithm=spec.algorithm, base_dir=spec.base_dir)
+    ck = check(spec.scenario, sets=sets, fmus=spec.fmus, stop_time=spec.stop_time,
+               step=spec.step, algorithm=spec.algorithm, base_dir=spec.base_dir)
+    if ck.scenario.doc.get("metrics"):   # each case's run loads it: else every case fails
+        try:
+            load_metrics(ck.scenario.doc["metrics"], ck.scenario.file)
+        except BadInput as e:
+            issues.extend(e.issues)
+    for name in spec.seed_params:        # a seed is an integer: a Real would take it as well
+        inst, _, var = name.partition(".")
+        v = ck.infos[inst].variables[var]
+        if v.type not in INT_TYPES:
+            issues.append(Issue(f"a seed parameter must be an integer parameter; {var} is "
+                                f"{'an' if v.type[0] in 'AEIOU' else 'a'} {v.type}",
+                                json_path="--seed-param", fmu=inst, variable=var))
+    if issues:
+        raise BadInput(issues)
