@@ -393,10 +393,18 @@ def _sweep(sleeper, tmp_path, stop, n_cases):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def _stepping(pid: int) -> bool:
+    """The case process has loaded the Sleeper FMU (it runs its case, its spec read)."""
+    try:
+        return "Sleeper" in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
 def _wait_for_cases(p, n, timeout=60.0) -> list[int]:
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        kids = _children(p.pid)
+        kids = [k for k in _children(p.pid) if _stepping(k)]
         if len(kids) >= n:
             return kids
         time.sleep(0.05)
@@ -412,7 +420,10 @@ def test_a_sigkilled_sweep_leaves_no_case_running(sleeper, tmp_path):
     t0 = time.monotonic()
     while any(_alive(k) for k in kids) and time.monotonic() - t0 < 10:
         time.sleep(0.05)
-    assert not [k for k in kids if _alive(k)]
+    left = [k for k in kids if _alive(k)]
+    for k in left:                   # a failing test leaves nothing running either
+        os.kill(k, signal.SIGKILL)
+    assert not left
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
