@@ -272,29 +272,87 @@ def test_reset_runs_again_identically(fmus):
     h.fmu.freeInstance()
 
 
-@pytest.mark.parametrize("name, values, text", [
-    ("MaglevPlanarMotor", {"m": -1.0}, "parameter m = -1.0 must be > 0"),
-    ("MaglevPlanarMotor", {"tau": float("nan")}, "parameter tau = nan is not a finite number"),
-    ("MaglevPlanarMotor", {"z0": -1e-3}, "below the stator surface"),
-    ("FalseGapController", {"z_ce": 0.0}, "parameter z_ce = 0.0 must be"),
-    ("FalseGapController", {"z_ce": float("nan")}, "parameter z_ce = nan"),
-    ("FalseGapController", {"m": -4.31}, "parameter m = -4.31"),
-    ("FalseGapController", {"P_zmin": 0.5}, "condition 4 (P_zmin < P_zmax / 10) violated"),
-    ("FalseGapController", {"dT_frac": 0.5}, "condition 1"),
-    ("FalseGapController", {"t_c": 1e-3}, "condition 2 (t_c < 2/5 Delta T)"),
-    ("FalseGapController", {"power_err": 0.01}, "condition 3 (P_zt < P_zmin)"),
-    ("DesiredGapController", {"z_ce": -1e-3}, "parameter z_ce = -0.001"),
-    ("PowerEstimator", {"error_model": "magic"}, "error model 'magic' is not one of"),
-    ("PowerEstimator", {"R_hat": -1.0}, "parameter R_hat = -1.0"),
-])
-def test_invalid_parameter_gives_fmi2error_with_message(fmus, name, values, text):
-    h = Host(fmus[name])
+# --- a bad parameter: fmi2Error at initialisation with the model's message --------------------
+BOTH, NATIVE = ("python", "native"), ("native",)
+# FMU, parameters set, words of the message (which also names the FMU), flavours that refuse
+REFUSALS = [
+    # the paper's model and strategy
+    ("MaglevPlanarMotor", {"m": -1.0}, "parameter m = -1.0 must be > 0", BOTH),
+    ("MaglevPlanarMotor", {"tau": float("nan")}, "parameter tau = nan is not a finite number",
+     BOTH),
+    ("MaglevPlanarMotor", {"z0": -1e-3}, "below the stator surface", BOTH),
+    ("FalseGapController", {"z_ce": 0.0}, "parameter z_ce = 0.0 must be", BOTH),
+    ("FalseGapController", {"z_ce": float("nan")}, "parameter z_ce = nan", BOTH),
+    ("FalseGapController", {"m": -4.31}, "parameter m = -4.31", BOTH),
+    ("FalseGapController", {"P_zmin": 0.5}, "condition 4 (P_zmin < P_zmax / 10) violated", BOTH),
+    ("FalseGapController", {"dT_frac": 0.5}, "condition 1", BOTH),
+    ("FalseGapController", {"t_c": 1e-3}, "condition 2 (t_c < 2/5 Delta T)", BOTH),
+    ("FalseGapController", {"power_err": 0.01}, "condition 3 (P_zt < P_zmin)", BOTH),
+    ("DesiredGapController", {"z_ce": -1e-3}, "parameter z_ce = -0.001", BOTH),
+    ("PowerEstimator", {"error_model": "magic"}, "error model 'magic' is not one of", BOTH),
+    ("PowerEstimator", {"R_hat": -1.0}, "parameter R_hat = -1.0", BOTH),
+    # plant: sub-steps, amplifier error, contact
+    ("MaglevPlanarMotor", {"n_sub": 0}, "parameter n_sub = 0 must be an integer >= 1", BOTH),
+    ("MaglevPlanarMotor", {"amp_err_dist": "cauchy"}, "error distribution 'cauchy'", BOTH),
+    ("MaglevPlanarMotor", {"restitution": 2.0}, "parameter restitution = 2.0 must be in", BOTH),
+    # plant: current loop and heating (tests/test_native_electrics.py)
+    ("MaglevPlanarMotor", {"amplifier": "current_loop"},
+     "parameter L_coil = 0.0 must be a finite number > 0", BOTH),
+    ("MaglevPlanarMotor", {"amplifier": "pwm"},
+     "parameter amplifier = 'pwm' must be one of ideal, current_loop", BOTH),
+    ("MaglevPlanarMotor", {"C_th": -1.0}, "parameter C_th = -1.0 must be a finite number > 0",
+     BOTH),
+    ("MaglevPlanarMotor", {"amplifier": "current_loop", "L_coil": 1.5e-3,
+                           "loop_bandwidth": 80e3},
+     "parameter loop_bandwidth = 80000.0 must be below half the loop_rate = 100000.0", BOTH),
+    # plant: field and coil models (tests/test_native_field.py)
+    ("MaglevPlanarMotor", {"field_model": "fourier"},
+     "parameter field_model = 'fourier' must be one of first_harmonic, halbach", BOTH),
+    ("MaglevPlanarMotor", {"coil_model": "wire"},
+     "parameter coil_model = 'wire' must be one of bars, turns", BOTH),
+    ("MaglevPlanarMotor", {"halbach_order": 0},
+     "parameter halbach_order = 0 must be an integer in [1, 32]", BOTH),
+    # plant: mass properties and footprint (tests/test_native_mass.py)
+    ("MaglevPlanarMotor", {"com_z": math.inf}, "parameter com_z = inf must be a finite number",
+     BOTH),
+    ("MaglevPlanarMotor", {"foot_y": -0.01},
+     "parameter foot_y = -0.01 must be a finite number >= 0", BOTH),
+    ("MaglevPlanarMotor", {"foot_x": 0.1, "pitch0": 0.01},
+     "initial pose puts the footprint's lowest corner at z = ", BOTH),
+    # estimator: the averaging window (the native one keeps a fixed buffer of 4096 samples)
+    ("PowerEstimator", {"window": 0}, "parameter window = 0 must be >= 1", BOTH),
+    ("PowerEstimator", {"window": 100000}, "parameter window = 100000 must be <= 4096", NATIVE),
+    # estimator: sensing (tests/test_native_sensing.py)
+    ("PowerEstimator", {"adc_bits_u": 0}, "parameter adc_bits_u = 0 must be an integer in [1, 32]",
+     BOTH),
+    ("PowerEstimator", {"adc_samples": 5000},
+     "parameter adc_samples = 5000 must be an integer in [1, 1024]", BOTH),
+    ("PowerEstimator", {"adc_fs_i": -1.0}, "parameter adc_fs_i = -1.0 must be a finite number > 0",
+     BOTH),
+    ("PowerEstimator", {"L_hat": -0.001}, "parameter L_hat = -0.001 must be a finite number >= 0",
+     BOTH),
+    ("PowerEstimator", {"adc_noise_u": float("nan")},
+     "parameter adc_noise_u = nan must be a finite number", BOTH),
+    ("PowerEstimator", {"error_model": "adcx"},
+     "error model 'adcx' is not one of none, paper, sensor, adc", BOTH),
+    # the observer controller (tests/test_observer.py)
+    ("ObserverController", {"z_approach": 2e-3},
+     "parameter z_approach = 0.002 must be smaller than z_ce = 0.001", BOTH),
+]
+
+
+@pytest.mark.parametrize("flavour, name, values, text", [
+    pytest.param(f, name, values, text,
+                 id=f"{f}-{name}-" + ",".join(f"{k}={v!r}" for k, v in values.items()))
+    for name, values, text, flavours in REFUSALS for f in flavours])
+def test_a_bad_parameter_is_an_fmi2error_with_the_models_message(request, flavour, name,
+                                                                  values, text):
+    h = Host(request.getfixturevalue(f"{flavour}_fmus")[name])
     with pytest.raises(Exception, match=r"status 3 \(error\)"):
         h.init(**values)
     errors = [m for s, m in h.messages if s == 3]
-    assert any(text in m for m in errors), h.messages
-    assert any(name in m for m in errors)
-    h.fmu.freeInstance()
+    assert any(text in m and f"{name}: " in m for m in errors), h.messages
+    h.fmu.freeInstance()             # a no-op for pythonfmu instances (tests/conftest.py)
 
 
 def test_fmu_runs_without_the_project_installed(python_fmus, tmp_path):

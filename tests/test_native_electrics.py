@@ -13,7 +13,8 @@ import ctypes
 
 import numpy as np
 import pytest
-from test_native_physics import arr, assert_close, hover_currents, msgbuf, ptr, pvec
+from helpers import arr, msgbuf, ptr, pvec
+from test_native_physics import assert_close, hover_currents
 from tolerances import assert_results_close
 
 from maglev import electrics, thermal
@@ -216,22 +217,3 @@ def test_plant_fmus_of_both_flavours_equal_with_the_options_on(python_fmus, nati
            for f in (python_fmus, native_fmus)]
     assert max(res[0]["z"]) > 1e-5 and res[0]["T_A2"][-1] > 300.5   # it flew and heated
     assert_results_close(res[1], res[0], "native vs pythonfmu")
-
-
-@pytest.mark.parametrize("values, text", [
-    ({"amplifier": "current_loop"}, "parameter L_coil = 0.0 must be a finite number > 0"),
-    ({"amplifier": "pwm"}, "parameter amplifier = 'pwm' must be one of ideal, current_loop"),
-    ({"C_th": -1.0}, "parameter C_th = -1.0 must be a finite number > 0"),
-    ({"amplifier": "current_loop", "L_coil": 1.5e-3, "loop_bandwidth": 80e3},
-     "parameter loop_bandwidth = 80000.0 must be below half the loop_rate = 100000.0"),
-])
-@pytest.mark.parametrize("flavour", ["python", "native"])
-def test_plant_fmus_refuse_bad_option_parameters(request, flavour, values, text):
-    from test_fmus import Host
-
-    h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"])
-    with pytest.raises(Exception, match=r"status 3 \(error\)"):
-        h.init(**values)
-    assert any(s == 3 and "MaglevPlanarMotor" in m and text in m for s, m in h.messages), \
-        h.messages
-    h.fmu.freeInstance()

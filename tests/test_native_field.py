@@ -13,7 +13,8 @@ import ctypes
 
 import numpy as np
 import pytest
-from test_native_physics import arr, assert_close, msgbuf, ptr, pvec, random_params
+from helpers import arr, msgbuf, ptr, pvec
+from test_native_physics import assert_close, random_params
 from tolerances import assert_close_rel, assert_results_close, sum_ulps, wave_scale
 
 from maglev import wrench
@@ -172,21 +173,3 @@ def test_plant_fmus_with_the_options_equal(python_fmus, native_fmus):
     # the options are on: at x = tau/2 the nested turns leave a pitch torque (0.039 N.m in
     # the first harmonic, test_physics_coils.py)
     assert np.max(np.abs(py["plant.Ty"])) > 0.02
-
-
-@pytest.mark.parametrize("values, text", [
-    ({"field_model": "fourier"},
-     "parameter field_model = 'fourier' must be one of first_harmonic, halbach"),
-    ({"coil_model": "wire"}, "parameter coil_model = 'wire' must be one of bars, turns"),
-    ({"halbach_order": 0}, "parameter halbach_order = 0 must be an integer in [1, 32]"),
-])
-@pytest.mark.parametrize("flavour", ["python", "native"])
-def test_plant_fmus_refuse_bad_options(python_fmus, native_fmus, flavour, values, text):
-    from test_fmus import Host
-
-    h = Host((python_fmus if flavour == "python" else native_fmus)["MaglevPlanarMotor"])
-    with pytest.raises(Exception, match=r"status 3 \(error\)"):
-        h.init(**values)
-    assert any(text in m and "MaglevPlanarMotor" in m for s, m in h.messages if s == 3), \
-        h.messages
-    h.fmu.freeInstance()             # a no-op for pythonfmu instances (tests/conftest.py)

@@ -221,21 +221,6 @@ def test_fmu_state_restores_and_serializes_a_run(native_fmus):
         h.fmu.freeInstance()
 
 
-@pytest.mark.parametrize("name, values, text", [
-    ("MaglevPlanarMotor", {"n_sub": 0}, "parameter n_sub = 0 must be an integer >= 1"),
-    ("MaglevPlanarMotor", {"amp_err_dist": "cauchy"}, "error distribution 'cauchy'"),
-    ("MaglevPlanarMotor", {"restitution": 2.0}, "parameter restitution = 2.0 must be in"),
-    ("PowerEstimator", {"window": 0}, "parameter window = 0 must be >= 1"),
-    ("PowerEstimator", {"window": 100000}, "parameter window = 100000 must be <= 4096"),
-])
-def test_native_refusals_name_the_parameter(native_fmus, name, values, text):
-    h = Host(native_fmus[name])
-    with pytest.raises(Exception, match=r"status 3 \(error\)"):
-        h.init(**values)
-    assert any(text in m and name in m for s, m in h.messages if s == 3), h.messages
-    h.fmu.freeInstance()
-
-
 # --- hosts without Python ----------------------------------------------------------------------
 @pytest.mark.slow
 def test_fmpy_alone_runs_the_native_fmus(native_fmus, tmp_path):

@@ -17,7 +17,8 @@ import math
 
 import numpy as np
 import pytest
-from test_native_physics import RUN_BLOCKS, RUN_ULPS, arr, msgbuf, ptr, pvec
+from helpers import arr, msgbuf, ptr, pvec
+from test_native_physics import RUN_BLOCKS, RUN_ULPS
 from tolerances import STATE_ULPS, STEP_ULPS, assert_close_rel, block_scale
 
 from maglev.commutation import coil_currents
@@ -207,21 +208,6 @@ def test_plant_with_mass_options_equals_python(lib):
 
 
 # --- the plant FMU of both flavours --------------------------------------------------------
-@pytest.mark.parametrize("flavour", ["python", "native"])
-@pytest.mark.parametrize("values, text", [
-    ({"com_z": math.inf}, "parameter com_z = inf must be a finite number"),
-    ({"foot_y": -0.01}, "parameter foot_y = -0.01 must be a finite number >= 0"),
-    ({"foot_x": 0.1, "pitch0": 0.01}, "initial pose puts the footprint's lowest corner at z = "),
-])
-def test_plant_fmus_refuse_bad_mass_parameters(request, flavour, values, text):
-    from test_fmus import Host
-
-    h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"])
-    with pytest.raises(Exception, match=r"status 3 \(error\)"):
-        h.init(**values)
-    assert any(s == 3 and "MaglevPlanarMotor" in m and text in m for s, m in h.messages), \
-        h.messages
-    h.fmu.freeInstance()
 
 
 def test_plant_fmus_with_mass_options_give_the_same_run(python_fmus, native_fmus):
@@ -230,7 +216,7 @@ def test_plant_fmus_with_mass_options_give_the_same_run(python_fmus, native_fmus
     the corner nearest the centre of mass), then 250 with no current (back down onto the
     corners). Every output at every step within STATE_ULPS (the state) or STEP_ULPS (volts,
     the wrench) of its block's magnitude."""
-    from test_fmus import Host
+    from helpers import Host
 
     on = {"com_x": COM[0], "com_y": COM[1], "com_z": COM[2], "foot_x": FOOT[0],
           "foot_y": FOOT[1], "free_roll": True, "free_pitch": True, "restitution": 0.5,

@@ -17,25 +17,16 @@ import ctypes
 
 import numpy as np
 import pytest
-from test_fmus import Host
+from helpers import Host, arr, ptr
 from tolerances import METER_ULPS, assert_close_rel, column_scale
 
 from maglev import noise
 from maglev.params import PAPER, PAPER_SCENARIO
 from maglev.power import SENSING, Adc, PowerMeter, adc_convert, adc_lsb, inductive_power
 
-D = ctypes.POINTER(ctypes.c_double)
 LIFT = [f"{u}{j}" for u in "AC" for j in (1, 2, 3)]
 SENSING_ORDER = ("L_hat", "adc_bits_u", "adc_bits_i", "adc_fs_u", "adc_fs_i", "adc_noise_u",
                  "adc_noise_i", "adc_samples", "dt")
-
-
-def arr(x) -> np.ndarray:
-    return np.ascontiguousarray(x, dtype=float)
-
-
-def ptr(a: np.ndarray):
-    return a.ctypes.data_as(D)
 
 
 @pytest.fixture(scope="module")
@@ -201,21 +192,3 @@ def test_both_estimator_fmus_with_the_options_on_are_equal(python_fmus, native_f
     # the options are on: the L_hat term is large against the exact power u.i - R i^2
     exact = (u * i).sum(1) - PAPER.R * (i * i).sum(1)
     assert np.max(np.abs(py[:, 0] - exact)) > 1.0
-
-
-@pytest.mark.parametrize("flavour", ["python", "native"])
-@pytest.mark.parametrize("values, text", [
-    ({"adc_bits_u": 0}, "parameter adc_bits_u = 0 must be an integer in [1, 32]"),
-    ({"adc_samples": 5000}, "parameter adc_samples = 5000 must be an integer in [1, 1024]"),
-    ({"adc_fs_i": -1.0}, "parameter adc_fs_i = -1.0 must be a finite number > 0"),
-    ({"L_hat": -0.001}, "parameter L_hat = -0.001 must be a finite number >= 0"),
-    ({"adc_noise_u": float("nan")}, "parameter adc_noise_u = nan must be a finite number"),
-    ({"error_model": "adcx"}, "error model 'adcx' is not one of none, paper, sensor, adc"),
-])
-def test_fmus_refuse_bad_sensing_parameters(request, flavour, values, text):
-    h = Host(request.getfixturevalue(f"{flavour}_fmus")["PowerEstimator"])
-    with pytest.raises(Exception, match=r"status 3 \(error\)"):
-        h.init(**values)
-    assert any(text in m and "PowerEstimator" in m for s, m in h.messages if s == 3), \
-        h.messages
-    h.fmu.freeInstance()
