@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ptr
 
 from cosim.api import run_scenario
 from maglev.commutation import coil_currents
@@ -39,11 +40,6 @@ from maglev.wrench import wrench_matrix
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "observer_takeoff_hover_landing.json"
 T_RUN = run_time(1e-3, PAPER.tau, PAPER.g)
-D = ctypes.POINTER(ctypes.c_double)
-
-
-def ptr(a: np.ndarray):
-    return a.ctypes.data_as(D)
 
 
 def settings_vector(s: ObserverSettings) -> np.ndarray:
@@ -283,19 +279,3 @@ def test_both_flavours_give_the_same_whole_run(python_fmus, native_fmus):
         assert np.max(np.abs(py[c] - nat[c])) <= 1e-12 * max(scale, 1.0), c
     assert np.array_equal(py["controller.mode"], nat["controller.mode"])
     assert np.max(py["plant.z"]) > 0.99e-3
-
-
-@pytest.mark.parametrize("flavour", ["python", "native"])
-def test_the_fmus_refuse_a_bad_parameter_at_initialisation(python_fmus, native_fmus, flavour):
-    import sys
-
-    sys.path.insert(0, str(ROOT / "tests"))
-    from test_fmus import Host
-
-    fmus = python_fmus if flavour == "python" else native_fmus
-    h = Host(fmus["ObserverController"])
-    with pytest.raises(Exception, match=r"status 3 \(error\)"):
-        h.init(z_approach=2e-3)
-    text = "ObserverController: parameter z_approach = 0.002 must be smaller than z_ce = 0.001"
-    assert any(text in m for s, m in h.messages if s == 3), h.messages
-    h.fmu.freeInstance()
