@@ -15,12 +15,14 @@ DESCRIPTION = """Run a co-simulation scenario.
 Every check of `cosim check` runs first; nothing is written when one fails (exit 2).
 Results go to OUTDIR (default: results/<scenario name>): the CSV (outputs.file, default
 results.csv), <name>.units.csv, one PNG per plot, summary.json; the rows stream to disk as
-the run goes. A run that does not complete (an FMU failed, SIGINT, SIGTERM) leaves a complete
-run's files alone: it writes <name>.incomplete.csv, summary.incomplete.json ("complete":
-false) and plots marked .incomplete; exit code 1 (an FMU failed) or 128 + the signal
-(130 SIGINT, 143 SIGTERM). An FMU that asks to end the simulation early (fmi2Discard with
-fmi2Terminated, or fmi3DoStep's terminateSimulation) ends it cleanly: complete results up to
-there, exit 0."""
+the run goes, and a complete run's files take their names together at the very end. One run
+at a time owns OUTDIR (OUTDIR/.cosim.lock; a second one is refused, exit 2). A run that does
+not complete (an FMU failed, a non-finite output, a full disk, SIGINT or SIGTERM at any
+moment) leaves a complete run's files alone: it writes <name>.incomplete.csv (whole rows),
+summary.incomplete.json ("complete": false) and plots marked .incomplete; exit code 1 or
+128 + the signal (130 SIGINT, 143 SIGTERM). An FMU that asks to end the simulation early
+(fmi2Discard with fmi2Terminated, or fmi3DoStep's terminateSimulation) ends it cleanly:
+complete results up to there, exit 0."""
 
 
 def add_arguments(p) -> None:
