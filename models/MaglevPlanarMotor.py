@@ -36,7 +36,8 @@ class MaglevPlanarMotor(Fmi2Slave):
                                amp_err=self.amp_err, amp_dist=self.amp_err_dist,
                                amp_per_coil=self.amp_err_per_coil, seed=self.seed,
                                amplifier=self.amplifier, M_adjacent=self.M_adjacent,
-                               M_outer=self.M_outer, loop=loop, temps=temps)
+                               M_outer=self.M_outer, loop=loop, temps=temps,
+                               M_units=self.M_units)
         except ValueError as e:
             fail("MaglevPlanarMotor", str(e))
         self._publish()

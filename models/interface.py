@@ -157,6 +157,9 @@ def _electrics_and_temperatures() -> list[Variable]:
                "maglev.electrics.unit_inductance_matrix)"),
         _param("M_outer", 0.0, "H", "mutual inductance of a unit's two outer coils (the "
                "geometry gives -0.0379 mH)"),
+        _param("M_units", False, None, "true: the coupling between coils of different units "
+               "from the geometry (maglev.electrics.unit_coupling; A3-B3 -24.3 uH), in the "
+               "current loop and the coil voltages (needs L_coil > 0); false: none, the paper's"),
         _param("loop_rate", lp.loop_rate, "Hz", "current loop: PI update rate (round(step x "
                "loop_rate) periods per communication step)"),
         _param("loop_bandwidth", lp.bandwidth, "Hz", "current loop: closed-loop bandwidth f "

@@ -54,6 +54,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     o.n_sub = v->i[VR_n_sub];
     o.amplifier = v->s[SLOT_amplifier];
     o.M_adjacent = v->r[VR_M_adjacent]; o.M_outer = v->r[VR_M_outer];
+    o.M_units = v->i[VR_M_units] != 0;
     o.loop.loop_rate = v->r[VR_loop_rate]; o.loop.bandwidth = v->r[VR_loop_bandwidth];
     o.loop.U_max = v->r[VR_U_max]; o.loop.gain_err = v->r[VR_gain_err];
     o.loop.offset_err = v->r[VR_offset_err]; o.loop.noise_rms = v->r[VR_noise_rms];

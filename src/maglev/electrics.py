@@ -117,15 +117,144 @@ def unit_inductance_matrix(params: MotorParams, nr: int = 12, nz: int = 10) -> n
     return np.array([[L, M1, M2], [M1, L, M1], [M2, M1, L]])
 
 
-def inductance_matrix(L: float, M_adjacent: float = 0.0, M_outer: float = 0.0) -> np.ndarray:
-    """The 12 x 12 inductance matrix of the mover (block diagonal: no coupling between
-    units, which sit 4 tau and more apart and at right angles)."""
+def inductance_matrix(L: float, M_adjacent: float = 0.0, M_outer: float = 0.0,
+                      coupling=None) -> np.ndarray:
+    """The 12 x 12 inductance matrix of the mover: each unit's [[L, M1, M2], ...] block, plus
+    the coupling between units (unit_coupling) when given (else none: the paper's)."""
     block = np.array([[L, M_adjacent, M_outer], [M_adjacent, L, M_adjacent],
                       [M_outer, M_adjacent, L]], dtype=float)
     out = np.zeros((12, 12))
     for u in range(4):
         out[3 * u:3 * u + 3, 3 * u:3 * u + 3] = block
+    if coupling is not None:
+        out = out + np.asarray(coupling, float)
     return out
+
+
+# --- coupling between units (option M_units) ------------------------------------------------
+# Written with libm on scalars, in the C flavour's order (models/native/src/electrics.c): the
+# matrix enters the step, so its bits must not depend on numpy's SIMD dispatch. Units are
+# 40 mm and more apart against an 8.8 x 7.4 mm bundle: 6 x 5 cells give the coupling within
+# 0.2 % of 12 x 10 (A3-B3: -24.30 against -24.35 uH; tests/test_physics_coupling.py).
+COUPLING_CELLS = (6, 5)
+
+
+def _G0(u: float, d: float) -> float:
+    """G(u) of parallel_mutual; for d = 0 (collinear filaments, disjoint: they belong to
+    different units) its limit less the -|u| ln d that cancels in the four-term sum."""
+    if d == 0.0:
+        a = abs(u)
+        return a * math.log(2.0 * a) - a
+    return u * math.asinh(u / d) - math.sqrt(u * u + d * d)
+
+
+def _parallel(a1: float, a2: float, b1: float, b2: float, d: float) -> float:
+    """parallel_mutual / (mu0 / 4 pi) on scalars."""
+    return _G0(a2 - b1, d) - _G0(a1 - b1, d) - _G0(a2 - b2, d) + _G0(a1 - b2, d)
+
+
+def coil_loops(params: MotorParams, nr: int, nz: int) -> list[list[tuple]]:
+    """Per coil (COILS order) its filament loops (cx, cy, hx, hy, z): the nested turns of the
+    bundle's nr x nz cells as rectangles of half sides hx, hy about the coil centre, at
+    height z, current counter-clockwise (as geometry.mover_turns)."""
+    from .geometry import unit_centres
+
+    c, h, s, L = params.c_bundle, params.h_coil, params.side_spacing, params.L_side
+    pitch = 4 * params.tau / 3
+    out = []
+    for unit, (ux, uy) in unit_centres(params).items():
+        along_y = unit in "AC"          # straight sides along y
+        for j in (1, 2, 3):
+            off = (j - 2) * pitch
+            cx, cy = (ux + off, uy) if along_y else (ux, uy + off)
+            loops = []
+            for r in range(nr):
+                d = -c / 2 + (r + 0.5) * c / nr
+                a, b = s / 2 + d, L / 2 + d        # across and along the sides
+                hx, hy = (a, b) if along_y else (b, a)
+                for k in range(nz):
+                    loops.append((cx, cy, hx, hy, (k + 0.5) * h / nz))
+            out.append(loops)
+    return out
+
+
+def loops_pair_sum(P, Q) -> float:
+    """sum over the loops of P and Q of their Neumann mutual / (mu0 / 4 pi): the parallel
+    sides of two counter-clockwise rectangles (perpendicular ones add nothing)."""
+    total = 0.0
+    for px, py, hxp, hyp, zp in P:
+        for qx, qy, hxq, hyq, zq in Q:
+            dz = zp - zq
+            for s1 in (1.0, -1.0):
+                for s2 in (1.0, -1.0):
+                    dx = (px + s1 * hxp) - (qx + s2 * hxq)       # sides along y
+                    total += s1 * s2 * _parallel(py - hyp, py + hyp, qy - hyq, qy + hyq,
+                                                 math.sqrt(dx * dx + dz * dz))
+                    dy = (py + s1 * hyp) - (qy + s2 * hyq)       # sides along x
+                    total += s1 * s2 * _parallel(px - hxp, px + hxp, qx - hxq, qx + hxq,
+                                                 math.sqrt(dy * dy + dz * dz))
+    return total
+
+
+@lru_cache(maxsize=8)
+def unit_coupling(params: MotorParams, nr: int = COUPLING_CELLS[0],
+                  nz: int = COUPLING_CELLS[1]) -> tuple[tuple[float, ...], ...]:
+    """The mutual inductances between coils of different units [H], 12 x 12 (COILS order),
+    zero within a unit (there L_coil, M_adjacent, M_outer apply): Neumann's integral over
+    every pair of the coils' filament loops, (n / N)^2 times their sum."""
+    loops = coil_loops(params, nr, nz)
+    scale = MU0 / (4 * math.pi) * (params.n_turns / (nr * nz)) ** 2
+    M = [[0.0] * 12 for _ in range(12)]
+    for j in range(12):
+        for k in range(j + 1, 12):
+            if j // 3 != k // 3:
+                M[j][k] = M[k][j] = scale * loops_pair_sum(loops[j], loops[k])
+    return tuple(tuple(r) for r in M)
+
+
+def positive_definite(A) -> bool:
+    """Cholesky in index order (the C flavour's): every pivot > 0."""
+    n = len(A)
+    low = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        s = A[j][j]
+        for k in range(j):
+            s -= low[j][k] * low[j][k]
+        if not s > 0:
+            return False
+        low[j][j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            t = A[i][j]
+            for k in range(j):
+                t -= low[i][k] * low[j][k]
+            low[i][j] = t / low[j][j]
+    return True
+
+
+def invert(A) -> list[list[float]]:
+    """A^-1 by Gauss-Jordan elimination with partial pivoting (the first largest |pivot|),
+    in the C flavour's order."""
+    n = len(A)
+    M = [list(map(float, r)) for r in A]
+    inv = [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(M[r][c]) > abs(M[piv][c]):
+                piv = r
+        M[c], M[piv] = M[piv], M[c]
+        inv[c], inv[piv] = inv[piv], inv[c]
+        p = M[c][c]
+        for j in range(n):
+            M[c][j] /= p
+            inv[c][j] /= p
+        for r in range(n):
+            f = M[r][c]
+            if r != c and f != 0.0:
+                for j in range(n):
+                    M[r][j] -= f * M[c][j]
+                    inv[r][j] -= f * inv[c][j]
+    return inv
 
 
 # --- current loop -----------------------------------------------------------------------------
@@ -166,6 +295,14 @@ def check_loop_options(L: float, M_adjacent: float, M_outer: float, loop_rate: f
                          f"loop_rate = {loop_rate!r}")
 
 
+def check_mover_inductance(Lm) -> None:
+    """ValueError unless the 12 x 12 matrix with the units' coupling is positive definite."""
+    if not positive_definite(Lm):
+        raise ValueError("parameter M_units = true: the mover's inductance matrix (L_coil, "
+                         "M_adjacent, M_outer and the coupling between units) is not positive "
+                         "definite")
+
+
 class CurrentLoop:
     """Twelve PI current loops on the coils' R-L, with supply limit and sensing errors.
 
@@ -180,11 +317,15 @@ class CurrentLoop:
     def __init__(self, L: float, R20: float, M_adjacent: float = 0.0, M_outer: float = 0.0,
                  loop_rate: float = 100e3, bandwidth: float = 2e3, U_max: float = 48.0,
                  gain_err: float = 0.0, offset_err: float = 0.0, noise_rms: float = 0.0,
-                 noise_bandwidth: float = 20e3, seed: int = 0):
+                 noise_bandwidth: float = 20e3, seed: int = 0, coupling=None):
         check_loop_options(L, M_adjacent, M_outer, loop_rate, bandwidth, U_max, gain_err,
                            offset_err, noise_rms, noise_bandwidth)
-        self.Lm = inductance_matrix(L, M_adjacent, M_outer)
+        self.Lm = inductance_matrix(L, M_adjacent, M_outer, coupling)
         self._block = self.Lm[:3, :3].tolist()
+        # with the coupling between units: one 12 x 12 system instead of four 3 x 3 ones
+        self._full = self.Lm.tolist() if coupling is not None else None
+        if self._full is not None:
+            check_mover_inductance(self._full)
         self.loop_rate, self.U_max = float(loop_rate), float(U_max)
         self.Kp, self.Ki = loop_gains(L, R20, bandwidth)
         self.gain = ErrorStream(gain_err, "gaussian", seed, 12, STREAMS["amp_gain"]).draw().copy()
@@ -201,6 +342,20 @@ class CurrentLoop:
 
     def substeps(self, h: float) -> int:
         return max(1, round(h * self.loop_rate))
+
+    def _prepare_full(self, dt: float, R: np.ndarray):
+        """The trapezoidal step's 12 x 12 A = Lm/dt + R/2 (inverted) and B = Lm/dt - R/2."""
+        A = [[0.0] * 12 for _ in range(12)]
+        B = [[0.0] * 12 for _ in range(12)]
+        Rl = R.tolist()
+        for k in range(12):
+            for m in range(12):
+                lm = self._full[k][m] / dt
+                r = Rl[k] / 2 if k == m else 0.0
+                A[k][m] = lm + r
+                B[k][m] = lm - r
+        self._Ainv, self._B = invert(A), B
+        self._dt, self._R = dt, R.copy()
 
     def _prepare(self, dt: float, R: np.ndarray):
         """The trapezoidal step's matrices for a period dt and resistances R (12,): per unit
@@ -251,6 +406,8 @@ class CurrentLoop:
     def coil_step(self, u: np.ndarray, emf: np.ndarray, dt: float, R: np.ndarray) -> np.ndarray:
         """Advance the coil currents over dt with u and e held; returns i_m, the period's
         mean current (trapezoidal rule)."""
+        if self._full is not None:
+            return self._coil_step_full(u, emf, dt, R)
         if self._dt != dt or not np.array_equal(self._R, R):
             self._prepare(dt, R)
         i, Ai, B = self.i.tolist(), self._Ainv, self._B
@@ -267,6 +424,18 @@ class CurrentLoop:
                 j = 3 * u_ + k
                 new[j] = Ai[j][0] * r0 + Ai[j][1] * r1 + Ai[j][2] * r2
         i_new = np.array(new)
+        i_m = 0.5 * (self.i + i_new)
+        self.i = i_new
+        self.u = np.array(u, float)
+        return i_m
+
+    def _coil_step_full(self, u, emf, dt, R) -> np.ndarray:
+        if self._dt != dt or not np.array_equal(self._R, R):
+            self._prepare_full(dt, R)
+        i, Ai, B = self.i.tolist(), self._Ainv, self._B
+        ul, el = np.asarray(u, float).tolist(), np.asarray(emf, float).tolist()
+        rhs = [dot(B[j], i) + ul[j] - el[j] for j in range(12)]
+        i_new = np.array([dot(Ai[j], rhs) for j in range(12)])
         i_m = 0.5 * (self.i + i_new)
         self.i = i_new
         self.u = np.array(u, float)

@@ -7,7 +7,8 @@ end of the sample are
     u = R i + L (i - i_prev) / h + e,   e = Gamma(q)^T twist (back-EMF),
 the inductive term being the average L di/dt of a change slewed over one sample (L = 0 in
 the paper, and by default; with the mutual inductances M_adjacent, M_outer of a unit the
-term is Lm (i - i_prev) / h with Lm the unit's inductance matrix).
+term is Lm (i - i_prev) / h with Lm the mover's inductance matrix, which with M_units also
+holds the coupling between units, electrics.unit_coupling).
 
 Current loop (amplifier = "current_loop", electrics.CurrentLoop): the sample is cut into
 n = round(h loop_rate) loop periods dt; in each, the PI sets u from the current sensed at
@@ -30,7 +31,13 @@ import numpy as np
 
 from . import domain, thermal
 from .dynamics import Body, Mover
-from .electrics import AMPLIFIERS, CurrentLoop, inductance_matrix
+from .electrics import (
+    AMPLIFIERS,
+    CurrentLoop,
+    check_mover_inductance,
+    inductance_matrix,
+    unit_coupling,
+)
 from .fixedla import dot, mat_vec, vec_mat
 from .limits import U_MAX
 from .noise import STREAMS, ErrorStream
@@ -72,7 +79,8 @@ class Plant:
                  inductance: float = 0.0, amp_err: float = 0.0, amp_dist: str = "uniform",
                  amp_per_coil: bool = False, seed: int = 0, amplifier: str = "ideal",
                  M_adjacent: float = 0.0, M_outer: float = 0.0,
-                 loop: LoopOptions = LoopOptions(), temps: ThermalOptions = ThermalOptions()):
+                 loop: LoopOptions = LoopOptions(), temps: ThermalOptions = ThermalOptions(),
+                 M_units: bool = False):
         if not (np.isfinite(inductance) and inductance >= 0):
             raise ValueError(f"parameter L_coil = {inductance!r} must be a finite number >= 0")
         if amplifier not in AMPLIFIERS:
@@ -96,14 +104,20 @@ class Plant:
         self.time = 0.0
         self._touchdowns0 = 0        # the mover's touchdown count at the step's start
         self.s = self._kf_scale()
-        self.coupled = M_adjacent != 0 or M_outer != 0
+        if M_units and not self.L > 0:
+            raise ValueError("parameter M_units = true needs L_coil > 0 (the coupling between "
+                             "units is part of the coils' inductance)")
+        coupling = unit_coupling(params) if M_units else None
+        self.coupled = M_adjacent != 0 or M_outer != 0 or bool(M_units)
         self.loop = None
         if amplifier == "current_loop":
             self.loop = CurrentLoop(self.L, params.R, M_adjacent, M_outer, loop.loop_rate,
                                     loop.bandwidth, loop.U_max, loop.gain_err, loop.offset_err,
-                                    loop.noise_rms, loop.noise_bandwidth, seed)
+                                    loop.noise_rms, loop.noise_bandwidth, seed, coupling)
         elif self.coupled:
-            self.Lm = inductance_matrix(self.L, M_adjacent, M_outer)
+            self.Lm = inductance_matrix(self.L, M_adjacent, M_outer, coupling)
+            if coupling is not None:
+                check_mover_inductance(self.Lm.tolist())
         self.energy = np.zeros(4)     # current loop: supply, resistive, mechanical [J]; dt sum
         self.i = np.zeros(12)
         self.u = np.zeros(12)

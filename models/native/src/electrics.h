@@ -19,6 +19,9 @@ typedef struct {
     int prepared, noise_prepared;
     double dt, R[N_COILS], Ainv[N_COILS][3], B[N_COILS][3];
     double noise_dt, a, b;
+    /* with the coupling between units (M_units): one 12 x 12 system */
+    int full;
+    double Lfull[N_COILS][N_COILS], Afinv[N_COILS][N_COILS], Bf[N_COILS][N_COILS];
 } CurrentLoop;
 
 typedef struct {
@@ -32,6 +35,10 @@ int check_loop_options(double L, double M_adjacent, double M_outer, const LoopOp
                        char *msg);
 int current_loop_init(CurrentLoop *cl, double L, double R20, double M_adjacent,
                       double M_outer, const LoopOptions *o, int64_t seed, char *msg);
+/* the coupling between units (option M_units, mirrors electrics.unit_coupling): on a loop
+ * just initialised, the mover's 12 x 12 matrix becomes the units' blocks plus coupling;
+ * 0 ok, else 1 with the message of check_mover_inductance */
+int current_loop_couple(CurrentLoop *cl, const double coupling[N_COILS][N_COILS], char *msg);
 int current_loop_substeps(const CurrentLoop *cl, double h);
 /* the PI's voltage for the next period from the current sensed now */
 void current_loop_control(CurrentLoop *cl, const double i_cmd[N_COILS], double dt,
@@ -40,5 +47,18 @@ void current_loop_control(CurrentLoop *cl, const double i_cmd[N_COILS], double d
 void current_loop_coil_step(CurrentLoop *cl, const double u[N_COILS],
                             const double emf[N_COILS], double dt, const double R[N_COILS],
                             double i_m[N_COILS]);
+
+#define COUPLING_NR 6      /* cells of a bundle for the coupling between units */
+#define COUPLING_NZ 5
+/* mutual inductances between coils of different units [H] (0 within a unit) */
+void unit_coupling(const MotorParams *p, int nr, int nz, double M[N_COILS][N_COILS]);
+/* the unit blocks [[L, M1, M2], ...] plus the coupling (NULL: none) */
+void inductance_matrix(double L, double M_adjacent, double M_outer,
+                       const double coupling[N_COILS][N_COILS], double out[N_COILS][N_COILS]);
+int positive_definite(int n, const double A[N_COILS][N_COILS]);
+/* A^-1 by Gauss-Jordan with partial pivoting (n <= 12) */
+void invert(int n, const double A[N_COILS][N_COILS], double inv[N_COILS][N_COILS]);
+/* 0, or 1 with "parameter M_units = true: ... not positive definite" */
+int check_mover_inductance(const double Lm[N_COILS][N_COILS], char *msg);
 
 #endif

@@ -58,7 +58,12 @@ static void update_outputs(Plant *pl, const double i_prev[N_COILS], double h) {
     mover_coil_outputs(&pl->mover, pl->wrench, emf);
     for (j = 0; j < N_COILS; j++) {
         double u = coil_R(pl, j) * pl->i[j] + (pl->scaled ? pl->s * emf[j] : emf[j]);
-        if (pl->coupled && !pl->loop_on) {
+        if (pl->full) {
+            int m;
+            double s = 0.0;
+            for (m = 0; m < N_COILS; m++) s += pl->Lfull[j][m] * (pl->i[m] - i_prev[m]);
+            u += s / h;
+        } else if (pl->coupled && !pl->loop_on) {
             int un = j / 3 * 3, k = j % 3, m;
             double s = 0.0;
             for (m = 0; m < 3; m++) {
@@ -110,11 +115,29 @@ int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q
     pl->s = kf_scale_now(pl);
     pl->M_adjacent = opt->M_adjacent;
     pl->M_outer = opt->M_outer;
-    pl->coupled = opt->M_adjacent != 0 || opt->M_outer != 0;
+    pl->coupled = opt->M_adjacent != 0 || opt->M_outer != 0 || opt->M_units;
     pl->loop_on = loop_on;
+    if (opt->M_units && !(pl->L > 0)) {
+        snprintf(msg, MESSAGE_MAX, "parameter M_units = true needs L_coil > 0 (the coupling "
+                 "between units is part of the coils' inductance)");
+        return 1;
+    }
     if (loop_on && current_loop_init(&pl->loop, pl->L, p->R, opt->M_adjacent, opt->M_outer,
                                      &opt->loop, opt->seed, msg))
         return 1;
+    if (opt->M_units) {
+        double coupling[N_COILS][N_COILS];
+        unit_coupling(p, COUPLING_NR, COUPLING_NZ, coupling);
+        if (loop_on) {
+            if (current_loop_couple(&pl->loop, (const double (*)[N_COILS])coupling, msg))
+                return 1;
+        } else {
+            inductance_matrix(pl->L, opt->M_adjacent, opt->M_outer,
+                              (const double (*)[N_COILS])coupling, pl->Lfull);
+            if (check_mover_inductance((const double (*)[N_COILS])pl->Lfull, msg)) return 1;
+            pl->full = 1;
+        }
+    }
     update_outputs(pl, zeros, 1.0);
     return 0;
 }

@@ -27,6 +27,8 @@ typedef struct {
     double time, s;                  /* elapsed time [s], K_f scale */
     int touchdowns0;                 /* the mover's touchdown count at the step's start */
     double i[N_COILS], u[N_COILS], wrench[6];
+    int full;                        /* M_units with the ideal amplifier: Lfull in u */
+    double Lfull[N_COILS][N_COILS];
 } Plant;
 
 typedef struct {               /* what the plant is built from besides the motor */
@@ -37,6 +39,7 @@ typedef struct {               /* what the plant is built from besides the motor
     int n_sub;
     const char *amplifier;     /* "ideal" or "current_loop" */
     double M_adjacent, M_outer;
+    int M_units;               /* the coupling between units from the geometry */
     LoopOptions loop;
     ThermalOptions temps;
 } PlantOptions;
