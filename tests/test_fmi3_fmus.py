@@ -22,6 +22,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
+from tolerances import EPS, assert_close_rel, column_scale
 
 NAMES = list(MODELS)
 
@@ -102,16 +103,19 @@ def test_bouncing_ball_impacts_and_apexes(fmi3_test_fmus):
     np.testing.assert_allclose(found, times, rtol=0, atol=1e-12)
 
     # Apexes: in each flight the energy height h + v^2 / (2 g) is the apex (exact flow), and
-    # successive apexes fall by e^2 (rebound speed e v). Rounding of h, v over a flight is
-    # ~1e-15 m; 1e-12 relative is far below the e^2 ratio's error a wrong reset would give.
+    # successive apexes fall by e^2 (rebound speed e v). The FMU advances h, v by the exact
+    # flow each step, rounded: <= 1 ulp of H0 per step over a flight (<= 2 e sqrt(2 H0 / g)
+    # / dt steps, 13 ulp seen); 1e-12 relative for the apexes is far below the e^2 ratio's
+    # error a wrong reset would give.
     apex = []
     for k in range(1, len(times)):
         flight = (n == k) & (t > times[k - 1]) & (t < times[k])
         e_h = h[flight] + v[flight] ** 2 / (2 * G)
-        assert e_h.max() - e_h.min() < 1e-12
+        steps = 2 * E * math.sqrt(2 * H0 / G) / dt
+        assert_close_rel(e_h, np.full(len(e_h), e_h.mean()), steps, H0, "energy height")
         apex.append(e_h.mean())
         # the highest sample lies within dt / 2 of the apex: at most g dt^2 / 8 lower
-        assert 0 <= e_h.mean() - h[flight].max() <= G * dt * dt / 8 + 1e-15
+        assert 0 <= e_h.mean() - h[flight].max() <= G * dt * dt / 8 + steps * EPS * H0
     apex = np.array(apex)
     assert apex[0] == pytest.approx(H0 * E * E, rel=1e-12)
     np.testing.assert_allclose(apex[1:] / apex[:-1], E * E, rtol=1e-12)
@@ -335,8 +339,9 @@ def test_model_errors_refuse_initialization(fmi3_test_fmus, tmp_path):
 def test_terminator_stops_the_run(fmi3_test_fmus, t_stop, early, last):
     r = simulate_fmu(str(fmi3_test_fmus["Terminator"]), output_interval=0.1,
                      start_values={"t_stop": t_stop}, early_return_allowed=early)
-    assert r["time"][-1] == pytest.approx(last, abs=1e-12)
-    assert r["time_reached"][-1] == pytest.approx(last, abs=1e-12)
+    # <= 20 steps of 0.1 summed (fmpy's grid, the FMU's t + h): <= 1/2 ulp of t per step
+    assert_close_rel(r["time"][-1], last, 10, what="time")
+    assert_close_rel(r["time_reached"][-1], last, 10, what="time_reached")
     assert r["steps"][-1] == math.ceil(t_stop / 0.1 - 1e-9)
     assert np.all(r["time"] <= last + 1e-12)
 
@@ -429,7 +434,8 @@ def test_cosim_run_equals_fmpy(fmi3_test_fmus, tmp_path, name, names, stop, step
     ref = simulate_fmu(str(fmu), output_interval=step, stop_time=stop, start_values=start)
     assert np.array_equal(t, ref["time"])
     fm = np.array([ref[n] for n in names], dtype=float).T
-    assert np.max(np.abs(got - fm)) <= 1e-12
+    # the bound above (1e-12 on magnitudes of 1 to 5) as 4096 ulp of each column's magnitude
+    assert_close_rel(got, fm, 4096, column_scale(fm), "cosim vs fmpy")
     n = len(t) - 1
     assert np.array_equal(got, same_calls(fmu, tmp_path, names, t[:-1], [step] * n, start))
     assert np.array_equal(fm, same_calls(fmu, tmp_path, names, t[:-1], np.diff(t), start))
@@ -490,8 +496,8 @@ def test_cosim_terminator_ends_the_run_where_fmpy_does(fmi3_test_fmus, tmp_path)
     assert [float(x) for x in cols["time"]] == ref["time"][:10].tolist()
     # the FMU's own t + h: cosim hands it h, fmpy t_(k+1) - t_k (0.5 + 0.1 = 0.6 for cosim,
     # 0.5 + 0.10000000000000009 = 0.6000000000000001 for fmpy): equal to an ulp
-    np.testing.assert_allclose([float(x) for x in cols["m.time_reached"]],
-                               ref["time_reached"][:10], rtol=0, atol=1e-15)
+    assert_close_rel([float(x) for x in cols["m.time_reached"]], ref["time_reached"][:10], 1,
+                     np.abs(ref["time_reached"][:10]), "time_reached")
     assert [int(x) for x in cols["m.steps"]] == ref["steps"][:10].tolist()
 
 
@@ -567,8 +573,10 @@ def test_bouncing_ball_logs_its_impacts(fmi3_test_fmus, tmp_path):
         head, tail = msg.split(" at t = ")
         assert head == f"impact {k + 1}"
         t_k, v_k = tail.split(", leaving with v = ")
+        # printed with %.17g; the impact located as in test_bouncing_ball_impacts_and_apexes
+        # (1e-12 s, g times that for the speed: an event-location tolerance, SI units)
         assert float(t_k) == pytest.approx(times[k], abs=1e-12)
-        assert float(v_k.split()[0]) == pytest.approx(leave[k], abs=1e-12)
+        assert float(v_k.split()[0]) == pytest.approx(leave[k], abs=G * 1e-12)
     assert fmu.getInt32([vr["bounces"]]) == [2]
     fmu.terminate()
     fmu.freeInstance()

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import ptr
+from tolerances import assert_close_rel, assert_results_close, sum_ulps
 
 from cosim.api import run_scenario
 from maglev.commutation import coil_currents
@@ -58,11 +59,14 @@ def test_search_coils_carry_no_current_and_see_only_the_vertical_motion():
         K = 3 * PAPER.K_f0 * math.exp(-PAPER.k * z)
         for yy in (0.0, y):
             _, w = coil_weights(x, yy, PAPER.tau)
-            row = np.array(w) @ wrench_matrix([x, yy, z, 0, 0, 0], PAPER).T   # per twist
-            # rounding of 12 products of entries up to ~5 N/A: 1e-12 relative
-            assert row[2] == pytest.approx(K, rel=1e-12)
+            G = wrench_matrix([x, yy, z, 0, 0, 0], PAPER)
+            row = np.array(w) @ G.T                                   # per twist
+            # 12-term sums, of their |terms| (+4 ulp: K's own exp and products)
+            terms = np.abs(np.array(w)) @ np.abs(G).T
+            assert_close_rel(row[2], K, sum_ulps(12) + 4, terms[2], "3 K(z)")
             others = [0, 1, 4, 5] if yy else [0, 1, 3, 4, 5]
-            assert np.all(np.abs(row[others]) <= 1e-12 * abs(K)), row
+            assert_close_rel(row[others], np.zeros(len(others)), sum_ulps(12), terms[others],
+                             "the other twist components")
 
 
 def test_lift_weights_give_the_lift_of_any_currents():
@@ -73,9 +77,11 @@ def test_lift_weights_give_the_lift_of_any_currents():
         c, _ = coil_weights(x, 0.0, PAPER.tau)
         i = np.zeros(12)
         i[list(AC)] = rng.uniform(-4, 4, 6)
-        F_z = (wrench_matrix([x, 0, z, 0, 0, 0], PAPER) @ i)[2]
+        G = wrench_matrix([x, 0, z, 0, 0, 0], PAPER)
+        F_z = (G @ i)[2]
         expect = 3 * PAPER.K_f0 * math.exp(-PAPER.k * z) * d_current(i.tolist(), c)
-        assert F_z == pytest.approx(expect, rel=1e-12, abs=1e-12)
+        # two 12-term sums (+4 ulp: K's exp and products), of their |terms|
+        assert_close_rel(F_z, expect, sum_ulps(12) + 4, np.abs(G[2]) @ np.abs(i), "F_z")
 
 
 def test_flux_observer_inverts_the_search_coil_voltages():
@@ -95,14 +101,21 @@ def test_flux_observer_inverts_the_search_coil_voltages():
         ob.update(e.tolist(), [0.0] * 12, h)
         worst_z = max(worst_z, abs(ob.z_hat() - z))
         worst_v = max(worst_v, abs(ob.v_hat() - v))
-    assert worst_z <= 1e-10
-    assert worst_v <= 1e-10
+    # physics (the trapezoid's error), 10x and 3x the bounds above: 1e-7 of the 1 mm rise
+    # and 6e-9 of the 16 mm/s top speed
+    assert worst_z <= 1e-7 * 1e-3
+    assert worst_v <= 6e-9 * 16e-3
 
 
 def test_quintic_meets_its_ends_in_both_flavours(physics_lib):
     q = Quintic(2e-6, 3e-4, 1e-3, -2e-4, 0.06)
-    assert q.at(0.0) == pytest.approx((2e-6, 3e-4, 0.0), abs=1e-15)
-    assert q.at(0.06) == pytest.approx((1e-3, -2e-4, 0.0), abs=1e-12)
+    assert q.at(0.0) == (2e-6, 3e-4, 0.0)       # exact: s = 0 leaves z0, v0 and 0
+    # at s = T the polynomial's terms cancel (~30x z1): a few roundings per term and in the
+    # coefficients, 32 ulp of the sum of |terms| of z, v and a
+    T, c = 0.06, np.abs([q.c3, q.c4, q.c5])
+    terms = [2e-6 + T * 3e-4 + c @ [T**3, T**4, T**5], 3e-4 + c @ [3 * T**2, 4 * T**3, 5 * T**4],
+             c @ [6 * T, 12 * T**2, 20 * T**3]]
+    assert_close_rel(q.at(T), (1e-3, -2e-4, 0.0), 32, terms, "the quintic's end")
     assert q.at(1.0) == q.at(0.06) and q.at(-1.0) == q.at(0.0)      # clamped
     s = np.linspace(-0.01, 0.07, 81)
     out = np.zeros((81, 3))
@@ -205,8 +218,8 @@ def test_off_nominal_run_meets_the_targets(off_nominal_run):
 def test_c_logic_equals_python_on_the_same_inputs(physics_lib):
     """Both logics fed the same recorded voltages and currents (a closed loop of the Python
     flavour through a whole takeoff; reading errors and a 16-bit ADC with 1 LSB rms noise
-    on): every output equal to rounding (the commutation's cos
-    is numpy's in Python, libm's in C: a few ulps)."""
+    on): every output equal, the currents to rounding (the commutation's cos is numpy's in
+    Python, libm's in C: a few ulps)."""
     s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0)
     plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
     logic = ObserverLogic(s)
@@ -229,10 +242,11 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib):
     assert physics_lib.t_observer_run(ptr(settings_vector(s)), n, ptr(t), ptr(u), ptr(i),
                                       lev.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
                                       ctypes.c_double(h), ptr(out), msg) == 0
-    assert np.array_equal(out[:, :2], py[:, :2])
-    scale = np.maximum(np.max(np.abs(py), axis=0), 1e-300)
-    rel = np.max(np.abs(out - py), axis=0) / scale
-    assert np.max(rel) <= 1e-12, rel
+    # exact: the logic's state and commands run on Python floats and libm in both
+    assert np.array_equal(out[:, :8], py[:, :8])
+    # the currents I cos(k x + phase): numpy's SIMD cos (per CPU) against libm, 1 ulp each,
+    # |k x| < 2: 16 ulp of the largest current, as in test_native_physics.py
+    assert_close_rel(out[:, 8:], py[:, 8:], 16, np.abs(py[:, 8:]).max(), "currents")
 
 
 # --- whole runs through cosim -------------------------------------------------------------------
@@ -265,17 +279,16 @@ def test_native_runs_meet_the_first_targets_on_five_seeds(native_fmus):
 
 @pytest.mark.slow
 def test_both_flavours_give_the_same_whole_run(python_fmus, native_fmus):
-    """The shipped scenario with either flavour: every recorded output within 1e-12 of its
-    scale (observed: 3e-18 m on z, 4e-13 N on 49 N of F_z_cmd; the flavours' plants differ
-    by a few ulps, which the controller's gains carry into the force)."""
+    """The shipped scenario with either flavour: every recorded output within STATE_ULPS /
+    STEP_ULPS of its block's scale (tests/tolerances.py; observed: 3e-18 m on z, 4e-13 N on
+    49 N of F_z_cmd; the flavours' plants differ by a few ulps, which the controller's gains
+    carry into the force)."""
     doc = scenario_doc()
     py = run_scenario(doc, base_dir=SCENARIO.parent,
                       fmu_dir=next(iter(python_fmus.values())).parent, plots=False)
     nat = run_scenario(doc, base_dir=SCENARIO.parent,
                        fmu_dir=next(iter(native_fmus.values())).parent, plots=False)
     assert py.columns == nat.columns and len(py.time) == len(nat.time)
-    for c in py.columns:
-        scale = max(float(np.max(np.abs(py[c]))), 1e-300)
-        assert np.max(np.abs(py[c] - nat[c])) <= 1e-12 * max(scale, 1.0), c
+    assert_results_close(nat, py, "native vs pythonfmu")
     assert np.array_equal(py["controller.mode"], nat["controller.mode"])
     assert np.max(py["plant.z"]) > 0.99e-3
