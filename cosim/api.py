@@ -214,7 +214,8 @@ class _Writing:
         if self.error is not None:
             return
         out = self.out
-        self.error = ResultsNotWritten("master", f"writing {what}: {e.strerror or e}", 3,
+        # status 0: the FMUs are fine, they are terminated as after an interrupt
+        self.error = ResultsNotWritten("master", f"writing {what}: {e.strerror or e}", 0,
                                        self.ck.time_of(out.steps_done), out.steps_done, [],
                                        directory=str(self.outdir))
         if out.failure is None:
@@ -251,7 +252,7 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
                 raise err
         except OSError as e:
             raise ResultsNotWritten("master", f"writing {stream.path.name}: {e.strerror or e}",
-                                    3, ck.time_of(m.k), m.k, [],
+                                    0, ck.time_of(m.k), m.k, [],
                                     directory=str(outdir_p)) from None
 
     out = run_checked(ck, progress=progress, sink=sink if stream else None, signals=flag)
