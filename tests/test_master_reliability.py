@@ -242,6 +242,7 @@ def test_a_stale_lock_of_a_dead_run_is_taken_over_with_a_note(sleeper, tmp_path)
 SLOWED = """
 import sys, time
 import cosim.api as api
+import cosim.results as results
 where, ready = sys.argv[1], sys.argv[2]
 
 def slowed(fn):
@@ -252,7 +253,7 @@ def slowed(fn):
     return wrapper
 
 if where == "csv":
-    api.CsvStream.finish = slowed(api.CsvStream.finish)
+    results.CsvStream.finish = slowed(results.CsvStream.finish)
 else:
     api.write_plots = slowed(api.write_plots)
 from cosim.cli import main
