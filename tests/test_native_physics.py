@@ -1,10 +1,10 @@
 """The native physics (models/native/src, C99) held equal to src/maglev on random inputs.
 
-Tolerances (tests/tolerances.py): random generators and expressions built from the same
-libm calls in the same order (math.*, not numpy's SIMD kernels) agree bit for bit. Where
-numpy computes (its own SIMD exp/cos, chosen per CPU, and BLAS sums in another order) the
-difference is bounded in ulps of the largest magnitude compared: the budget at each test
-says why; integrated runs get STATE_ULPS / STEP_ULPS of each quantity's block.
+Equality by design: the Python step path computes the C flavour's expressions in its order,
+with libm through math.* and no BLAS or CPU-dispatched numpy kernels (maglev.fixedla), so the
+wrench basis and matrix, the currents, the rise power and whole plant and meter runs agree
+bit for bit (tests/test_cpu_dispatch.py: on every CPU kernel). Only t_run differs: two
+quadratures of one integral, each to ~1e-13.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import PARAM_ORDER, arr, msgbuf, ptr, pvec
-from tolerances import METER_ULPS, STATE_ULPS, STEP_ULPS, assert_close_rel, block_scale
 
 from maglev import noise, strategy, wrench
 from maglev.commutation import coil_currents
@@ -26,14 +25,6 @@ from maglev.power import PowerMeter
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "models" / "native" / "src"
-# an entry of the wrench basis sums 4 bars, each a product of ~6 factors (box moments of
-# complex exponentials, a 3-term dot or cross product): ~30 roundings per flavour, each within
-# an ulp of the largest entry (3.5 ulp seen over the 40 trials); 64 leaves a margin of 2
-BASIS_ULPS = 64
-# plant run columns: q, qd, u, i, wrench, contact, v_impact, touchdowns
-RUN_ULPS = np.r_[[STATE_ULPS] * 12, [STEP_ULPS] * 30, 0, STATE_ULPS, 0]
-RUN_BLOCKS = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 24),
-              slice(24, 36), slice(36, 42))
 
 
 @pytest.fixture(scope="module")
@@ -131,10 +122,8 @@ def test_wrench_basis_equals_python_at_random_attitudes(lib):
         att = arr(rng.uniform(-0.3, 0.3, 3)) if trial % 4 else arr([0.0, 0.0, 0.0])
         out = np.zeros(2 * 6 * 12 * 2)
         lib.t_wrench_basis(ptr(pvec(params)), ptr(att), ptr(out))
-        c = out[0::2] + 1j * out[1::2]
         py = wrench.wrench_basis(wrench.rotation(*att), params).ravel()
-        assert_close_rel(c.real, py.real, BASIS_ULPS, np.abs(py).max(), f"trial {trial}")
-        assert_close_rel(c.imag, py.imag, BASIS_ULPS, np.abs(py).max(), f"trial {trial}")
+        assert np.array_equal(out[0::2], py.real) and np.array_equal(out[1::2], py.imag), trial
 
 
 def test_wrench_matrix_equals_python_at_random_poses(lib):
@@ -145,7 +134,7 @@ def test_wrench_matrix_equals_python_at_random_poses(lib):
         out = np.zeros(72)
         lib.t_wrench_matrix(ptr(pvec()), ptr(pose), ptr(out))
         py = wrench.wrench_matrix(pose, PAPER).ravel()
-        assert_close_rel(out, py, BASIS_ULPS, what=f"pose {pose}")
+        assert np.array_equal(out, py), pose
 
 
 # --- commutation and strategy ------------------------------------------------------------------
@@ -158,9 +147,7 @@ def test_coil_currents_equal_python(lib):
         out = np.zeros(12)
         lib.t_coil_currents(ptr(c), ctypes.c_double(F), ctypes.c_double(z), ptr(out))
         py = coil_currents(F, z, c[4], c[5], *c[:4])
-        # I_dz cos(k x + phase): numpy's SIMD cos against libm, each within 1 ulp, the argument
-        # (|k x| < 2) and the dq currents' exp/products within a few more: 16 ulp of the largest
-        assert_close_rel(out, py, 16, what="coil currents")
+        assert np.array_equal(out, py)
 
 
 def test_plan_equals_python(lib):
@@ -175,14 +162,11 @@ def test_plan_equals_python(lib):
         assert out[0] == py.z_cf              # exact: the same math.log/expm1 expression
         # t_run: two quadratures of one integral, each to ~1e-13 (numerical accuracy)
         assert out[1] == pytest.approx(py.t_run, rel=1e-12, abs=0)
-        # P = m g e^{k(z_cf - z)} sqrt(2 g E(z)): numpy's exp/expm1/sqrt against libm, E
-        # written to keep its relative accuracy, |k (z_cf - z)| < 1: <= 8 ulp per flavour
-        assert_close_rel(out[3], py.P_zmax, 16, what="P_zmax")
+        assert out[3] == py.P_zmax
         for z in rng.uniform(0, z_ce, 5):
-            assert_close_rel(lib.t_rise_power(*map(ctypes.c_double, (z, z_ce, PAPER.tau, PAPER.m,
-                                                           PAPER.g))),
-                float(strategy.rise_power(z, z_ce, PAPER.tau, PAPER.m, PAPER.g)), 16,
-                what="rise power (as P_zmax)")
+            assert lib.t_rise_power(*map(ctypes.c_double, (z, z_ce, PAPER.tau, PAPER.m,
+                                                           PAPER.g))) == \
+                float(strategy.rise_power(z, z_ce, PAPER.tau, PAPER.m, PAPER.g))
 
 
 def test_condition_messages_equal_python(lib):
@@ -229,15 +213,10 @@ def hover_currents(z_hat, n, jitter=0.0, seed=0):
 
 
 def assert_close(c, py):
-    """A plant run: the contact flag and touchdown count exactly (integers), the rest within
-    STATE_ULPS (q, qd, v_impact) or STEP_ULPS (u, i, wrench) of the largest magnitude of each
-    quantity's block over the run; columns beyond the 45 (the thermal options' temperatures,
-    a state) as one block within STATE_ULPS."""
-    assert np.array_equal(c[:, [42, 44]], py[:, [42, 44]])
-    extra = py.shape[1] - len(RUN_ULPS)
-    ulps = np.r_[RUN_ULPS, [STATE_ULPS] * extra]
-    blocks = (*RUN_BLOCKS, slice(len(RUN_ULPS), None)) if extra else RUN_BLOCKS
-    assert_close_rel(c, py, ulps, block_scale(py, *blocks), "C vs Python run")
+    """A plant run: C equals Python bit for bit (the module docstring)."""
+    d = np.abs(c - py)
+    k, j = np.unravel_index(d.argmax(), d.shape)
+    assert np.array_equal(c, py), f"step {k}, column {j}: {c[k, j]!r} vs {py[k, j]!r}"
 
 
 def test_plant_takeoff_and_landing_equals_python(lib):
@@ -267,7 +246,7 @@ def test_plant_translation_and_rotation_free_equal_python(lib):
                      q0=(1e-3, -2e-3, 1e-3, 0, 0, 0))
     assert_close(c, py)
     c, py = run_both(lib, (True, True, True, True, True, True), cur[:60],
-                     q0=(1e-3, -2e-3, 1e-3, 0.01, -0.02, 0.03))
+                     q0=(1e-3, -2e-3, 3e-3, 0.01, -0.02, 0.03))   # tilted: clear of the stator
     assert_close(c, py)
 
 
@@ -299,4 +278,4 @@ def test_meter_equals_python(lib, model, opt):
     pm = PowerMeter(opt[0], model, opt[1], opt[2], opt[3], opt[4], opt[5], int(opt[6]),
                     int(opt[7]))
     py = np.array([pm.measure(u[k], i[k]) for k in range(n)])
-    assert_close_rel(out, py, METER_ULPS, block_scale(py), "C vs Python meter")
+    assert np.array_equal(out, py)
