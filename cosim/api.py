@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, parquet
 from .checks import Checked, check_scenario
 from .errors import ResultsNotWritten, RunFailure, RunInterrupted
 from .plots import write_plots
@@ -189,6 +189,8 @@ def run_checked_scenario(ck: Checked, outdir=None, progress: bool = False,
     # FMUs that put their own packages on sys.path (pythonfmu) cannot shadow its imports
     sc = ck.scenario
     metrics_fn = load_metrics(sc.doc.get("metrics"), sc.file) if sc.doc.get("metrics") else None
+    if outdir_p is not None and parquet.wanted(sc.results_file):
+        parquet.require_pyarrow(sc.file)          # BadInput before anything is written
     with stop_on_signals(flag):
         lock = prepare_outdir(outdir_p) if outdir_p is not None else None
         try:
@@ -242,7 +244,10 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
                    flag: dict, metrics_fn) -> RunResult:
     sc = ck.scenario
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    stream = CsvStream(outdir_p, sc.results_file) if outdir_p is not None else None
+    stream = None
+    if outdir_p is not None:            # Parquet for a '.parquet' outputs.file, else CSV
+        kind = parquet.ParquetStream if parquet.wanted(sc.results_file) else CsvStream
+        stream = kind(outdir_p, sc.results_file)
 
     def sink(m) -> None:
         try:
@@ -270,7 +275,8 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
         except OSError as e:
             w.failed(e, csv.name)
         files["results"] = csv.name
-        if w.error is not None and csv.is_file():    # no torn row: cut to the last whole one
+        if w.error is not None and csv.is_file() and not parquet.wanted(csv.name):
+            # no torn row: cut to the last whole one
             kept_rows = cut_to_last_row(csv)
             w.error.kept = f"{kept_rows} complete rows in {csv.name}"
         timings["csv_s"] = time.perf_counter() - t0

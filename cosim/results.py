@@ -179,7 +179,7 @@ class CsvStream:
         self.written = 0            # rows whose bytes are all in the file
         self.fd: int | None = None
         self.thread: threading.Thread | None = None
-        self.error: OSError | None = None
+        self.error: Exception | None = None     # OSError: a write failed
         self.busy_s = 0.0           # the writer's time (formatting, writing)
         self.wait_s = 0.0           # flush() waiting for the writer: the ring was full
         self._native = None         # (library, columns, ring, decimation, start, step)
@@ -220,7 +220,10 @@ class CsvStream:
 
     def _run(self, fn, *args) -> None:
         t0 = time.perf_counter()
-        fn(*args)
+        try:
+            fn(*args)
+        except Exception as e:  # noqa: BLE001 - a bug: reported by the next flush or finish
+            self.error = e
         self.busy_s += time.perf_counter() - t0
 
     def _join(self) -> None:

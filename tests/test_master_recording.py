@@ -205,3 +205,50 @@ def test_the_master_test_chain_streams_like_it_keeps(master_scenario, tmp_path):
     assert (tmp_path / "o" / "results.csv").read_bytes() == \
         results.format_csv(mem.recording).encode()
     assert np.array_equal(res.values, mem.recording.values)
+
+
+def test_a_parquet_results_file_holds_the_csvs_columns_and_units(native_fmus, tmp_path):
+    """outputs.file '*.parquet': the same columns as the CSV (typed: Reals float64, the
+    integers int64), the units in the schema, and metrics and plots read from it."""
+    from cosim.parquet import read_parquet
+
+    doc = paper_doc(native_fmus, stop=0.05)
+    doc["outputs"]["file"] = "paper.parquet"
+    doc["outputs"]["plots"] = [{"file": "z.png", "variables": ["plant.z", "plant.vz"],
+                                "zoom": [{"start": 0.01, "stop": 0.02}]}]
+    ck = check(doc)
+    res = run_checked_scenario(ck, outdir=tmp_path / "o")
+    mem = run_checked(ck)
+    assert res.complete and res.files["results"] == "paper.parquet"
+    names, units, cols = read_parquet(tmp_path / "o" / "paper.parquet")
+    assert names == ["time", *mem.recording.columns]
+    assert units == {"time": "s"} | dict(zip(mem.recording.columns,
+                                             [u or "" for u in mem.recording.units],
+                                             strict=True))
+    assert np.array_equal(cols["time"], mem.recording.time)
+    for j, name in enumerate(mem.recording.columns):
+        assert np.array_equal(cols[name], mem.recording.values[:, j]), name
+        assert np.array_equal(res[name], mem.recording.values[:, j]), name
+    assert cols["controller.mode"].dtype == np.int64 and cols["plant.z"].dtype == np.float64
+    from validation.sweep_metrics import paper_run
+    expected = paper_run(type(res)(True, mem.recording, {}, ck))      # from memory
+    assert json.dumps(res.summary["metrics"]) == json.dumps(expected, default=float)
+    assert (tmp_path / "o" / "z.png").stat().st_size > 10_000
+
+
+def test_parquet_without_pyarrow_is_a_clear_exit_2(native_fmus, tmp_path, monkeypatch,
+                                                   capsys):
+    import sys
+
+    from cosim.cli import main
+
+    doc = paper_doc(native_fmus, stop=0.01)
+    doc["outputs"]["file"] = "paper.parquet"
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(doc))
+    monkeypatch.setitem(sys.modules, "pyarrow", None)        # import pyarrow fails
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    assert main(["run", str(path), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "needs pyarrow, which is not installed: pip install pyarrow" in err
+    assert "$.outputs.file" in err and not (tmp_path / "o" / "paper.incomplete.parquet").exists()
