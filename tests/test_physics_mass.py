@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from tolerances import assert_close_rel
 
 from maglev.commutation import coil_currents
 from maglev.dynamics import (
@@ -77,8 +78,9 @@ def test_mass_terms_with_zero_offset_reduce_to_the_old_equations():
         w = rng.uniform(-20, 20, 6)
         M, rhs = mass_terms(q, qd, w, body)
         old = accelerations(q, qd, w, body, np.ones(6, bool))
-        # 1e-12: the same equations, summed in another order (a few ulps of |qdd| ~ 1e3)
-        np.testing.assert_allclose(np.linalg.solve(M, rhs), old, rtol=0, atol=1e-12 * 1e3)
+        # the same equations, solved another way (LAPACK's LU vs the block equations): a
+        # backward error of a few ulps times cond(M) (~300-420): 8 cond(M) ulp of max |qdd|
+        assert_close_rel(np.linalg.solve(M, rhs), old, 8 * np.linalg.cond(M), what="qdd")
 
 
 def test_free_body_with_com_offset_matches_newton_euler_about_the_com():
@@ -133,7 +135,9 @@ def test_gravity_torque_is_m_g_cross_r_com():
         torque = I_O @ (angular_jacobian(q[3:])[0] @ qdd[3:])
         expected = np.cross(c, [0, 0, -P.m * P.g])
         assert np.abs(expected[:2]).max() > 0.05
-        np.testing.assert_allclose(torque, expected, rtol=0, atol=1e-13)   # ~1e-2 N m
+        # I_O (cond ~2) times the mover's solve of its rotational block: 3-term products of a
+        # few roundings each: 32 ulp of the largest torque (~5e-2 N m; 2.8 seen)
+        assert_close_rel(torque, expected, 32, what="gravity torque")
 
 
 def test_small_angle_pendulum_frequency():
@@ -224,8 +228,10 @@ def test_free_fall_onto_the_lowest_corner():
         assert mv.v_impact == pytest.approx(P.g * t_hit, rel=1e-9)
         corners = [(FOOT[0] * a, FOOT[1] * b) for a, b in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
         R = rotation(*mv.q[3:])
-        assert min(mv.q[2] + (R @ [sx, sy, 0])[2] for sx, sy in corners) == pytest.approx(
-            0.0, abs=1e-15)
+        # the lowest corner on the surface to the rounding of its 3-term height: 8 ulp of
+        # z + foot_x + foot_y
+        lowest = min(mv.q[2] + (R @ [sx, sy, 0])[2] for sx, sy in corners)
+        assert_close_rel(lowest, 0.0, 8, abs(mv.q[2]) + FOOT[0] + FOOT[1], "lowest corner")
 
 
 def test_energy_is_conserved_in_a_tumbling_drop_with_elastic_corners():
@@ -252,8 +258,10 @@ def test_resting_flat_and_tipping_over_an_edge():
     assert mv.contact and mv._S == [0, 1, 2, 3]
     for _ in range(100):
         mv.step(np.zeros(12), 1e-4)
-    assert mv.contact_force() == pytest.approx(P.m * P.g, rel=1e-12)
-    assert np.abs(mv.q).max() < 1e-15 and np.abs(mv.qd).max() < 1e-13
+    assert_close_rel(mv.contact_force(), P.m * P.g, 8, what="resting force")   # 1.5 seen
+    # nothing moves: residues below 1e-10 of what gravity adds in a step (g h, g h^2)
+    h = 1e-4
+    assert np.abs(mv.q).max() < 1e-8 * P.g * h * h and np.abs(mv.qd).max() < 1e-10 * P.g * h
     cx, cz = 0.12, 0.01
     body = Body.from_params(P, free=free, com=(cx, 0, cz), foot=FOOT)
     mv = Mover(P, body, np.zeros(6))
@@ -275,7 +283,7 @@ def test_lift_off_from_flat_rest_only_above_the_weight():
     for _ in range(20):
         mv.step(i, 1e-5)
     assert mv.contact and mv.contact_force() == pytest.approx(0.01 * P.m * P.g, rel=1e-6)
-    assert abs(mv.q[2]) < 1e-15
+    assert abs(mv.q[2]) < 1e-8 * P.g * 1e-5 * 1e-5     # not lifted: 1e-8 of g h^2
     i = coil_currents(1.01 * P.m * P.g, 0.0, 0, 0, P.tau, P.K_f0, P.K2, P.K3)
     mv.step(i, 1e-5)
     assert not mv.contact and mv.q[2] > 0
