@@ -15,7 +15,9 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from helpers import Host
+from tolerances import assert_results_close
 
+from maglev import electrics
 from maglev.commutation import coil_currents
 from maglev.dynamics import Body, Mover
 from maglev.params import PAPER, PAPER_SCENARIO
@@ -270,6 +272,73 @@ def test_reset_runs_again_identically(fmus):
     assert first > 0 and h.get("z") == first
     h.fmu.terminate()
     h.fmu.freeInstance()
+
+
+# --- the plant's options: both flavours give the same run ---------------------------------------
+UNIT_L = electrics.unit_inductance_matrix(PAPER, 6, 5)      # one unit's L and mutuals [H]
+Z_CF = false_gap(1e-3, PAPER.tau)
+
+
+def _currents(F, z_hat, x_hat=0.0):
+    return coil_currents(F, z_hat, x_hat, 0, PAPER.tau, PAPER.K_f0, PAPER.K2, PAPER.K3)
+
+
+# name: (parameters, coil currents held from the start, steps, step from which the currents
+# are 0, what shows that the options act)
+PLANT_OPTIONS = {
+    # current loop with the unit's coupling and sensing errors, coil heating, a warm drifting
+    # magnet (tests/test_native_electrics.py)
+    "loop_coupling_heating": (
+        {"amplifier": "current_loop", "L_coil": UNIT_L[0, 0], "M_adjacent": UNIT_L[0, 1],
+         "M_outer": UNIT_L[0, 2], "loop_rate": 200e3, "gain_err": 0.01, "offset_err": 0.01,
+         "noise_rms": 0.01, "thermal": True, "C_th": 0.5, "T_coil0": 300.0,
+         "T_magnet0": 303.0, "T_magnet_drift": 5.0, "seed": 7},
+        _currents(PAPER.m * PAPER.g, Z_CF), 1500, None,
+        lambda r: r["plant.z"].max() > 1e-5 and r["plant.T_A2"][-1] > 300.5),  # flew, heated
+    # the Halbach field and nested turns at x = tau/2, the paper's rise current (z_cf) for it:
+    # the turns leave a pitch torque there (0.039 N m in the first harmonic,
+    # tests/test_physics_coils.py) (tests/test_native_field.py)
+    "halbach_turns": (
+        {"amp_err": 0.0, "field_model": "halbach", "coil_model": "turns", "x0": PAPER.tau / 2},
+        _currents(PAPER.m * PAPER.g, Z_CF, PAPER.tau / 2), 2000, None,
+        lambda r: r["plant.z"].max() > 1e-5 and np.abs(r["plant.Ty"]).max() > 0.02),
+    # z, roll, pitch free, centre of mass offset, footprint, e = 0.5: a lift 10 % above the
+    # weight from flat rest tips the mover up on the corner nearest the centre of mass, then
+    # without current it falls back onto the corners (tests/test_native_mass.py)
+    "mass_corners": (
+        {"com_x": 0.004, "com_y": -0.003, "com_z": 0.012, "foot_x": 0.1, "foot_y": 0.1,
+         "free_roll": True, "free_pitch": True, "restitution": 0.5, "amp_err": 0.0},
+        _currents(1.1 * PAPER.m * PAPER.g, 0.0), 400, 150,
+        lambda r: (r["plant.z"][150] > 1e-6 and abs(r["plant.pitch"][150]) > 1e-6
+                   and r["plant.contact"][-1] == 1)),
+}
+
+
+def plant_run(path, parameters, currents, n, off=None, h=1e-5):
+    """The plant FMU alone through the master for n steps of h: every output (rows: the start
+    and after each step), the currents 0 from the step that starts at off * h."""
+    from cosim.api import run_scenario
+
+    inputs = {f"i_{c}": float(v) for c, v in zip(COILS, currents, strict=True)}
+    doc = {"format": "1.0",
+           "fmus": {"plant": {"path": str(path), "parameters": {**parameters, **inputs}}},
+           "connections": [], "experiment": {"start": 0.0, "stop": n * h, "step": h},
+           "events": [] if off is None else [{"time": off * h, "variable": f"plant.{name}",
+                                              "value": 0.0} for name in inputs],
+           "outputs": {}}
+    return run_scenario(doc, plots=False)
+
+
+@pytest.mark.parametrize("option", PLANT_OPTIONS)
+def test_plant_options_give_the_same_run_in_both_flavours(python_fmus, native_fmus, option):
+    """Every output at every step: the Booleans equal, the rest within STATE_ULPS (the state)
+    or STEP_ULPS of its block's magnitude (tests/tolerances.py, assert_results_close)."""
+    parameters, currents, n, off, acts = PLANT_OPTIONS[option]
+    py, nat = (plant_run(f["MaglevPlanarMotor"], parameters, currents, n, off)
+               for f in (python_fmus, native_fmus))
+    assert acts(py), f"{option}: the options do not show in the run"
+    assert len(py.time) == n + 1 and np.array_equal(nat["plant.contact"], py["plant.contact"])
+    assert_results_close(nat, py, f"{option}: native vs pythonfmu")
 
 
 # --- a bad parameter: fmi2Error at initialisation with the model's message --------------------

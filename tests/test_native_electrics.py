@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 from helpers import arr, msgbuf, ptr, pvec
 from test_native_physics import assert_close, hover_currents
-from tolerances import assert_results_close
 
 from maglev import electrics, thermal
 from maglev.dynamics import Body
@@ -192,28 +191,4 @@ def test_plant_refuses_bad_options_like_python(lib):
         assert m.value.decode() == str(e.value)
 
 
-# --- the plant FMU of both flavours with the options on ----------------------------------------
-def test_plant_fmus_of_both_flavours_equal_with_the_options_on(python_fmus, native_fmus):
-    """Current loop with the unit's coupling and sensing errors, coil heating, a warm
-    drifting magnet: every Real output of both flavours within STATE_ULPS / STEP_ULPS of its
-    block's magnitude (temperatures: state)."""
-    from fmpy import read_model_description, simulate_fmu
-
-    from maglev.commutation import coil_currents
-    from maglev.strategy import false_gap
-
-    coils = [f"{u}{j}" for u in "ABCD" for j in (1, 2, 3)]
-    cur = coil_currents(PAPER.m * PAPER.g, false_gap(1e-3, PAPER.tau), 0, 0, PAPER.tau,
-                        PAPER.K_f0, PAPER.K2, PAPER.K3)
-    start = {"amplifier": "current_loop", "L_coil": L, "M_adjacent": M1, "M_outer": M2,
-             "loop_rate": 200e3, "gain_err": 0.01, "offset_err": 0.01, "noise_rms": 0.01,
-             "thermal": True, "C_th": 0.5, "T_coil0": 300.0, "T_magnet0": 303.0,
-             "T_magnet_drift": 5.0, "seed": 7,
-             **{f"i_{c}": v for c, v in zip(coils, cur, strict=True)}}
-    md = read_model_description(str(native_fmus["MaglevPlanarMotor"]))
-    outs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-    res = [simulate_fmu(str(f["MaglevPlanarMotor"]), stop_time=1.5e-2, step_size=1e-5,
-                        output_interval=1e-5, output=outs, start_values=start)
-           for f in (python_fmus, native_fmus)]
-    assert max(res[0]["z"]) > 1e-5 and res[0]["T_A2"][-1] > 300.5   # it flew and heated
-    assert_results_close(res[1], res[0], "native vs pythonfmu")
+# (the plant FMU of both flavours with these options: tests/test_fmus.py, PLANT_OPTIONS)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from helpers import arr, msgbuf, ptr, pvec
 from test_native_physics import assert_close, random_params
-from tolerances import assert_close_rel, assert_results_close, sum_ulps, wave_scale
+from tolerances import assert_close_rel, sum_ulps, wave_scale
 
 from maglev import wrench
 from maglev.commutation import coil_currents
@@ -145,31 +145,4 @@ def test_plant_run_with_options_equals_python(lib, options):
     assert_close(out, py)
 
 
-def test_plant_fmus_with_the_options_equal(python_fmus, native_fmus):
-    """A short paper run (20 ms, errors off) through both flavours of the plant FMU with the
-    Halbach field and nested turns on: every output within STATE_ULPS / STEP_ULPS of its
-    block's magnitude (tests/tolerances.py)."""
-    import json
-    from pathlib import Path
-
-    from cosim.api import run_scenario
-
-    scenarios = Path(__file__).resolve().parent.parent / "scenarios"
-    doc = json.loads((scenarios / "paper_takeoff_hover_landing.json").read_text())
-    doc["outputs"].pop("variables", None)
-    doc["outputs"]["plots"] = []
-    doc.pop("metrics", None)
-    doc["experiment"]["stop"] = 0.02
-    doc["fmus"]["plant"]["parameters"].update(amp_err=0.0, field_model="halbach",
-                                              coil_model="turns", x0=PAPER.tau / 2)
-    doc["fmus"]["controller"]["parameters"]["x_hat"] = PAPER.tau / 2
-    doc["fmus"]["estimator"]["parameters"]["error_model"] = "none"
-    runs = [run_scenario(doc, base_dir=scenarios, fmu_dir=next(iter(f.values())).parent,
-                         plots=False) for f in (python_fmus, native_fmus)]
-    py, nat = runs
-    assert py.columns == nat.columns and len(py.time) == len(nat.time) == 2001
-    assert_results_close(nat, py, "native vs pythonfmu")
-    assert np.max(py["plant.z"]) > 1e-5                          # it took off
-    # the options are on: at x = tau/2 the nested turns leave a pitch torque (0.039 N.m in
-    # the first harmonic, test_physics_coils.py)
-    assert np.max(np.abs(py["plant.Ty"])) > 0.02
+# (the plant FMU of both flavours with these options: tests/test_fmus.py, PLANT_OPTIONS)

@@ -207,42 +207,4 @@ def test_plant_with_mass_options_equals_python(lib):
     assert_close_rel(out, py, PLANT_RUN_ULPS, block_scale(py, *PLANT_RUN_BLOCKS), "C vs Python")
 
 
-# --- the plant FMU of both flavours --------------------------------------------------------
-
-
-def test_plant_fmus_with_mass_options_give_the_same_run(python_fmus, native_fmus):
-    """Both plant FMUs, z, roll, pitch free, centre of mass offset, footprint, e = 0.5, no
-    amplifier error: 150 steps of a lift 10 % above the weight from flat rest (tipping up on
-    the corner nearest the centre of mass), then 250 with no current (back down onto the
-    corners). Every output at every step within STATE_ULPS (the state) or STEP_ULPS (volts,
-    the wrench) of its block's magnitude."""
-    from helpers import Host
-
-    on = {"com_x": COM[0], "com_y": COM[1], "com_z": COM[2], "foot_x": FOOT[0],
-          "foot_y": FOOT[1], "free_roll": True, "free_pitch": True, "restitution": 0.5,
-          "amp_err": 0.0}
-    i_lift = coil_currents(1.1 * P.m * P.g, 0.0, 0, 0, P.tau, P.K_f0, P.K2, P.K3)
-    names = [f"i_{c}" for u in "ABCD" for c in (f"{u}1", f"{u}2", f"{u}3")]
-    outs = ([*"x y z roll pitch yaw vx vy vz wx wy wz".split()], [STATE_ULPS] * 12)
-    volts = ([f"u_{u}{j}" for u in "ABCD" for j in (1, 2, 3)] + "Fx Fy Fz Tx Ty Tz".split(),
-             [STEP_ULPS] * 18)
-    runs = {}
-    for flavour, fmus in (("python", python_fmus), ("native", native_fmus)):
-        h = Host(fmus["MaglevPlanarMotor"], flavour)
-        h.init(**on, **dict(zip(names, i_lift.tolist(), strict=True)))
-        rows = []
-        for k in range(400):
-            if k == 150:
-                h.fmu.setReal([h.vr[n].valueReference for n in names], [0.0] * 12)
-            h.run(1)
-            rows.append([h.get(n) for n in outs[0] + volts[0]]
-                        + [h.fmu.getBoolean([h.vr["contact"].valueReference])[0]])
-        runs[flavour] = np.array(rows, float)
-        if flavour == "native":
-            h.fmu.freeInstance()
-    py, c = runs["python"], runs["native"]
-    assert py[149, 2] > 1e-6 and abs(py[149, 4]) > 1e-6 and py[-1, -1] == 1   # tipped, back
-    np.testing.assert_array_equal(c[:, -1], py[:, -1])
-    blocks = (*RUN_BLOCKS[:4], slice(12, 24), slice(24, 30))      # q, qd, u, wrench
-    assert_close_rel(c[:, :-1], py[:, :-1], outs[1] + volts[1], block_scale(py[:, :-1], *blocks),
-                     "native vs pythonfmu")
+# (the plant FMU of both flavours with these options: tests/test_fmus.py, PLANT_OPTIONS)
