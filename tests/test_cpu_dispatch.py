@@ -180,8 +180,9 @@ def worker(lib_path: str, out: str) -> None:
 
 # --- the test ---------------------------------------------------------------------------------
 def _run_variant(lib_path: str, out: Path, env_over: dict) -> str:
-    env = {**os.environ, **env_over, "OPENBLAS_VERBOSE": "2"}
-    env.pop("OPENBLAS_CORETYPE", None) if "OPENBLAS_CORETYPE" not in env_over else None
+    env = {k: v for k, v in os.environ.items()      # the variant's settings only
+           if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
+    env.update(env_over, OPENBLAS_VERBOSE="2")
     code = ("import sys; sys.path.insert(0, sys.argv[1]); import test_cpu_dispatch as t; "
             "from numpy.lib.introspect import opt_func_info as o; "
             "print('complex multiply:', o('multiply', 'complex128')['multiply']['DDD']"
