@@ -247,6 +247,7 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
     stream = None
     if outdir_p is not None:            # Parquet for a '.parquet' outputs.file, else CSV
         kind = parquet.ParquetStream if parquet.wanted(sc.results_file) else CsvStream
+        (outdir_p / sc.results_file).parent.mkdir(parents=True, exist_ok=True)  # "sub/r.csv"
         stream = kind(outdir_p, sc.results_file)
 
     def sink(m) -> None:
@@ -274,7 +275,7 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
             stream.finish(out.recording, False)      # renamed with the others at the end
         except OSError as e:
             w.failed(e, csv.name)
-        files["results"] = csv.name
+        files["results"] = marked(sc.results_file, False)
         if w.error is not None and csv.is_file() and not parquet.wanted(csv.name):
             # no torn row: cut to the last whole one
             kept_rows = cut_to_last_row(csv)

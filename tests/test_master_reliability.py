@@ -442,3 +442,16 @@ def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, s
     n = len(cases.read_text().splitlines())
     assert f"sweep: {n}/12 cases in " in out and "left; rerun the same command" in err
     assert not [k for k in kids if _alive(k)]
+
+
+def test_results_in_a_subfolder_of_outdir(sleeper, tmp_path):
+    """outputs.file "sub/r.csv": the folder is made (on 2db306e and before this, a
+    FileNotFoundError; here it ended the run with 'cannot write')."""
+    doc = slow_doc(sleeper, "", stop=0.02, sleep_us=0.0)
+    doc["outputs"]["file"] = "sub/r.csv"
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    assert main(["run", str(sc), "-o", str(out), "-q"]) == 0
+    assert len(_lines(out / "sub" / "r.csv")) == 22 and (out / "sub" / "r.units.csv").is_file()
+    assert json.loads((out / "summary.json").read_text())["files"]["results"] == "sub/r.csv"
