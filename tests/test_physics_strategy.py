@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from tolerances import assert_close_rel
 
 from maglev.params import PAPER, PAPER_SCENARIO
 from maglev.strategy import (
@@ -35,7 +36,8 @@ def test_false_gap_zeroes_speed_at_desired_gap(z_ce):
     # Eq (13): the bracket of Eq (12) vanishes at z_ce for z_cf of Eq (14)
     z_cf = false_gap(z_ce, TAU)
     bracket = (1 / K) * math.exp(K * z_cf) * (1 - math.exp(-K * z_ce)) - z_ce
-    assert abs(bracket) < 1e-15
+    # a difference of two terms of z_ce's size after exp/log of arguments < 1: 8 ulp of z_ce
+    assert_close_rel(bracket, 0.0, 8, z_ce, "the bracket of Eq (12) at z_ce")
 
 
 def test_run_time_paper_value():
@@ -82,7 +84,9 @@ def test_descent_mirrors_rise():
 
     t_run = run_time(z_ce, TAU, G)
     sol = solve_ivp(f, [0, t_run], [z_ce, 0.0], rtol=1e-13, atol=1e-18, method="DOP853")
-    assert abs(sol.y[0, -1]) < 1e-12
+    # the ODE's accuracy (rtol 1e-13): 1e-9 of the 1 mm gap (1 pm); 1 nm/s, 6e-8 of the
+    # rise's 16 mm/s peak speed
+    assert abs(sol.y[0, -1]) < 1e-9 * z_ce
     assert abs(sol.y[1, -1]) < 1e-9
 
 
@@ -91,9 +95,11 @@ def test_rise_power_is_force_times_speed():
     z_cf = false_gap(z_ce, TAU)
     z = np.linspace(0, z_ce, 11)
     v = rise_speed(z, z_ce, TAU, G)
-    assert v[0] == 0 and abs(v[-1]) < 1e-12
+    # exact at both ends: the bracket is written about the nearer end (expm1(0) = 0)
+    assert v[0] == 0 and v[-1] == 0
     P = rise_power(z, z_ce, TAU, M, G)
-    np.testing.assert_allclose(P, M * G * np.exp(K * (z_cf - z)) * v, rtol=1e-14)
+    # exact: rise_power's own expression in the same order
+    np.testing.assert_array_equal(P, M * G * np.exp(K * (z_cf - z)) * v)
 
 
 @pytest.mark.parametrize("z_ce, p", [(0.5e-3, 0.44), (1e-3, 0.88), (2e-3, 1.76), (3e-3, 2.64)])
@@ -103,7 +109,10 @@ def test_max_power_fig4(z_ce, p):
     # Eq (27) as printed (corrected): m g sqrt(2 g [(tau/pi)(e^{k z_cf} - 1) - z_cf])
     z_cf = false_gap(z_ce, TAU)
     eq27 = M * G * math.sqrt(2 * G * ((math.exp(K * z_cf) - 1) / K - z_cf))
-    assert max_power(z_ce, TAU, M, G) == pytest.approx(eq27, rel=1e-12)
+    # e^x - 1 (x = k z_cf ~ 0.06-0.18) loses 1/x, the subtraction of z_cf 2/x more, the sqrt
+    # halves it: 4 / x^2 ulp covers the printed form's rounding (22 ulp seen at 0.5 mm)
+    x = K * z_cf
+    assert_close_rel(max_power(z_ce, TAU, M, G), eq27, 4 / x**2, what="Eq (27)")
     # and it is close to the curve's true maximum ("approximately", Eq 27): the peak lies
     # a little above z_cf, by 0.1 / 0.4 / 1.5 / 3.4 % for the four gaps
     z = np.linspace(0, z_ce, 20001)
@@ -145,7 +154,10 @@ def test_top_height_inverts_false_gap_and_gives_fig3_peak():
     from maglev.strategy import top_height
 
     for z_ce in Z_CF:
-        assert top_height(false_gap(z_ce, TAU), TAU) == pytest.approx(z_ce, rel=1e-12)
+        # k z = s + W0(-s e^{-s}) cancels near s = 1 and W0 is near its branch point: each
+        # costs ~1 / (k z_ce): 4 / (k z_ce)^2 ulp (135 seen at 0.5 mm, budget 1000)
+        assert_close_rel(top_height(false_gap(z_ce, TAU), TAU), z_ce, 4 / (K * z_ce) ** 2,
+                         what="top_height(z_cf)")
     # Fig 3: the naive z_ce = 1 mm current from rest peaks at 2.063 mm (READING_NOTES)
     top = top_height(1e-3, TAU)
     assert top == pytest.approx(2.063e-3, rel=2e-4)
