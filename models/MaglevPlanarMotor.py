@@ -40,6 +40,9 @@ class MaglevPlanarMotor(Fmi2Slave):
                                M_units=self.M_units)
         except ValueError as e:
             fail("MaglevPlanarMotor", str(e))
+        why = self.plant.domain_error()
+        if why:
+            fail("MaglevPlanarMotor", f"initial pose: {why}")
         self._publish()
 
     def do_step(self, current_time, step_size):

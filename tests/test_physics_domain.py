@@ -81,13 +81,26 @@ def test_current_errors_are_named_alike(physics_lib):
     assert domain.current_error(np.zeros(12)) is None
 
 
-def test_plant_refuses_an_initial_pose_outside_the_domain():
+def test_the_plants_domain_error_at_a_held_attitude():
+    """The held-attitude shortcut of Plant.domain_error gives state_error's verdicts."""
     body = Body.from_params(PAPER)
-    with pytest.raises(ValueError, match="initial pose: roll = 0.01 rad, pitch = 0 rad: tilt "
-                       "beyond the footprint"):
-        Plant(PAPER, body, np.array([0, 0, 0, 0.01, 0, 0.0]))
-    with pytest.raises(ValueError, match=r"initial pose: z = 0.02 m is beyond"):
-        Plant(PAPER, body, np.array([0, 0, 0.02, 0, 0, 0.0]))
+    assert Plant(PAPER, body, np.array([0, 0, 1e-3, 0, 0, 0.0])).domain_error() is None
+    assert Plant(PAPER, body, np.array([0, 0, 0, 0.01, 0, 0.0])).domain_error().startswith(
+        "roll = 0.01 rad, pitch = 0 rad: tilt beyond the footprint")
+    assert Plant(PAPER, body, np.array([0, 0, 0.02, 0, 0, 0.0])).domain_error().startswith(
+        "z = 0.02 m is beyond")
+
+
+@pytest.mark.parametrize("flavour", ["python", "native"])
+def test_both_plant_fmus_refuse_an_initial_pose_outside_the_domain(request, flavour):
+    from test_fmus import Host
+
+    h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"], flavour)
+    with pytest.raises(Exception, match=r"status 3 \(error\)"):
+        h.init(roll0=0.01)
+    assert any(m.startswith("MaglevPlanarMotor: initial pose: roll = 0.01 rad, pitch = 0 rad: "
+                            "tilt beyond the footprint") for s, m in h.messages if s == 3)
+    h.fmu.freeInstance()
 
 
 # --- both plant FMUs ----------------------------------------------------------------------
@@ -136,14 +149,16 @@ def test_both_plant_fmus_fail_the_step_that_leaves_the_domain(python_fmus, nativ
 
 
 def test_cosim_run_fails_with_the_rows_kept(native_fmus, tmp_path):
-    """The paper scenario with a controller that assumes 1/94 of the force constant: the
-    mover shoots up and the plant stops the run at z > tau; exit 1, the rows up to the
-    failing step in the .incomplete CSV, the message naming variable, time and cause."""
+    """The paper scenario with a controller that assumes 1/94 of the force constant and a
+    current limit raised to 1000 A: the mover shoots up and the plant stops the run at
+    z > tau; exit 1, the rows up to the failing step in the .incomplete CSV, the message
+    naming variable, time and cause."""
     res = subprocess.run(
         [sys.executable, "-m", "cosim.cli", "run", str(ROOT / "scenarios" /
                                                   "paper_takeoff_hover_landing.json"),
          "--fmu-dir", str(native_fmus["MaglevPlanarMotor"].parent), "--no-plots", "-q",
-         "-o", str(tmp_path), "--set", "controller.K_f0=-0.05", "--stop-time", "0.02"],
+         "-o", str(tmp_path), "--set", "controller.K_f0=-0.05", "--set", "controller.i_max=1000",
+         "--stop-time", "0.02"],
         capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 1, res.stderr
     assert "MaglevPlanarMotor: at t = 0.00762 s: z = 0.0177" in res.stderr

@@ -73,8 +73,9 @@ int model_initialize(Values *v, void *state, char *msg) {
         return 1;
     }
     if (plant_domain_error(&s->plant, why)) {
-        snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: initial pose: %s", why);
-        snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
+        if (snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: initial pose: %s", why)
+            >= MESSAGE_MAX)
+            msg[MESSAGE_MAX - 1] = '\0';
         return 1;
     }
     if (check_ranges(v, msg)) return 1;

@@ -131,9 +131,6 @@ class Plant:
             roll, pitch = float(self.mover.q[3]), float(self.mover.q[4])
             self._drops = (domain.drop(roll, pitch, self._footprint),
                            domain.drop(roll, pitch, self._coils))
-        why = self.domain_error()
-        if why:
-            raise ValueError(f"initial pose: {why}")
 
     def _kf_scale(self) -> float:
         if not self.scaled:
