@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import EPS, assert_close_rel, sum_ulps
 
 from maglev import noise
 from maglev.commutation import coil_currents
@@ -23,7 +24,6 @@ from maglev.params import PAPER
 from maglev.plant import Plant
 from maglev.power import SENSING, Adc, PowerMeter, adc_convert, adc_lsb, inductive_power
 
-EPS = np.finfo(float).eps
 BITS, FS = 12, 10.0                 # a coarse ADC, so that an LSB (4.9 mV) is easy to see
 LSB = 2 * FS / 2**BITS
 
@@ -55,16 +55,17 @@ def test_lsb_and_codes():
     assert codes.min() >= -2**(BITS - 1) and codes.max() <= 2**(BITS - 1) - 1
     # nearest code: no other code is closer (checked with integers of the neighbours)
     for d in (-1, 1):
-        assert np.all(np.abs(x - q) <= np.abs(x - (codes + d) * LSB) * (1 + 1e-12))
+        # the products code LSB round by half an ulp of FS each
+        assert np.all(np.abs(x - q) <= np.abs(x - (codes + d) * LSB) + EPS * FS)
 
 
 def test_quantisation_error_bounded_by_half_lsb_and_uniform_without_noise():
     # values spread over the whole range: the error is uniform on [-LSB/2, LSB/2]
     x = np.random.default_rng(2).uniform(-FS, FS - LSB, 200_000)
     e = adc_convert(x, LSB, BITS) - x
-    # x / LSB rounds by <= 2^-53 2^11 LSB, the product c LSB by half an ulp of FS: far below
-    # 1e-9 of LSB/2
-    assert np.abs(e).max() <= LSB / 2 * (1 + 1e-9)
+    # x / LSB rounds by <= 2^-53 2^11 LSB = eps FS / 2, the product c LSB by half an ulp of
+    # FS: eps FS together
+    assert np.abs(e).max() <= LSB / 2 + EPS * FS
     assert np.abs(e).max() > 0.499 * LSB
     # rms of a uniform error: LSB / sqrt(12); the relative standard error of the mean square
     # is sqrt(1/180) 12 / sqrt(M) = 0.2 % for M = 2e5, of the rms half that: 0.5 % is 10 sigma
@@ -80,7 +81,7 @@ def test_quantisation_error_with_dither_is_uniform_noise():
     r = read_all(adc, held(x0, m))
     n = reference_gaussians(seed, noise.STREAMS["adc_u"], 6 * m).reshape(m, 6) * LSB
     e = r - (x0 + n)
-    assert np.abs(e).max() <= LSB / 2 * (1 + 1e-9)
+    assert np.abs(e).max() <= LSB / 2 + 2 * EPS * FS     # as above, and x0 + n rounded
     # 1.2e5 values: rms within 0.5 % (about 3.5 standard errors of a uniform's rms, with
     # the residual non-uniformity of 1 LSB gaussian dither, ~exp(-2 pi^2) = 3e-9, negligible)
     assert np.sqrt(np.mean(e**2)) == pytest.approx(LSB / math.sqrt(12), rel=5e-3)
@@ -111,13 +112,15 @@ def test_averaging_a_held_value_helps_quantisation_only_with_dither(sigma):
     bias = (np.mean(r) - x0) / LSB
     if sigma == 0:   # every conversion the same code (the series converges too slowly here)
         assert np.all(r == 123 * LSB)
-        assert bias == pytest.approx(-frac, abs=1e-9)
+        # the mean of equal codes (pairwise sums) minus x0: ulps of the 123-LSB value
+        assert_close_rel(bias, -frac, 64, 123.0, "bias without noise")
         return
     # standard error of the mean of 6 m N conversions: sqrt(sigma^2 + 1/12) / sqrt(6 m N)
     # LSB (6e-4 and 9e-4 LSB); 5 of them
     se = math.sqrt(sigma**2 + 1 / 12) / math.sqrt(6 * m * N)
     assert bias == pytest.approx(fourier_bias(frac, sigma), abs=5 * se)
-    assert abs(fourier_bias(frac, sigma) - fourier_bias(frac, sigma, 400)) < 1e-12
+    # converged: beyond 200 terms e^{-2 pi^2 k^2 sigma^2} underflows (sigma >= 0.25)
+    assert fourier_bias(frac, sigma) == fourier_bias(frac, sigma, 400)
     if sigma == 0.5:
         assert abs(bias) < 0.01                  # dither: the average is nearly unbiased
 
@@ -211,14 +214,19 @@ def test_inductive_power_first_sample_and_sample_period():
     u, i0, i1 = np.full(6, 5.0), np.full(6, 1.0), np.full(6, 1.5)
     assert pm.measure(u, i0, 1e-5)[0] == 6 * (5.0 - PAPER.R)          # first sample: 0
     P = pm.measure(u, i1, 2e-5)[0]
-    assert P == pytest.approx(6 * (5 * 1.5 - PAPER.R * 1.5**2 - 2e-3 * 1.5 * 0.5 / 2e-5),
-                              rel=1e-14)
+    # 18 products summed in two orders, of the sum of |terms| (~530 W)
+    terms = 6 * (5 * 1.5 + PAPER.R * 1.5**2 + 2e-3 * 1.5 * 0.5 / 2e-5)
+    assert_close_rel(P, 6 * (5 * 1.5 - PAPER.R * 1.5**2 - 2e-3 * 1.5 * 0.5 / 2e-5),
+                     sum_ulps(18), terms, "P_z with L_hat")
     # no period given: the meter's dt (the paper's 10 us)
     pm2 = PowerMeter(PAPER.R, "none", L_hat=2e-3)
     pm2.measure(u, i0)
-    assert pm2.measure(u, i1)[0] == pytest.approx(
-        6 * (5 * 1.5 - PAPER.R * 1.5**2 - 2e-3 * 1.5 * 0.5 / 1e-5), rel=1e-14)
-    assert inductive_power(i1, i0, 1e-5) == pytest.approx(6 * 1.5 * 0.5 / 1e-5, rel=1e-15)
+    terms = 6 * (5 * 1.5 + PAPER.R * 1.5**2 + 2e-3 * 1.5 * 0.5 / 1e-5)
+    assert_close_rel(pm2.measure(u, i1)[0],
+                     6 * (5 * 1.5 - PAPER.R * 1.5**2 - 2e-3 * 1.5 * 0.5 / 1e-5), sum_ulps(18),
+                     terms, "P_z with the meter's dt")
+    # 6 equal terms summed against one product chain: 4 ulp
+    assert_close_rel(inductive_power(i1, i0, 1e-5), 6 * 1.5 * 0.5 / 1e-5, 4, what="L term")
 
 
 # --- parameters -------------------------------------------------------------------------------
