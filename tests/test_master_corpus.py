@@ -211,6 +211,11 @@ CORPUS = [
     Bad("sweep: a non-UTF-8 scenario", ["sweep", "{d}/s.json", "-o", "{d}/sw"],
         {"s.json": b'{"format": "1.0", "description": "\xff"}'},
         fragment="{d}/s.json: not UTF-8 text"),
+    Bad("sweep: a scenario name of 300 characters (OSError ENAMETOOLONG)",
+        ["sweep", "{d}/" + "s" * 300 + ".json", "-o", "{d}/sw"],
+        fragment="cannot read scenario file: File name too long"),
+    Bad("sweep: a missing scenario", ["sweep", "{d}/nope.json", "-o", "{d}/sw"],
+        fragment="{d}/nope.json: scenario file not found"),
     Bad("sweep: an SSP package", ["sweep", "{d}/s.ssp", "-o", "{d}/sw"],
         {"s.ssp": ssp()}, fragment="{d}/s.ssp: SCENARIO: cosim sweep takes a scenario JSON "
                                    "file"),

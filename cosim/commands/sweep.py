@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..errors import BadInput, Issue, shorten
+from ..errors import BadInput, Issue
 from ._common import add_override_arguments, err, overrides_from_args
 
 NAME = "sweep"
@@ -72,9 +72,6 @@ def build_spec(args):
     from ..scenario import read_document
 
     scenario = Path(args.scenario)
-    if not scenario.is_file():
-        raise BadInput(Issue(f"scenario file not found: {shorten(args.scenario)}",
-                             json_path="SCENARIO"))
     if scenario.suffix.lower() == ".ssp":
         raise BadInput(Issue("cosim sweep takes a scenario JSON file, not an SSP package "
                              "(its cases are --set values on the scenario's document)",

@@ -170,7 +170,7 @@ class SweepSpec:
 def sidecar(scenario: Path) -> tuple[dict, Path | None]:
     """Defaults from SCENARIO_STEM.sweep.json next to the scenario (if present)."""
     p = scenario.with_name(scenario.stem + ".sweep.json")
-    if not p.is_file():
+    if not os.path.isfile(p):          # False also for a name too long to exist
         return {}, None
     doc = parse_json(p.read_bytes(), str(p))
     if not isinstance(doc, dict):
