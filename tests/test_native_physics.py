@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import PARAM_ORDER, arr, msgbuf, ptr, pvec
+from tolerances import STATE_ULPS, STEP_ULPS
 
 from maglev import noise, strategy, wrench
 from maglev.commutation import coil_currents
@@ -25,6 +26,11 @@ from maglev.power import PowerMeter
 
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "models" / "native" / "src"
+# plant run columns q, qd, u, i, wrench, contact, v_impact, touchdowns: the budgets of
+# tests/test_native_mass.py's runs with the mass options (here every run is exact)
+RUN_ULPS = np.r_[[STATE_ULPS] * 12, [STEP_ULPS] * 30, 0, STATE_ULPS, 0]
+RUN_BLOCKS = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 24),
+              slice(24, 36), slice(36, 42))
 
 
 @pytest.fixture(scope="module")
