@@ -29,6 +29,7 @@ from fmpy.fmi2 import (
     fmi2PendingStatus,
     fmi2Terminated,
 )
+from tolerances import assert_close_rel, sum_ulps
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -248,7 +249,8 @@ def test_values_and_steps(make, log):
         s.doStep(k * 0.1, 0.1)
         total += 3.0 * (0.5 * k) * 0.1      # the model's own sum, in the same order
     assert outputs(s) == (total, 15, "abc#15")
-    assert s.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(1.0, abs=1e-15)
+    # the host's k h plus h: two roundings
+    assert_close_rel(s.getRealStatus(fmi2LastSuccessfulTime), 1.0, 2, what="last time")
     assert s.getBooleanStatus(fmi2Terminated) is False
     for kind_call in (lambda: s.getStatus(fmi2DoStepStatus),
                       lambda: s.getStringStatus(fmi2PendingStatus),
@@ -274,7 +276,7 @@ def test_simulate_fmu(toy_fmu, make, log):
                             output_interval=0.1, start_values={"gain": 3.0, "u": 2.0},
                             output=["y", "count"])
     assert res["time"][-1] == pytest.approx(1.0)
-    assert res["y"][-1] == pytest.approx(6.0, rel=1e-12)
+    assert_close_rel(res["y"][-1], 6.0, sum_ulps(20), what="y")   # a 20-step sum
     assert res["count"][-1] == 20
     with pytest.raises(FMICallException):
         fmpy.simulate_fmu(str(toy_fmu[0]), fmu_instance=make("bad"), stop_time=1.0,
@@ -391,7 +393,7 @@ def test_fmu_state_restores_the_run_bit_for_bit(make, log):
     ahead = run(s, 7, 20)
     t_ahead = s.getRealStatus(fmi2LastSuccessfulTime)
     s.setFMUstate(state)
-    assert s.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(0.07, abs=1e-15)
+    assert_close_rel(s.getRealStatus(fmi2LastSuccessfulTime), 0.07, 2, what="last time")
     assert run(s, 7, 20) == ahead
     assert s.getRealStatus(fmi2LastSuccessfulTime) == t_ahead
     # fmi2GetFMUstate on an existing state overwrites it

@@ -4,10 +4,10 @@ built from what the sweep stored."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
+from tolerances import assert_close_rel
 
 from maglev.params import PAPER
 from validation import robustness as rb
@@ -25,7 +25,8 @@ def test_axes_convert_to_the_fmu_parameters():
         assert r_hat.x_of(repr(value)) == dT
     k_f = rb.BY_NAME["k_f"]
     # a 1 K warmer magnet weakens the force constant by 0.12 % (NdFeB)
-    assert math.isclose(dict(k_f.points)[1.0] / PAPER.K_f0, 1 - 1.2e-3, rel_tol=1e-15)
+    # K_f0 (1 + beta) divided by K_f0: a product and a division
+    assert_close_rel(dict(k_f.points)[1.0] / PAPER.K_f0, 1 - 1.2e-3, 2, what="k_f at +1 K")
     assert rb.BY_NAME["thermal"].x_of("true") == 1.0
     assert rb.BY_NAME["turns"].x_of("bars") == 0.0
 

@@ -40,7 +40,7 @@ def test_paper_metrics_of_a_landing():
     assert m["landed"] is True
     assert m["touchdown_speed"] == 4e-3
     assert m["fall_height"] == pytest.approx(2e-6)
-    assert m["switch_dz"] == pytest.approx(0.0, abs=1e-12)      # z[99] = z_ce
+    assert m["switch_dz"] == 0.0      # exact: linspace ends on its stop, z[99] = z_ce
     assert m["ripple_high"] == pytest.approx(1e-6, rel=1e-3)
     assert m["ripple"] == max(abs(m["ripple_low"]), m["ripple_high"])
 
