@@ -19,7 +19,7 @@ from typing import Any
 
 import jsonschema
 
-from .errors import BadInput, Issue, shorten
+from .errors import BadInput, Issue, shorten, shown
 
 FORMAT_VERSION = "1.0"
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -62,7 +62,13 @@ class Overrides:
                 issues.append(Issue(f"expected instance.variable=value, got {s!r}",
                                     json_path="--set"))
                 continue
-            sets[name.strip()] = parse_value(text.strip())
+            value = parse_value(text.strip())
+            if isinstance(value, float) and not math.isfinite(value):
+                issues.append(Issue(f"{shown(text.strip())} is not a finite number (the JSON "
+                                    "of a scenario has no NaN or Infinity either)",
+                                    json_path=f"--set {name.strip()}"))
+                continue
+            sets[name.strip()] = value
         fmus: dict[str, str] = {}
         for s in fmu_args or ():
             name, eq, path = s.partition("=")

@@ -231,6 +231,20 @@ CORPUS = [
         ["sweep", "{d}/s.json", "-o", "{d}/sw"],
         {"s.json": doc(metrics="no_such_module_here:f")},
         fragment="{d}/s.json: $.metrics: metrics 'no_such_module_here:f': cannot import"),
+    Bad("--set a value of 1e400 (accepted as inf)", ["check", "{d}/s.json", "--set",
+                                                     "g.k=1e400"],
+        {"s.json": doc()}, fragment="--set g.k: '1e400' is not a finite number"),
+    Bad("--set nan (accepted)", ["check", "{d}/s.json", "--set", "g.k=nan"],
+        {"s.json": doc()}, fragment="--set g.k: 'nan' is not a finite number"),
+    Bad("sweep: --timeout nan (ValueError)", ["sweep", "{d}/s.json", "-o", "{d}/sw",
+                                              "--timeout", "nan"],
+        {"s.json": doc()}, fragment="--timeout: --timeout must be a positive number of "
+                                    "seconds, got nan"),
+    Bad("sweep: 1e8 seeds (a list of 1e8 cases built before anything)",
+        ["sweep", "{d}/s.json", "-o", "{d}/sw", "--seeds", "100000000", "--seed-param",
+         "g.n"], {"s.json": doc()},
+        fragment="--seeds: 1 grid point(s) x 100000000 seed(s) = 100000000 cases; a sweep "
+                 "runs at most 1000000"),
     # echoed values stay readable
     Bad("a --set name of a megabyte (a 1 MB message)",
         ["check", "{d}/s.json", "--set", f"g.{LONG}=1"], {"s.json": doc()},

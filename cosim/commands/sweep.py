@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -9,6 +10,7 @@ from ..errors import BadInput, Issue
 from ._common import add_override_arguments, err, overrides_from_args
 
 NAME = "sweep"
+MAX_CASES = 10**6   # each case is a process: more would not end in any sensible time
 HELP = "run a scenario over seeds and parameter grids, in parallel; table and figures"
 DESCRIPTION = """Run SCENARIO once per case: every combination of the --vary grids (or, with
 --one-at-a-time, each grid alone around the scenario's values) times --seeds N seed indices.
@@ -89,14 +91,21 @@ def build_spec(args):
     if args.workers is not None and args.scheduler:
         issues.append(Issue("--workers and --scheduler exclude each other (the cluster's "
                             "workers run the cases)", json_path="--workers"))
-    if args.timeout is not None and args.timeout <= 0:
-        issues.append(Issue("--timeout must be positive", json_path="--timeout"))
+    if args.timeout is not None and not 0 < args.timeout < math.inf:
+        issues.append(Issue(f"--timeout must be a positive number of seconds, got "
+                            f"{args.timeout!r}", json_path="--timeout"))
     varies = []
     for text in args.vary:
         try:
             varies.append(sweep.parse_vary(text))
         except BadInput as e:
             issues.extend(e.issues)
+    points = (1 + sum(len(v.values) for v in varies) if args.one_at_a_time
+              else math.prod(len(v.values) for v in varies))
+    if points * max(args.seeds, 1) > MAX_CASES:
+        issues.append(Issue(f"{points} grid point(s) x {args.seeds} seed(s) = "
+                            f"{points * args.seeds} cases; a sweep runs at most {MAX_CASES} "
+                            "(split it over several OUTDIRs)", json_path="--seeds"))
     success = []
     for text in (args.success if args.success is not None else defaults.get("success", [])):
         try:
