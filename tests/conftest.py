@@ -111,7 +111,31 @@ def pytest_configure(config):
     FMU2Slave._master_patched = True
 
 
-# --- the project's FMUs, built once per session ------------------------------------------
+# --- the project's FMUs, built once per test run ---------------------------------------------
+def built_once(tmp_path_factory, name: str, build) -> Path:
+    """The folder `name` where build(folder) ran once in this test run. Under pytest-xdist the
+    workers share it (in the run's base temp folder): the first builds it under a lock, the
+    others wait and reuse it; nothing is written into the repository."""
+    import fcntl
+    import os
+    import shutil
+
+    if "PYTEST_XDIST_WORKER" not in os.environ:
+        dest = tmp_path_factory.mktemp(name)
+        build(dest)
+        return dest
+    root = tmp_path_factory.getbasetemp().parent         # one per run, shared by its workers
+    dest, done = root / name, root / f"{name}.done"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)                   # released when the file closes
+        if not done.exists():
+            shutil.rmtree(dest, ignore_errors=True)        # a worker that died building
+            dest.mkdir()
+            build(dest)
+            done.touch()
+    return dest
+
+
 @pytest.fixture(scope="session")
 def python_fmus(tmp_path_factory) -> dict[str, Path]:
     """The pythonfmu flavour (models/build.py): model name -> .fmu path. Built in a fresh
@@ -120,7 +144,7 @@ def python_fmus(tmp_path_factory) -> dict[str, Path]:
 
     from models.build import MODELS
 
-    dest = build_fmus(tmp_path_factory.mktemp("fmus_python"))
+    dest = built_once(tmp_path_factory, "fmus_python", build_fmus)
     return {name: dest / f"{name}.fmu" for name in MODELS}
 
 
@@ -130,8 +154,8 @@ def native_fmus(tmp_path_factory) -> dict[str, Path]:
     from models.build_native import build_all
     from models.interface import INTERFACES
 
-    dest = tmp_path_factory.mktemp("fmus_native")
-    build_all(dest, log=lambda *a: None)
+    dest = built_once(tmp_path_factory, "fmus_native",
+                      lambda d: build_all(d, log=lambda *a: None))
     return {name: dest / f"{name}.fmu" for name in INTERFACES}
 
 
@@ -142,8 +166,8 @@ def native3_fmus(tmp_path_factory) -> dict[str, Path]:
     from models.build_native import build_all
     from models.interface import INTERFACES
 
-    dest = tmp_path_factory.mktemp("fmus_native3")
-    build_all(dest, log=lambda *a: None, fmi_version=3)
+    dest = built_once(tmp_path_factory, "fmus_native3",
+                      lambda d: build_all(d, log=lambda *a: None, fmi_version=3))
     return {name: dest / f"{name}.fmu" for name in INTERFACES}
 
 
@@ -157,19 +181,23 @@ def physics_lib(tmp_path_factory):
     root = Path(__file__).resolve().parent.parent
     src = root / "models" / "native" / "src"
     here = root / "tests" / "native_physics"
-    out = tmp_path_factory.mktemp("native_physics") / "testapi.so"
-    cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2",
-           "-ffp-contract=off", "-shared", "-fPIC", "-fvisibility=hidden", f"-I{src}",
-           f"-I{here}", *map(str, sorted(here.glob("*.c"))), *map(str, sorted(src.glob("*.c"))),
-           "-o", str(out), "-lm"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    assert res.returncode == 0, f"the native physics test library does not build:\n{res.stderr}"
-    return ctypes.CDLL(str(out))
+
+    def build(dest):
+        cmd = ["gcc", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2",
+               "-ffp-contract=off", "-shared", "-fPIC", "-fvisibility=hidden", f"-I{src}",
+               f"-I{here}", *map(str, sorted(here.glob("*.c"))),
+               *map(str, sorted(src.glob("*.c"))), "-o", str(dest / "testapi.so"), "-lm"]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        assert res.returncode == 0, \
+            f"the native physics test library does not build:\n{res.stderr}"
+
+    return ctypes.CDLL(str(built_once(tmp_path_factory, "native_physics", build) / "testapi.so"))
 
 
 @pytest.fixture(scope="session")
 def fmi3_test_fmus(tmp_path_factory) -> dict[str, Path]:
     """The FMI 3.0 test FMUs of tests/fmi3_fmus/ (C), built once per session: name -> .fmu."""
-    from fmi3_fmus.fmi3_build import build_all
+    from fmi3_fmus.fmi3_build import MODELS, build_all
 
-    return build_all(tmp_path_factory.mktemp("fmi3_test_fmus"))
+    dest = built_once(tmp_path_factory, "fmi3_test_fmus", build_all)
+    return {name: dest / f"{name}.fmu" for name in MODELS}
