@@ -238,8 +238,9 @@ class _Checker:
                      ov.stop_time is None else stop_at)
             return None
         if n > MAX_STEPS:
-            self.err(f"stop - start = {span!r} s is {n} steps of {sc.step!r} s; cosim runs at "
-                     f"most {MAX_STEPS} steps: choose a larger step or a shorter run", stop_at)
+            steps = str(n) if n < 10**16 else f"{x:.3e}"      # not 300 digits
+            self.err(f"stop - start = {span!r} s is {steps} steps of {sc.step!r} s; cosim runs "
+                     f"at most {MAX_STEPS} steps: choose a larger step or a shorter run", stop_at)
             return None
         return n
 

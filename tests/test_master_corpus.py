@@ -146,6 +146,10 @@ CORPUS = [
         {"s.json": doc(experiment={"stop": 1e12, "step": 0.1})},
         fragment="$.experiment.stop: stop - start = 1000000000000.0 s is 10000000000000 steps "
                  "of 0.1 s; cosim runs at most 1000000000 steps"),
+    Bad("start -1e300 (a 300-digit number of steps in the message)",
+        ["check", "{d}/s.json"], {"s.json": doc(experiment={"start": -1e300, "stop": 1.0,
+                                                             "step": 0.1})},
+        fragment="is 1.000e+301 steps of 0.1 s"),
     Bad("--stop-time inf", ["check", "{d}/s.json", "--stop-time", "inf"],
         {"s.json": doc()}, fragment="--stop-time: stop (inf) must be a finite number"),
     Bad("--step nan", ["check", "{d}/s.json", "--step", "nan"],
