@@ -3,7 +3,8 @@ run-time dispatch (docs/native.md, "CPU dispatch").
 
 One worker (this file run as a script) computes the C-vs-Python equality runs (plant with
 the default and several options, the meter with its sensing options) and Python-only runs
-(the closed loop of the paper's setup, the observer's loop), and saves every array. The test
+(the closed loop of the paper's setup, the observer's loop, a mover with a centre-of-mass
+offset dropping onto its corners), and saves every array. The test
 runs the worker in subprocesses under the default environment, under other OpenBLAS kernels
 (OPENBLAS_CORETYPE) and with numpy's dispatched SIMD kernels off (NPY_DISABLE_CPU_FEATURES:
 baseline only), and asserts that the Python results are the same bytes in every variant and
@@ -154,13 +155,22 @@ def _plant_cases(lib):
 
 def _python_cases():
     from maglev import closed_loop, observer
-    from maglev.dynamics import Body
+    from maglev.dynamics import Body, Mover
     from maglev.params import PAPER, PAPER_SCENARIO
     from maglev.plant import Plant
 
     ctl, plant, meter = closed_loop.paper_setup(PAPER, PAPER_SCENARIO)
     run = closed_loop.simulate(ctl, plant, meter, 0.03, PAPER_SCENARIO.dt, 0.02)
     yield "closed_loop_paper", np.array([run[k] for k in sorted(run)])
+    body = Body.from_params(PAPER, free=(False, False, True, True, True, False),
+                            com=(0.004, -0.003, 0.012), foot=(0.1, 0.1))
+    mv = Mover(PAPER, body, np.array([0, 0, 6e-4, 0.002, 0.003, 0]))   # drops onto a corner
+    rows = []
+    for _ in range(80):
+        mv.step(np.zeros(12), 1e-4)
+        rows.append([*mv.q, *mv.qd, mv.contact, mv.v_impact, mv.touchdowns, mv.contact_force()])
+    assert rows[-1][14] >= 1
+    yield "mass_corner_drop", np.array(rows)
     logic = observer.ObserverLogic(observer.ObserverSettings(seed=3))
     plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=1)
     run = observer.simulate(logic, plant, 0.03, 1e-5, 0.0, 0.025)
