@@ -60,13 +60,9 @@ WINE_TOL = 1e-9  # m, on z
 
 
 @pytest.fixture(scope="module")
-def fmu_dir(tmp_path_factory) -> Path:
-    """The native FMUs (all four), built once for this module."""
-    from models.build_native import build_all
-
-    dest = tmp_path_factory.mktemp("native_fmus")
-    build_all(dest, force=True, log=lambda *a: None)
-    return dest
+def fmu_dir(native_fmus) -> Path:
+    """The folder of the native FMUs (conftest: built once per test run; read only here)."""
+    return next(iter(native_fmus.values())).parent
 
 
 @pytest.fixture(scope="module")
@@ -102,13 +98,12 @@ def exports_and_imports(text: str) -> tuple[set[str], list[str]]:
     return exports, imports
 
 
-def test_dlls_export_the_cs_api_and_import_only_system_dlls(fmu_dir):
+def test_dlls_export_the_cs_api_and_import_only_system_dlls(fmu_dir, tmp_path):
     fmus = sorted(fmu_dir.glob("*.fmu"))
     assert [f.stem for f in fmus] == sorted(INTERFACES)
     for fmu in fmus:
         name = fmu.stem
-        dll = fmu_dir / "dll" / f"{name}.dll"
-        dll.parent.mkdir(exist_ok=True)
+        dll = tmp_path / f"{name}.dll"
         with zipfile.ZipFile(fmu) as z:
             dll.write_bytes(z.read(f"binaries/win64/{name}.dll"))
         exports, imports = exports_and_imports(_objdump(dll))
