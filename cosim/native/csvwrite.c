@@ -46,6 +46,36 @@ static const uint64_t POW10[20] = {
     10000000000000ULL, 100000000000000ULL, 1000000000000000ULL, 10000000000000000ULL,
     100000000000000000ULL, 1000000000000000000ULL, 10000000000000000000ULL};
 
+static const char DIGIT_PAIRS[201] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+/* the decimal digits of v into out (no sign, no terminator); returns their number */
+static inline int put_digits(char *out, uint64_t v) {
+    int n = 1, i;
+    while (n < 20 && v >= POW10[n]) n++;
+    i = n;
+    while (v >= 100) {
+        const char *two = DIGIT_PAIRS + 2 * (v % 100);
+        v /= 100;
+        out[--i] = two[1];
+        out[--i] = two[0];
+    }
+    if (v >= 10) {
+        out[--i] = DIGIT_PAIRS[2 * v + 1];
+        out[--i] = DIGIT_PAIRS[2 * v];
+    } else out[--i] = (char)('0' + v);
+    return n;
+}
+
+/* n bytes (a few: no call to memcpy for them) */
+static inline char *put_bytes(char *p, const char *src, int n) {
+    int i;
+    for (i = 0; i < n; i++) p[i] = src[i];
+    return p + n;
+}
+
 /* Python's layout of digits d[0..n) (no trailing zeros) times 10^(decpt - n): exponent form
  * when decpt <= -4 or decpt > 16 ('1e-05', '1.5e+300', '1e+16'), else positional with at
  * least one digit after the point ('0.0001', '123.0', '1.5'). Returns the length. */
@@ -58,8 +88,7 @@ static int layout(char *out, int neg, const char *d, int n, int decpt) {
         *p++ = d[0];
         if (n > 1) {
             *p++ = '.';
-            memcpy(p, d + 1, (size_t)(n - 1));
-            p += n - 1;
+            p = put_bytes(p, d + 1, n - 1);
         }
         *p++ = 'e';
         *p++ = x < 0 ? '-' : '+';
@@ -71,20 +100,16 @@ static int layout(char *out, int neg, const char *d, int n, int decpt) {
         *p++ = '0';
         *p++ = '.';
         for (i = 0; i < -decpt; i++) *p++ = '0';
-        memcpy(p, d, (size_t)n);
-        p += n;
+        p = put_bytes(p, d, n);
     } else if (decpt >= n) {
-        memcpy(p, d, (size_t)n);
-        p += n;
+        p = put_bytes(p, d, n);
         for (i = n; i < decpt; i++) *p++ = '0';
         *p++ = '.';
         *p++ = '0';
     } else {
-        memcpy(p, d, (size_t)decpt);
-        p += decpt;
+        p = put_bytes(p, d, decpt);
         *p++ = '.';
-        memcpy(p, d + decpt, (size_t)(n - decpt));
-        p += n - decpt;
+        p = put_bytes(p, d + decpt, n - decpt);
     }
     return (int)(p - out);
 }
@@ -126,30 +151,6 @@ static int slow_digits(double x, char *d, int *decpt) {
         return nd;
     }
     return 0;                           /* not reached: 17 digits always read back */
-}
-
-static const char DIGIT_PAIRS[201] =
-    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
-    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
-    "8081828384858687888990919293949596979899";
-
-/* the decimal digits of v into out (no sign, no terminator); returns their number */
-static int put_digits(char *out, uint64_t v) {
-    char tmp[24], *p = tmp + sizeof tmp;
-    int n;
-    while (v >= 100) {
-        const char *two = DIGIT_PAIRS + 2 * (v % 100);
-        v /= 100;
-        *--p = two[1];
-        *--p = two[0];
-    }
-    if (v >= 10) {
-        *--p = DIGIT_PAIRS[2 * v + 1];
-        *--p = DIGIT_PAIRS[2 * v];
-    } else *--p = (char)('0' + v);
-    n = (int)(tmp + sizeof tmp - p);
-    memcpy(out, p, (size_t)n);
-    return n;
 }
 
 #if defined(__SIZEOF_INT128__)
@@ -225,10 +226,11 @@ static void mul_64_128(uint64_t a, u128 p, uint64_t w[3]) {
 /* digits of x = m 2^e (normal, e < 0) when 10^j fits 128 bits; 0 if it does not */
 static int fast_digits(uint64_t m, int e, int lower_half, char *d, int *decpt) {
     u128 p;
-    uint64_t w[3], xq, lo, hi, c;
+    uint64_t w[3], xq, xt, lo, hi;
     int k, j, t, sh = 2 - e, rx, rl, rh, incl = (m & 1) == 0, nd;
-    /* x in [2^E, 2^(E+1)): floor(log10 x) is k or k + 1 */
-    k = (int)floor((double)(e + 52) * 0.30102999566398120);
+    /* x in [2^E, 2^(E+1)): floor(log10 x) is k = floor(E log10 2) or k + 1 (78913 / 2^18
+     * is log10 2 closely enough for |E| < 2600; >> of a negative int floors in gcc/clang) */
+    k = ((e + 52) * 78913) >> 18;
     j = 17 - k;                 /* x 10^j in [1e17, 1e19) */
     if (j < 0 || j > 38 || sh >= 128) return 0;
     p = ((u128)POW10_128[j][0] << 64) | POW10_128[j][1];
@@ -241,8 +243,9 @@ static int fast_digits(uint64_t m, int e, int lower_half, char *d, int *decpt) {
     mul_64_128(4 * m - (lower_half ? 1 : 2), p, w);
     lo = shift_down(w, sh, &rl);
     if (rl != 0 || !incl) lo++;
-    /* the largest t with a multiple of 10^t in [lo, hi] */
+    /* the largest t with a multiple of 10^t in [lo, hi]; xt = floor(xq / 10^t) */
     t = 0;
+    xt = xq;
     {
         uint64_t l = lo, h = hi;
         while (t < 19) {
@@ -250,11 +253,12 @@ static int fast_digits(uint64_t m, int e, int lower_half, char *d, int *decpt) {
             if (l2 > h2) break;
             l = l2;
             h = h2;
+            xt /= 10;
             t++;
         }
     }
     {
-        uint64_t pt = POW10[t], cd = xq / pt * pt, a = xq - cd;
+        uint64_t pt = POW10[t], cd = xt * pt, a = xq - cd;
         int in_dn = cd >= lo, in_up = cd + pt <= hi && cd + pt >= cd, up;
         if (in_dn && in_up) {
             /* X' - cd = a + f (f = the fraction of x 10^j) against pt / 2 */
@@ -263,11 +267,11 @@ static int fast_digits(uint64_t m, int e, int lower_half, char *d, int *decpt) {
             else if (twice > pt) up = 1;
             else if (twice == pt) up = rx == 0 ? -1 : 1;
             else up = rx < 2 ? 0 : (rx == 2 ? -1 : 1);   /* twice + 1 == pt: f vs 1/2 */
-            if (up < 0) up = (cd / pt) & 1;             /* a tie: the even one */
+            if (up < 0) up = (int)(xt & 1);             /* a tie: the even one */
         } else up = !in_dn;
-        c = (up ? cd + pt : cd) / pt;
+        xt += (uint64_t)up;
     }
-    nd = put_digits(d, c);
+    nd = put_digits(d, xt);
     while (nd > 1 && d[nd - 1] == '0') { nd--; t++; }
     *decpt = nd + t - j;
     return nd;
@@ -344,6 +348,12 @@ static int write_all(int fd, const char *buf, size_t n) {
 
 #define OUT_BYTES (1 << 20)
 
+typedef struct {
+    uint64_t bits;
+    int len;                   /* 0: none yet */
+    char text[32];
+} Last;
+
 /* Rows row0 .. row0 + n_rows - 1 of the ring (slot = row % ring) as CSV lines appended to
  * fd: time t = start + (row dec) h, then the columns. Whole lines only go to write(), in
  * blocks of about OUT_BYTES. Returns 0, or the errno of the write that failed (*rows_out:
@@ -353,20 +363,41 @@ EXPORT int cosim_csv_rows(int fd, const CsvColumn *cols, int n_cols, long long r
                           double h, long long *rows_out) {
     size_t cap = OUT_BYTES + (size_t)(n_cols + 1) * 40, used = 0;
     char *buf = malloc(cap);
+    /* per column the last value's bytes and text: a value that did not change since the
+     * row before (a parameter, a state at rest, a held output) is copied, not formatted */
+    Last *last = calloc((size_t)(n_cols > 0 ? n_cols : 1), sizeof *last);
     long long r, done = 0;
     int err = 0;
     *rows_out = 0;
-    if (buf == NULL) return ENOMEM;
+    if (buf == NULL || last == NULL) {
+        free(buf);
+        free(last);
+        return ENOMEM;
+    }
     for (r = row0; r < row0 + n_rows; r++) {
         long long slot = r % ring;
         int c;
         used += (size_t)cosim_repr(start + (double)(r * dec) * h, buf + used);
         for (c = 0; c < n_cols; c++) {
             const CsvColumn *col = &cols[c];
+            const char *p = col->base + (size_t)slot * col->row_bytes + col->offset;
+            Last *l = &last[c];
+            uint64_t bits = 0;
             buf[used++] = ',';
-            used += (size_t)put_value(buf + used,
-                                      col->base + (size_t)slot * col->row_bytes + col->offset,
-                                      col->type);
+            if (col->type == T_DOUBLE || col->type == T_FLOAT) {
+                memcpy(&bits, p, col->type == T_DOUBLE ? 8 : 4);
+                if (l->len && bits == l->bits) {
+                    memcpy(buf + used, l->text, (size_t)l->len);
+                    used += (size_t)l->len;
+                    continue;
+                }
+                l->bits = bits;
+                l->len = put_value(l->text, p, col->type);
+                memcpy(buf + used, l->text, (size_t)l->len);
+                used += (size_t)l->len;
+                continue;
+            }
+            used += (size_t)put_value(buf + used, p, col->type);
         }
         buf[used++] = '\n';
         if (used >= OUT_BYTES) {
@@ -380,6 +411,7 @@ EXPORT int cosim_csv_rows(int fd, const CsvColumn *cols, int n_cols, long long r
         if (!err) done = n_rows;
     } else if (!err) done = n_rows;
     free(buf);
+    free(last);
     *rows_out = done;
     return err;
 }
