@@ -141,8 +141,9 @@ def test_turn_quadrature_converged(field_model):
         G32 = np.tensordot(ph, wrench_basis(R, params), axes=1).real
         G64 = np.tensordot(ph, _wrench_basis_general(R, params, 64), axes=1).real
         # per wave the integrand across the bundle is an entire function: Gauss-Legendre
-        # converges faster than any power; what is left is rounding (~1e-15)
-        assert np.abs(G32 - G64).max() / np.abs(G64).max() < 1e-13
+        # converges faster than any power; what is left is the rounding of 32- and 64-node
+        # sums: sum_ulps(64) of the wave sums' |terms| (4 seen)
+        assert_close_rel(G32, G64, sum_ulps(64), wave_scale([*p, *att], params), "32 vs 64")
 
 
 def test_turns_equal_bars_for_a_thin_bundle():

@@ -37,7 +37,9 @@ def test_field_decays_exponentially():
     x, y = RNG.uniform(-0.05, 0.05, (2, 20))
     for dz in (1e-3, 5e-3):
         ratio = field(x, y, dz, P) / field(x, y, 0.0, P)
-        np.testing.assert_allclose(ratio, math.exp(-K * dz), rtol=1e-12)
+        # the same factors but e^{-k z}: two roundings per component, 1.2 ulp seen
+        assert_close_rel(ratio, np.full_like(ratio, math.exp(-K * dz)), 4, math.exp(-K * dz),
+                         "e^{-k dz}")
 
 
 def test_field_form():
@@ -71,22 +73,29 @@ def _paper_currents(x, y, z_hat, F_z):
     return coil_currents(F_z, z_hat, x, y, P.tau, P.K_f0, P.K2, P.K3)
 
 
+def pure_lift_ulps(x, y) -> float:
+    """The commutation's cos(k x + phase) and Gamma's sin/cos(k x_c) round their arguments
+    (up to k (|x| + |y|) + 2 pi rad) to an ulp each: that many ulp of each term, in two
+    ways, plus the 12-term sums (74 ulp seen at |x|, |y| <= 0.2 m)."""
+    return sum_ulps(12) + 2 * (K * (abs(x) + abs(y)) + 2 * math.pi)
+
+
 def test_distribution_gives_pure_lift_at_random_positions():
     F = P.m * P.g
-    worst = 0.0
     for x, y, z in RNG.uniform([-0.2, -0.2, 0.0], [0.2, 0.2, 0.003], (300, 3)):
-        W = wrench_matrix([x, y, z, 0, 0, 0], P) @ _paper_currents(x, y, z, F)
-        assert W[2] == pytest.approx(F, rel=1e-12)
-        worst = max(worst, np.abs(W[[0, 1, 3, 4, 5]]).max() / F)
-    assert worst < 1e-9
+        G = wrench_matrix([x, y, z, 0, 0, 0], P)
+        i = _paper_currents(x, y, z, F)
+        assert_close_rel(G @ i, [0, 0, F, 0, 0, 0], pure_lift_ulps(x, y), np.abs(G) @ np.abs(i),
+                         "pure lift")
 
 
 def test_distribution_with_wrong_height_follows_eq8():
     F = P.m * P.g
     for x, y, z, z_hat in RNG.uniform([-0.2, -0.2, 0, 0], [0.2, 0.2, 0.003, 0.003], (50, 4)):
-        W = wrench_matrix([x, y, z, 0, 0, 0], P) @ _paper_currents(x, y, z_hat, F)
-        assert W[2] == pytest.approx(F * math.exp(K * (z_hat - z)), rel=1e-12)
-        assert np.abs(W[[0, 1, 3, 4, 5]]).max() < 1e-9 * F
+        G = wrench_matrix([x, y, z, 0, 0, 0], P)
+        i = _paper_currents(x, y, z_hat, F)
+        assert_close_rel(G @ i, [0, 0, F * math.exp(K * (z_hat - z)), 0, 0, 0],
+                         pure_lift_ulps(x, y) + 4, np.abs(G) @ np.abs(i), "Eq (8)")
 
 
 def test_exchanging_b_and_d_breaks_the_balance():
