@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from test_native_physics import arr, ptr
+from helpers import arr, ptr
 
 from maglev.controller import HOVERING, LANDED, RISING, Commutation, DesiredGapLogic, FalseGapLogic
 from maglev.limits import I_MAX, U_MAX, limit_command
@@ -110,7 +110,7 @@ def test_a_diverging_estimate_saturates_rather_than_commanding_meganewtons():
     ("DesiredGapController", {"K_f0": -0.05}),
 ])
 def test_both_controller_fmus_report_saturation(python_fmus, native_fmus, name, values):
-    from test_fmus import Host
+    from helpers import Host
 
     outs = {}
     for flavour, fmus in (("python", python_fmus), ("native", native_fmus)):
@@ -156,7 +156,7 @@ class FmuLogic:
 
 
 def test_both_observer_fmus_saturate_a_diverging_estimate(python_fmus, native_fmus):
-    from test_fmus import Host
+    from helpers import Host
 
     got = {}
     for flavour, fmus in (("python", python_fmus), ("native", native_fmus)):

@@ -71,7 +71,7 @@ CASES = [   # the examples of issue 23 item 7, and one per kind of range
 @pytest.mark.parametrize("name, values, text", CASES)
 def test_both_flavours_refuse_out_of_range_values_alike(python_fmus, native_fmus, name, values,
                                                         text):
-    from test_fmus import Host
+    from helpers import Host
 
     got = {}
     for flavour, fmus in (("python", python_fmus), ("native", native_fmus)):

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 import pytest
-from test_native_physics import ptr, pvec
+from helpers import ptr, pvec
 
 from maglev.commutation import coil_currents
 from maglev.dynamics import Body
@@ -125,7 +125,7 @@ def test_energy_balance_with_the_coupling_on():
 
 @pytest.mark.parametrize("amplifier", ["ideal", "current_loop"])
 def test_both_plant_fmus_agree_with_the_coupling_on(python_fmus, native_fmus, amplifier):
-    from test_fmus import Host
+    from helpers import Host
     from tolerances import STATE_ULPS
 
     values = {"amplifier": amplifier, "M_units": True, "amp_err": 0.0,
@@ -154,7 +154,7 @@ def test_both_plant_fmus_agree_with_the_coupling_on(python_fmus, native_fmus, am
 
 @pytest.mark.parametrize("flavour", ["python", "native"])
 def test_the_coupling_needs_a_coil_inductance(request, flavour):
-    from test_fmus import Host
+    from helpers import Host
 
     h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"], flavour)
     with pytest.raises(Exception, match=r"status 3 \(error\)"):

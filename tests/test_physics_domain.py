@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_native_physics import arr, msgbuf, ptr, pvec
+from helpers import arr, msgbuf, ptr, pvec
 
 from maglev import domain
 from maglev.dynamics import Body
@@ -93,7 +93,7 @@ def test_the_plants_domain_error_at_a_held_attitude():
 
 @pytest.mark.parametrize("flavour", ["python", "native"])
 def test_both_plant_fmus_refuse_an_initial_pose_outside_the_domain(request, flavour):
-    from test_fmus import Host
+    from helpers import Host
 
     h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"], flavour)
     with pytest.raises(Exception, match=r"status 3 \(error\)"):
@@ -106,7 +106,7 @@ def test_both_plant_fmus_refuse_an_initial_pose_outside_the_domain(request, flav
 # --- both plant FMUs ----------------------------------------------------------------------
 def run_until_error(fmu, flavour, steps, **values):
     """(step index of the failure, its error message, z of the last good step)."""
-    from test_fmus import Host
+    from helpers import Host
 
     h = Host(fmu, flavour)
     h.init(amp_err=0.0, **values)

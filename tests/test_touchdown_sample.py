@@ -30,7 +30,7 @@ def test_a_bounce_shows_contact_at_its_touchdown_sample(request, flavour):
     """Dropped from 20 um with restitution 0.5: each impact flips the speed within its step,
     so the mover is airborne at the sample's end; contact is still true there, where
     v_impact records the impact, and false in between."""
-    from test_fmus import Host
+    from helpers import Host
 
     h = Host(request.getfixturevalue(f"{flavour}_fmus")["MaglevPlanarMotor"], flavour)
     h.init(amp_err=0.0, z0=20e-6, restitution=0.5)
