@@ -455,3 +455,36 @@ def test_results_in_a_subfolder_of_outdir(sleeper, tmp_path):
     assert main(["run", str(sc), "-o", str(out), "-q"]) == 0
     assert len(_lines(out / "sub" / "r.csv")) == 22 and (out / "sub" / "r.units.csv").is_file()
     assert json.loads((out / "summary.json").read_text())["files"]["results"] == "sub/r.csv"
+
+
+def test_a_sweep_on_a_full_disk_stops_with_whole_records_and_a_message(sleeper, tmp_path,
+                                                                      small_disk):
+    """On 2db306e: a traceback (OSError) and a torn last line in cases.jsonl."""
+    disk, limit = small_disk
+    out = disk / "sw"
+    out.mkdir()
+    # cases.jsonl nearly fills its first 4 kB (a record of another sweep): a record or two
+    # more fit; the tmpfs keeps 2 pages for the lock and sweep.json
+    (out / "cases.jsonl").write_text(json.dumps({"id": "other", "pad": "x" * 3600}) + "\n")
+    if limit is None:
+        (disk / "filler").write_bytes(bytes(188 * 1024))
+    else:
+        def limit():
+            import resource
+
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+    sc = tmp_path / "s.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.01, sleep_us=0.0)))
+    values = ",".join(str(i) for i in range(20))
+    r = subprocess.run([*COSIM, "sweep", str(sc), "--vary", f"s.sleep_us={values}", "-o",
+                        str(out), "--workers", "2", "-q", "--no-plots"], capture_output=True,
+                       text=True, preexec_fn=limit)
+    assert r.returncode == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    lines = _lines(out / "cases.jsonl")[1:]
+    assert 0 < len(lines) < 20 and all(json.loads(x)["status"] == "ok" for x in lines)
+    assert f"cannot write the sweep's files in {out}: " in r.stderr
+    assert f" (cases.jsonl); cases.jsonl holds {len(lines)} finished case(s): rerun the same " \
+           "command to resume" in r.stderr
+    assert not (out / ".cosim.lock").exists()

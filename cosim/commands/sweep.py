@@ -170,6 +170,14 @@ def run(args) -> int:
         out = sweep.run_sweep(spec, outdir, workers=args.workers, scheduler=args.scheduler,
                               progress=not args.quiet, retry_failed=args.retry_failed,
                               plots=not args.no_plots, report_only=args.report_only)
+    except OSError as e:        # a full disk: the running cases are killed by then
+        ids = {c.id for c in spec.cases()}
+        kept = sum(1 for k in sweep.read_records(outdir / sweep.CASES_FILE) if k in ids)
+        err(f"cannot write the sweep's files in {outdir}: {e.strerror or e}"
+            + (f" ({Path(e.filename).name})" if e.filename else "")
+            + f"; {sweep.CASES_FILE} holds {kept} finished case(s): rerun the same command "
+              "to resume")
+        return 1
     finally:
         if lock is not None:
             lock.release()

@@ -44,18 +44,32 @@ def _repair_tail(path: Path) -> None:
 
 
 class Appender:
+    """cases.jsonl opened for appending whole records: a record that cannot be written (a
+    full disk) is cut off again and the error raised, so the file holds whole lines only."""
+
     def __init__(self, path: Path):
         path.parent.mkdir(parents=True, exist_ok=True)
         _repair_tail(path)
-        self.f = open(path, "a", encoding="utf-8")  # noqa: SIM115
+        self.path = path
+        self.fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         self.lock = threading.Lock()
 
     def write(self, rec: dict) -> None:
-        line = json.dumps(rec) + "\n"
+        data = memoryview((json.dumps(rec) + "\n").encode("utf-8"))
         with self.lock:
-            self.f.write(line)
-            self.f.flush()
-            os.fsync(self.f.fileno())
+            size = os.fstat(self.fd).st_size
+            try:
+                while data:
+                    data = data[os.write(self.fd, data):]
+                os.fsync(self.fd)
+            except OSError as e:
+                try:
+                    os.ftruncate(self.fd, size)
+                except OSError:
+                    pass        # then read_records drops the torn line on resume
+                raise OSError(e.errno, e.strerror, str(self.path)) from None
 
     def close(self) -> None:
-        self.f.close()
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
