@@ -15,7 +15,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from helpers import Host
-from tolerances import assert_results_close
+from tolerances import EPS, STATE_ULPS, STEP_ULPS, assert_close_rel, assert_results_close, sum_ulps
 
 from maglev import electrics
 from maglev.commutation import coil_currents
@@ -109,11 +109,15 @@ def test_plant_alone_equals_mover(fmus):
     for _ in range(n):
         mv.step(i, h)
         z.append(mv.q[2])
-    # same code; fmpy's step sizes differ from h in the last bit, hence not bit for bit
-    np.testing.assert_allclose(res["z"], np.array(z), rtol=1e-12, atol=1e-20)
+    # same code (native: its C mirror); fmpy's step sizes t_(k+1) - t_k differ from h by up
+    # to an ulp of t, which moves z by <= n v_max ulp(t_end), on top of a run's STATE_ULPS
+    z = np.array(z)
+    dz = STATE_ULPS * EPS * np.abs(z).max() + n * np.abs(res["vz"]).max() * np.spacing(n * h)
+    assert np.abs(res["z"] - z).max() <= dz
     W, e = mv.coil_outputs()
-    assert res["Fz"][-1] == pytest.approx(W[2], rel=1e-12)
-    assert res["u_A2"][-1] == pytest.approx(PAPER.R * i[1] + e[1], rel=1e-12)
+    # F_z = K(z) ..: that height error times k, plus STEP_ULPS; u = R i + e: STEP_ULPS
+    assert_close_rel(res["Fz"][-1], W[2], STEP_ULPS + PAPER.k * dz / EPS, what="Fz")
+    assert_close_rel(res["u_A2"][-1], PAPER.R * i[1] + e[1], STEP_ULPS, what="u_A2")
     assert not res["contact"][-1] and res["contact"][0]
 
 
@@ -142,8 +146,10 @@ def test_estimator_alone_equals_lift_power(fmus):
     k = np.arange(len(t) - 1)
     P_elec = (u[:, k] * i[:, k]).sum(0)
     P_R = PAPER.R * (i[:, k] ** 2).sum(0)
-    np.testing.assert_allclose(res["P_elec"][1:], P_elec, rtol=1e-13)
-    np.testing.assert_allclose(res["P_z"][1:], P_elec - P_R, rtol=1e-12, atol=1e-12)
+    # 6- and 12-term sums in other orders (BLAS or C loops vs numpy's), of each row's |terms|
+    ui = np.abs(u[:, k] * i[:, k]).sum(0)
+    assert_close_rel(res["P_elec"][1:], P_elec, sum_ulps(6), ui, "P_elec")
+    assert_close_rel(res["P_z"][1:], P_elec - P_R, sum_ulps(12), ui + P_R, "P_z")
 
 
 def test_estimator_paper_error_is_relative_and_bounded(fmus):
@@ -214,7 +220,7 @@ def test_controller_window_rule(fmus, P_z, edge):
     first_hover = t[np.argmax(mode == 2)]
     # output at t_{k+1} holds the decision sampled at t_k: the first sample time >= edge
     k_edge = math.ceil((t_run + edge * dT) / 1e-5 - 1e-9)
-    assert first_hover == pytest.approx((k_edge + 1) * 1e-5, abs=1e-12)
+    assert first_hover == (k_edge + 1) * 1e-5       # exact: the run's own grid k h
     assert set(mode[1:][t[1:] < first_hover]) == {1}
     z_cf = false_gap(1e-3, PAPER.tau)
     i_cf = coil_currents(PAPER.m * PAPER.g, z_cf, 0, 0, PAPER.tau, PAPER.K_f0, PAPER.K2,
