@@ -111,6 +111,16 @@ def pytest_configure(config):
     FMU2Slave._master_patched = True
 
 
+# --- the modules with the most long end-to-end runs (marked slow) first: pytest-xdist's
+# --dist loadfile hands the modules to its workers in this order, so that a long one does not
+# end the run alone
+def pytest_collection_modifyitems(session, config, items):
+    from collections import Counter
+
+    slow = Counter(item.path for item in items if item.get_closest_marker("slow"))
+    items.sort(key=lambda item: -slow[item.path])     # stable: module order otherwise
+
+
 # --- the project's FMUs, built once per test run ---------------------------------------------
 def built_once(tmp_path_factory, name: str, build) -> Path:
     """The folder `name` where build(folder) ran once in this test run. Under pytest-xdist the
