@@ -293,10 +293,11 @@ def commit(moves: list[tuple[Path, Path]]) -> None:
     until they are all done (a run is final in all its files or in none of them)."""
     import signal
 
-    block = {signal.SIGINT, signal.SIGTERM}
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, block)
+    mask = getattr(signal, "pthread_sigmask", None)         # POSIX
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM}) if mask else None
     try:
         for src, dst in moves:
             os.replace(src, dst)
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        if mask:
+            mask(signal.SIG_SETMASK, old)
