@@ -1,12 +1,12 @@
 """The native flavour: the same interface and the same numbers as the pythonfmu flavour,
 Python-free, rebuildable from the sources it ships, and running in hosts without Python.
 
-Tolerances (issue "portable native FMUs", item 4): with the random errors off every output of
-every FMU over the shortened paper scenario (takeoff, hover, landing) agrees within 1e-12 in
-SI units; with the errors on (one portable generator in both flavours) the height traces
-agree within 1e-9 m. Both are far above what the C mirror of src/maglev actually differs by
-(a few ulps, see tests/test_native_physics.py), and far below anything the validation looks
-at (um, mm/s).
+Tolerances (tests/tolerances.py): over the shortened paper scenario (takeoff, hover,
+landing), with the random errors off and on (one portable generator in both flavours: the
+same draws), every output of every FMU agrees within STATE_ULPS (the state) or STEP_ULPS
+(the rest) of its block's magnitude (assert_results_close): the C mirror of src/maglev
+differs by a few ulps per step (tests/test_native_physics.py). Hosts that run the same
+native FMUs with the same Jacobi steps (ecos) give the same bits.
 """
 
 from __future__ import annotations
@@ -43,6 +43,7 @@ from interop_ecos import (  # noqa: E402
     run_ecos_cli,
     run_ecos_python,
 )
+from tolerances import assert_results_close  # noqa: E402
 
 MODELS = list(INTERFACES)
 FMI2_CS_FUNCTIONS = [
@@ -169,23 +170,17 @@ def both(doc, python_fmus, native_fmus):
     return py, nat
 
 
-def largest_differences(py, nat) -> dict[str, float]:
-    return {c: float(np.max(np.abs(py[c] - nat[c]))) for c in py.columns}
-
-
 @pytest.mark.parametrize("file", ["paper_takeoff_hover_landing.json", "naive_desired_gap.json"])
 def test_every_output_equal_with_errors_off(python_fmus, native_fmus, file):
     py, nat = both(scenario(file, errors=False), python_fmus, native_fmus)
-    diff = largest_differences(py, nat)
-    worst = max(diff, key=diff.get)
-    assert diff[worst] <= 1e-12, (worst, diff[worst])
-    assert len(diff) >= 60                              # every output of every FMU
+    assert_results_close(nat, py, f"{file}: native vs pythonfmu")
+    assert len(py.columns) >= 60                        # every output of every FMU
     assert np.max(py["plant.z"]) > 0.9e-3               # a real takeoff
 
 
 def test_same_seed_same_errors_in_both_flavours(python_fmus, native_fmus):
     py, nat = both(scenario("paper_takeoff_hover_landing.json"), python_fmus, native_fmus)
-    assert np.max(np.abs(py["plant.z"] - nat["plant.z"])) <= 1e-9
+    assert_results_close(nat, py, "errors on: native vs pythonfmu")   # the same draws
     assert np.array_equal(py["controller.mode"], nat["controller.mode"])
     assert set(np.unique(nat["controller.mode"])) == {0, 1, 2, 3}     # up, hover, down, landed
     # the amplifier error is really on: delivered currents differ from commanded ones
@@ -265,7 +260,8 @@ def test_ecos_cli_runs_the_native_ssp_in_an_empty_environment(native_fmus, tmp_p
     done = len(values)
     assert done >= 19999
     got = np.array([values[k] for k in range(done)])
-    assert np.max(np.abs(got - z[:done])) <= 1e-12
+    # exact: the same native FMUs fed the same values by the same Jacobi steps
+    assert np.array_equal(got, z[:done])
     assert z.max() == pytest.approx(1e-3, rel=1e-2)
 
 
@@ -274,4 +270,4 @@ def test_ecos_python_api_runs_the_native_ssp(native_fmus, tmp_path):
     files = export_ssp(check(short_native_paper(native_fmus)), tmp_path / "system.ssp")
     r = run_ecos_python(files["ssp"], 1e-5, 20000, files["events"], record=["plant::z"],
                         tmp=tmp_path)
-    assert np.max(np.abs(np.array(r["values"]["plant::z"]) - z)) <= 1e-12
+    assert np.array_equal(np.array(r["values"]["plant::z"]), z)    # exact, as above
