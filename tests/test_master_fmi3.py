@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from master_fmi3_fmus.build import build as build_flags3
+from tolerances import assert_close_rel
 
 from cosim.api import check, run_scenario
 from cosim.cli import main
@@ -431,8 +432,10 @@ def test_fmi3_models_run_as_under_fmpy(fmi3_models, name, outputs):
            "experiment": {"stop": float(ref["time"][-1]), "step": h}}
     res = run_scenario(doc, plots=False)
     assert len(res.time) == len(ref)
+    # the bound of tests/test_fmi3_fmus.py::test_cosim_run_equals_fmpy: 4096 ulp of each
+    # output's magnitude (times a few ulps apart along the trajectory)
     for o in outputs:
-        assert np.allclose(res[f"m.{o}"], ref[o], rtol=0, atol=1e-12), o
+        assert_close_rel(res[f"m.{o}"], ref[o], 4096, np.abs(ref[o]).max(), o)
 
 
 @pytest.mark.parametrize("loop", ["c", "python"])
