@@ -69,7 +69,7 @@ def test_swapping_in_the_naive_controller_reproduces_fig3(fmus):
                        sets={"plant.amp_err": 0.0, "estimator.error_model": "none"})
     z = res["plant.z"]
     # Eq (9) with z_hat = z_ce from rest at 0: the top is where the energy integral
-    # vanishes, 2.063 mm (READING_NOTES); first top after half a period, 0.0754 s
+    # vanishes, 2.063 mm (docs/paper.md); first top after half a period, 0.0754 s
     assert z.max() == pytest.approx(2.063e-3, rel=1e-3)
     t_top = res.time[np.argmax(z[: int(0.1 / 1e-5)])]
     assert t_top == pytest.approx(0.1508 / 2, rel=5e-3)

@@ -21,7 +21,7 @@ SIDECARS = sorted((ROOT / "scenarios").glob("*.sweep.json"))
 SWEEPS = sorted((ROOT / "sweeps").glob("*/sweep.json"))
 
 # The paper's printed numbers (Lu & Ruan 2017: the parameter list after Eq 6 and section 4,
-# as listed in shared/paper/READING_NOTES.md, "Parameters" and "Reference values"), by the
+# as listed in docs/paper.md, "Parameters" and "Reference values"), by the
 # FMU variable that carries each one in any of the FMUs.
 PAPER_PRINTED = {
     "tau": 17.68e-3,       # pole pitch tau_n 17.68 mm

@@ -86,7 +86,7 @@ def test_bouncing_settles():
 
 
 def test_in_plane_is_unstable_with_frozen_currents():
-    # Earnshaw: x is unstable, z is stable with frozen currents (DESIGN.md)
+    # Earnshaw: x is unstable, z is stable with frozen currents (docs/physics.md)
     free = (True, False, True, False, False, False)
     z_ce = 1e-3
     mv = Mover(P, Body.from_params(P, free=free), [1e-6, 0, z_ce, 0, 0, 0])

@@ -58,7 +58,7 @@ def test_force_constant_at_zero_gap():
 
 
 def test_coil_force_law():
-    # DESIGN.md: F_z = K(g) i cos(k x_c), F_x = K(g) i sin(k x_c) for an A/C coil
+    # docs/physics.md: F_z = K(g) i cos(k x_c), F_x = K(g) i sin(k x_c) for an A/C coil
     for x, z in RNG.uniform([-0.05, 0], [0.05, 0.003], (20, 2)):
         G = wrench_matrix([x, 0.01, z, 0, 0, 0], P)
         for j, off in enumerate((-4 * P.tau / 3, 0, 4 * P.tau / 3)):
@@ -99,7 +99,7 @@ def test_distribution_with_wrong_height_follows_eq8():
 
 
 def test_exchanging_b_and_d_breaks_the_balance():
-    # DESIGN.md: with B and D swapped the residual is a few % of F_z: the side matters
+    # docs/physics.md: with B and D swapped the residual is a few % of F_z: the side matters
     p = P.with_(X0=-P.X0)
     F = P.m * P.g
     worst = 0.0

@@ -21,7 +21,7 @@ from maglev.strategy import (
 TAU, G, M = PAPER.tau, PAPER.g, PAPER.m
 K = math.pi / TAU
 
-# READING_NOTES.md: "from the equations" column
+# docs/paper.md, "Reference values": the "from the equations" column
 Z_CF = {0.5e-3: 0.24815e-3, 1e-3: 0.49260e-3, 2e-3: 0.97042e-3, 3e-3: 1.43352e-3}
 
 
@@ -104,7 +104,7 @@ def test_rise_power_is_force_times_speed():
 
 @pytest.mark.parametrize("z_ce, p", [(0.5e-3, 0.44), (1e-3, 0.88), (2e-3, 1.76), (3e-3, 2.64)])
 def test_max_power_fig4(z_ce, p):
-    # READING_NOTES: P_zmax ~ 0.44 / 0.88 / 1.76 / 2.64 W (2 figures: 1 % tolerance)
+    # docs/paper.md: P_zmax ~ 0.44 / 0.88 / 1.76 / 2.64 W (2 figures: 1 % tolerance)
     assert max_power(z_ce, TAU, M, G) == pytest.approx(p, rel=1e-2)
     # Eq (27) as printed (corrected): m g sqrt(2 g [(tau/pi)(e^{k z_cf} - 1) - z_cf])
     z_cf = false_gap(z_ce, TAU)
@@ -158,7 +158,7 @@ def test_top_height_inverts_false_gap_and_gives_fig3_peak():
         # costs ~1 / (k z_ce): 4 / (k z_ce)^2 ulp (135 seen at 0.5 mm, budget 1000)
         assert_close_rel(top_height(false_gap(z_ce, TAU), TAU), z_ce, 4 / (K * z_ce) ** 2,
                          what="top_height(z_cf)")
-    # Fig 3: the naive z_ce = 1 mm current from rest peaks at 2.063 mm (READING_NOTES)
+    # Fig 3: the naive z_ce = 1 mm current from rest peaks at 2.063 mm (docs/paper.md)
     top = top_height(1e-3, TAU)
     assert top == pytest.approx(2.063e-3, rel=2e-4)
     # and the bounce period 2 t(top) = 0.1508 s

@@ -1,8 +1,8 @@
 """Fit the harmonic table of the stator's 2D Halbach array to a magpylib model of it.
 
-The array (the paper's topology, DESIGN.md: origin at the top-surface centre of an N
-magnet, first harmonic Bz = B0 e^{-kz} (cos kx + cos ky), k = pi/tau): in the magnets' own
-axes (u, v), at 45 degrees to the coil axes (x, y), N and S magnets alternate in a
+The array (the paper's topology, docs/physics.md "Stator field": origin at the top-surface
+centre of an N magnet, first harmonic Bz = B0 e^{-kz} (cos kx + cos ky), k = pi/tau): in the
+magnets' own axes (u, v), at 45 degrees to the coil axes (x, y), N and S magnets alternate in a
 checkerboard of pitch p = sqrt(2) tau = 25.0 mm, Halbach magnets (magnetised horizontally,
 from the S towards the N neighbour) sit between them and the squares between four Halbach
 magnets are empty:

@@ -1,8 +1,8 @@
 """The paper's parameters and the default mover geometry, in one validated object.
 
-Values: Lu & Ruan 2017, the list after Eq (6) and section 4 (see
-shared/paper/READING_NOTES.md). The geometry is this project's choice (the paper's
-Fig 2 is missing): the cross layout of DESIGN.md, which makes Eqs (1)-(4) produce exactly
+Values: Lu & Ruan 2017, the list after Eq (6) and section 4 (docs/paper.md, "Parameters").
+The geometry is this project's choice (the paper's Fig 2 is missing): the cross layout of
+docs/physics.md, "Coils and wrench", which makes Eqs (1)-(4) produce exactly
 (0, 0, F_z, 0, 0, 0). B0 is derived so that the coil force constant at zero gap equals
 the paper's K_f = -4.69 N/A.
 """
