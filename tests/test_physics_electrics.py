@@ -123,6 +123,7 @@ def test_unit_matrix_coupling_and_its_convergence():
     L, M1, M2 = M[0, 0], M[0, 1], M[0, 2]
     # adjacent coils overlap (pitch 4 tau/3 = 23.6 mm < outer width s + c = 26.5 mm) and
     # their overlapping sides carry opposite currents: a strong negative coupling
+    # ratios printed to 4 decimals (docs/physics.md): within 5 of the 4th decimal
     assert M1 / L == pytest.approx(-0.1876, abs=5e-4)
     assert M2 / L == pytest.approx(-0.0253, abs=5e-4)
     fine = electrics.unit_inductance_matrix(PAPER, 24, 20)
@@ -289,7 +290,7 @@ def test_sense_noise_is_band_limited_with_its_rms():
     # 40000 samples with correlation time ~3 samples: ~1 % statistical error on the rms
     assert x.std() == pytest.approx(0.02, rel=0.03)
     r1 = (x[1:] * x[:-1]).mean() / (x * x).mean()
-    assert r1 == pytest.approx(a, abs=0.01)
+    assert r1 == pytest.approx(a, abs=0.01)      # a correlation (of 1): ~3 standard errors
 
 
 def test_bad_loop_parameters_are_refused():

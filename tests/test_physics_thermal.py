@@ -61,7 +61,7 @@ def test_hover_self_heating_of_the_middle_coils():
     P = PAPER.R * HOVER_1MM ** 2
     assert P[[0, 1, 2, 6, 7, 8]].sum() == pytest.approx(102.2, rel=1e-3)
     for j in (1, 7):                                            # A2, C2
-        assert rate[j] == pytest.approx(1.59, abs=0.01)
+        assert rate[j] == pytest.approx(1.59, abs=0.01)       # the quoted K/s, its last digit
         # dT/dt = P / C_th at the start (cooling and R(T) change it by < 1e-4 in 20 ms)
         assert rate[j] == pytest.approx(P[j] / temps.C_th, rel=1e-3)
     assert rate[0] == pytest.approx(rate[1] / 4, rel=1e-3)     # cos(4 pi/3)^2 = 1/4
