@@ -798,7 +798,9 @@ class Master:
             raise RuntimeError(f"rows {first}..{rows - self.ring - 1} were overwritten in the "
                                f"ring of {self.ring} rows before they were read")
         steps = np.arange(first, max(rows, first), dtype=np.int64) * dec
-        slots = np.arange(first, max(rows, first)) % self.ring
+        a, b = first % self.ring, (first % self.ring) + len(steps)
+        # the ring's rows first..rows-1: one slice, or two where they wrap round its end
+        slots = slice(a, b) if b <= self.ring else np.arange(a, b) % self.ring
         values = np.empty((len(steps), len(ck.record)), dtype=np.float64)
         exact = {}
         for j, (inst, v) in enumerate(ck.record):
@@ -806,7 +808,7 @@ class Master:
             col = self.rec[K][slots, idx]
             values[:, j] = col
             if K in ("Int64", "UInt64"):
-                exact[j] = col
+                exact[j] = col.copy()
         return Recording(steps, grid_time(self.sc.start, self.sc.step, steps), cols, units,
                          types, values, exact)
 
