@@ -343,7 +343,7 @@ def test_terminator_stops_the_run(fmi3_test_fmus, t_stop, early, last):
     assert_close_rel(r["time"][-1], last, 10, what="time")
     assert_close_rel(r["time_reached"][-1], last, 10, what="time_reached")
     assert r["steps"][-1] == math.ceil(t_stop / 0.1 - 1e-9)
-    assert np.all(r["time"] <= last + 1e-12)
+    assert np.all(r["time"] <= last + 10 * EPS * last)        # the same 10 ulp
 
 
 def test_terminator_refuses_a_step_after_asking(fmi3_test_fmus, tmp_path):
