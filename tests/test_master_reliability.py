@@ -254,15 +254,18 @@ def slowed(fn):
 
 if where == "csv":
     results.CsvStream.finish = slowed(results.CsvStream.finish)
-else:
+elif where == "plots":
     api.write_plots = slowed(api.write_plots)
+else:
+    api._write_staged = slowed(api._write_staged)
 from cosim.cli import main
 sys.exit(main(sys.argv[3:]))
 """
 
 
 @pytest.mark.parametrize("where, phase", [("csv", "writing the CSV"),
-                                          ("plots", "drawing the plots")])
+                                          ("plots", "drawing the plots"),
+                                          ("summary", "writing the summary")])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_after_stepping_leaves_the_complete_run_alone(sleeper, tmp_path, where,
                                                                phase, sig):
@@ -293,6 +296,8 @@ def test_a_signal_after_stepping_leaves_the_complete_run_alone(sleeper, tmp_path
     s = json.loads((out / "summary.incomplete.json").read_text())
     assert s["complete"] is False and s["interrupted_by"] == name and s["rows"] == 51
     assert len(_lines(out / "results.incomplete.csv")) == 52
+    # a plot drawn before the signal is kept aside; after it, none is drawn (it stops)
+    assert (out / "y.incomplete.png").is_file() == (where != "csv")
     assert not [f for f in out.iterdir() if f.name.endswith(".cosim-tmp")]
     assert not (out / ".cosim.lock").exists()
 
