@@ -17,7 +17,8 @@ events as step indices, recorded columns). Exit 0 when fine, 2 otherwise."""
 
 
 def add_arguments(p) -> None:
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario JSON file")
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="scenario JSON file, or an SSP 1.0 package (.ssp)")
     add_override_arguments(p)
     p.add_argument("--no-init", action="store_true",
                    help="do not instantiate and initialise the FMUs (only the static checks)")

@@ -26,7 +26,8 @@ complete results up to there, exit 0."""
 
 
 def add_arguments(p) -> None:
-    p.add_argument("scenario", metavar="SCENARIO", help="scenario JSON file")
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="scenario JSON file, or an SSP 1.0 package (.ssp)")
     p.add_argument("-o", "--outdir", metavar="OUTDIR",
                    help="output directory (default: results/<scenario name>)")
     add_override_arguments(p)
