@@ -252,3 +252,25 @@ def test_parquet_without_pyarrow_is_a_clear_exit_2(native_fmus, tmp_path, monkey
     err = capsys.readouterr().err
     assert "needs pyarrow, which is not installed: pip install pyarrow" in err
     assert "$.outputs.file" in err and not (tmp_path / "o" / "paper.incomplete.parquet").exists()
+
+
+def test_64_bit_integers_read_back_exactly_from_a_streamed_run(fmi3_test_fmus, tmp_path,
+                                                                monkeypatch):
+    """FMI 3 Int64/UInt64 at their extremes (beyond float64's 2**53) and a Float32 through
+    the ring, the C writer and the reader: exact integers, repr of the float32's double."""
+    monkeypatch.setattr(stepping, "RING_BYTES", 1)               # 64 rows < the run's 101
+    values = {"Float32": 0.1, "Int64": -2**63 + 1, "UInt64": 2**64 - 1, "UInt32": 2**32 - 1}
+    doc = {"format": "1.0",
+           "fmus": {"a": {"path": str(fmi3_test_fmus["Feedthrough"]), "parameters": {
+               f"{t}_input": v for t, v in values.items()}}},
+           "experiment": {"stop": 10.0, "step": 0.1, "unconnected_inputs": "use-start"},
+           "outputs": {"variables": [f"a.{t}_output" for t in values]}}
+    res = run_checked_scenario(check(doc), outdir=tmp_path, plots=False)
+    rec = res.recording
+    assert isinstance(rec, StreamedRecording) and rec.n_rows == 101
+    exact = rec.exact
+    assert sorted(exact) == [1, 2]
+    assert exact[1].dtype == np.int64 and set(exact[1].tolist()) == {-2**63 + 1}
+    assert exact[2].dtype == np.uint64 and set(exact[2].tolist()) == {2**64 - 1}
+    assert set(res["a.Float32_output"].tolist()) == {float(np.float32(0.1))}
+    assert set(res["a.UInt32_output"].tolist()) == {float(2**32 - 1)}
