@@ -257,6 +257,10 @@ def scenario_from_ssp(path, parameter_set: str | None = None,
             issues.append(Issue(f"FMU {source} is neither in the package nor beside it",
                                 file=ssd_label, json_path=where))
             continue
+        if name in fmus:
+            issues.append(Issue(f"a second component named {shown(name)} (names must be "
+                                "unique)", file=ssd_label, json_path=where))
+            continue
         spec: dict = {"path": str(fmu.resolve())}
         units_of[name] = {}
         for c in comp.iter(_q("ssd", "Connector")):
@@ -328,6 +332,11 @@ def scenario_from_ssp(path, parameter_set: str | None = None,
         if c.find(_q("ssc", "LinearTransformation")) is not None or \
                 c.find(_q("ssc", "MapTransformation")) is not None:
             issues.append(Issue("connection transformations are not supported",
+                                file=ssd_label, json_path=where))
+            continue
+        missing = [k for k in ("startConnector", "endConnector") if not c.get(k)]
+        if missing:
+            issues.append(Issue(f"a connection without {' and '.join(missing)}",
                                 file=ssd_label, json_path=where))
             continue
         connections.append({"from": f"{a}.{c.get('startConnector')}",

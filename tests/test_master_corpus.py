@@ -211,6 +211,16 @@ CORPUS = [
         {"s.ssp": ssp((r'(<ssv:Real value="0.5") unit="m"', r'\1 unit="V"'))},
         fragment="ssv:Parameter[@name='u']: g.u: unit 'V' cannot be converted to the "
                  "FMU's unit 'm' (only SI prefixes of it)"),
+    Bad("SSP two components of one name (the last won)", ["check", "{d}/s.ssp"],
+        {"s.ssp": ssp((r"(?s)(<ssd:Component .*?</ssd:Component>)", r"\1\1"))},
+        fragment="ssd:Component[@name='g']: a second component named 'g' (names must be "
+                 "unique)"),
+    Bad("SSP connection without its connector (read as 'None')", ["check", "{d}/s.ssp"],
+        {"s.ssp": ssp((r"(</ssd:Elements>)", r"\1<ssd:Connections><ssd:Connection "
+                       r'startElement="g" endElement="g" endConnector="u"/>'
+                       r"</ssd:Connections>"),
+                      (r"<ssd:Connections />", ""))},
+        fragment="ssd:Connection[1]: a connection without startConnector"),
     # cosim sweep
     Bad("sweep: a non-UTF-8 scenario", ["sweep", "{d}/s.json", "-o", "{d}/sw"],
         {"s.json": b'{"format": "1.0", "description": "\xff"}'},
