@@ -3,6 +3,7 @@ to src/maglev, robust in a host."""
 
 import math
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -41,13 +42,16 @@ def fmus(request, flavour):
 
 # --- build and model description -------------------------------------------------------
 
-def test_build_is_idempotent(fmus, flavour):
+def test_build_is_idempotent(fmus, flavour, tmp_path):
+    """A build over built FMUs (copies: the session's folder is shared, read only) keeps them."""
     before = {n: p.read_bytes() for n, p in fmus.items()}
+    for p in fmus.values():
+        shutil.copy2(p, tmp_path)
     lines = []
     module = build_native if flavour == "native" else build
-    module.build_all(next(iter(fmus.values())).parent, log=lines.append)
+    module.build_all(tmp_path, log=lines.append)
     assert all(line.endswith("up to date") for line in lines) and len(lines) == len(MODELS)
-    assert {n: p.read_bytes() for n, p in fmus.items()} == before
+    assert {n: (tmp_path / p.name).read_bytes() for n, p in fmus.items()} == before
 
 
 @pytest.mark.parametrize("name", MODELS)

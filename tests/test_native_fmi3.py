@@ -31,12 +31,14 @@ CS_FUNCTIONS = [
 ]
 
 
-def test_build_layout_and_idempotent(native3_fmus):
+def test_build_layout_and_idempotent(native3_fmus, tmp_path):
     lines = []
     before = {n: p.read_bytes() for n, p in native3_fmus.items()}
-    build_all(next(iter(native3_fmus.values())).parent, log=lines.append, fmi_version=3)
+    for p in native3_fmus.values():       # copies: the session's folder is shared, read only
+        shutil.copy2(p, tmp_path)
+    build_all(tmp_path, log=lines.append, fmi_version=3)
     assert len(lines) == len(INTERFACES) and all(line.endswith("up to date") for line in lines)
-    assert {n: p.read_bytes() for n, p in native3_fmus.items()} == before
+    assert {n: (tmp_path / p.name).read_bytes() for n, p in native3_fmus.items()} == before
     for name, path in native3_fmus.items():
         names = set(zipfile.ZipFile(path).namelist())
         assert {"modelDescription.xml", f"binaries/x86_64-linux/{name}.so",
