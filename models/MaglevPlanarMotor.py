@@ -25,7 +25,8 @@ class MaglevPlanarMotor(Fmi2Slave):
             body = Body.from_params(params, free=[getattr(self, f"free_{d}") for d in DOFS],
                                     restitution=self.restitution,
                                     com=(self.com_x, self.com_y, self.com_z),
-                                    foot=(self.foot_x, self.foot_y))
+                                    foot=(self.foot_x, self.foot_y),
+                                    mu_static=self.mu_static, mu_kinetic=self.mu_kinetic)
             q0 = np.array([getattr(self, f"{d}0") for d in DOFS], float)
             loop = LoopOptions(self.loop_rate, self.loop_bandwidth, self.U_max, self.gain_err,
                                self.offset_err, self.noise_rms, self.noise_bandwidth)

@@ -83,6 +83,9 @@ RANGES = {
     # positions within a stator of at most 2 m x 2 m (the field model is the infinite
     # array's, periodic in x and y)
     "x0": (-1.0, 1.0), "y0": (-1.0, 1.0), "x_hat": (-1.0, 1.0), "y_hat": (-1.0, 1.0),
+    # Coulomb coefficients of dry contacts stay below ~1.5 (rubber); mu_kinetic <= mu_static
+    # is checked by the model (maglev.dynamics.Body)
+    "mu_static": (0.0, 10.0), "mu_kinetic": (0.0, 10.0),
 }
 
 
@@ -218,7 +221,12 @@ def _mass_properties() -> list[Variable]:
     return [_param("com_x", 0.0, "m", f"{com}: x"), _param("com_y", 0.0, "m", f"{com}: y"),
             _param("com_z", 0.0, "m", f"{com}: z (above the coil plane: > 0)"),
             _param("foot_x", 0.0, "m", f"{foot}: along x"),
-            _param("foot_y", 0.0, "m", f"{foot}: along y")]
+            _param("foot_y", 0.0, "m", f"{foot}: along y"),
+            _param("mu_static", 0.0, "1", "Coulomb friction at the contact(s), static "
+                   "coefficient: a resting mover's free x, y, yaw stick while the friction "
+                   "that holds them is within mu_static N (0: frictionless, the paper's)"),
+            _param("mu_kinetic", 0.0, "1", "Coulomb friction, kinetic coefficient (<= "
+                   "mu_static): mu_kinetic N against the slip velocity")]
 
 
 def _plant() -> Interface:

@@ -321,6 +321,17 @@ PLANT_OPTIONS = {
         _currents(1.1 * PAPER.m * PAPER.g, 0.0), 400, 150,
         lambda r: (r["plant.z"][150] > 1e-6 and abs(r["plant.pitch"][150]) > 1e-6
                    and r["plant.contact"][-1] == 1)),
+    # Coulomb friction on four corners, x and yaw free, resting at half the weight's lift off
+    # the commutation origin at yaw 0.01: the lift pattern's yaw torque beats mu_s N r and
+    # spins the mover against mu_k N r (x drifts with it); without current it slides to rest
+    # and sticks (tests/test_physics_friction.py)
+    "friction_corners": (
+        {"free_x": True, "free_yaw": True, "x0": 0.0005, "yaw0": 0.01, "foot_x": 0.05,
+         "foot_y": 0.04, "mu_static": 0.08, "mu_kinetic": 0.05, "amp_err": 0.0},
+        _currents(0.5 * PAPER.m * PAPER.g, 0.0), 900, 300,
+        lambda r: (r["plant.yaw"][300] > 0.01 + 2e-5 and r["plant.wz"][300] > 0.01
+                   and r["plant.wz"][-1] == 0.0 and r["plant.vx"][-1] == 0.0
+                   and r["plant.contact"].all())),
 }
 
 

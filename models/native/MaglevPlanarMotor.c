@@ -68,7 +68,8 @@ int model_initialize(Values *v, void *state, char *msg) {
     if (motor_params_check(&p, why) ||
         motor_params_set_models(&p, v->s[SLOT_field_model], v->s[SLOT_coil_model], why) ||
         plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why) ||
-        mover_set_mass(&s->plant.mover, com, foot, why)) {
+        mover_set_mass(&s->plant.mover, com, foot, why) ||
+        mover_set_friction(&s->plant.mover, v->r[VR_mu_static], v->r[VR_mu_kinetic], why)) {
         snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
         return 1;
     }

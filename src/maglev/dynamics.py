@@ -35,6 +35,7 @@ from .params import MotorParams
 from .wrench import WrenchModel, held, rotation
 
 REST_SPEED = 1e-6  # [m/s] a bounce slower than this comes to rest
+FREE, STICK, SLIP = 0, 1, 2   # friction mode of a pass: none (airborne, frictionless), ...
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,8 @@ class Body:
     restitution: float = 0.0
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)  # centre of mass, mover frame [m]
     foot: tuple[float, float] = (0.0, 0.0)   # half-sizes of the bottom face [m]; 0: the origin
+    mu_static: float = 0.0                 # Coulomb friction at the contact(s); 0: frictionless
+    mu_kinetic: float = 0.0
 
     def __post_init__(self):
         if len(self.free) != 6:
@@ -58,6 +61,12 @@ class Body:
         for name, v in zip(("foot_x", "foot_y"), self.foot, strict=True):
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"parameter {name} = {v!r} must be a finite number >= 0")
+        for name, v in (("mu_static", self.mu_static), ("mu_kinetic", self.mu_kinetic)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"parameter {name} = {v!r} must be a finite number >= 0")
+        if self.mu_kinetic > self.mu_static:
+            raise ValueError(f"parameter mu_kinetic = {self.mu_kinetic!r} must be <= "
+                             f"mu_static = {self.mu_static!r}")
 
     @property
     def offset(self) -> bool:
@@ -73,9 +82,11 @@ class Body:
 
     @classmethod
     def from_params(cls, p: MotorParams, free=(False, False, True, False, False, False),
-                    restitution: float = 0.0, com=(0.0, 0.0, 0.0), foot=(0.0, 0.0)) -> Body:
+                    restitution: float = 0.0, com=(0.0, 0.0, 0.0), foot=(0.0, 0.0),
+                    mu_static: float = 0.0, mu_kinetic: float = 0.0) -> Body:
         return cls(p.m, p.g, (p.Ixx, p.Iyy, p.Izz), tuple(bool(f) for f in free), restitution,
-                   tuple(float(c) for c in com), tuple(float(f) for f in foot))
+                   tuple(float(c) for c in com), tuple(float(f) for f in foot),
+                   float(mu_static), float(mu_kinetic))
 
 
 def angular_jacobian(angles) -> tuple[np.ndarray, np.ndarray]:
@@ -348,11 +359,20 @@ class Mover:
         self._i = np.zeros(12)
         self._Gi = None
         self._Fc = None
-        # mass properties / corner contact with rotations free: the general model
-        self.mass = self.rotating and body.offset
+        # Coulomb friction (option): the in-plane DOFs it acts on, the pass's stick/slip mode
+        self.mu_s, self.mu_k = body.mu_static, body.mu_kinetic
+        self._P = [j for j in (0, 1, 5) if self.free[j] and (j != 5 or body.foot != (0.0, 0.0))]
+        self.friction = self.mu_s > 0.0 and bool(self._P)        # (mu_k <= mu_s)
+        self._fmode = FREE
+        self._fdir = (0.0, 0.0)   # slip direction from rest (translation; per corner: a list)
+        self._fref = None         # the planar velocity at a sliding pass's start
+        # mass properties / corner contact / friction with rotations free: the general model
+        self.mass = self.rotating and (body.offset or self.friction)
         if self.mass:
             self._corners = body.corners()
             self._fidx = [j for j in range(6) if self.free[j]]
+            self._fidx_all = self._fidx
+            self._fidx_held = [j for j in self._fidx if j not in self._P]
             self._touch = self.z_free or (body.foot != (0.0, 0.0)
                                           and bool(self.free[3] or self.free[4]))
             self._S, self._T, self._lam = [], [], []
@@ -385,7 +405,9 @@ class Mover:
         return mat_vec(self.model.matrix(q), self._i)
 
     # translation only (attitude held): state s = (x, y, z, vx, vy, vz) as floats
-    def _acc_t(self, x, y, z, zfree):
+    def _acc_t(self, x, y, z, zfree, vx=0.0, vy=0.0):
+        if self._fmode:
+            return self._acc_tf(x, y, z, vx, vy)
         if self.model.n_waves != 2:    # field_model = "halbach": one exp per plane wave
             F = held(self.model.w, self._Gi[:, :3], (x, y, z))
             f, m = self.free, self.body.m
@@ -402,16 +424,77 @@ class Mover:
         az = (e0 * a0z + e1 * a1z).real / m - self.body.g if zfree else 0.0
         return ax, ay, az
 
+    # Coulomb friction on the translation path: resting (z held), x and/or y free
+    def _force_t(self, x, y, z):
+        """(F_x, F_y, F_z) at a position, the sums of _acc_t."""
+        if self.model.n_waves != 2:
+            F = held(self.model.w, self._Gi[:, :3], (x, y, z))
+            return float(F[0]), float(F[1]), float(F[2])
+        k = self.params.k
+        ez = math.exp(-k * z)
+        e0 = ez * complex(math.cos(k * x), math.sin(k * x))
+        e1 = ez * complex(math.cos(k * y), math.sin(k * y))
+        a0x, a0y, a0z, a1x, a1y, a1z = self._Fc
+        return (e0 * a0x + e1 * a1x).real, (e0 * a0y + e1 * a1y).real, \
+            (e0 * a0z + e1 * a1z).real
+
+    def _acc_tf(self, x, y, z, vx, vy):
+        """Accelerations of a resting pass: none while stuck; sliding, the kinetic force
+        mu_k N against the slip velocity, or against the pass's slip direction where an RK4
+        stage has overshot the stop (the stop itself is located by _substep)."""
+        if self._fmode == STICK:
+            return 0.0, 0.0, 0.0
+        Fx, Fy, Fz = self._force_t(x, y, z)
+        f, m = self.free, self.body.m
+        N = m * self.body.g - Fz
+        fk = self.mu_k * N if N > 0.0 else 0.0
+        ux = vx if f[0] else 0.0
+        uy = vy if f[1] else 0.0
+        d = self._fdir
+        if ux * d[0] + uy * d[1] > 0.0:
+            sp = math.sqrt(ux * ux + uy * uy)
+            d = (ux / sp, uy / sp)
+        return ((Fx - fk * d[0]) / m if f[0] else 0.0, (Fy - fk * d[1]) / m if f[1] else 0.0,
+                0.0)
+
+    def _friction_t(self, s):
+        """Stick or slip for a resting pass from state s: moving, slip; at rest, stick while
+        the in-plane force of the free DOFs is within mu_s N."""
+        f = self.free
+        ux = s[3] if f[0] else 0.0
+        uy = s[4] if f[1] else 0.0
+        if ux != 0.0 or uy != 0.0:
+            self._fref = (ux, uy)
+            sp = math.sqrt(ux * ux + uy * uy)
+            self._fdir = (ux / sp, uy / sp)
+            return SLIP
+        Fx, Fy, Fz = self._force_t(s[0], s[1], s[2])
+        Fx = Fx if f[0] else 0.0
+        Fy = Fy if f[1] else 0.0
+        Ft = math.sqrt(Fx * Fx + Fy * Fy)
+        if Ft <= self.mu_s * (self.body.m * self.body.g - Fz):
+            return STICK
+        self._fdir = (Fx / Ft, Fy / Ft)
+        self._fref = None
+        return SLIP
+
+    def _slip_after(self, s, rk4, y):
+        """The planar velocity after rk4(y, s) projected on the pass's start velocity."""
+        y1 = rk4(y, s, False)
+        if self.mass:
+            return self._slip_dot(y1)
+        return y1[3] * self._fref[0] + y1[4] * self._fref[1]
+
     def _rk4_t(self, s, h, zfree):
         x, y, z, vx, vy, vz = s
         h2 = h / 2
-        a1 = self._acc_t(x, y, z, zfree)
+        a1 = self._acc_t(x, y, z, zfree, vx, vy)
         v2 = (vx + h2 * a1[0], vy + h2 * a1[1], vz + h2 * a1[2])
-        a2 = self._acc_t(x + h2 * vx, y + h2 * vy, z + h2 * vz, zfree)
+        a2 = self._acc_t(x + h2 * vx, y + h2 * vy, z + h2 * vz, zfree, v2[0], v2[1])
         v3 = (vx + h2 * a2[0], vy + h2 * a2[1], vz + h2 * a2[2])
-        a3 = self._acc_t(x + h2 * v2[0], y + h2 * v2[1], z + h2 * v2[2], zfree)
+        a3 = self._acc_t(x + h2 * v2[0], y + h2 * v2[1], z + h2 * v2[2], zfree, v3[0], v3[1])
         v4 = (vx + h * a3[0], vy + h * a3[1], vz + h * a3[2])
-        a4 = self._acc_t(x + h * v3[0], y + h * v3[1], z + h * v3[2], zfree)
+        a4 = self._acc_t(x + h * v3[0], y + h * v3[1], z + h * v3[2], zfree, v4[0], v4[1])
         h6 = h / 6
         return [x + h6 * (vx + 2 * v2[0] + 2 * v3[0] + v4[0]),
                 y + h6 * (vy + 2 * v2[1] + 2 * v3[1] + v4[1]),
@@ -480,6 +563,14 @@ class Mover:
         a0, rows, X, A, kap = self._system(q, qd, T)
         if T:
             lam = solve_checked(A, [-(_dot(rows[r], a0) + kap[r]) for r in range(len(T))])
+            if self._fmode == SLIP:   # kinetic friction on the load without it, then the
+                N = 0.0               # normal forces again with it
+                for x in lam:
+                    N += x
+                af = self._free_solve(q, qd, self._friction_q(q, qd, N if N > 0.0 else 0.0))
+                for i in range(len(a0)):
+                    a0[i] += af[i]
+                lam = solve_checked(A, [-(_dot(rows[r], a0) + kap[r]) for r in range(len(T))])
             for i in range(len(a0)):
                 s = a0[i]
                 for r in range(len(T)):
@@ -499,6 +590,116 @@ class Mover:
         k3 = deriv(y + (h / 2) * k2)
         k4 = deriv(y + h * k3)
         return y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    # Coulomb friction on the mass path: the planar DOFs self._P, at the resting corners
+    # self._S, each loaded with an equal share of the total normal force
+    def _planar_cols(self, R, c):
+        """In-plane velocity (world x, y) of corner c per unit rate of each planar DOF."""
+        sx, sy = self._corners[c]
+        px = R[0][0] * sx + R[0][1] * sy
+        py = R[1][0] * sx + R[1][1] * sy
+        return [(1.0, 0.0) if j == 0 else (0.0, 1.0) if j == 1 else (-py, px) for j in self._P]
+
+    def _friction_q(self, q, qd, N):
+        """Generalised kinetic friction forces on the planar DOFs (total normal force N)."""
+        R = rotation(q[3], q[4], q[5]).tolist()
+        fk = self.mu_k * (N / len(self._S))
+        nP = len(self._P)
+        Q = [0.0] * nP
+        for c in self._S:
+            G = self._planar_cols(R, c)
+            ux, uy = 0.0, 0.0
+            for k in range(nP):
+                ux += G[k][0] * qd[self._P[k]]
+                uy += G[k][1] * qd[self._P[k]]
+            d = self._fdir[c]
+            if ux * d[0] + uy * d[1] > 0.0 or (d[0] == 0.0 and d[1] == 0.0 and
+                                                 (ux != 0.0 or uy != 0.0)):
+                sp = math.sqrt(ux * ux + uy * uy)
+                d = (ux / sp, uy / sp)
+            for k in range(nP):
+                Q[k] -= fk * (G[k][0] * d[0] + G[k][1] * d[1])
+        return Q
+
+    def _free_solve(self, q, qd, Q):
+        """M_ff^-1 of the generalised forces Q on the planar DOFs."""
+        M, _ = mass_terms(q, qd, [0.0] * 6, self.body)
+        f = self._fidx
+        rhs = [Q[self._P.index(a)] if a in self._P else 0.0 for a in f]
+        af = solve_checked([[M[a][b] for b in f] for a in f], rhs)
+        return [0.0] * len(f) if af is None else af
+
+    def _slip_dot(self, y):
+        """The planar velocities of y against the pass's start ones (weights m, m, I_zz)."""
+        m, Izz = self.body.m, self.body.inertia[2]
+        s = 0.0
+        for k, j in enumerate(self._P):
+            s += (Izz if j == 5 else m) * float(y[6 + j]) * self._fref[k]
+        return s
+
+    def _friction_m(self, y):
+        """Settle the resting corners with friction. Moving: slip. At rest: stick (the planar
+        DOFs held for the pass) while the friction that holds them, spread over the resting
+        corners in proportion to their loads with the least sum |f_c|^2 / N_c, is within
+        mu_s N_c at every corner; else slip from rest against that friction's direction."""
+        q, qd = y[:6], y[6:]
+        u = [float(qd[j]) for j in self._P]
+        self._fdir = [(0.0, 0.0)] * len(self._corners)
+        if any(v != 0.0 for v in u):
+            self._settle(y)
+            self._fref = u
+            R = rotation(q[3], q[4], q[5]).tolist()
+            for c in self._S:     # each corner's slip direction at the start
+                G = self._planar_cols(R, c)
+                ux, uy = 0.0, 0.0
+                for k in range(len(u)):
+                    ux += G[k][0] * u[k]
+                    uy += G[k][1] * u[k]
+                if ux != 0.0 or uy != 0.0:
+                    sp = math.sqrt(ux * ux + uy * uy)
+                    self._fdir[c] = (ux / sp, uy / sp)
+            return SLIP if self._T else FREE
+        S0 = list(self._S)
+        self._fidx = self._fidx_held
+        self._settle(y)
+        if self._T:
+            self._fmode = FREE
+            qdd = self._acc_m(q, qd).tolist()
+            M, rhs = mass_terms(q, qd, self.wrench(q), self.body)
+            Q = [_dot(M[j], qdd) - rhs[j] for j in self._P]
+            N = 0.0
+            for x in self._lam:
+                N += x
+            n = N / len(self._S)
+            R = rotation(q[3], q[4], q[5]).tolist()
+            cols = [self._planar_cols(R, c) for c in self._S]
+            nP = len(self._P)
+            K = [[0.0] * nP for _ in range(nP)]
+            for G in cols:
+                for a in range(nP):
+                    for b in range(nP):
+                        K[a][b] += n * (G[a][0] * G[b][0] + G[a][1] * G[b][1])
+            beta = solve_checked(K, Q)
+            stick = beta is not None
+            if stick:
+                for c, G in zip(self._S, cols, strict=True):
+                    fx, fy = 0.0, 0.0
+                    for k in range(nP):
+                        fx += G[k][0] * beta[k]
+                        fy += G[k][1] * beta[k]
+                    fx, fy = n * fx, n * fy
+                    fn = math.sqrt(fx * fx + fy * fy)
+                    if fn > self.mu_s * n:
+                        stick = False
+                    if fn > 0.0:
+                        self._fdir[c] = (-fx / fn, -fy / fn)
+            if stick:
+                return STICK
+        self._S = S0
+        self._fidx = self._fidx_all
+        self._settle(y)
+        self._fref = None
+        return SLIP if self._T else FREE
 
     def _min_gap(self, y, C):
         g = math.inf
@@ -573,7 +774,12 @@ class Mover:
         remaining = hs
         events = 0
         while remaining > 0.0:
-            if self._S:
+            self._fmode = FREE
+            if self.friction:
+                self._fidx = self._fidx_all
+            if self._S and self.friction:
+                self._fmode = self._friction_m(y)
+            elif self._S:
                 self._settle(y)
             else:
                 self._T = []
@@ -581,6 +787,20 @@ class Mover:
             C = [j for j in range(len(self._corners)) if j not in self._S] if self._touch \
                 else []
             if not C or self._min_gap(y_new, C) >= 0.0 or events == MAX_EVENTS:
+                if (self._fmode == SLIP and self._fref is not None and events < MAX_EVENTS
+                        and self._slip_dot(y_new) <= 0.0):
+                    # comes to rest inside this step: root of the slip velocity
+                    s = brentq(self._slip_after, 0.0, remaining, args=(self._rk4_m, y),
+                               xtol=1e-15, rtol=1e-12)
+                    y = self._rk4_m(y, s)
+                    for j in self._P:
+                        y[6 + j] = 0.0
+                    remaining -= s
+                    events += 1
+                    if remaining <= 1e-15 * hs:
+                        break
+                    continue
+                self._fmode = FREE
                 return y_new
             # touchdown of a corner inside this step: root of the lowest gap among the
             # corners that end the step below the surface, along the RK4 step map
@@ -596,6 +816,7 @@ class Mover:
             events += 1
             if remaining <= 1e-15 * hs:
                 break
+        self._fmode = FREE
         return y
 
     def _lift_off(self) -> bool:
@@ -605,12 +826,27 @@ class Mover:
     def _substep(self, y, hs, rk4, iv):
         """One RK4 substep with contact; iv is the index of v_z in the state y."""
         remaining = hs
+        events = 0
         while remaining > 0.0:
             if self.contact and self._lift_off():
                 self.contact = False
             zfree = self.z_free and not self.contact
+            self._fmode = self._friction_t(y) if self.friction and self.contact else FREE
             y_new = rk4(y, remaining, zfree)
+            if (self._fmode == SLIP and self._fref is not None and events < MAX_EVENTS
+                    and y_new[3] * self._fref[0] + y_new[4] * self._fref[1] <= 0.0):
+                # comes to rest inside this step: root of the slip velocity, then stick/slip
+                s = brentq(self._slip_after, 0.0, remaining, args=(rk4, y), xtol=1e-15,
+                           rtol=1e-12)
+                y = rk4(y, s, False)
+                y[3], y[4] = 0.0, 0.0
+                remaining -= s
+                events += 1
+                if remaining <= 1e-15 * hs:
+                    break
+                continue
             if not zfree or y_new[2] >= self.z_floor:
+                self._fmode = FREE
                 return y_new
             # touchdown inside this step: root of z(rk4(y, s)) on (0, remaining]
             s = brentq(_z_after, 0.0, remaining, args=(rk4, y, self.z_floor), xtol=1e-15,
@@ -630,6 +866,7 @@ class Mover:
                 self.contact = True
             if remaining <= 1e-15 * hs:
                 break
+        self._fmode = FREE
         return y
 
     # --- outputs ------------------------------------------------------------------

@@ -11,12 +11,19 @@
 #define TOUCH_GAP 1e-12   /* [m] corners this close to the lowest one touch with it */
 #define LCP_TOL 1e-12     /* relative tolerance of the complementarity tests */
 #define MAX_EVENTS 200    /* impacts per substep at most (a guard: then the rest is flown) */
+enum { FREE, STICK, SLIP };  /* friction mode of a pass: none (airborne, frictionless), ... */
 
 static double dot(const double *a, const double *b, int n) {
     double s = 0.0;
     int j;
     for (j = 0; j < n; j++) s += a[j] * b[j];
     return s;
+}
+
+static int member(const int *set, int n, int j) {
+    int k;
+    for (k = 0; k < n; k++) if (set[k] == j) return 1;
+    return 0;
 }
 
 static int mass_offset(const Mover *mv) {
@@ -80,7 +87,13 @@ static int mass_setup(Mover *mv, char *msg) {
     }
     mv->contact = mv->z_free && mv->q[2] == mv->z_floor && mv->qd[2] <= 0.0;
     if (mv->contact) mv->qd[2] = 0.0;
-    mv->mass = mv->rotating && mass_offset(mv);
+    mv->nP = 0;                /* the planar DOFs friction acts on (yaw: on a footprint) */
+    for (j = 0; j < 6; j++)
+        if ((j == 0 || j == 1 || j == 5) && b->free[j]
+            && (j != 5 || mv->foot[0] != 0.0 || mv->foot[1] != 0.0))
+            mv->P[mv->nP++] = j;
+    mv->friction = mv->mu_s > 0.0 && mv->nP > 0;
+    mv->mass = mv->rotating && (mass_offset(mv) || mv->friction);
     if (mv->mass) {
         double fx = mv->foot[0], fy = mv->foot[1];
         if (fx == 0.0 && fy == 0.0) {
@@ -95,6 +108,11 @@ static int mass_setup(Mover *mv, char *msg) {
         }
         mv->nf = 0;
         for (j = 0; j < 6; j++) if (b->free[j]) mv->fidx[mv->nf++] = j;
+        mv->nfa = mv->nfh = 0;
+        for (j = 0; j < mv->nf; j++) {
+            mv->fidx_all[mv->nfa++] = mv->fidx[j];
+            if (!member(mv->P, mv->nP, mv->fidx[j])) mv->fidx_held[mv->nfh++] = mv->fidx[j];
+        }
         mv->touch = mv->z_free || ((fx != 0.0 || fy != 0.0) && (b->free[3] || b->free[4]));
         mv->nS = mv->nT = 0;
         if (mv->touch)
@@ -129,6 +147,28 @@ int mover_set_mass(Mover *mv, const double com[3], const double foot[2], char *m
         }
     for (j = 0; j < 3; j++) mv->com[j] = com[j];
     for (j = 0; j < 2; j++) mv->foot[j] = foot[j];
+    return mass_setup(mv, msg);
+}
+
+int mover_set_friction(Mover *mv, double mu_static, double mu_kinetic, char *msg) {
+    static const char *names[2] = {"mu_static", "mu_kinetic"};
+    double mu[2];
+    char r[32], r2[32];
+    int j;
+    mu[0] = mu_static; mu[1] = mu_kinetic;
+    for (j = 0; j < 2; j++)
+        if (!(isfinite(mu[j]) && mu[j] >= 0.0)) {
+            snprintf(msg, MESSAGE_MAX, "parameter %s = %s must be a finite number >= 0", names[j],
+                     repr_double(mu[j], r));
+            return 1;
+        }
+    if (mu_kinetic > mu_static) {
+        snprintf(msg, MESSAGE_MAX, "parameter mu_kinetic = %s must be <= mu_static = %s",
+                 repr_double(mu_kinetic, r), repr_double(mu_static, r2));
+        return 1;
+    }
+    mv->mu_s = mu_static;
+    mv->mu_k = mu_kinetic;
     return mass_setup(mv, msg);
 }
 
@@ -167,9 +207,79 @@ static void wrench_at(Mover *mv, const double q[6], double wrench[6]) {
 }
 
 /* --- translation only (attitude held): state s = (x, y, z, vx, vy, vz) ------------------ */
-static void acc_t(const Mover *mv, double x, double y, double z, int zfree, double a[3]) {
+/* Coulomb friction on the translation path: resting (z held), x and/or y free */
+static void force_t(const Mover *mv, double x, double y, double z, double F[3]) {
+    double k = mv->model.geo.k, ez, e0r, e0i, e1r, e1i;     /* the sums of acc_t */
+    const cplx *g0, *g1;
+    int j;
+    if (mv->model.geo.n_waves != 2) {
+        double q[3];
+        q[0] = x; q[1] = y; q[2] = z;
+        wrench_held(&mv->model.geo, &mv->Gi[0][0], q, 3, F);
+        return;
+    }
+    ez = exp(-k * z);
+    e0r = ez * cos(k * x); e0i = ez * sin(k * x);
+    e1r = ez * cos(k * y); e1i = ez * sin(k * y);
+    g0 = mv->Gi[0]; g1 = mv->Gi[1];
+    for (j = 0; j < 3; j++)
+        F[j] = (e0r * g0[j].re - e0i * g0[j].im) + (e1r * g1[j].re - e1i * g1[j].im);
+}
+
+/* Accelerations of a resting pass: none while stuck; sliding, the kinetic force mu_k N against
+ * the slip velocity, or against the pass's slip direction where an RK4 stage has overshot the
+ * stop (the stop itself is located by substep). */
+static void acc_tf(const Mover *mv, double x, double y, double z, double vx, double vy,
+                   double a[3]) {
+    double F[3], m = mv->body.m, N, fk, ux, uy, d0, d1;
+    const int *f = mv->body.free;
+    a[0] = a[1] = a[2] = 0.0;
+    if (mv->fmode == STICK) return;
+    force_t(mv, x, y, z, F);
+    N = m * mv->body.g - F[2];
+    fk = N > 0.0 ? mv->mu_k * N : 0.0;
+    ux = f[0] ? vx : 0.0;
+    uy = f[1] ? vy : 0.0;
+    d0 = mv->fdir[0][0]; d1 = mv->fdir[0][1];
+    if (ux * d0 + uy * d1 > 0.0) {
+        double sp = sqrt(ux * ux + uy * uy);
+        d0 = ux / sp; d1 = uy / sp;
+    }
+    a[0] = f[0] ? (F[0] - fk * d0) / m : 0.0;
+    a[1] = f[1] ? (F[1] - fk * d1) / m : 0.0;
+}
+
+/* Stick or slip for a resting pass from state s: moving, slip; at rest, stick while the
+ * in-plane force of the free DOFs is within mu_s N. */
+static int friction_t(Mover *mv, const double *s) {
+    double F[3], ux, uy, Fx, Fy, Ft;
+    const int *f = mv->body.free;
+    ux = f[0] ? s[3] : 0.0;
+    uy = f[1] ? s[4] : 0.0;
+    if (ux != 0.0 || uy != 0.0) {
+        double sp = sqrt(ux * ux + uy * uy);
+        mv->fref[0] = ux; mv->fref[1] = uy; mv->has_fref = 1;
+        mv->fdir[0][0] = ux / sp; mv->fdir[0][1] = uy / sp;
+        return SLIP;
+    }
+    force_t(mv, s[0], s[1], s[2], F);
+    Fx = f[0] ? F[0] : 0.0;
+    Fy = f[1] ? F[1] : 0.0;
+    Ft = sqrt(Fx * Fx + Fy * Fy);
+    if (Ft <= mv->mu_s * (mv->body.m * mv->body.g - F[2])) return STICK;
+    mv->fdir[0][0] = Fx / Ft; mv->fdir[0][1] = Fy / Ft;
+    mv->has_fref = 0;
+    return SLIP;
+}
+
+static void acc_t(const Mover *mv, double x, double y, double z, int zfree, double vx, double vy,
+                  double a[3]) {
     double k = mv->model.geo.k, ez, m = mv->body.m, e0r, e0i, e1r, e1i;
     const cplx *g0, *g1;
+    if (mv->fmode) {
+        acc_tf(mv, x, y, z, vx, vy, a);
+        return;
+    }
     if (mv->model.geo.n_waves != 2) {          /* Halbach modes: one exp per plane wave */
         double q[3], F[3];
         q[0] = x; q[1] = y; q[2] = z;
@@ -194,13 +304,13 @@ static void acc_t(const Mover *mv, double x, double y, double z, int zfree, doub
 static void rk4_t(Mover *mv, const double *s, double h, int zfree, double *out) {
     double x = s[0], y = s[1], z = s[2], vx = s[3], vy = s[4], vz = s[5];
     double h2 = h / 2, h6 = h / 6, a1[3], a2[3], a3[3], a4[3], v2[3], v3[3], v4[3];
-    acc_t(mv, x, y, z, zfree, a1);
+    acc_t(mv, x, y, z, zfree, vx, vy, a1);
     v2[0] = vx + h2 * a1[0]; v2[1] = vy + h2 * a1[1]; v2[2] = vz + h2 * a1[2];
-    acc_t(mv, x + h2 * vx, y + h2 * vy, z + h2 * vz, zfree, a2);
+    acc_t(mv, x + h2 * vx, y + h2 * vy, z + h2 * vz, zfree, v2[0], v2[1], a2);
     v3[0] = vx + h2 * a2[0]; v3[1] = vy + h2 * a2[1]; v3[2] = vz + h2 * a2[2];
-    acc_t(mv, x + h2 * v2[0], y + h2 * v2[1], z + h2 * v2[2], zfree, a3);
+    acc_t(mv, x + h2 * v2[0], y + h2 * v2[1], z + h2 * v2[2], zfree, v3[0], v3[1], a3);
     v4[0] = vx + h * a3[0]; v4[1] = vy + h * a3[1]; v4[2] = vz + h * a3[2];
-    acc_t(mv, x + h * v3[0], y + h * v3[1], z + h * v3[2], zfree, a4);
+    acc_t(mv, x + h * v3[0], y + h * v3[1], z + h * v3[2], zfree, v4[0], v4[1], a4);
     out[0] = x + h6 * (vx + 2 * v2[0] + 2 * v3[0] + v4[0]);
     out[1] = y + h6 * (vy + 2 * v2[1] + 2 * v3[1] + v4[1]);
     out[2] = z + h6 * (vz + 2 * v2[2] + 2 * v3[2] + v4[2]);
@@ -527,6 +637,16 @@ static double touchdown_time(Mover *mv, Rk4 rk4, const double *y, double a, doub
     return b;
 }
 
+static double slip_dot(const Mover *mv, const double *y);
+
+/* The planar velocity after rk4(y, s) projected on the pass's start velocity. */
+static double slip_after(Mover *mv, Rk4 rk4, const double *y, double s) {
+    double out[12];
+    rk4(mv, y, s, 0, out);
+    if (mv->mass) return slip_dot(mv, out);
+    return out[3] * mv->fref[0] + out[4] * mv->fref[1];
+}
+
 static int lift_off(Mover *mv) {
     double w[6];
     wrench_at(mv, mv->q, w);
@@ -536,15 +656,29 @@ static int lift_off(Mover *mv) {
 /* One RK4 substep with contact; iv is the index of v_z in the state y (length n). */
 static void substep(Mover *mv, double *y, int n, double hs, Rk4 rk4, int iv) {
     double remaining = hs, y_new[12];
-    int j;
+    int j, events = 0;
     while (remaining > 0.0) {
         int zfree, grazing;
         double s, vz, bounce;
         if (mv->contact && lift_off(mv)) mv->contact = 0;
         zfree = mv->z_free && !mv->contact;
+        mv->fmode = mv->friction && mv->contact ? friction_t(mv, y) : FREE;
         rk4(mv, y, remaining, zfree, y_new);
+        if (mv->fmode == SLIP && mv->has_fref && events < MAX_EVENTS
+            && y_new[3] * mv->fref[0] + y_new[4] * mv->fref[1] <= 0.0) {
+            /* comes to rest inside this step: root of the slip velocity, then stick/slip */
+            s = touchdown_time(mv, rk4, y, 0.0, remaining, slip_after);
+            rk4(mv, y, s, 0, y_new);
+            for (j = 0; j < n; j++) y[j] = y_new[j];
+            y[3] = 0.0; y[4] = 0.0;
+            remaining -= s;
+            events++;
+            if (remaining <= 1e-15 * hs) break;
+            continue;
+        }
         if (!zfree || y_new[2] >= mv->z_floor) {
             for (j = 0; j < n; j++) y[j] = y_new[j];
+            mv->fmode = FREE;
             return;
         }
         s = touchdown_time(mv, rk4, y, 0.0, remaining, z_after);
@@ -565,6 +699,7 @@ static void substep(Mover *mv, double *y, int n, double hs, Rk4 rk4, int iv) {
         }
         if (remaining <= 1e-15 * hs) break;
     }
+    mv->fmode = FREE;
 }
 
 /* --- general with mass properties: state y = (q, qd), active corners mv->T ------------------ */
@@ -597,6 +732,66 @@ static void mass_system(Mover *mv, const double *q, const double *qd, const int 
         for (c = 0; c < nC; c++) sy->A[r][c] = dot(sy->rows[r], sy->X[c], nf);
 }
 
+/* Coulomb friction on the mass path: the planar DOFs P, at the resting corners S, each loaded
+ * with an equal share of the total normal force. */
+static void planar_cols(const Mover *mv, double R[3][3], int c, double G[3][2]) {
+    double sx = mv->corners[c][0], sy = mv->corners[c][1];
+    double px = R[0][0] * sx + R[0][1] * sy, py = R[1][0] * sx + R[1][1] * sy;
+    int k;
+    for (k = 0; k < mv->nP; k++) {
+        int j = mv->P[k];
+        G[k][0] = j == 0 ? 1.0 : j == 1 ? 0.0 : -py;
+        G[k][1] = j == 0 ? 0.0 : j == 1 ? 1.0 : px;
+    }
+}
+
+/* generalised kinetic friction forces on the planar DOFs (total normal force N) */
+static void friction_q(const Mover *mv, const double *q, const double *qd, double N,
+                       double Q[3]) {
+    double R[3][3], G[3][2], fk;
+    int nP = mv->nP, ci, k;
+    rotation(q[3], q[4], q[5], R);
+    fk = mv->mu_k * (N / mv->nS);
+    for (k = 0; k < nP; k++) Q[k] = 0.0;
+    for (ci = 0; ci < mv->nS; ci++) {
+        int c = mv->S[ci];
+        double ux = 0.0, uy = 0.0, d0 = mv->fdir[c][0], d1 = mv->fdir[c][1];
+        planar_cols(mv, R, c, G);
+        for (k = 0; k < nP; k++) {
+            ux += G[k][0] * qd[mv->P[k]];
+            uy += G[k][1] * qd[mv->P[k]];
+        }
+        if (ux * d0 + uy * d1 > 0.0 || (d0 == 0.0 && d1 == 0.0 && (ux != 0.0 || uy != 0.0))) {
+            double sp = sqrt(ux * ux + uy * uy);
+            d0 = ux / sp; d1 = uy / sp;
+        }
+        for (k = 0; k < nP; k++) Q[k] -= fk * (G[k][0] * d0 + G[k][1] * d1);
+    }
+}
+
+/* M_ff^-1 of the generalised forces Q on the planar DOFs */
+static void free_solve(const Mover *mv, const double *q, const double *qd, const double Q[3],
+                       double af[6]) {
+    double M[6][6], rhs[6], zero[6] = {0, 0, 0, 0, 0, 0}, Mff[6][6], bf[6];
+    int nf = mv->nf, a, b, k;
+    mass_terms(&mv->body, mv->com, q, qd, zero, M, rhs);
+    for (a = 0; a < nf; a++) {
+        for (b = 0; b < nf; b++) Mff[a][b] = M[mv->fidx[a]][mv->fidx[b]];
+        bf[a] = 0.0;
+        for (k = 0; k < mv->nP; k++) if (mv->P[k] == mv->fidx[a]) bf[a] = Q[k];
+    }
+    if (solve_checked(nf, Mff, bf, af)) for (a = 0; a < nf; a++) af[a] = 0.0;
+}
+
+/* the planar velocities of y against the pass's start ones (weights m, m, I_zz) */
+static double slip_dot(const Mover *mv, const double *y) {
+    double s = 0.0;
+    int k;
+    for (k = 0; k < mv->nP; k++)
+        s += (mv->P[k] == 5 ? mv->body.inertia[2] : mv->body.m) * y[6 + mv->P[k]] * mv->fref[k];
+    return s;
+}
+
 static void acc_m(Mover *mv, const double *q, const double *qd, double qdd[6]) {
     System sy;
     int nT = mv->nT, nf = mv->nf, r, i;
@@ -608,6 +803,18 @@ static void acc_m(Mover *mv, const double *q, const double *qd, double qdd[6]) {
             b[r] = -(dot(sy.rows[r], sy.a0, nf) + sy.kap[r]);
         }
         if (solve_checked(nT, A, b, lam)) for (r = 0; r < nT; r++) lam[r] = 0.0;
+        if (mv->fmode == SLIP) {   /* kinetic friction on the load without it, then the */
+            double N = 0.0, Q[3], af[6];   /* normal forces again with it */
+            for (r = 0; r < nT; r++) N += lam[r];
+            friction_q(mv, q, qd, N > 0.0 ? N : 0.0, Q);
+            free_solve(mv, q, qd, Q, af);
+            for (i = 0; i < nf; i++) sy.a0[i] += af[i];
+            for (r = 0; r < nT; r++) {
+                for (i = 0; i < nT; i++) A[r][i] = sy.A[r][i];
+                b[r] = -(dot(sy.rows[r], sy.a0, nf) + sy.kap[r]);
+            }
+            if (solve_checked(nT, A, b, lam)) for (r = 0; r < nT; r++) lam[r] = 0.0;
+        }
         for (i = 0; i < nf; i++) {
             double s = sy.a0[i];
             for (r = 0; r < nT; r++) s += sy.X[r][i] * lam[r];
@@ -654,17 +861,11 @@ static double gap_after(Mover *mv, Rk4 rk4, const double *y, double s) {
     return min_gap(mv, out, mv->C, mv->nC);
 }
 
-static int member(const int *set, int n, int j) {
-    int k;
-    for (k = 0; k < n; k++) if (set[k] == j) return 1;
-    return 0;
-}
-
 /* Resting corners at a substep's start: contact forces by the complementarity problem;
  * corners that would accelerate away leave. */
 static void settle(Mover *mv, const double *y) {
     System sy;
-    double b[MAX_CORNERS], lam[MAX_CORNERS], w[MAX_CORNERS], g = mv->body.g;
+    double b[MAX_CORNERS] = {0}, lam[MAX_CORNERS], w[MAX_CORNERS], g = mv->body.g;
     int S[MAX_CORNERS], nS = mv->nS, T[MAX_CORNERS], nT, r, n = 0;
     memcpy(S, mv->S, sizeof S);
     mass_system(mv, y, y + 6, S, nS, &sy);
@@ -724,19 +925,122 @@ static void impact(Mover *mv, double *y, const int *Cn, int nCn, int grazing) {
     mv->contact = n > 0;
 }
 
+static void set_fidx(Mover *mv, const int *fidx, int nf) {
+    memcpy(mv->fidx, fidx, 6 * sizeof(int));
+    mv->nf = nf;
+}
+
+/* Settle the resting corners with friction. Moving: slip. At rest: stick (the planar DOFs
+ * held for the pass) while the friction that holds them, spread over the resting corners in
+ * proportion to their loads with the least sum |f_c|^2 / N_c, is within mu_s N_c at every
+ * corner; else slip from rest against that friction's direction. */
+static int friction_m(Mover *mv, const double *y) {
+    const double *q = y, *qd = y + 6;
+    double u[3], R[3][3], G[3][2];
+    int nP = mv->nP, moving = 0, k, c, ci;
+    for (c = 0; c < MAX_CORNERS; c++) mv->fdir[c][0] = mv->fdir[c][1] = 0.0;
+    for (k = 0; k < nP; k++) {
+        u[k] = qd[mv->P[k]];
+        if (u[k] != 0.0) moving = 1;
+    }
+    if (moving) {
+        settle(mv, y);
+        for (k = 0; k < nP; k++) mv->fref[k] = u[k];
+        mv->has_fref = 1;
+        rotation(q[3], q[4], q[5], R);
+        for (ci = 0; ci < mv->nS; ci++) {     /* each corner's slip direction at the start */
+            double ux = 0.0, uy = 0.0;
+            c = mv->S[ci];
+            planar_cols(mv, R, c, G);
+            for (k = 0; k < nP; k++) {
+                ux += G[k][0] * u[k];
+                uy += G[k][1] * u[k];
+            }
+            if (ux != 0.0 || uy != 0.0) {
+                double sp = sqrt(ux * ux + uy * uy);
+                mv->fdir[c][0] = ux / sp; mv->fdir[c][1] = uy / sp;
+            }
+        }
+        return mv->nT ? SLIP : FREE;
+    } else {
+        int S0[MAX_CORNERS], nS0 = mv->nS;
+        memcpy(S0, mv->S, sizeof S0);
+        set_fidx(mv, mv->fidx_held, mv->nfh);
+        settle(mv, y);
+        if (mv->nT) {
+            double qdd[6], w[6], M[6][6], rhs[6], Q[6], N = 0.0, n, K[6][6], beta[6];
+            double cols[MAX_CORNERS][3][2];
+            int a, b, r, stick;
+            mv->fmode = FREE;
+            acc_m(mv, q, qd, qdd);
+            wrench_at(mv, q, w);
+            mass_terms(&mv->body, mv->com, q, qd, w, M, rhs);
+            for (k = 0; k < nP; k++) Q[k] = dot(M[mv->P[k]], qdd, 6) - rhs[mv->P[k]];
+            for (r = 0; r < mv->nT; r++) N += mv->lam[r];
+            n = N / mv->nS;
+            rotation(q[3], q[4], q[5], R);
+            for (ci = 0; ci < mv->nS; ci++) planar_cols(mv, R, mv->S[ci], cols[ci]);
+            for (a = 0; a < nP; a++) for (b = 0; b < nP; b++) K[a][b] = 0.0;
+            for (ci = 0; ci < mv->nS; ci++)
+                for (a = 0; a < nP; a++)
+                    for (b = 0; b < nP; b++)
+                        K[a][b] += n * (cols[ci][a][0] * cols[ci][b][0]
+                                        + cols[ci][a][1] * cols[ci][b][1]);
+            stick = !solve_checked(nP, K, Q, beta);
+            if (stick)
+                for (ci = 0; ci < mv->nS; ci++) {
+                    double fx = 0.0, fy = 0.0, fn;
+                    for (k = 0; k < nP; k++) {
+                        fx += cols[ci][k][0] * beta[k];
+                        fy += cols[ci][k][1] * beta[k];
+                    }
+                    fx = n * fx; fy = n * fy;
+                    fn = sqrt(fx * fx + fy * fy);
+                    if (fn > mv->mu_s * n) stick = 0;
+                    if (fn > 0.0) {
+                        mv->fdir[mv->S[ci]][0] = -fx / fn; mv->fdir[mv->S[ci]][1] = -fy / fn;
+                    }
+                }
+            if (stick) return STICK;
+        }
+        memcpy(mv->S, S0, sizeof S0);
+        mv->nS = nS0;
+        set_fidx(mv, mv->fidx_all, mv->nfa);
+        settle(mv, y);
+        mv->has_fref = 0;
+        return mv->nT ? SLIP : FREE;
+    }
+}
+
 static void substep_m(Mover *mv, double *y, double hs) {
     double remaining = hs, y_new[12];
     int j, events = 0;
     while (remaining > 0.0) {
         double s;
         int C[MAX_CORNERS], nC = 0, k = 0;
-        if (mv->nS) settle(mv, y);
+        mv->fmode = FREE;
+        if (mv->friction) set_fidx(mv, mv->fidx_all, mv->nfa);
+        if (mv->nS && mv->friction) mv->fmode = friction_m(mv, y);
+        else if (mv->nS) settle(mv, y);
         else mv->nT = 0;
         rk4_m(mv, y, remaining, 1, y_new);
         if (mv->touch)
             for (j = 0; j < mv->n_corners; j++) if (!member(mv->S, mv->nS, j)) C[nC++] = j;
         if (!nC || min_gap(mv, y_new, C, nC) >= 0.0 || events == MAX_EVENTS) {
+            if (mv->fmode == SLIP && mv->has_fref && events < MAX_EVENTS
+                && slip_dot(mv, y_new) <= 0.0) {
+                /* comes to rest inside this step: root of the slip velocity */
+                s = touchdown_time(mv, rk4_m, y, 0.0, remaining, slip_after);
+                rk4_m(mv, y, s, 1, y_new);
+                for (j = 0; j < 12; j++) y[j] = y_new[j];
+                for (j = 0; j < mv->nP; j++) y[6 + mv->P[j]] = 0.0;
+                remaining -= s;
+                events++;
+                if (remaining <= 1e-15 * hs) break;
+                continue;
+            }
             for (j = 0; j < 12; j++) y[j] = y_new[j];
+            mv->fmode = FREE;
             return;
         }
         /* touchdown of a corner inside this step: root of the lowest gap among the corners
@@ -757,6 +1061,7 @@ static void substep_m(Mover *mv, double *y, double hs) {
         events++;
         if (remaining <= 1e-15 * hs) break;
     }
+    mv->fmode = FREE;
 }
 
 void mover_step(Mover *mv, const double currents[N_COILS], double h) {

@@ -33,6 +33,11 @@ typedef struct {
     int nT, T[MAX_CORNERS];    /* of them, those carrying a contact force */
     double lam[MAX_CORNERS];   /* their normal forces [N] */
     int nC, C[MAX_CORNERS];    /* corners the touchdown search looks at */
+    /* Coulomb friction (mover_set_friction; 0: frictionless): the planar DOFs P it acts on */
+    double mu_s, mu_k;
+    int friction, fmode, nP, P[3], nfa, fidx_all[6], nfh, fidx_held[6], has_fref;
+    double fdir[MAX_CORNERS][2];  /* slip directions of the pass (translation: fdir[0]) */
+    double fref[3];            /* the planar velocities at a sliding pass's start */
 } Mover;
 
 /* 0 ok, else non-zero with a message. q0: initial pose; velocities start at zero. */
@@ -42,6 +47,9 @@ int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q
  * mass and footprint half-sizes (zeros: the paper's model). 0 ok, else non-zero with a
  * message. */
 int mover_set_mass(Mover *mv, const double com[3], const double foot[2], char *msg);
+/* Coulomb friction at the contact(s): static and kinetic coefficients (0 <= mu_k <= mu_s; 0:
+ * frictionless), on a mover just initialised. 0 ok, else non-zero with a message. */
+int mover_set_friction(Mover *mv, double mu_static, double mu_kinetic, char *msg);
 void mover_step(Mover *mv, const double currents[N_COILS], double h);
 void mover_twist(const Mover *mv, double twist[6]);
 /* normal force of the stator on the mover [N] (0 when airborne) */
