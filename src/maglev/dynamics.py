@@ -472,7 +472,7 @@ class Mover:
         Fx = Fx if f[0] else 0.0
         Fy = Fy if f[1] else 0.0
         Ft = math.sqrt(Fx * Fx + Fy * Fy)
-        if Ft <= self.mu_s * (self.body.m * self.body.g - Fz):
+        if Ft == 0.0 or Ft <= self.mu_s * (self.body.m * self.body.g - Fz):
             return STICK
         self._fdir = (Fx / Ft, Fy / Ft)
         self._fref = None

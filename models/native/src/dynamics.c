@@ -266,7 +266,7 @@ static int friction_t(Mover *mv, const double *s) {
     Fx = f[0] ? F[0] : 0.0;
     Fy = f[1] ? F[1] : 0.0;
     Ft = sqrt(Fx * Fx + Fy * Fy);
-    if (Ft <= mv->mu_s * (mv->body.m * mv->body.g - F[2])) return STICK;
+    if (Ft == 0.0 || Ft <= mv->mu_s * (mv->body.m * mv->body.g - F[2])) return STICK;
     mv->fdir[0][0] = Fx / Ft; mv->fdir[0][1] = Fy / Ft;
     mv->has_fref = 0;
     return SLIP;
