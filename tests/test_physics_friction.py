@@ -74,20 +74,26 @@ def start_wrench(free, currents, q0, foot=(0.0, 0.0)):
     return mv.wrench(mv.q)
 
 
-SLIDES = [("origin, x", X_Z, (0.01, 0.0), (0.0, 0.0)),
-          ("origin, x and y", XY_Z, (0.006, -0.008), (0.0, 0.0)),
-          ("four corners, yaw free", X_Z_YAW, (0.01, 0.0), FOOT)]
+Y_Z = (False, True, True, False, False, False)
+SLIDES = [("origin, x", X_Z, (0.01, 0.0), (0.0, 0.0), 0.0),
+          ("origin, x and y", XY_Z, (0.006, -0.008), (0.0, 0.0), 0.0),
+          ("four corners, yaw free", X_Z_YAW, (0.01, 0.0), FOOT, 0.0),
+          ("origin, y, lifted", Y_Z, (0.0, 0.01), (0.0, 0.0), 0.5)]
 
 
-@pytest.mark.parametrize("what, free, v0, foot", SLIDES, ids=[s[0] for s in SLIDES])
-def test_slide_to_rest_is_the_closed_form(what, free, v0, foot):
-    """No currents: decelerates at mu_k g along its velocity, stops at v0 / (mu_k g) after
-    v0^2 / (2 mu_k g), and stays there."""
+@pytest.mark.parametrize("what, free, v0, foot, fraction", SLIDES, ids=[s[0] for s in SLIDES])
+def test_slide_to_rest_is_the_closed_form(what, free, v0, foot, fraction):
+    """Decelerates at a = mu_k (m g - F_z) / m along its velocity, stops at v0 / a after
+    v0^2 / (2 a), and stays there. Without currents F_z = 0; lifted, the paper's pattern at
+    x = 0 (units A and C: their wrench depends on x only) gives a constant F_z, no F_y."""
     mu_k = 0.3
-    n = 600
+    n = 900
     qd0 = (v0[0], v0[1], 0, 0, 0, 0)
-    run = python_run(free, np.zeros((n, 12)), qd0=qd0, foot=foot, mu=(0.4, mu_k))
-    a = mu_k * P.g
+    cur = lift(fraction, n) if fraction else np.zeros((n, 12))
+    w = start_wrench(free, cur[0], (0,) * 6, foot)
+    assert w[1] == 0.0 and (w[2] > 10.0) == bool(fraction)
+    run = python_run(free, cur, qd0=qd0, foot=foot, mu=(0.4, mu_k))
+    a = mu_k * (P.m * P.g - w[2]) / P.m
     speed0 = math.hypot(*v0)
     t_stop, d_stop = speed0 / a, speed0 ** 2 / (2 * a)
     speed = np.hypot(run[:, 6], run[:, 7])
@@ -169,6 +175,7 @@ def test_frictionless_default_and_refusals():
 Q0, YAW0, DX = (0,) * 6, (0, 0, 0, 0, 0, 0.01), (0.002, 0.001, 0, 0, 0, 0)
 C_RUNS = [("slide, origin", X_Z, Q0, (0.01, 0, 0, 0, 0, 0), (0, 0), 0.0, (0.15, 0.1)),
           ("slide, x and y", XY_Z, Q0, (0.006, -0.008, 0, 0, 0, 0), (0, 0), 0.0, (0.15, 0.1)),
+          ("slide, y, lifted", Y_Z, Q0, (0, 0.01, 0, 0, 0, 0), (0, 0), 0.5, (0.15, 0.1)),
           ("slip from rest, lifted", XY_Z, DX, Q0, (0, 0), 0.5, (0.05, 0.03)),
           ("slide, corners", X_Z_YAW, Q0, (0.01, 0, 0, 0, 0, 0), FOOT, 0.0, (0.15, 0.1)),
           ("yaw spin, corners", Z_YAW, YAW0, Q0, FOOT, 0.5, (0.08, 0.05)),
