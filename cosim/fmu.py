@@ -130,6 +130,9 @@ class ModelInfo:
     capabilities: dict = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)  # FMPy validation findings
     binary: str = ""   # the shared library for this platform, inside the zip
+    # output -> the variables it depends on directly at a communication point (ModelStructure
+    # Outputs); None where undeclared, which FMI reads as every input
+    dependencies: dict[str, tuple[str, ...] | None] = field(default_factory=dict)
 
     @property
     def fmi(self) -> int:
@@ -261,6 +264,9 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
                         (d.variable.name if d.variable is not None else "?")
                         for d in v.dimensions) if fmi == 3 else (),
         )
+    for u in md.outputs:
+        info.dependencies[u.variable.name] = (
+            None if u.dependencies is None else tuple(d.name for d in u.dependencies))
     return info
 
 

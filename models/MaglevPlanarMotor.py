@@ -38,7 +38,7 @@ class MaglevPlanarMotor(Fmi2Slave):
                                amp_per_coil=self.amp_err_per_coil, seed=self.seed,
                                amplifier=self.amplifier, M_adjacent=self.M_adjacent,
                                M_outer=self.M_outer, loop=loop, temps=temps,
-                               M_units=self.M_units)
+                               M_units=self.M_units, h_max=self.h_max)
         except ValueError as e:
             fail("MaglevPlanarMotor", str(e))
         why = self.plant.domain_error()

@@ -5,8 +5,9 @@ For each model script in models/ (one FMU each) this
      runs with the project not installed (a Python with numpy, scipy and pythonfmu's
      runtime is enough);
   2. rewrites modelDescription.xml: SI units (UnitDefinitions) and descriptions on every
-     variable, ModelStructure/InitialUnknowns (pythonfmu leaves it empty), a GUID derived
-     from the sources (same sources, same GUID);
+     variable, the ModelStructure with the declared dependencies (pythonfmu writes none,
+     which FMI reads as every output depending on every input, and no InitialUnknowns), a
+     GUID derived from the sources (same sources, same GUID);
   3. puts the native loader (models/native/loader.c, compiled with gcc) in front of
      pythonfmu's Linux binary: it loads libpython into hosts that have none and reports
      fmi2Error (not pythonfmu's fmi2Fatal) for a Python exception such as a bad parameter;
@@ -106,7 +107,21 @@ def _model_meta(name: str) -> dict:
     return {v.name: (v.unit, v.description, v.min, v.max) for v in INTERFACES[name].variables}
 
 
-def fix_model_description(xml: bytes, meta: dict, guid: str) -> bytes:
+def model_structure_fmi2(ms, iface, index: dict[str, int]) -> None:
+    """FMI 2 <Outputs> and <InitialUnknowns> into the ModelStructure element `ms`: every
+    output with the dependencies its declaration gives (interface.Interface.feedthrough,
+    initial_dependencies) as ScalarVariable indices; index: name -> index (from 1)."""
+    outputs = [v for v in iface.variables if v.causality == "output"]
+    for tag, deps in (("Outputs", iface.feedthrough),
+                      ("InitialUnknowns", iface.initial_dependencies)):
+        el = ET.SubElement(ms, tag)
+        for v in outputs:
+            known = sorted(index[d.name] for d in deps(v))
+            ET.SubElement(el, "Unknown", index=str(index[v.name]),
+                          dependencies=" ".join(map(str, known)))
+
+
+def fix_model_description(xml: bytes, meta: dict, guid: str, iface) -> bytes:
     root = ET.fromstring(xml)
     root.set("guid", "{" + guid + "}")
     used = set()
@@ -135,16 +150,11 @@ def fix_model_description(xml: bytes, meta: dict, guid: str) -> bytes:
         ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in UNITS[u].items()})
     cs = root.find("CoSimulation")
     root.insert(list(root).index(cs) + 1, units)
-    # InitialUnknowns: every output (all have initial="calculated")
-    svs = list(root.iter("ScalarVariable"))
-    outputs = [i + 1 for i, sv in enumerate(svs) if sv.get("causality") == "output"]
+    index = {sv.get("name"): i + 1 for i, sv in enumerate(root.iter("ScalarVariable"))}
     ms = root.find("ModelStructure")
-    for old in ms.findall("InitialUnknowns"):
+    for old in list(ms):
         ms.remove(old)
-    if outputs:
-        init = ET.SubElement(ms, "InitialUnknowns")
-        for i in outputs:
-            ET.SubElement(init, "Unknown", index=str(i))
+    model_structure_fmi2(ms, iface, index)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -193,6 +203,8 @@ def build_one(name: str, dest: Path, force: bool = False, log=print,
         extra = GLUE + [MODELS_DIR / f for f in MODELS[name]]
         raw = FmuBuilder.build_FMU(MODELS_DIR / f"{name}.py", dest=tmp / "raw",
                                    project_files=[stage, *extra])
+        from models.interface import INTERFACES
+
         meta = _model_meta(name)
         guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"maglev-cosim/{name}/{digest}"))
         out = io.BytesIO()
@@ -201,7 +213,7 @@ def build_one(name: str, dest: Path, force: bool = False, log=print,
             for item in zin.infolist():
                 data = zin.read(item.filename)
                 if item.filename == "modelDescription.xml":
-                    data = fix_model_description(data, meta, guid)
+                    data = fix_model_description(data, meta, guid, INTERFACES[name])
                 if item.filename == binary and loader is not None:
                     zout.writestr(f"binaries/{PLATFORM}/{name}{INNER_SUFFIX}", data)
                     data = loader.read_bytes()

@@ -36,7 +36,7 @@ from typing import NamedTuple
 from xml.etree import ElementTree as ET
 
 from maglev.params import PAPER
-from models.build import UNITS, BuildError, recorded_hash
+from models.build import UNITS, BuildError, model_structure_fmi2, recorded_hash
 from models.interface import AUTHOR, INTERFACES, Interface, Variable, range_unit
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -174,25 +174,19 @@ def model_description(iface: Interface, guid: str, sources: list[str]) -> bytes:
         ET.SubElement(files, "File", name=f)
     common_elements(root, iface, "fmi2")
     mv = ET.SubElement(root, "ModelVariables")
-    outputs = []
     for vr, v in enumerate(iface.variables):
         sv = ET.SubElement(mv, "ScalarVariable", {
             "name": v.name, "valueReference": str(vr), "description": v.description,
             "causality": v.causality, "variability": v.variability})
         attrs = {}
-        if v.causality == "output":
-            outputs.append(vr + 1)
-        else:
+        if v.causality != "output":
             attrs["start"] = xml_start(v)
         if v.type == "Real":
             attrs["unit"] = v.unit
             attrs.update(range_attributes(v))
         ET.SubElement(sv, v.type, attrs)
-    ms = ET.SubElement(root, "ModelStructure")
-    for tag in ("Outputs", "InitialUnknowns"):
-        el = ET.SubElement(ms, tag)
-        for i in outputs:
-            ET.SubElement(el, "Unknown", index=str(i))
+    model_structure_fmi2(ET.SubElement(root, "ModelStructure"), iface,
+                         {v.name: vr + 1 for vr, v in enumerate(iface.variables)})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -345,13 +339,10 @@ def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> b
     ET.SubElement(mv, "Float64", name="time", valueReference=str(len(iface.variables)),
                   causality="independent", variability="continuous", unit="s",
                   description="simulation time")
-    outputs = []
     for vr, v in enumerate(iface.variables):
         attrs = {"name": v.name, "valueReference": str(vr), "causality": v.causality,
                  "variability": v.variability}
         has_start = v.causality != "output"
-        if v.causality == "output":
-            outputs.append(vr)
         if has_start and v.type != "String":
             attrs["start"] = xml_start(v)
         if v.type == "Real":
@@ -361,12 +352,22 @@ def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> b
         el = ET.SubElement(mv, FMI3_TYPES[v.type], attrs)
         if has_start and v.type == "String":
             ET.SubElement(el, "Start", value=str(v.start))
-    ms = ET.SubElement(root, "ModelStructure")
-    for tag in ("Output", "InitialUnknown"):
-        for vr in outputs:
-            ET.SubElement(ms, tag, valueReference=str(vr))
+    model_structure_fmi3(ET.SubElement(root, "ModelStructure"), iface)
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def model_structure_fmi3(ms, iface: Interface) -> None:
+    """FMI 3 <Output> and <InitialUnknown> elements: every output with the dependencies its
+    declaration gives (as model_structure_fmi2 does), as value references."""
+    vr = {v.name: k for k, v in enumerate(iface.variables)}
+    outputs = [v for v in iface.variables if v.causality == "output"]
+    for tag, deps in (("Output", iface.feedthrough),
+                      ("InitialUnknown", iface.initial_dependencies)):
+        for v in outputs:
+            known = sorted(vr[d.name] for d in deps(v))
+            ET.SubElement(ms, tag, valueReference=str(vr[v.name]),
+                          dependencies=" ".join(map(str, known)))
 
 
 def build_description_fmi3(name: str, sources: list[str]) -> bytes:

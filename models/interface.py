@@ -31,6 +31,10 @@ class Variable:
     group: str | None = None            # consecutive Reals read/written as one array
     min: float | None = None            # physical range of a Real parameter (RANGES)
     max: float | None = None
+    # an output: the inputs it depends on directly at a communication point (feedthrough,
+    # FMI's ModelStructure dependencies). Our co-simulation outputs change only in doStep:
+    # none, the default
+    depends_on: tuple[str, ...] = ()
 
     @property
     def type(self) -> str:
@@ -53,6 +57,23 @@ class Interface:
     @property
     def step_size(self) -> float:
         return PAPER_SCENARIO.dt
+
+    def feedthrough(self, output: Variable) -> list[Variable]:
+        """The inputs an output depends on directly (its depends_on), in declaration order:
+        the dependencies of FMI's ModelStructure Outputs."""
+        inputs = {v.name: v for v in self.variables if v.causality == "input"}
+        bad = [n for n in output.depends_on if n not in inputs]
+        if bad:
+            raise ValueError(f"{self.name}: output {output.name} depends on {', '.join(bad)}, "
+                             "not inputs of the model")
+        return [v for v in self.variables if v.name in output.depends_on]
+
+    def initial_dependencies(self, output: Variable) -> list[Variable]:
+        """What an output's initial value is computed from at the end of initialisation:
+        the parameters (initial exact, the only other knowns there) and its direct inputs,
+        in declaration order: the dependencies of FMI's InitialUnknowns."""
+        direct = self.feedthrough(output)
+        return [v for v in self.variables if v.causality == "parameter" or v in direct]
 
     def groups(self) -> dict[str, list[Variable]]:
         out: dict[str, list[Variable]] = {}
@@ -83,6 +104,9 @@ RANGES = {
     # positions within a stator of at most 2 m x 2 m (the field model is the infinite
     # array's, periodic in x and y)
     "x0": (-1.0, 1.0), "y0": (-1.0, 1.0), "x_hat": (-1.0, 1.0), "y_hat": (-1.0, 1.0),
+    # the plant's longest internal step: 10 ns (1000 per paper sample) to 1 s (one RK4 step
+    # for any communication step up to 1 s)
+    "h_max": (1e-8, 1.0),
     # Coulomb coefficients of dry contacts stay below ~1.5 (rubber); mu_kinetic <= mu_static
     # is checked by the model (maglev.dynamics.Body)
     "mu_static": (0.0, 10.0), "mu_kinetic": (0.0, 10.0),
@@ -248,7 +272,12 @@ def _plant() -> Interface:
           _param("seed", 0, None, "seed of the amplifier's random errors (the ideal "
                  "amplifier's error sequence; the current loop's sensing gains, offsets and "
                  "noise)"),
-          _param("n_sub", 1, None, "RK4 steps per communication step")]
+          _param("h_max", PAPER_SCENARIO.dt, "s", "longest internal step: the mover, the "
+                 "coil temperatures and the K_f scale advance in ceil(h / h_max) equal steps "
+                 "per communication step h (current loop: per loop period), the amplifier's "
+                 "error and the currents held over h, so that the results do not depend on "
+                 "the host's step (default: the paper's sampling)"),
+          _param("n_sub", 1, None, "RK4 steps per internal step (see h_max)")]
     v += _electrics_and_temperatures()
     v += _field_and_coils()
     v += _mass_properties()

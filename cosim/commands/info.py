@@ -19,10 +19,21 @@ def _type(v) -> str:
     return v.type + (f"[{','.join(map(str, v.shape))}]" if v.shape else "")
 
 
-def _row(v) -> dict:
-    return {"name": v.name, "type": _type(v), "causality": v.causality,
-            "variability": v.variability, "unit": v.unit, "start": v.start,
-            "valueReference": v.vr, "description": v.description}
+def _row(v, info) -> dict:
+    row = {"name": v.name, "type": _type(v), "causality": v.causality,
+           "variability": v.variability, "unit": v.unit, "start": v.start,
+           "valueReference": v.vr, "description": v.description}
+    if v.name in info.dependencies:
+        deps = info.dependencies[v.name]
+        row["dependencies"] = None if deps is None else list(deps)
+    return row
+
+
+def _feedthrough(deps) -> str:
+    """What an output depends on directly (ModelStructure), as `cosim info` shows it."""
+    if deps is None:
+        return "feedthrough: every input (undeclared)"
+    return f"feedthrough: {', '.join(deps) if deps else 'none'}"
 
 
 def run(args) -> int:
@@ -43,7 +54,7 @@ def run(args) -> int:
                "default_experiment": info.default_experiment,
                "capabilities": info.capabilities}
         for title, caus in groups:
-            doc[title] = [_row(v) for v in info.by_causality(*caus)]
+            doc[title] = [_row(v, info) for v in info.by_causality(*caus)]
         print(json.dumps(doc, indent=2))
         return 0
     print(f"{info.path}")
@@ -70,6 +81,8 @@ def run(args) -> int:
                 extra.append("structural")
             if v.causality == "calculatedParameter":
                 extra.append("calculated")
+            if v.name in info.dependencies:
+                extra.append(_feedthrough(info.dependencies[v.name]))
             desc = f"  {v.description}" if v.description else ""
             print(f"  {v.name:<{w}}  {_type(v):<11} {' '.join(extra)}{desc}")
     return 0

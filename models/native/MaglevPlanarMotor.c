@@ -52,6 +52,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     o.amp_per_coil = v->i[VR_amp_err_per_coil];
     o.seed = v->i[VR_seed];
     o.n_sub = v->i[VR_n_sub];
+    o.h_max = v->r[VR_h_max];
     o.amplifier = v->s[SLOT_amplifier];
     o.M_adjacent = v->r[VR_M_adjacent]; o.M_outer = v->r[VR_M_outer];
     o.M_units = v->i[VR_M_units] != 0;

@@ -74,13 +74,23 @@ class ThermalOptions:
     T_magnet_drift: float = 0.0             # [K/s]
 
 
+# a communication step within this fraction above k h_max still takes k internal steps (a
+# host's step computed as a difference of times may exceed h_max by a few ulps)
+H_MAX_SLACK = 1e-9
+
+
+def internal_steps(h: float, h_max: float) -> int:
+    """How many equal internal steps of at most h_max integrate a step h (at least one)."""
+    return max(1, math.ceil(h / h_max * (1.0 - H_MAX_SLACK)))
+
+
 class Plant:
     def __init__(self, params: MotorParams, body: Body, q0, n_sub: int = 1,
                  inductance: float = 0.0, amp_err: float = 0.0, amp_dist: str = "uniform",
                  amp_per_coil: bool = False, seed: int = 0, amplifier: str = "ideal",
                  M_adjacent: float = 0.0, M_outer: float = 0.0,
                  loop: LoopOptions = LoopOptions(), temps: ThermalOptions = ThermalOptions(),
-                 M_units: bool = False):
+                 M_units: bool = False, h_max: float = math.inf):
         if not (np.isfinite(inductance) and inductance >= 0):
             raise ValueError(f"parameter L_coil = {inductance!r} must be a finite number >= 0")
         if amplifier not in AMPLIFIERS:
@@ -89,7 +99,11 @@ class Plant:
         t = temps
         thermal.check_thermal_options(t.alpha_R, t.T_coil0, t.T_mover, t.C_th, t.R_th,
                                       t.beta_Kf, t.T_magnet0, t.T_magnet_ref, t.T_magnet_drift)
+        if not h_max > 0:
+            raise ValueError(f"parameter h_max = {h_max!r} must be a number > 0 (the longest "
+                             "internal step)")
         self.params = params
+        self.h_max = float(h_max)
         self.mover = Mover(params, body, q0, n_sub=n_sub)
         self.L = float(inductance)
         self.amp = ErrorStream(amp_err, amp_dist, seed, width=12 if amp_per_coil else 1,
@@ -152,19 +166,35 @@ class Plant:
         return self.mover.contact or self.mover.touchdowns != self._touchdowns0
 
     def step(self, i_cmd, h: float) -> None:
+        """One sample of length h: the amplifier's error drawn once and the currents held
+        over it; the mover, the coil temperatures and the magnet's K_f scale advanced in
+        internal steps of at most h_max, so that n steps of h equal one of n h."""
         self._touchdowns0 = self.mover.touchdowns
         if self.loop is not None:
             self._step_loop(np.asarray(i_cmd, float), h)
-        else:
-            i_prev = self.i
-            self.i = np.asarray(i_cmd, float) * (1.0 + self.amp.draw())
-            self.mover.step(self.s * self.i if self.scaled else self.i, h)
-            self._update_outputs(i_prev, h)
+            return
+        i_prev = self.i
+        self.i = np.asarray(i_cmd, float) * (1.0 + self.amp.draw())
+        n = internal_steps(h, self.h_max)
+        hs = h / n
+        for k in range(n):
+            self.mover.step(self.s * self.i if self.scaled else self.i, hs)
+            if k == n - 1:      # the outputs before the last heating, as n samples of hs
+                self._update_outputs(i_prev, h)
             if self.temps.enabled:
-                self._heat(self.R * self.i * self.i, h)
+                self._heat(self.R * self.i * self.i, hs)
+            self._advance(hs)
+
+    def _advance(self, h):
         self.time += h
         if self.scaled:
             self.s = self._kf_scale()
+
+    def _step_mover(self, currents, h):
+        """The mover over h in internal steps of at most h_max."""
+        n = internal_steps(h, self.h_max)
+        for _ in range(n):
+            self.mover.step(currents, h / n)
 
     def domain_error(self) -> str | None:
         """Why the state has left the model's valid domain (domain.py), or None."""
@@ -190,26 +220,30 @@ class Plant:
         return gamma, (self.s * emf if self.scaled else emf)
 
     def _step_loop(self, i_cmd, h):
-        loop, mv = self.loop, self.mover
+        """The sample in loop periods dt; each period as one sample of dt (heating, K_f
+        scale), so that a sample of n periods equals n samples of one period."""
+        loop = self.loop
         n = loop.substeps(h)
         dt = h / n
-        R = self.R if self.R_of_T else np.full(12, self.params.R)
-        joule = np.zeros(12)
-        for _ in range(n):
+        R_nominal = np.full(12, self.params.R)
+        for k in range(n):
+            R = self.R if self.R_of_T else R_nominal
             _, emf = self._emf()
             u = loop.control(i_cmd, dt)
             i_m = loop.coil_step(u, emf, dt, R)
-            joule += R * i_m * i_m * dt
+            joule = R * i_m * i_m * dt          # the period's Joule energy per coil
             ul, il = u.tolist(), i_m.tolist()
             self.energy += [dt * dot(ul, il), dt * dot(R.tolist(), (i_m * i_m).tolist()),
                             dt * dot(emf.tolist(), il), dt]
-            mv.step(self.s * i_m if self.scaled else i_m, dt)
-        self.i = loop.i.copy()
-        self.u = loop.u.copy()
-        gamma, _ = self._emf()
-        self.wrench = mat_vec(gamma, self.s * self.i if self.scaled else self.i)
-        if self.temps.enabled:
-            self._heat(joule / h, h)
+            self._step_mover(self.s * i_m if self.scaled else i_m, dt)
+            if k == n - 1:
+                self.i = loop.i.copy()
+                self.u = loop.u.copy()
+                gamma, _ = self._emf()
+                self.wrench = mat_vec(gamma, self.s * self.i if self.scaled else self.i)
+            if self.temps.enabled:
+                self._heat(joule / dt, dt)
+            self._advance(dt)
 
     def _update_outputs(self, i_prev, h):
         self.wrench, emf = self.mover.coil_outputs()

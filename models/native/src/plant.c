@@ -12,6 +12,7 @@ void plant_options_default(PlantOptions *o) {
     memset(o, 0, sizeof *o);
     o->amp_dist = "uniform";
     o->n_sub = 1;
+    o->h_max = INFINITY;                             /* Plant(h_max=math.inf) */
     o->amplifier = "ideal";
     o->loop.loop_rate = 100e3; o->loop.bandwidth = 2e3; o->loop.U_max = 48.0;
     o->loop.noise_bandwidth = 20e3;
@@ -30,6 +31,22 @@ double plant_T_magnet(const Plant *pl) {
 }
 
 static double coil_R(const Plant *pl, int j) { return pl->R_of_T ? pl->R[j] : pl->params.R; }
+
+long plant_internal_steps(double h, double h_max) {
+    double n = ceil(h / h_max * (1.0 - H_MAX_SLACK));
+    return n < 1 ? 1 : (long)n;
+}
+
+static void advance(Plant *pl, double h) {
+    pl->time += h;
+    if (pl->scaled) pl->s = kf_scale_now(pl);
+}
+
+/* the mover over h in internal steps of at most h_max */
+static void step_mover(Plant *pl, const double cur[N_COILS], double h) {
+    long n = plant_internal_steps(h, pl->h_max), k;
+    for (k = 0; k < n; k++) mover_step(&pl->mover, cur, h / n);
+}
 
 /* Gamma(q) cur (wrench) and s Gamma(q)^T twist (emf) at the mover's state */
 static void gamma_products(Plant *pl, const double cur[N_COILS], double wrench[6],
@@ -97,8 +114,15 @@ int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q
         return 1;
     }
     if (check_thermal_options(t, msg)) return 1;
+    if (!(opt->h_max > 0)) {
+        char r[32];
+        snprintf(msg, MESSAGE_MAX, "parameter h_max = %s must be a number > 0 (the longest "
+                 "internal step)", repr_double(opt->h_max, r));
+        return 1;
+    }
     memset(pl, 0, sizeof *pl);
     pl->params = *p;
+    pl->h_max = opt->h_max;
     if (mover_init(&pl->mover, p, body, q0, opt->n_sub, msg)) return 1;
     pl->L = opt->inductance;
     if (error_stream_init(&pl->amp, opt->amp_err, opt->amp_dist, opt->seed,
@@ -151,29 +175,31 @@ static void heat(Plant *pl, const double P[N_COILS], double h) {
     }
 }
 
+/* the sample in loop periods dt; each period as one sample of dt (heating, K_f scale), so
+ * that a sample of n periods equals n samples of one period */
 static void step_loop(Plant *pl, const double i_cmd[N_COILS], double h) {
     CurrentLoop *cl = &pl->loop;
     int n = current_loop_substeps(cl, h), k, j;
-    double dt = h / n, R[N_COILS], joule[N_COILS] = {0}, cur[N_COILS];
-    for (j = 0; j < N_COILS; j++) R[j] = coil_R(pl, j);
+    double dt = h / n, R[N_COILS], P[N_COILS], cur[N_COILS];
     for (k = 0; k < n; k++) {
         double emf[N_COILS], u[N_COILS], i_m[N_COILS];
+        for (j = 0; j < N_COILS; j++) R[j] = coil_R(pl, j);
         gamma_products(pl, NULL, NULL, emf);
         current_loop_control(cl, i_cmd, dt, u);
         current_loop_coil_step(cl, u, emf, dt, R, i_m);
         for (j = 0; j < N_COILS; j++) {
-            joule[j] += R[j] * i_m[j] * i_m[j] * dt;
+            P[j] = R[j] * i_m[j] * i_m[j] * dt / dt;  /* its Joule energy / dt, as plant.py */
             cur[j] = pl->scaled ? pl->s * i_m[j] : i_m[j];
         }
-        mover_step(&pl->mover, cur, dt);
-    }
-    memcpy(pl->i, cl->i, sizeof pl->i);
-    memcpy(pl->u, cl->u, sizeof pl->u);
-    for (j = 0; j < N_COILS; j++) cur[j] = pl->scaled ? pl->s * pl->i[j] : pl->i[j];
-    gamma_products(pl, cur, pl->wrench, NULL);
-    if (pl->temps.enabled) {
-        for (j = 0; j < N_COILS; j++) joule[j] = joule[j] / h;
-        heat(pl, joule, h);
+        step_mover(pl, cur, dt);
+        if (k == n - 1) {
+            memcpy(pl->i, cl->i, sizeof pl->i);
+            memcpy(pl->u, cl->u, sizeof pl->u);
+            for (j = 0; j < N_COILS; j++) cur[j] = pl->scaled ? pl->s * pl->i[j] : pl->i[j];
+            gamma_products(pl, cur, pl->wrench, NULL);
+        }
+        if (pl->temps.enabled) heat(pl, P, dt);
+        advance(pl, dt);
     }
 }
 
@@ -181,29 +207,33 @@ int plant_contact(const Plant *pl) {
     return pl->mover.contact || pl->mover.touchdowns != pl->touchdowns0;
 }
 
+/* the amplifier's error drawn once and the currents held over the sample; the mover, the
+ * coil temperatures and the K_f scale advanced in internal steps of at most h_max */
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h) {
+    double i_prev[N_COILS], eps[N_COILS], cur[N_COILS], hs;
+    long n, k;
     int j;
     pl->touchdowns0 = pl->mover.touchdowns;
     if (pl->loop_on) {
         step_loop(pl, i_cmd, h);
-    } else {
-        double i_prev[N_COILS], eps[N_COILS], cur[N_COILS];
-        memcpy(i_prev, pl->i, sizeof i_prev);
-        error_stream_draw(&pl->amp, eps);
-        for (j = 0; j < N_COILS; j++) {
-            pl->i[j] = i_cmd[j] * (1.0 + eps[pl->amp.width > 1 ? j : 0]);
-            cur[j] = pl->scaled ? pl->s * pl->i[j] : pl->i[j];
-        }
-        mover_step(&pl->mover, cur, h);
-        update_outputs(pl, i_prev, h);
+        return;
+    }
+    memcpy(i_prev, pl->i, sizeof i_prev);
+    error_stream_draw(&pl->amp, eps);
+    for (j = 0; j < N_COILS; j++) pl->i[j] = i_cmd[j] * (1.0 + eps[pl->amp.width > 1 ? j : 0]);
+    n = plant_internal_steps(h, pl->h_max);
+    hs = h / n;
+    for (k = 0; k < n; k++) {
+        for (j = 0; j < N_COILS; j++) cur[j] = pl->scaled ? pl->s * pl->i[j] : pl->i[j];
+        mover_step(&pl->mover, cur, hs);
+        if (k == n - 1) update_outputs(pl, i_prev, h);  /* before the last heating */
         if (pl->temps.enabled) {
             double P[N_COILS];
             for (j = 0; j < N_COILS; j++) P[j] = coil_R(pl, j) * pl->i[j] * pl->i[j];
-            heat(pl, P, h);
+            heat(pl, P, hs);
         }
+        advance(pl, hs);
     }
-    pl->time += h;
-    if (pl->scaled) pl->s = kf_scale_now(pl);
 }
 
 int plant_domain_error(Plant *pl, char *msg) {

@@ -25,6 +25,7 @@ typedef struct {
     ThermalOptions temps;
     double T[N_COILS], R[N_COILS];   /* coil temperatures [K], resistances [ohm] */
     double time, s;                  /* elapsed time [s], K_f scale */
+    double h_max;                    /* longest internal step [s] */
     int touchdowns0;                 /* the mover's touchdown count at the step's start */
     double i[N_COILS], u[N_COILS], wrench[6];
     int full;                        /* M_units with the ideal amplifier: Lfull in u */
@@ -36,7 +37,8 @@ typedef struct {               /* what the plant is built from besides the motor
     const char *amp_dist;
     int amp_per_coil;
     int64_t seed;
-    int n_sub;
+    int n_sub;                 /* RK4 steps per internal step */
+    double h_max;              /* longest internal step [s] (INFINITY: one per sample) */
     const char *amplifier;     /* "ideal" or "current_loop" */
     double M_adjacent, M_outer;
     int M_units;               /* the coupling between units from the geometry */
@@ -50,6 +52,10 @@ void plant_options_default(PlantOptions *o);
 int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q0[6],
                const PlantOptions *opt, char *msg);
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h);
+/* a sample within this fraction above k h_max still takes k internal steps (plant.py) */
+#define H_MAX_SLACK 1e-9
+/* the equal internal steps of at most h_max that integrate a sample h (at least one) */
+long plant_internal_steps(double h, double h_max);
 double plant_T_magnet(const Plant *pl);
 /* the contact output: resting at the step's end or touched down during the step */
 int plant_contact(const Plant *pl);
