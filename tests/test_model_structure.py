@@ -12,6 +12,8 @@ import pytest
 from fmpy.validation import validate_fmu
 from fmu_slave import Slave
 
+from cosim.cli import main
+from cosim.fmu import read_model_info
 from models.interface import INTERFACES
 
 FLAVOURS = ("python_fmus", "native_fmus", "native3_fmus")
@@ -47,9 +49,10 @@ def model_structure(path) -> tuple[dict, dict, dict]:
     return outputs, initial, names
 
 
-def test_every_output_declares_its_dependencies(fmus):
+def test_every_output_declares_its_dependencies(fmus, capsys):
     """Outputs: none (they change only in doStep); InitialUnknowns: the parameters (the
-    initialisation computes the outputs from them, never from the inputs)."""
+    initialisation computes the outputs from them, never from the inputs). cosim reads the
+    Outputs' lists and `cosim info` shows them."""
     for name, path in fmus.items():
         iface = INTERFACES[name]
         out_names = [v.name for v in iface.variables if v.causality == "output"]
@@ -60,6 +63,10 @@ def test_every_output_declares_its_dependencies(fmus):
         assert all(d == [] for d in outputs.values()), (name, outputs)
         assert all(d == params for d in initial.values()), (name, initial)
         assert validate_fmu(str(path)) == [], (name, path)
+        assert read_model_info(path).dependencies == dict.fromkeys(out_names, ()), name
+    assert main(["info", str(path)]) == 0
+    rows = [ln for ln in capsys.readouterr().out.splitlines() if "feedthrough:" in ln]
+    assert len(rows) == len(out_names) and all("feedthrough: none" in r for r in rows)
 
 
 def perturbed(slave: Slave) -> dict:
