@@ -7,7 +7,10 @@ The package is a zip holding
                         values as one inline parameter set (PARAMETER_SET), the unit
                         definitions (ssd:Units, from the FMUs' UnitDefinitions) and a
                         ssd:DefaultExperiment (start, stop; step size, algorithm, stepping
-                        order and events as an annotation, since SSP 1.0 has no place for them)
+                        order and events as an annotation, since SSP 1.0 has no place for them);
+                        OpenModelica's annotation on the system and the experiment (the kind
+                        of system, its master and step, a result file), which OMSimulator's
+                        command line needs to run the package
   resources/<file>.fmu  the FMUs (one copy per distinct file)
   resources/events.xml  the scenario's events in the scenario format of ecos (only when the
                         scenario has events); also written beside the .ssp (see export_ssp)
@@ -25,7 +28,17 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from .checks import Checked
-from .ssp_format import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS, PARAMETER_SET
+from .ssp_format import (
+    ANNOTATION_TYPE,
+    COSIM_NS,
+    FMU_MIME,
+    NS,
+    OMS_ANNOTATION_TYPE,
+    OMS_MASTER,
+    OMS_NS,
+    OMS_PREFIX,
+    PARAMETER_SET,
+)
 
 ECOS_NS = "http://github.com/Ecos-platform/ecos"
 CONNECTOR_CAUSALITIES = ("input", "output", "parameter", "calculatedParameter")
@@ -47,6 +60,7 @@ def ssc_type(v) -> str | None:
 for _p, _u in NS.items():
     ET.register_namespace(_p, _u)
 ET.register_namespace("cosim", COSIM_NS)
+ET.register_namespace(OMS_PREFIX, OMS_NS)
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -66,6 +80,15 @@ def _value_text(vtype: str, value) -> str:
     if vtype == "Boolean":
         return "true" if value else "false"
     return str(value)
+
+
+def _oms_annotation(parent: ET.Element, **information: str) -> ET.Element:
+    """OpenModelica's annotation as the first of `parent`'s annotations (OMSimulator reads only
+    the first); returns its oms:SimulationInformation."""
+    anns = ET.SubElement(parent, _q("ssd", "Annotations"))
+    ann = ET.SubElement(anns, _q("ssc", "Annotation"), {"type": OMS_ANNOTATION_TYPE})
+    oms = ET.SubElement(ann, f"{{{OMS_NS}}}Annotations")
+    return ET.SubElement(oms, f"{{{OMS_NS}}}SimulationInformation", information)
 
 
 def unit_definitions(fmu: Path) -> dict[str, dict[str, str]]:
@@ -149,6 +172,10 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
         ET.SubElement(connections, _q("ssd", "Connection"), {
             "startElement": c.src, "startConnector": c.src_var.name,
             "endElement": c.dst, "endConnector": c.dst_var.name})
+    # every component is a co-simulation FMU, stepped at the scenario's step
+    info = _oms_annotation(system)
+    ET.SubElement(info, f"{{{OMS_NS}}}FixedStepMaster",
+                  {"description": OMS_MASTER, "stepSize": _num(sc.step)})
     if used_units:
         units_el = ET.SubElement(root, _q("ssd", "Units"))
         for uname in sorted(used_units):
@@ -156,7 +183,10 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
             ET.SubElement(u, _q("ssc", "BaseUnit"), used_units[uname])
     exp = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
                         {"startTime": _num(sc.start), "stopTime": _num(sc.stop)})
-    anns = ET.SubElement(exp, _q("ssd", "Annotations"))
+    # OMSimulator writes no results unless told a file (its --resultFile overrides this one)
+    _oms_annotation(exp, resultFile=f"{sys_name}_res.csv", loggingInterval="0",
+                    bufferSize="10")
+    anns = exp.find(_q("ssd", "Annotations"))
     ann = ET.SubElement(anns, _q("ssc", "Annotation"), {"type": ANNOTATION_TYPE})
     ex = ET.SubElement(ann, f"{{{COSIM_NS}}}Experiment",
                        {"stepSize": _num(sc.step), "algorithm": sc.algorithm,

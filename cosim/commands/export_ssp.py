@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
 from ._common import add_override_arguments, overrides_from_args
 
+IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 NAME = "export-ssp"
 HELP = "write a scenario as an SSP 1.0 package (.ssp) with its FMUs"
 DESCRIPTION = """Write a scenario as an SSP 1.0 package for other FMI importers (ecos, OMSimulator,
@@ -22,10 +24,14 @@ SSP has no events: when the scenario has some, they are also written beside the 
 <name>.events.xml in the scenario format of ecos (for `ecos simulate --scenarioConfig`) and
 inside it as resources/events.xml.
 
-Run it in ecos (see docs/interop.md):
+OpenModelica's annotation on the system and the experiment tells OMSimulator the kind of
+system, its master (oms-ma) and step, and a result file.
+
+Run it in ecos or OMSimulator (see docs/interop.md):
   ecos simulate --path system.ssp --stepSize H --stopTime T --parameterSet scenario \\
       [--scenarioConfig system.events.xml]
-ecos steps every FMU at once (Jacobi): compare with `cosim run --algorithm jacobi`."""
+  OMSimulator --stopTime=T --resultFile=system_res.csv system.ssp
+Both step every FMU at once (Jacobi): compare with `cosim run --algorithm jacobi`."""
 
 
 def add_arguments(p) -> None:
@@ -53,8 +59,13 @@ def run(args) -> int:
     ck = check_scenario(sc)
     for w in ck.warnings:
         print(w.format(), file=sys.stderr)
+    name = args.name or Path(args.scenario).stem
+    for what, n in [("system name", name)] + [("instance", i) for i in ck.infos]:
+        if not IDENT.fullmatch(n):
+            print(f"warning: {what} {n!r} is not an identifier (letters, digits, _): "
+                  f"OMSimulator refuses it", file=sys.stderr)
     try:
-        written = export_ssp(ck, out, name=args.name or Path(args.scenario).stem)
+        written = export_ssp(ck, out, name=name)
     except OSError as e:
         raise BadInput(Issue(f"cannot write {str(out)!r}: {e.strerror or e}",
                              json_path="--output")) from None
