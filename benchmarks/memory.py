@@ -10,7 +10,7 @@ peak resident set size (os.wait4's ru_maxrss, the child alone). Variants:
   master    --no-plots, the scenario without its metrics function: what cosim itself keeps;
   plots     with the scenario's four plots (read back from the CSV in blocks), no metrics;
   metrics   --no-plots with the scenario's metrics (validation.sweep_metrics:paper_run), which
-            asks for whole columns (time, z, mode, v_impact, t_run): 8 bytes per row each.
+            reads its columns back in blocks (RunResult.blocks into a maglev.metrics.Scan).
 Prints one line per run and, per variant, the ratio of the largest peak to the smallest
 (flat: <= 1.2).
 """
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     for variant, per_stop in figures.items():
         ratio = max(per_stop.values()) / min(per_stop.values())
         ok = ratio <= FLAT
-        flat &= ok or variant == "metrics"
+        flat &= ok
         print(f"{variant:8s} largest / smallest peak: {ratio:.3f} "
               f"({'flat' if ok else 'grows'} by the {FLAT} rule)")
     if args.json:

@@ -73,12 +73,23 @@ class RunResult:
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "time":
             return self.recording.time
+        return self.recording.column(self._index(name))
+
+    def _index(self, name: str) -> int:
         try:
-            j = self.recording.columns.index(name)
+            return self.recording.columns.index(name)
         except ValueError:
             raise KeyError(f"{name!r} was not recorded; recorded: "
                            f"{', '.join(self.recording.columns)}") from None
-        return self.recording.column(j)
+
+    def blocks(self, names: list[str], rows: int = 1 << 16):
+        """(time, {name: float64 values}) of consecutive blocks of at most `rows` rows of the
+        named columns, in row order: a walk through the run in bounded memory (a streamed
+        run's rows are read back from its file a block at a time, a run kept in memory is
+        sliced). The values are those of result[name], row for row."""
+        cols = [self._index(name) for name in names]
+        for _, t, block in self.recording.chunks(cols, rows):
+            yield t, {name: block[:, i] for i, name in enumerate(names)}
 
     def __contains__(self, name: str) -> bool:
         return name == "time" or name in self.recording.columns

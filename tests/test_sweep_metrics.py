@@ -12,6 +12,9 @@ from validation import sweep_metrics
 
 
 class FakeResult:
+    """What the metrics read of a cosim.api.RunResult, in blocks of 64 rows: the trajectories
+    below span several."""
+
     def __init__(self, t, cols, z_ce=1e-3):
         self.time = t
         self.cols = cols
@@ -20,6 +23,13 @@ class FakeResult:
 
     def __getitem__(self, name):
         return self.cols[name]
+
+    def __contains__(self, name):
+        return name in self.cols
+
+    def blocks(self, names, rows=64):
+        for a in range(0, len(self.time), rows):
+            yield self.time[a:a + rows], {n: self.cols[n][a:a + rows] for n in names}
 
 
 def trajectory(land=True):

@@ -12,15 +12,20 @@ controller.mode recorded (and reads plant.contact when recorded). Metrics (SI un
 - ripple_low / ripple_high [m]: min / max of z - z_ce while hovering; ripple = the larger
   magnitude of the two;
 - hover_frequency [Hz]: fitted frequency of the hover oscillation (only meaningful when the
-  hover lasts a period or more, about 0.16 s).
+  hover lasts a period or more, about 0.16 s), on the hover's first
+  maglev.metrics.HOVER_FIT_WINDOW = 2 s (the paper's hover: 0.8 s, the whole of it).
+The columns are read in blocks (RunResult.blocks) into a maglev.metrics.Scan, a second time
+for a hover longer than the fit window: memory bounded by the block, not the run's length,
+and the figures of maglev.metrics' whole-array functions.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from maglev import metrics
-from maglev.controller import DESCENDING, HOVERING, LANDED, RISING
+from maglev.controller import LANDED
 from models.interface import INTERFACES
 
 NAN = math.nan
@@ -50,21 +55,40 @@ def _z_ce(result) -> float:
     return _own_start("z_ce")
 
 
+class _Scanned(NamedTuple):
+    scan: metrics.Scan
+    t_run: float | None         # the last controller.t_run (None: not recorded)
+
+
+def _scanned(result) -> _Scanned:
+    """The run's trajectory through a metrics.Scan, a block of rows at a time."""
+    names = ["plant.z", "controller.mode", "plant.v_impact",
+             *(n for n in ("plant.contact", "controller.t_run") if n in result)]
+    scan, t_run = metrics.Scan(), None
+    for t, cols in result.blocks(names):
+        scan.feed(t, cols["plant.z"], cols["controller.mode"], cols["plant.v_impact"],
+                  cols.get("plant.contact"))
+        if "controller.t_run" in cols and len(t):
+            t_run = float(cols["controller.t_run"][-1])
+    if scan.needs_hover_pass:              # a hover longer than the fit window: its mean
+        for _, cols in result.blocks(["plant.z"]):
+            scan.feed_hover(cols["plant.z"])
+    return _Scanned(scan, t_run)
+
+
 def paper(result) -> dict:
-    return _paper(result)[0]
+    return _paper(result, _scanned(result))[0]
 
 
-def _paper(result) -> tuple[dict, metrics.Hover | None]:
+def _paper(result, run: _Scanned) -> tuple[dict, metrics.Hover | None]:
     """paper()'s metrics and the hover they come from (None: never hovered)."""
-    t, z, mode = result.time, result["plant.z"], result["controller.mode"]
-    v_imp = result["plant.v_impact"]
     z_ce = _z_ce(result)
     out = {"landed": False, "touchdown_speed": NAN, "fall_height": NAN, "switch_dz": NAN,
            "ripple_low": NAN, "ripple_high": NAN, "ripple": NAN, "hover_frequency": NAN}
     h = None
     try:
         # not strict: the frequency fit fails on short hovers (then NaN), the rest does not
-        h = metrics.hover(t, z, mode, z_ce, strict=False)
+        h = run.scan.hover(z_ce, strict=False)
         out.update(switch_dz=h.switch_height - z_ce, ripple_low=h.ripple_low,
                    ripple_high=h.ripple_high,
                    ripple=max(abs(h.ripple_low), abs(h.ripple_high)),
@@ -72,21 +96,14 @@ def _paper(result) -> tuple[dict, metrics.Hover | None]:
     except ValueError:      # never hovered
         pass
     try:
-        ld = metrics.landing(t, z, mode, v_imp, _recorded(result, "plant.contact"))
-        landed = int(mode[-1]) == LANDED and float(z[-1]) <= 1e-9
+        ld = run.scan.landing()
+        mode, z = run.scan.last[:2]
+        landed = int(mode) == LANDED and z <= 1e-9
         out.update(landed=landed, fall_height=ld.fall_height,
                    touchdown_speed=ld.touchdown_speed if landed else NAN)
     except ValueError:
         pass
     return out, h
-
-
-def _recorded(result, name: str):
-    """The column if the run recorded it, else None."""
-    try:
-        return result[name]
-    except KeyError:
-        return None
 
 
 def _controller_value(result, name: str) -> float:
@@ -107,7 +124,8 @@ def paper_run(result) -> dict:
     shipped scenarios), in the units engineers read: landed, touchdown speed, the hover's
     mean and ripple, and both switches of the window rule with how each happened (zero
     power inside the window, or the window's end)."""
-    m, h = _paper(result)
+    run = _scanned(result)
+    m, h = _paper(result, run)
     out = {"landed": bool(m["landed"]),
            "touchdown speed [mm/s]": m["touchdown_speed"] * 1e3,
            "last free fall [um]": m["fall_height"] * 1e6,
@@ -115,7 +133,7 @@ def paper_run(result) -> dict:
            "hover ripple low / high [um]": [m["ripple_low"] * 1e6, m["ripple_high"] * 1e6]}
     if h is not None:
         out["hover mean - z_ce [um]"] = h.mean * 1e6
-    for label, (t_switch, cause) in switches(result).items():
+    for label, (t_switch, cause) in switches(result, run).items():
         out[f"{label} switch at [s]"] = t_switch
         out[f"{label} switch by"] = cause
     return out
@@ -125,9 +143,10 @@ def realism(result) -> dict:
     """paper()'s metrics (SI) plus what the robustness study of the plant options reads:
     hover_mean [m] (mean z - z_ce while hovering) and, for each switch of the window rule,
     whether zero power made it (1) or the window's end (0); NaN when it did not happen."""
-    out, h = _paper(result)
+    run = _scanned(result)
+    out, h = _paper(result, run)
     out["hover_mean"] = h.mean if h is not None else NAN
-    causes = switches(result)
+    causes = switches(result, run)
     for label in ("hover", "landing"):
         cause = causes.get(label, (None, None))[1]
         out[f"{label}_by_zero_power"] = NAN if cause is None else float(
@@ -135,16 +154,15 @@ def realism(result) -> dict:
     return out
 
 
-def switches(result) -> dict[str, tuple[float, str]]:
+def switches(result, run: _Scanned | None = None) -> dict[str, tuple[float, str]]:
     """{"hover" | "landing": (decision time [s], metrics.ZERO_POWER | WINDOW_END)} for the
     switches of the false air-gap controller's window rule that happened; {} for another
-    controller."""
+    controller. run: the result already scanned."""
     from maglev.strategy import plan
 
-    t, mode = result.time, result["controller.mode"]
-    if "controller.t_run" in result and float(result["controller.t_run"][-1]) > 0:
+    scan, t_run = run if run is not None else _scanned(result)
+    if t_run is not None and t_run > 0:
         # the controller's own t_run (a contract output); Delta T = dT_frac t_run
-        t_run = float(result["controller.t_run"][-1])
         dT = _controller_value(result, "dT_frac") * t_run
     else:
         try:
@@ -155,12 +173,11 @@ def switches(result) -> dict[str, tuple[float, str]]:
             return {}
         t_run, dT = p.t_run, p.dT
     out = {}
-    for label, before, after in (("hover", RISING, HOVERING),
-                                 ("landing", DESCENDING, LANDED)):
-        t0 = metrics.start_time(t, mode, before)
-        k = metrics.switch_index(mode, before, after, 1)
-        if t0 is None or k is None:
+    # each window opens when the mode before the switch is entered (metrics.start_time)
+    for label, t0, switch in (("hover", scan.rise_start, scan.hover_start),
+                              ("landing", scan.descent_start, scan.first_landing)):
+        if t0 is None or switch is None:
             continue
-        t_switch = float(t[k - 1])
+        t_switch = switch[1]            # the decision time t[k - 1] of the first switch
         out[label] = (t_switch, metrics.switch_cause(t0, t_switch, t_run, dT))
     return out

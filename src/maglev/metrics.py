@@ -167,3 +167,206 @@ def free_oscillation(t, z, min_height: float) -> Oscillation:
             times.append(t[i] + shift * (t[i + 1] - t[i]))
     period = float(np.mean(np.diff(times))) if len(times) > 1 else math.nan
     return Oscillation(float(z.max()), len(idx), period)
+
+
+# --- The same measures from a trajectory read in blocks (bounded memory) -------------------
+
+HOVER_FIT_WINDOW = 2.0   # s of hover a Scan keeps for the oscillation fit (the paper's: 0.8 s)
+
+
+class Scan:
+    """hover(), landing() and the switch times of a trajectory fed in consecutive blocks of
+    samples (feed), in memory bounded by the block and the fit window, not the run's length;
+    the figures are those of the whole-array functions, to the bit, with one cap: a hover
+    longer than `fit_window` seconds fits its frequency on its first `fit_window` seconds
+    (and needs a second pass, feed_hover, for its mean: needs_hover_pass)."""
+
+    def __init__(self, fit_window: float = HOVER_FIT_WINDOW):
+        if not fit_window > 0:
+            raise ValueError(f"fit_window must be positive, not {fit_window!r}")
+        self.fit_window = fit_window
+        self.n = 0                      # samples fed
+        self._prev = None               # the last sample fed, as 1-sample arrays
+        # first entry into a mode [s] (start_time); switches: (sample k, t[k-1], z[k-1])
+        self.rise_start = self.descent_start = None
+        self.hover_start = self.hover_end = self.first_landing = self.last_landing = None
+        self._onset_speed = None        # v_impact at the last contact onset
+        self.last = None                # (mode, z, v_impact) of the last sample
+        self._window: list[tuple] = []  # the hover's first rows (t, z, mode), from k0 - 1
+        self._window_next = 0           # the next row the window takes
+        self._window_open = True
+        self._capped = False            # the hover outlasts the fit window
+        self._low = self._high = None   # running min / max of the hover's z
+        self._hover_sum = None          # PairwiseSum of the hover's z (second pass)
+        self._hover_fed = 0
+
+    def feed(self, t, z, mode, v_impact, contact=None) -> None:
+        cur = [np.asarray(a, float) for a in (t, z, mode, v_impact)]
+        cur.append(np.zeros(len(cur[0])) if contact is None else np.asarray(contact, float))
+        if not len(cur[0]):
+            return
+        prev, self._prev = self._prev, [a[-1:] for a in cur]
+        # the previous block's last sample first: a switch across blocks is seen once
+        te, ze, me, ve, ce = cur if prev is None else [np.concatenate(p) for p in
+                                                       zip(prev, cur, strict=True)]
+        base = self.n - (prev is not None)          # the sample number of te[0]
+        self.n += len(cur[0])
+
+        def found(mask) -> np.ndarray:              # sample numbers k where mask[k - 1]
+            return np.flatnonzero(mask) + 1 + base
+
+        def at(k: int) -> tuple[int, float, float]:  # a switch seen at k: (k, t, z at k - 1)
+            return k, float(te[k - 1 - base]), float(ze[k - 1 - base])
+
+        def entered(mode: int) -> float | None:     # start_time(t, mode, after=mode)
+            k = found((m1 == mode) & (m0 != mode))
+            return at(int(k[0]))[1] if len(k) else None
+
+        m0, m1 = me[:-1], me[1:]
+        if self.rise_start is None:
+            self.rise_start = entered(RISING)
+        if self.descent_start is None:
+            self.descent_start = entered(DESCENDING)
+        if self.hover_start is None:
+            k = found((m0 == RISING) & (m1 == HOVERING))
+            self.hover_start = at(int(k[0])) if len(k) else None
+        if self.hover_start is not None and self.hover_end is None:
+            k = found((m0 == HOVERING) & (m1 == DESCENDING))
+            k = k[k >= self.hover_start[0]]
+            self.hover_end = at(int(k[0])) if len(k) else None
+        landings = found((m0 == DESCENDING) & (m1 == LANDED))
+        if len(landings):
+            if self.first_landing is None:
+                self.first_landing = at(int(landings[0]))
+            self.last_landing = at(int(landings[-1]))
+        onsets = found((ce[1:] != 0) & (ce[:-1] == 0))
+        if len(onsets):
+            self._onset_speed = float(ve[onsets[-1] - base])
+        self.last = (float(me[-1]), float(ze[-1]), float(ve[-1]))
+        if self.hover_start is not None:
+            self._hover_rows(base, te, ze, me)
+
+    def _hover_rows(self, base: int, te, ze, me) -> None:
+        """The hover's running extremes, and its first rows into the fit window."""
+        k0 = self.hover_start[0]
+        k1 = self.hover_end[0] if self.hover_end is not None else base + len(te)
+        a, b = max(k0 - base, 0), max(min(k1, base + len(te)) - base, 0)
+        if a < b:
+            low, high = ze[a:b].min(), ze[a:b].max()
+            self._low = low if self._low is None else np.minimum(self._low, low)
+            self._high = high if self._high is None else np.maximum(self._high, high)
+        if not self._window_open:
+            return
+        a = max(self._window_next, k0 - 1) - base
+        b = len(te) if self.hover_end is None else min(k1 + 1 - base, len(te))
+        # hover rows within fit_window of the switch, and the descent's first row after them
+        late = np.flatnonzero(te[a:b] - self.hover_start[1] > self.fit_window)
+        if len(late) and a + late[0] < min(k1 - base, b):
+            b, self._capped, self._window_open = a + late[0], True, False
+        elif self.hover_end is not None and b == k1 + 1 - base:
+            self._window_open = False
+        if a < b:
+            self._window.append((te[a:b].copy(), ze[a:b].copy(), me[a:b].copy()))
+            self._window_next = base + b
+
+    @property
+    def needs_hover_pass(self) -> bool:
+        """The hover outlasted the fit window: its mean needs its z fed again (feed_hover)."""
+        return self._capped
+
+    def feed_hover(self, z) -> None:
+        """Second pass (needs_hover_pass): the trajectory's z again, in blocks from sample 0;
+        the hover's samples go into its mean, summed as numpy sums the whole hover."""
+        k0 = self.hover_start[0]
+        k1 = self.hover_end[0] if self.hover_end is not None else self.n
+        if self._hover_sum is None:
+            self._hover_sum = PairwiseSum(k1 - k0)
+        z = np.asarray(z, float)
+        a, b = self._hover_fed, self._hover_fed + len(z)
+        self._hover_fed = b
+        if a < k1 and b > k0:
+            self._hover_sum.feed(z[max(k0 - a, 0):min(k1, b) - a])
+
+    def hover(self, z_ce: float, strict: bool = True) -> Hover:
+        """As hover(t, z, mode, z_ce, strict) of the whole trajectory (see the class)."""
+        if self.hover_start is None:
+            raise ValueError("the trajectory never switches from rising to hovering")
+        t, z, mode = (np.concatenate(c) for c in zip(*self._window, strict=True))
+        h = hover(t, z, mode, z_ce, strict)
+        if not self._capped:
+            return h
+        if self._hover_sum is None or not self._hover_sum.done:
+            raise RuntimeError("a hover longer than the fit window needs feed_hover first")
+        mean = np.float64(self._hover_sum.value) / self._hover_sum.n
+        return h._replace(ripple_low=float(self._low - z_ce),
+                          ripple_high=float(self._high - z_ce), mean=float(mean - z_ce))
+
+    def landing(self) -> Landing:
+        """As landing(t, z, mode, v_impact, contact) of the whole trajectory (contact as
+        fed)."""
+        if self.last_landing is None:
+            raise ValueError("the trajectory never switches from descending to landed")
+        speed = self.last[2] if self._onset_speed is None else self._onset_speed
+        return Landing(self.last_landing[1], self.last_landing[2], speed)
+
+
+class PairwiseSum:
+    """The sum of n values fed in consecutive pieces, equal to numpy's sum of the n values
+    in one array: numpy sums pairwise, halving a range of more than 128 values at
+    n // 2 - (n // 2) % 8, so the ranges of at most `most` values on that tree are summed by
+    numpy itself (each a sum of its own length) and joined in the tree's order."""
+
+    def __init__(self, n: int, most: int = 1 << 16):
+        if most < 128:
+            raise ValueError("most must be at least 128 (numpy's pairwise block)")
+        self.n, self.most = n, most
+        self._sizes = iter(_leaves(n, most))
+        self._size = next(self._sizes, None)
+        self._buf: list[np.ndarray] = []
+        self._buffered = 0
+        self._sums: list[float] = []
+        self.fed = 0
+
+    def feed(self, x) -> None:
+        x = np.asarray(x, float)
+        self.fed += len(x)
+        if self.fed > self.n:
+            raise ValueError(f"more than the {self.n} values announced")
+        while len(x):
+            take = min(self._size - self._buffered, len(x))
+            self._buf.append(x[:take])
+            self._buffered += take
+            x = x[take:]
+            if self._buffered == self._size:
+                self._sums.append(np.concatenate(self._buf).sum())
+                self._buf, self._buffered = [], 0
+                self._size = next(self._sizes, None)
+
+    @property
+    def done(self) -> bool:
+        return self.fed == self.n
+
+    @property
+    def value(self) -> float:
+        if not self.done:
+            raise ValueError(f"{self.fed} of {self.n} values fed")
+        if self.n == 0:
+            return 0.0
+        return _join(self.n, self.most, iter(self._sums))
+
+
+def _leaves(n: int, most: int):
+    """The sizes of the ranges of at most `most` values on numpy's pairwise tree of n."""
+    if n <= most:
+        yield n
+        return
+    half = n // 2 - (n // 2) % 8
+    yield from _leaves(half, most)
+    yield from _leaves(n - half, most)
+
+
+def _join(n: int, most: int, sums) -> float:
+    if n <= most:
+        return next(sums)
+    half = n // 2 - (n // 2) % 8
+    return _join(half, most, sums) + _join(n - half, most, sums)
