@@ -144,3 +144,21 @@ def test_a_hover_longer_than_the_fit_window(native_fmus, tmp_path):
         assert s.needs_hover_pass
         assert same(s.hover(Z_CE, strict=False), h._replace(frequency=got["hover_frequency"]))
         assert same(s.landing(), expected["landing"])
+
+
+def test_run_result_blocks_are_the_columns_in_row_order(short_run):
+    """RunResult.blocks of the streamed run (read back from its file) and of the same run kept
+    in memory (sliced): the blocks joined are result[name] and result.time, exactly."""
+    from cosim.api import RunResult
+    from cosim.stepping import run_checked
+
+    mem = RunResult(True, run_checked(short_run.checked).recording, {}, short_run.checked)
+    names = ["controller.mode", "plant.z"]
+    for res in (short_run, mem):
+        parts = list(res.blocks(names, rows=3000))
+        assert [len(t) for t, _ in parts] == [3000] * 6 + [2001]
+        assert np.array_equal(np.concatenate([t for t, _ in parts]), res.time)
+        for name in names:
+            assert np.array_equal(np.concatenate([c[name] for _, c in parts]), res[name])
+    with pytest.raises(KeyError, match="'plant.nothing' was not recorded"):
+        next(short_run.blocks(["plant.nothing"]))
