@@ -1,10 +1,13 @@
-"""One sweep case in its own interpreter: `python -m cosim.sweep_case < spec.json`.
+"""Sweep cases in a process apart from the sweep: `python -m cosim.sweep_case < spec.json`
+runs one case; `python -m cosim.sweep_case --worker` runs one case per line of stdin until
+its end (a long-lived worker, cosim.sweep.workers: the imports and the FMUs' unzipping and
+library loading done once, a fresh FMU instance per case).
 
-pythonfmu FMUs share one embedded interpreter per process, so every case of a sweep runs in
-a fresh process. The spec (JSON on stdin) holds the scenario path, its base directory, the
---set values, the --fmu swaps, the stop time and the metrics function reference
-("module:function"). The child prints one line `MARK + JSON record` on stdout:
-{"status": "ok" | "failed", "error": message or null, "metrics": {...}, "wall_time_s": s}.
+The spec (JSON) holds the scenario path, its base directory, the --set values, the --fmu
+swaps, the stop time and the metrics function reference ("module:function"). Each case
+prints one line `MARK + JSON record` on stdout:
+{"status": "ok" | "failed", "error": message or null, "metrics": {...}, "wall_time_s": s};
+a worker first prints BEGIN on stdout and stderr once it has read the case's line.
 
 Generic: the metrics function (called as f(result) with a cosim.api.RunResult, returning a
 dict of numbers/booleans) is the only place that knows what the scenario models.
@@ -24,6 +27,7 @@ from .errors import shorten
 from .plugins import load_function
 
 MARK = "@@cosim-sweep-record@@ "
+BEGIN = "@@cosim-sweep-begin@@"
 PARENT_ENV = "COSIM_SWEEP_PARENT"   # pid of the sweep process that started this case
 PR_SET_PDEATHSIG = 1
 
@@ -95,13 +99,29 @@ def run_case(spec: dict) -> dict:
     return rec
 
 
-def main() -> int:
-    die_with_parent()
-    spec = json.loads(sys.stdin.read())
-    rec = run_case(spec)
+def write_record(rec: dict) -> None:
     # json writes NaN/Infinity literally (read back by json.loads): metrics may be NaN
     sys.stdout.write("\n" + MARK + json.dumps(rec) + "\n")
     sys.stdout.flush()
+
+
+def serve() -> None:
+    """The worker's loop: one case per line of stdin, until its end."""
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        for stream in (sys.stderr, sys.stdout):
+            stream.write(BEGIN + "\n")
+            stream.flush()
+        write_record(run_case(json.loads(line)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    die_with_parent()
+    if (sys.argv[1:] if argv is None else argv) == ["--worker"]:
+        serve()
+    else:
+        write_record(run_case(json.loads(sys.stdin.read())))
     from .fmu import hard_exit, needs_hard_exit
 
     if needs_hard_exit():   # PythonFMU's exit-time destructor can abort the process

@@ -212,7 +212,7 @@ def test_interrupted_sweep_exits_1(master_scenario, tmp_path, monkeypatch, capsy
 
     monkeypatch.setattr(sweep.execute, "run_in_subprocess", interrupt)
     rc = main(["sweep", str(sc), "--seeds", "2", "--seed-param", "noise.seed", "-o",
-               str(tmp_path / "o"), "-q", "--workers", "1"])
+               str(tmp_path / "o"), "-q", "--workers", "1", "--isolation", "process"])
     assert rc == 1 and calls
     assert "rerun the same command to resume" in capsys.readouterr().err
 

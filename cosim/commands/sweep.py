@@ -10,16 +10,18 @@ from ..errors import BadInput, Issue
 from ._common import add_override_arguments, err, overrides_from_args
 
 NAME = "sweep"
-MAX_CASES = 10**6   # each case is a process: more would not end in any sensible time
+MAX_CASES = 10**6   # more would not end in any sensible time
 HELP = "run a scenario over seeds and parameter grids, in parallel; table and figures"
 DESCRIPTION = """Run SCENARIO once per case: every combination of the --vary grids (or, with
 --one-at-a-time, each grid alone around the scenario's values) times --seeds N seed indices.
-Each case runs in its own process, on a local pool (--workers, default all cores) or on a Dask
-distributed cluster (--scheduler ADDRESS); the same seed index gives the same numbers either
-way. Each finished case is appended to OUTDIR/cases.jsonl; rerunning the same command resumes
-(finished cases are skipped). A failing case is recorded with its message and the sweep goes
-on. Writes OUTDIR/results.csv (and results.parquet with pyarrow), points.csv (per grid point:
-success rate, median/5 %/95 %/max of each metric) and figures.
+The cases run in worker processes apart from this one (long-lived workers running many cases
+each, or with --isolation process a fresh process per case), on a local pool (--workers,
+default all cores) or on a Dask distributed cluster (--scheduler ADDRESS); the same seed
+index gives the same numbers either way. Each finished case is appended to OUTDIR/cases.jsonl;
+rerunning the same command resumes (finished cases are skipped). A failing case is recorded
+with its message and the sweep goes on. Writes OUTDIR/results.csv (and results.parquet with
+pyarrow), points.csv (per grid point: success rate, median/5 %/95 %/max of each metric) and
+figures.
 
 Metrics: --metrics module:function, called in the case's process as f(result) with the
 cosim.api.RunResult; returns a dict of numbers. Defaults for --metrics, --seed-param and
@@ -55,6 +57,10 @@ def add_arguments(p) -> None:
                    help="local processes running at once (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask distributed cluster (e.g. tcp://host:8786)")
+    p.add_argument("--isolation", choices=["worker", "process"], default="worker",
+                   help="worker (default): long-lived worker processes run many cases each "
+                        "(a crash or timeout kills only its worker, which is replaced); "
+                        "process: a fresh process per case (same results)")
     p.add_argument("-o", "--outdir", metavar="OUTDIR",
                    help="output directory (default: sweeps/SCENARIO_STEM)")
     p.add_argument("--timeout", type=float, metavar="S",
@@ -169,7 +175,8 @@ def run(args) -> int:
     try:
         out = sweep.run_sweep(spec, outdir, workers=args.workers, scheduler=args.scheduler,
                               progress=not args.quiet, retry_failed=args.retry_failed,
-                              plots=not args.no_plots, report_only=args.report_only)
+                              plots=not args.no_plots, report_only=args.report_only,
+                              isolation=args.isolation)
     except OSError as e:        # a full disk: the running cases are killed by then
         ids = {c.id for c in spec.cases()}
         kept = sum(1 for k in sweep.read_records(outdir / sweep.CASES_FILE) if k in ids)

@@ -5,8 +5,10 @@ Generic (knows nothing of what the scenario models):
   scenario's values) times seed indices 0..N-1; the seed index reaches the FMUs through the
   --seed-param variables, each given a distinct deterministic value (seed_value) that depends
   only on the variable's name and the seed index, never on workers or scheduling;
-- execution: every case in a fresh interpreter (`python -m cosim.sweep_case`), started from a
-  thread pool (local) or from Dask distributed tasks (--scheduler ADDRESS);
+- execution: every case in a process apart from the sweep, a long-lived worker running many
+  cases (`python -m cosim.sweep_case --worker`, the default) or a fresh interpreter of its own
+  (`python -m cosim.sweep_case`, --isolation process), from a thread pool (local) or from Dask
+  distributed tasks (--scheduler ADDRESS); a crash or a timeout kills only its process;
 - each finished case is appended to OUTDIR/cases.jsonl at once (flushed); a rerun skips the
   case ids already there (a case id hashes the scenario file, the fixed overrides, the case's
   parameter values and its seeds);
@@ -23,7 +25,9 @@ the options may come from a sidecar file next to the scenario, SCENARIO_STEM.swe
 Modules (this package re-exports their public names):
 - spec: --vary and --success parsing, SweepSpec, the sidecar defaults, check_spec;
 - cases: grid points, seed values, case ids, expansion into cases;
-- execute: one case in its own process, the local pool and Dask, timeouts, signals;
+- execute: the local pool and Dask, one case in its own process, timeouts, signals;
+- workers: the long-lived worker processes (one pool per process);
+- procs: starting case processes, killing the live ones, crash and timeout records;
 - store: cases.jsonl (append, read back on resume, torn lines);
 - tables: results.csv, results.parquet, points.csv;
 - figures: the matplotlib figures (matplotlib imported when drawing);
@@ -32,8 +36,9 @@ One case itself runs in cosim.sweep_case.
 """
 
 from .cases import Case, case_id, expand, grid_points, seed_value
-from .execute import kill_live, run_in_subprocess
+from .execute import ISOLATIONS, run_in_subprocess
 from .figures import write_plots
+from .procs import kill_live
 from .run import SWEEP_FILE, SweepOutcome, run_sweep, write_outputs
 from .spec import (
     COND_RE,
@@ -62,12 +67,14 @@ from .tables import (
     write_csv_rows,
     write_parquet,
 )
+from .workers import close_workers, run_in_worker
 
 __all__ = [
-    "CASES_FILE", "COND_RE", "DEFAULT_METRICS", "NAME_RE", "OPS", "PARQUET_FILE",
+    "CASES_FILE", "COND_RE", "DEFAULT_METRICS", "ISOLATIONS", "NAME_RE", "OPS", "PARQUET_FILE",
     "POINTS_FILE", "SWEEP_FILE", "TABLE_FILE", "Appender", "Case", "Condition", "SweepOutcome",
-    "SweepSpec", "Vary", "base_values", "case_id", "check_spec", "expand", "grid_points",
-    "kill_live", "metric_names", "parse_condition", "parse_vary", "point_key", "point_rows",
-    "read_records", "run_in_subprocess", "run_sweep", "seed_value", "sidecar", "success_of",
-    "table_rows", "write_csv_rows", "write_outputs", "write_parquet", "write_plots",
+    "SweepSpec", "Vary", "base_values", "case_id", "check_spec", "close_workers", "expand",
+    "grid_points", "kill_live", "metric_names", "parse_condition", "parse_vary", "point_key",
+    "point_rows", "read_records", "run_in_subprocess", "run_in_worker", "run_sweep",
+    "seed_value", "sidecar", "success_of", "table_rows", "write_csv_rows", "write_outputs",
+    "write_parquet", "write_plots",
 ]

@@ -53,8 +53,10 @@ class SweepOutcome:
 def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True,
               retry_failed: bool = False, plots: bool = True,
-              report_only: bool = False) -> SweepOutcome:
+              report_only: bool = False, isolation: str = "worker") -> SweepOutcome:
     """Run the cases not yet in OUTDIR/cases.jsonl; write the table and figures.
+    isolation: "worker" (long-lived worker processes running many cases each) or "process"
+    (a fresh process per case); the records are the same either way.
     report_only: run nothing, only write the table and figures of the finished cases (also
     while another invocation is still running the sweep)."""
     t0 = time.perf_counter()
@@ -101,9 +103,9 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
     old_term = sigterm_as_interrupt()
     try:
         if todo and scheduler:
-            run_dask(spec, todo, scheduler, finish)
+            run_dask(spec, todo, scheduler, finish, isolation)
         elif todo:
-            run_local(spec, todo, workers or os.cpu_count() or 1, finish)
+            run_local(spec, todo, workers or os.cpu_count() or 1, finish, isolation)
     except KeyboardInterrupt:
         interrupted = True
         kill_live()
