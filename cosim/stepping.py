@@ -18,12 +18,15 @@ Everything is prepared before the first step so that the loop only makes ctypes 
 * the time grid is t_k = start + k * h with integer k (no accumulation).
 
 Statuses as FMI 2.0 says: fmi2Warning is logged and the run goes on; fmi2Discard from
-fmi2DoStep with fmi2GetBooleanStatus(fmi2Terminated) true ends the run cleanly at t_k (the
-FMU asked for it: Terminated); any other Discard, fmi2Error, fmi2Fatal and fmi2Pending (no
+fmi2DoStep with fmi2GetBooleanStatus(fmi2Terminated) true ends the run cleanly (the FMU asked
+for it: Terminated): at t_k, or at t_k+1 when the FMU took that step (lastSuccessfulTime at
+t_k + h): the step's remaining calls are made and the row at t_k+1 is recorded, as FMPy keeps
+it; any other Discard, fmi2Error, fmi2Fatal and fmi2Pending (no
 asynchronous steps here) stop it with a RunFailure carrying the FMU's recent log messages.
 
 FMI 3.0 FMUs run in the same plan (mixed with FMI 2 ones or not): the same statuses, and
-fmi3DoStep's out-flags: terminateSimulation ends the run cleanly like fmi2Terminated,
+fmi3DoStep's out-flags: terminateSimulation ends the run cleanly like fmi2Terminated (the
+step taken when the status is OK or Warning, or lastSuccessfulTime is at t_k + h),
 earlyReturn (never allowed: earlyReturnAllowed = false) is a RunFailure, eventHandlingNeeded
 (eventModeUsed = false) is logged once per instance and stepping goes on.
 """
@@ -59,6 +62,10 @@ FMI3_TYPE = {K: K for K in KINDS} | {"Real": "Float64", "Integer": "Int32"}
 WARN_LOG_LIMIT = 10  # master-side warning lines per instance
 FMI2_TERMINATED, FMI2_LAST_SUCCESSFUL_TIME = 3, 2   # fmi2StatusKind
 FMI2_REASON = "fmi2DoStep returned Discard with fmi2Terminated = true"
+# a terminating step counts as taken when lastSuccessfulTime is t_k + h within this many steps:
+# an FMU that sums its own time carries rounding far below it, one that stopped inside the
+# step stopped at least one of its internal steps short
+STEP_REACHED_TOL = 1e-6
 
 
 @dataclass
@@ -70,6 +77,7 @@ class Terminated(Exception):
     step: int
     last_successful_time: float | None
     reason: str = FMI2_REASON
+    reached: bool = False   # the FMU took its step to t_k + h (the master completes the step)
 
     def __str__(self):
         return (f"{self.instance} ended the simulation at t={self.time!r} (step {self.step}): "
@@ -245,7 +253,8 @@ class Master:
         msgs = inst_obj.failure_messages() if inst_obj else []
         if st == 2 and fname == "fmi2DoStep" and inst_obj is not None:
             if self._asks_to_terminate(inst_obj):
-                raise Terminated(inst, t, k, self._last_successful_time(inst_obj))
+                last = self._last_successful_time(inst_obj)
+                raise Terminated(inst, t, k, last, reached=self._reached(k, last))
             msgs = msgs + ["(fmi2Discard from fmi2DoStep without fmi2Terminated: the FMU could "
                            "not take the step; cosim does not retry or shorten steps)"]
         elif st == 5:
@@ -264,7 +273,8 @@ class Master:
             self._status(1, inst, "fmi3DoStep", k)
         if flags & native_loop.FLAG_TERMINATE:
             raise Terminated(inst, t, k, last, "fmi3DoStep returned terminateSimulation = true"
-                             + (f" (status {STATUS_NAMES[st]})" if st else ""))
+                             + (f" (status {STATUS_NAMES[st]})" if st else ""),
+                             reached=st <= 1 or self._reached(k, last))
         inst_obj = self.instances.get(inst)
         msgs = inst_obj.failure_messages() if inst_obj else []
         raise RunFailure(inst, "fmi3DoStep [earlyReturn = true]", st, t, k, msgs + [
@@ -284,6 +294,52 @@ class Master:
             log.warning(text)
             if len(self.warnings) < 100:
                 self.warnings.append(text)
+
+    def _reached(self, k: int, last: float | None) -> bool:
+        """lastSuccessfulTime `last` is the end of step k, t_k + h."""
+        h = self.sc.step
+        return last is not None and abs(last - (self.sc.start + (k + 1) * h)) <= \
+            STEP_REACHED_TOL * h
+
+    def _finish_step(self, e: Terminated) -> None:
+        """The FMU that ended the run at step k took that step: make the step's remaining
+        calls (the other FMUs' steps, the transfers after it) and record the row at t_k+1.
+        Anything in them worse than Warning, other than a further FMU that asks to end after
+        taking its step, leaves the run ending at t_k."""
+        ops = self.plan.ops()
+        i = next(j for j, op in enumerate(ops)
+                 if isinstance(op, DoStep) and op.instance == e.instance)
+        k, h = e.step, self.sc.step
+        t = self.sc.start + k * h
+        for op in ops[i + 1:]:
+            if isinstance(op, Move | Convert):
+                self._pre(op)
+                continue
+            if isinstance(op, DoStep) and op.fmi3:
+                ev, te, er = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+                last = ctypes.c_double(t)
+                st = op.fn(op.component, t, h, True, ctypes.byref(ev), ctypes.byref(te),
+                           ctypes.byref(er), ctypes.byref(last))
+                if er.value or (st > 1 and not (te.value and self._reached(k, last.value))):
+                    return
+            elif isinstance(op, DoStep):
+                st = op.fn(op.component, t, h, 1)
+                if st > 1 and not (st == 2 and self._asks_to_terminate(self.instances[
+                        op.instance]) and self._reached(k, self._last_successful_time(
+                            self.instances[op.instance]))):
+                    return
+            else:
+                st = self._call(op)
+                if st > 1:
+                    return
+            if st == 1:
+                self._status(1, op.instance, op.function, k)
+        k1 = k + 1
+        dec = self.sc.decimation
+        if k1 % dec == 0 and k1 // dec < self.n_rows:
+            self._record(k1 // dec)
+        self.k = k1
+        e.step, e.time = k1, self.sc.start + k1 * h
 
     @staticmethod
     def _asks_to_terminate(inst: Instance) -> bool:
@@ -766,8 +822,13 @@ class Master:
         if self._next_rec < k0:  # restart later on the grid (benchmarks)
             self._next_rec = ((k0 + dec - 1) // dec) * dec
         row = self._next_rec // dec
-        self._loop_fn(k0, n_steps, self.sc.start, self.sc.step, dec, row, self._next_rec,
-                      next_special(), special, finish)
+        try:
+            self._loop_fn(k0, n_steps, self.sc.start, self.sc.step, dec, row, self._next_rec,
+                          next_special(), special, finish)
+        except Terminated as e:
+            if e.reached:
+                self._finish_step(e)
+            raise
         # final grid point
         k = n_steps
         if n_steps in self.event_sched:

@@ -480,25 +480,25 @@ def test_cosim_feedthrough_equals_fmpy(fmi3_test_fmus, tmp_path, which):
 
 
 def test_cosim_terminator_ends_the_run_where_fmpy_does(fmi3_test_fmus, tmp_path):
-    """t_stop = 1 s: the step from 0.9 s asks to terminate. fmpy keeps that step's result (its
-    last row is t = 1.0 s); cosim ends cleanly with the results up to the start of that step,
-    t = 0.9 s (the last grid point every FMU of a system reached), and says in summary.json
-    who ended it, when, and the FMU's lastSuccessfulTime. The rows both have are equal."""
+    """t_stop = 1 s: the step from 0.9 s asks to terminate with status OK, so it was taken:
+    cosim keeps its row (t = 1.0 s) as fmpy does, ends cleanly and says in summary.json who
+    ended it, when, and the FMU's lastSuccessfulTime. Both have the same 11 rows."""
     fmu = fmi3_test_fmus["Terminator"]
     cols, summary = cosim_run(tmp_path, single(fmu, 2.0, 0.1, ["time_reached", "steps"]))
     ref = simulate_fmu(str(fmu), output_interval=0.1)
     assert ref["time"][-1] == pytest.approx(1.0) and len(ref) == 11
-    assert len(cols["time"]) == 10 and summary["status"] == "ok"
+    assert len(cols["time"]) == 11 and summary["status"] == "ok"
     assert summary["ended_by"] == {
-        "instance": "m", "time": float(cols["time"][-1]), "step": 9,
+        "instance": "m", "time": float(cols["time"][-1]), "step": 10,
         "last_successful_time": pytest.approx(1.0),
         "reason": "fmi3DoStep returned terminateSimulation = true"}
-    assert [float(x) for x in cols["time"]] == ref["time"][:10].tolist()
+    # grid times: cosim's t_k = k h, fmpy's sums of steps: equal to an ulp
+    assert_close_rel([float(x) for x in cols["time"]], ref["time"], 1, ref["time"], "time")
     # the FMU's own t + h: cosim hands it h, fmpy t_(k+1) - t_k (0.5 + 0.1 = 0.6 for cosim,
     # 0.5 + 0.10000000000000009 = 0.6000000000000001 for fmpy): equal to an ulp
-    assert_close_rel([float(x) for x in cols["m.time_reached"]], ref["time_reached"][:10], 1,
-                     np.abs(ref["time_reached"][:10]), "time_reached")
-    assert [int(x) for x in cols["m.steps"]] == ref["steps"][:10].tolist()
+    assert_close_rel([float(x) for x in cols["m.time_reached"]], ref["time_reached"], 1,
+                     np.abs(ref["time_reached"]), "time_reached")
+    assert [int(x) for x in cols["m.steps"]] == ref["steps"].tolist()
 
 
 def test_cosim_two_fmi3_fmus_connected_through_every_type(fmi3_test_fmus, tmp_path):

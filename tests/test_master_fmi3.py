@@ -264,14 +264,17 @@ def flags_doc(flags3, flag: int, **params) -> dict:
 @pytest.mark.parametrize("flag, status", [(1, ""), (4, " (status Discard)"),
                                           (6, " (status Warning)")])
 def test_terminate_simulation_ends_the_run_cleanly(flags3, loop, flag, status):
+    """The step from 0.5 s asks to terminate and reaches 0.6 s (status OK or Warning, or
+    Discard with lastSuccessfulTime = t + h): it is the run's last step, its row is kept."""
     out = run_checked(check(flags_doc(flags3, flag)), loop=loop)
     assert out.complete and out.failure is None
     e = out.ended_by
-    assert (e.instance, e.time, e.step, e.last_successful_time) == ("a", 0.5, 5, 0.6)
+    assert (e.instance, e.time, e.step, e.last_successful_time, e.reached) == \
+        ("a", 0.6000000000000001, 6, 0.6, True)         # t_6 = 6 * 0.1; the FMU's 0.5 + 0.1
     assert e.reason == "fmi3DoStep returned terminateSimulation = true" + status
-    assert list(out.recording.time) == [0.1 * k for k in range(6)]
+    assert list(out.recording.time) == [0.1 * k for k in range(7)]
     assert list(out.recording.values[:, out.recording.columns.index("a.x")]) == \
-        [0.0, 0.1, 0.2, 0.30000000000000004, 0.4, 0.5]
+        [0.0, 0.1, 0.2, 0.30000000000000004, 0.4, 0.5, 0.6]
 
 
 def test_terminate_simulation_exits_0_with_ended_by(flags3, tmp_path, capsys):
@@ -281,7 +284,7 @@ def test_terminate_simulation_exits_0_with_ended_by(flags3, tmp_path, capsys):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["complete"] and summary["ended_by"]["reason"] == \
         "fmi3DoStep returned terminateSimulation = true"
-    assert summary["steps_done"] == 5 and summary["rows"] == 6
+    assert summary["steps_done"] == 6 and summary["rows"] == 7
 
 
 @pytest.mark.parametrize("loop", ["c", "python"])
@@ -445,10 +448,11 @@ def test_the_terminator_ends_the_run_at_t_stop(fmi3_models, loop):
            "experiment": {"stop": 2.0, "step": 0.1}}
     out = run_checked(check(doc), loop=loop)
     assert out.complete and out.ended_by is not None
-    assert (out.ended_by.instance, out.ended_by.step) == ("t", 3)
+    # the step from 0.3 s passes t_stop and asks to terminate: it is taken, the last one
+    assert (out.ended_by.instance, out.ended_by.step) == ("t", 4)
     assert out.ended_by.reason == "fmi3DoStep returned terminateSimulation = true"
     steps = out.recording.values[:, out.recording.columns.index("t.steps")]
-    assert list(steps) == [0, 1, 2, 3]
+    assert list(steps) == [0, 1, 2, 3, 4]
 
 
 @pytest.mark.parametrize("loop", ["c", "python"])
@@ -518,4 +522,4 @@ def test_cosim_loop_env_picks_the_loop_for_fmi3_runs(flags3, feedthrough, monkey
     res = run_scenario(doc, plots=False)
     assert res.summary["master"]["loop"] == loop
     assert res.summary["ended_by"]["instance"] == "a"
-    assert list(res["ft.Boolean_output"]) == [1.0] * 6
+    assert list(res["ft.Boolean_output"]) == [1.0] * 7    # 0 .. 0.6 s: the last step kept

@@ -192,11 +192,11 @@ def naive_controller(dest: Path, z_ce: float, currents, F_hover: float,
 
 def stopper(dest: Path, behaviour: int, t_event: float, fmu_name: str = "Stopper") -> Path:
     """A Stopper FMU (see Stopper.c): from t_event on, behaviour 0 asks to terminate,
-    1 discards, 2 warns, 3 returns fmi2Pending."""
+    1 discards, 2 warns, 3 returns fmi2Pending, 4 takes the step and asks to terminate."""
     return build_c_fmu("Stopper", [
         Var("t_event", "Real", "parameter", float(t_event), "s", "when the behaviour starts"),
         Var("behaviour", "Integer", "parameter", int(behaviour), None,
-            "0 terminate, 1 discard, 2 warning, 3 pending"),
+            "0 terminate, 1 discard, 2 warning, 3 pending, 4 step then terminate"),
         Var("y", "Real", "output", 0.0, "s", "the time reached"),
     ], dest, "Answers fmi2DoStep with Discard/terminate, Discard, Warning or Pending",
         fmu_name=fmu_name)
