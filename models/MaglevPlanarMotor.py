@@ -47,7 +47,7 @@ class MaglevPlanarMotor(Fmi2Slave):
         self._publish()
 
     def do_step(self, current_time, step_size):
-        why, t = current_error(self._i_cmd), current_time
+        why, t = current_error(self._i_cmd) or self.plant.step_error(step_size), current_time
         if why is None:
             self.plant.step(self._i_cmd, step_size)
             why, t = self.plant.domain_error(), current_time + step_size

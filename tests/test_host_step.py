@@ -86,3 +86,22 @@ def test_one_rk4_step_per_sample_would_depend_on_the_host_step(native_fmus):
     b = run(path, "paper", 1e-5, 100)
     assert abs(a["z"] - b["z"]) > 5e-9 * abs(b["z"] - CASES["paper"][0]["z0"])
     assert differences(a, b)["rates"] > 1e-8
+
+
+@pytest.mark.parametrize("params, h, why", [
+    ({"h_max": 1e-8}, 100.0, "communication step 100.0 s would take more than 1e9 internal "
+                             "steps of h_max = 1e-08 s"),
+    ({"amplifier": "current_loop", "L_coil": 1.5e-3, "h_max": 1.0}, 2e4,
+     "communication step 20000.0 s would take more than 1e9 current-loop periods "
+     "(loop_rate = 100000.0 Hz)")])
+def test_a_step_of_too_many_internal_steps_is_refused(params, h, why, python_fmus,
+                                                      native_fmus, native3_fmus):
+    """An error naming the step and the parameter, before any work (no endless doStep)."""
+    for fmus in (python_fmus, native_fmus, native3_fmus):
+        s = Slave(fmus["MaglevPlanarMotor"])
+        s.init(**params)
+        with pytest.raises(Exception, match="status 3"):       # fmi2Error / fmi3Error
+            s.step(h)
+        assert any(f"MaglevPlanarMotor: at t = 0 s: {why}" in m
+                   for m in s.inst.recent_messages()), s.inst.recent_messages()
+        s.free()

@@ -95,7 +95,8 @@ static int step_failed(char *msg, double t, const char *why) {
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {
     State *s = state;
     char why[MESSAGE_MAX];
-    if (domain_current_error(&v->r[GROUP_i_cmd], why)) return step_failed(msg, t, why);
+    if (domain_current_error(&v->r[GROUP_i_cmd], why) || plant_step_error(&s->plant, h, why))
+        return step_failed(msg, t, why);
     plant_step(&s->plant, &v->r[GROUP_i_cmd], h);
     publish(v, &s->plant);
     if (plant_domain_error(&s->plant, why))    /* src/domain.c: where the model holds */

@@ -79,6 +79,10 @@ class ThermalOptions:
 H_MAX_SLACK = 1e-9
 
 
+# more internal steps (or loop periods) than this in one communication step are refused
+MAX_INTERNAL_STEPS = 1e9
+
+
 def internal_steps(h: float, h_max: float) -> int:
     """How many equal internal steps of at most h_max integrate a step h (at least one)."""
     return max(1, math.ceil(h / h_max * (1.0 - H_MAX_SLACK)))
@@ -184,6 +188,17 @@ class Plant:
             if self.temps.enabled:
                 self._heat(self.R * self.i * self.i, hs)
             self._advance(hs)
+
+    def step_error(self, h: float) -> str | None:
+        """Why a communication step h is refused (more than MAX_INTERNAL_STEPS internal steps
+        or loop periods), or None."""
+        if h / self.h_max > MAX_INTERNAL_STEPS:
+            return (f"communication step {h!r} s would take more than 1e9 internal steps of "
+                    f"h_max = {self.h_max!r} s")
+        if self.loop is not None and h * self.loop.loop_rate > MAX_INTERNAL_STEPS:
+            return (f"communication step {h!r} s would take more than 1e9 current-loop "
+                    f"periods (loop_rate = {self.loop.loop_rate!r} Hz)")
+        return None
 
     def _advance(self, h):
         self.time += h

@@ -37,6 +37,22 @@ long plant_internal_steps(double h, double h_max) {
     return n < 1 ? 1 : (long)n;
 }
 
+int plant_step_error(const Plant *pl, double h, char *msg) {
+    char a[32], b[32];
+    if (h / pl->h_max > MAX_INTERNAL_STEPS) {
+        snprintf(msg, MESSAGE_MAX, "communication step %s s would take more than 1e9 internal "
+                 "steps of h_max = %s s", repr_double(h, a), repr_double(pl->h_max, b));
+        return 1;
+    }
+    if (pl->loop_on && h * pl->loop.loop_rate > MAX_INTERNAL_STEPS) {
+        snprintf(msg, MESSAGE_MAX, "communication step %s s would take more than 1e9 "
+                 "current-loop periods (loop_rate = %s Hz)", repr_double(h, a),
+                 repr_double(pl->loop.loop_rate, b));
+        return 1;
+    }
+    return 0;
+}
+
 static void advance(Plant *pl, double h) {
     pl->time += h;
     if (pl->scaled) pl->s = kf_scale_now(pl);

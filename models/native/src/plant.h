@@ -56,6 +56,10 @@ void plant_step(Plant *pl, const double i_cmd[N_COILS], double h);
 #define H_MAX_SLACK 1e-9
 /* the equal internal steps of at most h_max that integrate a sample h (at least one) */
 long plant_internal_steps(double h, double h_max);
+/* more internal steps (or loop periods) than this in one communication step are refused */
+#define MAX_INTERNAL_STEPS 1e9
+/* 0, or 1 with the reason in msg (MESSAGE_MAX) when a communication step h is refused */
+int plant_step_error(const Plant *pl, double h, char *msg);
 double plant_T_magnet(const Plant *pl);
 /* the contact output: resting at the step's end or touched down during the step */
 int plant_contact(const Plant *pl);
