@@ -520,9 +520,16 @@ class _Checker:
 
         if not self.sc.record:
             for inst, info in self.infos.items():
+                arrays = []
                 for v in info.by_causality("output"):
                     if connectable(v):
                         add(inst, v)
+                    elif v.shape:
+                        arrays.append(f"{v.name}[{', '.join(map(str, v.shape))}]")
+                if arrays:          # the loop moves scalars only (one value per reference)
+                    self.err(f"array outputs left out of the recording (cosim records scalar "
+                             f"variables only): {', '.join(arrays)}", "$.outputs.variables",
+                             inst, severity="warning")
         for pat, origin in self.sc.record:
             inst, var = split_name(pat)
             if is_pattern(inst):

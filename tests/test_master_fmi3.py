@@ -497,9 +497,13 @@ def test_arrays_and_structural_parameters_are_refused(flags3):
             "needs configuration mode; cosim does not support it") in text
     assert "a.arr -> b.k_in: FMI 3 Float64[] connections are not supported" in text
     assert "a.arr: FMI 3 Float64[] variables cannot be recorded" in text
-    # recording every output leaves the array out
+    # recording every output leaves the array out, with a warning naming it
     doc = flags_doc(flags3, 0)
-    out = run_checked(check(doc))
+    ck = check(doc)
+    assert [w.format() for w in ck.warnings] == [
+        "warning: <dict>: $.outputs.variables: a: array outputs left out of the recording "
+        "(cosim records scalar variables only): arr[n_arr]"]
+    out = run_checked(ck)
     assert out.complete and "a.arr" not in out.recording.columns
     assert out.recording.columns == ["a.x", "a.steps", "a.b_out", "a.k_out", "a.e_out"]
 
