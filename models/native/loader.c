@@ -7,8 +7,10 @@
  *   1. if the process has no Python, it loads the libpython recorded at build time with
  *      global scope and sets PYTHONHOME / PYTHONPATH (unless the environment already does),
  *      from resources/python_host.txt; if Python is loaded but not running (no Python host,
- *      or libpython preloaded), it starts it (see start_python); then it opens pythonfmu's
- *      binary beside it;
+ *      or libpython preloaded), it starts it (see start_python) once it has checked that
+ *      Python will find its standard library (check_stdlib: otherwise Python ends the
+ *      process); then it opens pythonfmu's binary beside it. Every failure is a NULL
+ *      from fmi2Instantiate with the reason logged;
  *   2. it forwards every FMI call, and reports fmi2Error where pythonfmu says fmi2Fatal:
  *      pythonfmu turns every Python exception (a bad parameter, say) into fmi2Fatal, but an
  *      exception corrupts one instance only, which is what fmi2Error means; such an
@@ -26,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "fmi2Functions.h"
@@ -68,6 +71,50 @@ static void read_config(const char *resources, char *libpython, char *home, char
 typedef int (*IsInitializedFn)(void);
 typedef void (*InitializeExFn)(int);
 typedef void *(*SaveThreadFn)(void);
+typedef const char *(*GetVersionFn)(void);
+
+static int is_dir(const char *p) {
+    struct stat st;
+    return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+static int is_file(const char *p) {
+    struct stat st;
+    return stat(p, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+/* Whether Python will find its standard library's `encodings` package, the first module it
+ * imports: under PYTHONHOME (its first part: "prefix[:exec_prefix]") as lib/pythonX.Y/ or
+ * lib/pythonXY.zip, or in a PYTHONPATH entry. Without it Py_InitializeEx does not return:
+ * "Fatal Python error: init_fs_encoding ... No module named 'encodings'" ends the host. Only
+ * checked when PYTHONHOME is set (from the environment or the host file): without it Python
+ * searches for its own prefix, which cannot be asked before it starts. 0: found or not
+ * checked; -1: load_error says what is missing. */
+static int check_stdlib(void *py, const char *where) {
+    const char *home = getenv("PYTHONHOME");
+    if (!home || !*home) return 0;
+    GetVersionFn version = (GetVersionFn)dlsym(py, "Py_GetVersion");
+    int major = 0, minor = 0;
+    if (!version || sscanf(version(), "%d.%d", &major, &minor) != 2) return 0;
+    char prefix[PATH_MAX], probe[PATH_MAX + 64];
+    snprintf(prefix, sizeof prefix, "%.*s", (int)strcspn(home, ":"), home);
+    snprintf(probe, sizeof probe, "%s/lib/python%d.%d/encodings", prefix, major, minor);
+    if (is_dir(probe)) return 0;
+    snprintf(probe, sizeof probe, "%s/lib/python%d%d.zip", prefix, major, minor);
+    if (is_file(probe)) return 0;
+    const char *path = getenv("PYTHONPATH");
+    for (const char *p = path; p && *p;) {
+        size_t n = strcspn(p, ":");
+        snprintf(probe, sizeof probe, "%.*s/encodings", (int)n, p);
+        if (n && is_dir(probe)) return 0;
+        p += n + (p[n] == ':');
+    }
+    snprintf(load_error, sizeof load_error,
+             "Python %d.%d (%s) cannot start: no lib/python%d.%d/encodings (its standard "
+             "library) under PYTHONHOME %s, nor in PYTHONPATH: set PYTHONHOME to that "
+             "Python's installation prefix", major, minor, where, major, minor, home);
+    return -1;
+}
 
 /* Start the interpreter unless it runs already. pythonfmu's binary would start it itself,
  * on a thread of its own, and finalize it when the first pythonfmu library of the process
@@ -173,7 +220,7 @@ static int ensure_loaded(void) {
         if (path[0]) setenv("PYTHONPATH", path, 0);
         char where[PATH_MAX];
         snprintf(where, sizeof where, "%s", pyinfo.dli_fname);
-        if (start_python(py, where)) goto done;
+        if (check_stdlib(py, where) || start_python(py, where)) goto done;
     }
     inner = dlopen(inner_path, RTLD_NOW | RTLD_LOCAL);
     if (!inner)
