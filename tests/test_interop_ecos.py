@@ -149,8 +149,10 @@ def test_export_ssp_writes_a_complete_system_structure(fmus, tmp_path):
     assert used <= set(units)
     exp = root.find(f"{{{NS['ssd']}}}DefaultExperiment")
     assert (float(exp.get("startTime")), float(exp.get("stopTime"))) == (0.0, STOP)
-    ann = exp.find(f".//{{{NS['ssc']}}}Annotation")
-    assert ann.get("type") == "org.cosim.experiment"
+    # OpenModelica's annotation first (OMSimulator reads the first), then cosim's
+    anns = exp.findall(f".//{{{NS['ssc']}}}Annotation")
+    assert [a.get("type") for a in anns] == ["org.openmodelica", "org.cosim.experiment"]
+    ann = anns[1]
     ex = ann[0]
     assert float(ex.get("stepSize")) == H and ex.get("algorithm") == "jacobi"
     assert [(e.get("time"), e.get("value")) for e in ex] == [("0.0", "true"), ("0.1", "false")]
