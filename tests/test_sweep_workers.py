@@ -173,3 +173,21 @@ def test_an_interrupted_worker_sweep_exits_1(master_scenario, tmp_path, monkeypa
     assert rc == 1 and calls
     assert "rerun the same command to resume" in capsys.readouterr().err
     assert not sweep.workers._IDLE
+
+
+def test_a_worker_that_cannot_start_fails_the_case_as_a_process_would(sleeper, tmp_path):
+    """Three fresh workers end before taking the case (cosim shadowed in their working
+    directory, the first entry of their sys.path):
+    the case fails with the record of a process of its own, the interpreter's last words."""
+    shadow = tmp_path / "shadow" / "cosim"
+    shadow.mkdir(parents=True)
+    (shadow / "__init__.py").write_text('raise ImportError("no cosim here")\n')
+    spec = {**case_spec(sleeper_scenario(sleeper, tmp_path)),
+            "cwd": str(shadow.parent)}
+    in_worker = sweep.run_in_worker(spec)
+    alone = sweep.run_in_subprocess(spec)
+    assert in_worker["error"].startswith("case process exited with code 1 without a result")
+    assert "ImportError: no cosim here" in in_worker["error"]
+    assert {k: v for k, v in in_worker.items() if k not in TIMING} == \
+        {k: v for k, v in alone.items() if k not in TIMING}
+    assert not sweep.workers._IDLE

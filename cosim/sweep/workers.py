@@ -50,6 +50,7 @@ class Worker:
         self.proc = _SPAWNER.submit(start_case_process, spec, "--worker").result()
         self.lines: queue.Queue = queue.Queue()
         self.stderr: deque[str] = deque(maxlen=STDERR_KEEP)
+        self.untaken: dict | None = None    # its end, when it ended before taking a case
         threading.Thread(target=self._read_stdout, daemon=True).start()
         self.stderr_reader = threading.Thread(target=self._read_stderr, daemon=True)
         self.stderr_reader.start()
@@ -98,10 +99,12 @@ class Worker:
             else:                       # its stdout ended: the process is gone
                 code = self.proc.wait()
                 forget(self.proc)
-                if not begun:
-                    return None, False
                 self.stderr_reader.join(timeout=5)     # the case's last words read
-                return crashed(code, list(self.stderr), time.perf_counter() - t0), False
+                rec = crashed(code, list(self.stderr), time.perf_counter() - t0)
+                if not begun:
+                    self.untaken = rec
+                    return None, False
+                return rec, False
 
     def kill(self) -> None:
         try:
@@ -145,7 +148,8 @@ def run_in_worker(spec: dict, timeout: float | None = None) -> dict:
                 _IDLE.append(w)
         if rec is not None:
             return rec
-    return crashed(None, ["no worker process took the case (each ended at once)"], 0.0)
+    # three fresh workers ended before taking it (e.g. cosim not importable there)
+    return w.untaken or crashed(None, [], 0.0)
 
 
 def close_workers() -> None:
