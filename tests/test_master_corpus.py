@@ -189,7 +189,7 @@ CORPUS = [
         fragment="t: two variables named 'x' in Twice.fmu (value references 1 and 2)"),
     # SSP packages
     Bad("SSP stepSize fast", ["run", "{d}/s.ssp", "-o", "{d}/out"],
-        {"s.ssp": ssp((r'stepSize="[^"]*"', 'stepSize="fast"'))},
+        {"s.ssp": ssp((r'(<cosim:Experiment [^>]*)stepSize="[^"]*"', r'\1stepSize="fast"'))},
         fragment="cosim:Experiment/@stepSize: 'fast' is not a number"),
     Bad("SSP stopTime never", ["run", "{d}/s.ssp", "-o", "{d}/out"],
         {"s.ssp": ssp((r'stopTime="[^"]*"', 'stopTime="never"'))},
