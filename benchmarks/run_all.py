@@ -3,7 +3,8 @@ comparison reported as the median of its pairwise ratios with min and max.
 
     .venv/bin/python benchmarks/run_all.py [--pairs 5] [--stop T] [--trivial-steps N]
                                            [--overhead-steps N]
-                                           [--only paper|trivial|native|overhead|recording]
+                                           [--only paper|trivial|native|overhead|recording|
+                                                   sweep]
                                            [--skip ...]
                                            [--json benchmarks/results.json] [--readme README.md]
 
@@ -45,6 +46,11 @@ models.build_native.build_all); fmus/ is not used.
    thread's time beside the loop, recording_wait_s: the loop waiting for it), and in process
    the time inside the FMUs' functions (native_host.py, the same plan) that the loop is
    compared with.
+
+8. sweeps (benchmarks/bench_sweep_isolation.py): `cosim sweep`'s run_sweep with long-lived
+   workers (--isolation worker) against a process per case (--isolation process), the two
+   alternating in each round, 2 local workers: the paper scenario with the native FMUs over 8
+   and 40 seeds (cases per second), and with the pythonfmu FMUs to 0.02 s over 4 seeds.
 
 `--only native` measures item 5 alone (with the pythonfmu runs it is compared with).
 `--only` with some parts keeps the other parts' figures of the --json file and fills in the
@@ -98,7 +104,9 @@ RECORD_PER_SIM_S = 0.1        # item 7: stepping_s per simulated second, every s
 RECORD_INSIDE_RATIO = 1.5     # item 7: loop_s / time inside the FMUs' functions
 RECORD_DECIMATED_RATIO = 1.3  # item 7: stepping_s every step / stepping_s decimation 1000
 BEGIN, END = "<!-- figures:begin -->", "<!-- figures:end -->"
-PARTS = ["paper", "trivial", "native", "overhead", "recording"]
+PARTS = ["paper", "trivial", "native", "overhead", "recording", "sweep"]
+SWEEP_RATIO_NATIVE = 5.0      # item 8: worker / process cases per second, native paper sweep
+SWEEP_NATIVE_SEEDS = (8, 40)  # item 8: the native sweeps' sizes (2 workers)
 
 # ecos's Python API in a fresh process: the SSP, its events, a CSV of the given variables
 ECOS_PY = r'''
@@ -690,7 +698,38 @@ def recording_rows(R: dict, ratio_row, value_row) -> None:
 
 # -- the table --------------------------------------------------------------------------------
 
-def rows_of(P: dict, T: dict, O: dict | None = None, R: dict | None = None) -> list[dict]:
+def sweep_part(pairs: int, log, fmus: dict[str, Path], tmp: Path) -> dict:
+    """Item 8: sweep throughput, workers against a process per case (bench_sweep_isolation)."""
+    import bench_sweep_isolation as bs
+
+    out = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+           "machine": machine(), "workers": 2, "python_stop": 0.02}
+    for seeds in SWEEP_NATIVE_SEEDS:
+        log(f"sweep: native paper scenario, {seeds} seeds")
+        out[f"native_{seeds}"] = bs.compare(f"native_{seeds}",
+                                            bs.spec_of(fmus["native"], seeds, None), 2,
+                                            pairs, tmp)
+    log("sweep: pythonfmu paper scenario to 0.02 s, 4 seeds")
+    out["pythonfmu"] = bs.compare("pythonfmu", bs.spec_of(fmus["python"], 4, 0.02), 2, pairs,
+                                  tmp)
+    return out
+
+
+def sweep_rows(W: dict, ratio_row) -> None:
+    for key in sorted((k for k in W if k.startswith("native_")), key=lambda k: W[k]["cases"]):
+        r = W[key]
+        ratio_row(f"8. sweep, native paper scenario, {r['cases']} cases on 2 workers",
+                  "worker isolation", r["cases_per_s"]["worker"], "a process per case",
+                  r["cases_per_s"]["process"], unit="cases/s",
+                  target=f">= {SWEEP_RATIO_NATIVE:g}")
+    r = W["pythonfmu"]
+    ratio_row(f"8. sweep, pythonfmu paper scenario to {W['python_stop']:g} s, {r['cases']} "
+              "cases on 2 workers", "worker isolation", r["cases_per_s"]["worker"],
+              "a process per case", r["cases_per_s"]["process"], unit="cases/s", target=">= 1")
+
+
+def rows_of(P: dict, T: dict, O: dict | None = None, R: dict | None = None,
+            W: dict | None = None) -> list[dict]:
     rows = []
 
     def ratio_row(what, a_label, a, b_label, b, unit="s", target=None):
@@ -826,6 +865,8 @@ def rows_of(P: dict, T: dict, O: dict | None = None, R: dict | None = None) -> l
                   [a - b for a, b in zip(py, bare, strict=True)], "us per FMU-step")
     if R:
         recording_rows(R, ratio_row, value_row)
+    if W:
+        sweep_rows(W, ratio_row)
     return rows
 
 
@@ -888,6 +929,12 @@ def targets(rows) -> list[tuple[str, bool, str]]:
         out.append((f"paper native, every step recorded: loop <= {RECORD_INSIDE_RATIO:g} x "
                     "the time inside the FMUs' functions", r["median"] <= RECORD_INSIDE_RATIO,
                     f"{r['median']:.3f} x"))
+    for r in rows:
+        if r["what"].startswith("8. sweep, "):
+            lim = SWEEP_RATIO_NATIVE if "native" in r["what"] else 1.0
+            out.append((f"{r['what'][len('8. '):]}: workers >= {lim:g} x the cases per "
+                        "second of a process per case", r["median"] >= lim,
+                        f"{r['median']:.2f} x"))
     r = find("7. recording every step / less, stepping", "every step (stepping_s)",
              "decimation 1000 (stepping_s)")
     if r:
@@ -931,6 +978,7 @@ def table_lines(rows, markdown: bool) -> list[str]:
 def readme_block(res: dict, rows) -> str:
     mc, cfg = res["machine"], res["config"]
     P, T, O, R = res.get("paper"), res.get("trivial"), res.get("overhead"), res.get("recording")
+    W = res.get("sweep")
     lines = [BEGIN, "",
              f"Generated by `{cfg['command']}` on {res['date']} (UTC).",
              f"Machine: `{mc['platform']}`, {mc['cpus']} CPUs (shared with other work), load "
@@ -975,6 +1023,12 @@ def readme_block(res: dict, rows) -> str:
                      "the FMUs' functions (native_host.py), alternating in each round; "
                      "loop_s, recording_s (the C writer's thread beside the loop) and "
                      "recording_wait_s from summary.json's timings.")
+    if W:
+        lines.append(f"Sweeps (8.): measured {W['date']} (load average at start "
+                     f"{W['machine']['load_avg_start'][0]:.2f}): `cosim sweep`'s run_sweep "
+                     "(the cases and the table) with long-lived workers (`--isolation "
+                     "worker`, A) and with a process per case (`--isolation process`, B), "
+                     "alternating in each round, 2 local workers; cases per second.")
     lines += ["",
               "Each round runs every command once (A B A B ...); \"median\" is the median of "
               "the per-round ratios A/B (or of the values), min and max over the rounds; "
@@ -1038,7 +1092,8 @@ def main(argv=None) -> int:
     res["config"]["parts"] = sorted(parts)
     with tempfile.TemporaryDirectory(prefix="bench-all-") as tmp:
         tmp = Path(tmp)
-        fmus = build_flavours(tmp / "fmus", log) if parts & {"paper", "native"} else None
+        fmus = (build_flavours(tmp / "fmus", log) if parts & {"paper", "native", "sweep"}
+                else None)
         if "recording" in parts:
             if fmus is None:
                 from models.build_native import build_all as build_native
@@ -1053,6 +1108,8 @@ def main(argv=None) -> int:
             res["overhead"] = overhead_part(a.pairs, a.overhead_steps, tmp, log)
         if parts & {"paper", "native"}:
             res["paper"] = paper_part(a.pairs, a.stop, tmp, log, fmus, parts)
+        if "sweep" in parts:
+            res["sweep"] = sweep_part(a.pairs, log, fmus, tmp)
     res["machine"]["load_avg_end"] = list(os.getloadavg())
     res["crashes"] = CRASHES
     res["elapsed_s"] = time.perf_counter() - t0
@@ -1060,7 +1117,7 @@ def main(argv=None) -> int:
         old = json.loads(Path(a.json).read_text())
         res = old | {part: res[part] for part in parts if part in res}
     rows = rows_of(res.get("paper"), res.get("trivial"), res.get("overhead"),
-                   res.get("recording"))
+                   res.get("recording"), res.get("sweep"))
     res["rows"] = rows
     res["targets"] = [{"target": t, "met": ok, "value": v} for t, ok, v in targets(rows)]
     mc = res["machine"]
