@@ -1063,7 +1063,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", choices=PARTS, action="append", default=[],
                     help="measure only these parts (repeatable): paper = items 1, 3, 4; "
                          "trivial = item 2; native = item 5 (the native flavour); overhead "
-                         "= item 6 (no-op FMI functions)")
+                         "= item 6 (no-op FMI functions); recording = item 7; sweep = item 8 "
+                         "(sweep throughput)")
     ap.add_argument("--json", default=str(HERE / "results.json"))
     ap.add_argument("--readme", help="fill the figures block of this README")
     ap.add_argument("--render", metavar="JSON",
