@@ -180,7 +180,9 @@ def test_resume_skips_finished_cases_and_drops_a_torn_line(master_scenario, tmp_
 
 
 def test_killed_sweep_resumes(master_scenario, tmp_path):
-    sc = master_scenario(noise_doc())
+    # cases of 200000 steps (~0.4 s each): in a long-lived worker short cases end faster
+    # than the polling below sees the first record, and the kill would land after the last
+    sc = master_scenario(noise_doc(stop=200.0))
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "cosim.cli", "sweep", str(sc), "--seeds", "5", "--seed-param",
            "noise.seed", "-o", str(out), "-q", "--workers", "1", "--no-plots"]
