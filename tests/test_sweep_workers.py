@@ -191,3 +191,16 @@ def test_a_worker_that_cannot_start_fails_the_case_as_a_process_would(sleeper, t
     assert {k: v for k, v in in_worker.items() if k not in TIMING} == \
         {k: v for k, v in alone.items() if k not in TIMING}
     assert not sweep.workers._IDLE
+
+
+def test_a_worker_is_retired_after_its_share_of_cases(sleeper, tmp_path, monkeypatch):
+    monkeypatch.setattr(sweep.workers, "CASES_PER_WORKER", 2)
+    spec = case_spec(sleeper_scenario(sleeper, tmp_path))
+    pids = []
+    try:
+        for _ in range(3):
+            assert sweep.run_in_worker(spec)["status"] == "ok"
+            pids.append([w.proc.pid for w in sweep.workers._IDLE])
+    finally:
+        sweep.close_workers()
+    assert pids[0] and pids[1] == [] and pids[2] and pids[2] != pids[0]

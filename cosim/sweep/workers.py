@@ -27,6 +27,10 @@ from ..sweep_case import BEGIN, MARK
 from .procs import crashed, forget, start_case_process, timed_out
 
 STDERR_KEEP = 50            # lines of a case's stderr kept for its crash record
+# A worker is retired after this many cases: pythonfmu instances are never freed
+# (cosim.fmu.Instance.safe_to_free), about 0.6 MB per case of the paper's three FMUs; a
+# fresh start per 100 cases costs about 1 % of a native sweep.
+CASES_PER_WORKER = 100
 
 # The workers are started from one thread that lives as long as this process: Linux's
 # parent-death signal (cosim.sweep_case.die_with_parent) fires when the *thread* that
@@ -51,6 +55,7 @@ class Worker:
         self.lines: queue.Queue = queue.Queue()
         self.stderr: deque[str] = deque(maxlen=STDERR_KEEP)
         self.untaken: dict | None = None    # its end, when it ended before taking a case
+        self.cases = 0                      # cases it has run
         threading.Thread(target=self._read_stdout, daemon=True).start()
         self.stderr_reader = threading.Thread(target=self._read_stderr, daemon=True)
         self.stderr_reader.start()
@@ -95,6 +100,7 @@ class Worker:
                 begun = True
             elif kind == "record":
                 rec["process_time_s"] = time.perf_counter() - t0
+                self.cases += 1
                 return rec, True
             else:                       # its stdout ended: the process is gone
                 code = self.proc.wait()
@@ -143,7 +149,9 @@ def run_in_worker(spec: dict, timeout: float | None = None) -> dict:
     for _ in range(3):          # a worker that died idle did not run the case: try afresh
         w = _take(spec)
         rec, usable = w.run(spec, timeout)
-        if usable:
+        if usable and w.cases >= CASES_PER_WORKER:
+            w.close()
+        elif usable:
             with _IDLE_LOCK:
                 _IDLE.append(w)
         if rec is not None:
