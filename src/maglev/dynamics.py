@@ -163,47 +163,32 @@ def _dot(a, b):
 
 def solve(A, b):
     """x with A x = b (Gaussian elimination, partial pivoting; dynamics.c solve)."""
-    n = len(b)
-    A = [list(r) for r in A]
-    b = list(b)
-    for c in range(n):
-        piv = c
-        for r in range(c + 1, n):
-            if abs(A[r][c]) > abs(A[piv][c]):
-                piv = r
-        if piv != c:
-            A[c], A[piv] = A[piv], A[c]
-            b[c], b[piv] = b[piv], b[c]
-        for r in range(c + 1, n):
-            f = A[r][c] / A[c][c]
-            for j in range(c, n):
-                A[r][j] -= f * A[c][j]
-            b[r] -= f * b[c]
-    x = [0.0] * n
-    for r in range(n - 1, -1, -1):
-        s = b[r]
-        for j in range(r + 1, n):
-            s -= A[r][j] * x[j]
-        x[r] = s / A[r][r]
-    return x
+    return _eliminate(A, b, checked=False)
 
 
 def solve_checked(A, b):
     """x with A x = b (Gaussian elimination, partial pivoting), or None if A is singular
     (a pivot <= SINGULAR x the largest |A_ij|). Written out so that the C mirror is exact."""
+    return _eliminate(A, b, checked=True)
+
+
+def _eliminate(A, b, checked: bool):
+    """Both solves: the same operations in the same order (the pivot test only when
+    checked), so solve and solve_checked agree to the bit where A is regular."""
     n = len(b)
     A = [list(r) for r in A]
     b = list(b)
     scale = 0.0
-    for r in range(n):
-        for c in range(n):
-            scale = max(scale, abs(A[r][c]))
+    if checked:
+        for r in range(n):
+            for c in range(n):
+                scale = max(scale, abs(A[r][c]))
     for c in range(n):
         piv = c
         for r in range(c + 1, n):
             if abs(A[r][c]) > abs(A[piv][c]):
                 piv = r
-        if not abs(A[piv][c]) > SINGULAR * scale:
+        if checked and not abs(A[piv][c]) > SINGULAR * scale:
             return None
         if piv != c:
             A[c], A[piv] = A[piv], A[c]
