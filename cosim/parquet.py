@@ -12,14 +12,13 @@ so metrics, plots and the API read either format.
 from __future__ import annotations
 
 import json
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
 
 from .errors import BadInput, Issue
 from .fmu import FLOAT_TYPES
+from .results import BatchWriter, write_units
 
 SUFFIX = ".parquet"
 
@@ -49,28 +48,21 @@ def _arrow_type(pa, typ: str, exact_dtype):
     return pa.int64()
 
 
-class ParquetStream:
+class ParquetStream(BatchWriter):
     """The rows of a running run appended to '<stem>.incomplete.parquet', a row group per
     flush; finish() closes the file and binds it to the StreamedRecording."""
 
-    def __init__(self, outdir: Path, results_file: str):
-        from .results import marked
+    thread_name = "cosim-parquet"
 
+    def __init__(self, outdir: Path, results_file: str):
         self.pa = require_pyarrow(results_file)
         import pyarrow.parquet as pq
 
+        super().__init__(outdir, results_file)
         self.pq = pq
-        self.path = outdir / marked(results_file, False)
-        self.final = outdir / results_file
-        self.rows = self.written = 0
         self.writer = None
-        self.thread: threading.Thread | None = None
-        self.error: OSError | None = None
-        self.busy_s = self.wait_s = 0.0
 
     def _open(self, master) -> None:
-        from .results import write_units
-
         pa = self.pa
         rec = master.recording(first=master.rows_done)
         exact = {j: master.rec[master.slot[(i, v.name)][0]].dtype
@@ -93,20 +85,8 @@ class ParquetStream:
         return self.pa.Table.from_arrays(arrays, schema=self.schema)
 
     def _write(self, rec) -> None:
-        t0 = time.perf_counter()
-        try:
-            self.writer.write_table(self._table(rec))
-            self.written += rec.n_rows
-        except Exception as e:  # noqa: BLE001 - reported by the next flush or finish
-            self.error = e
-        self.busy_s += time.perf_counter() - t0
-
-    def _join(self) -> None:
-        if self.thread is not None:
-            t0 = time.perf_counter()
-            self.thread.join()
-            self.wait_s += time.perf_counter() - t0
-            self.thread = None
+        self.writer.write_table(self._table(rec))
+        self.written += rec.n_rows
 
     def flush(self, master) -> None:
         if self.writer is None:
@@ -117,9 +97,7 @@ class ParquetStream:
             return
         rec = master.recording(first=first)
         self.rows = last
-        self.thread = threading.Thread(target=self._write, args=(rec,), name="cosim-parquet",
-                                       daemon=True)
-        self.thread.start()
+        self._start(self._write, rec)
 
     def finish(self, rec, complete: bool) -> str:
         from .stepping import StreamedRecording
@@ -138,18 +116,7 @@ class ParquetStream:
             raise self.error
         return self._rename() if complete else self.path.name
 
-    def _rename(self) -> str:
-        import os
-
-        from .results import units_path
-
-        os.replace(self.path, self.final)
-        os.replace(units_path(self.path), units_path(self.final))
-        return self.final.name
-
     def _empty(self, rec) -> None:
-        from .results import write_units
-
         pa = self.pa
         fields = [pa.field("time", pa.float64(), metadata={"unit": "s"})] + [
             pa.field(c, _arrow_type(pa, t, None), metadata={"unit": u or ""})

@@ -160,7 +160,52 @@ def write_csv(path: Path, rec: Recording) -> None:
     write_units(path, rec)
 
 
-class CsvStream:
+class BatchWriter:
+    """What the result streams (CsvStream, parquet.ParquetStream) share: the file
+    '<stem>.incomplete<ext>' and its final name, one batch of rows in flight on a writer
+    thread (the next flush first waits for it), and the writer's and the waiting time."""
+
+    thread_name = "cosim-writer"
+
+    def __init__(self, outdir: Path, results_file: str):
+        self.path = outdir / marked(results_file, False)
+        self.final = outdir / results_file
+        self.rows = 0               # rows handed to the writer
+        self.written = 0            # rows whose bytes are all in the file
+        self.thread: threading.Thread | None = None
+        self.error: Exception | None = None     # OSError: a write failed
+        self.busy_s = 0.0           # the writer's time (formatting, writing)
+        self.wait_s = 0.0           # flush() waiting for the writer: the ring was full
+
+    def _run(self, fn, *args) -> None:
+        t0 = time.perf_counter()
+        try:
+            fn(*args)
+        except Exception as e:  # noqa: BLE001 - a bug: reported by the next flush or finish
+            self.error = e
+        self.busy_s += time.perf_counter() - t0
+
+    def _join(self) -> None:
+        if self.thread is not None:
+            t0 = time.perf_counter()
+            self.thread.join()
+            self.wait_s += time.perf_counter() - t0
+            self.thread = None
+
+    def _start(self, fn, *args) -> None:
+        """fn(*args) on the writer thread."""
+        self.thread = threading.Thread(target=self._run, args=(fn, *args),
+                                       name=self.thread_name, daemon=True)
+        self.thread.start()
+
+    def _rename(self) -> str:
+        """A complete run's file and its units take their final names."""
+        os.replace(self.path, self.final)
+        os.replace(units_path(self.path), units_path(self.final))
+        return self.final.name
+
+
+class CsvStream(BatchWriter):
     """A running run's rows, appended to '<stem>.incomplete.csv' at every flush (a tick).
 
     flush() hands the rows recorded since the last one to a writer thread and returns; the
@@ -172,16 +217,11 @@ class CsvStream:
     bytes. finish() binds the file, opened for reading, to a StreamedRecording: its values
     are read back from the file (readback.py) when asked for."""
 
+    thread_name = "cosim-csv"
+
     def __init__(self, outdir: Path, results_file: str):
-        self.path = outdir / marked(results_file, False)
-        self.final = outdir / results_file
-        self.rows = 0               # rows handed to the writer
-        self.written = 0            # rows whose bytes are all in the file
+        super().__init__(outdir, results_file)
         self.fd: int | None = None
-        self.thread: threading.Thread | None = None
-        self.error: Exception | None = None     # OSError: a write failed
-        self.busy_s = 0.0           # the writer's time (formatting, writing)
-        self.wait_s = 0.0           # flush() waiting for the writer: the ring was full
         self._native = None         # (library, columns, ring, decimation, start, step)
 
     def _open(self, master) -> None:
@@ -218,21 +258,6 @@ class CsvStream:
         except OSError as e:
             self.error = e
 
-    def _run(self, fn, *args) -> None:
-        t0 = time.perf_counter()
-        try:
-            fn(*args)
-        except Exception as e:  # noqa: BLE001 - a bug: reported by the next flush or finish
-            self.error = e
-        self.busy_s += time.perf_counter() - t0
-
-    def _join(self) -> None:
-        if self.thread is not None:
-            t0 = time.perf_counter()
-            self.thread.join()
-            self.wait_s += time.perf_counter() - t0
-            self.thread = None
-
     def flush(self, master) -> None:
         if self.fd is None:
             self._open(master)
@@ -245,9 +270,7 @@ class CsvStream:
         else:
             job = (self._write_python, master.recording(first=first))
         self.rows = last
-        self.thread = threading.Thread(target=self._run, args=job, name="cosim-csv",
-                                       daemon=True)
-        self.thread.start()
+        self._start(*job)
 
     def finish(self, rec, complete: bool) -> str:
         """Wait for the writer, close; a complete run's file takes the final name. A
@@ -262,11 +285,7 @@ class CsvStream:
                 rec.bind(CsvReader(self.path), self.written)
             if self.error is not None:
                 raise self.error
-        if not complete:
-            return self.path.name
-        os.replace(self.path, self.final)
-        os.replace(units_path(self.path), units_path(self.final))
-        return self.final.name
+        return self._rename() if complete else self.path.name
 
 
 def _write_fd(fd: int, data: bytes) -> None:
