@@ -40,6 +40,33 @@ class FiniteGuard:
                                  and (c.src, c.src_var.name) not in recorded})
 
     def check(self, m) -> None:
+        if self.columns and not self._all_finite(m):
+            self._locate(m)
+        self.rows = max(self.rows, m.rows_done)
+        for inst, var in self.connected:
+            kind, idx = m.slot[(inst, var)]
+            x = float(m.store_np[kind][idx])
+            if not np.isfinite(x):
+                self.cut = m.rows_done
+                raise NonFiniteOutput(inst, var, 0, self.ck.time_of(m.k), m.k, [], value=x)
+
+    def _all_finite(self, m) -> bool:
+        """True when the new rows hold no NaN or infinity in any float store, read in place
+        in the ring (no copy); the float stores also hold connected outputs that are not
+        recorded, so False only sends the rows to the exact search."""
+        first, rows, ring = self.rows, m.rows_done, m.ring
+        if rows <= first:
+            return True
+        if rows - first > ring:         # overwritten: recording() says so
+            return False
+        a, b = first % ring, first % ring + rows - first
+        parts = [slice(a, b)] if b <= ring else [slice(a, ring), slice(0, b - ring)]
+        return all(np.isfinite(m.rec[K][part]).all()
+                   for K in FLOAT_KINDS if K in m.rec for part in parts)
+
+    def _locate(self, m) -> None:
+        """The exact search over a copy of the new rows: raises at the first recorded
+        non-finite value (earliest row, then leftmost column)."""
         rec = m.recording(first=self.rows)
         hit = first_non_finite(rec.values, self.columns)
         if hit is not None:
@@ -49,13 +76,6 @@ class FiniteGuard:
             k = int(rec.steps[row])
             raise NonFiniteOutput(inst, var, 0, float(rec.time[row]), k, [],
                                   value=float(rec.values[row, j]))
-        self.rows += len(rec.time)
-        for inst, var in self.connected:
-            kind, idx = m.slot[(inst, var)]
-            x = float(m.store_np[kind][idx])
-            if not np.isfinite(x):
-                self.cut = m.rows_done
-                raise NonFiniteOutput(inst, var, 0, self.ck.time_of(m.k), m.k, [], value=x)
 
 
 __all__ = ["FiniteGuard", "first_non_finite"]

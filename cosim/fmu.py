@@ -305,9 +305,20 @@ except Exception as e:  # pragma: no cover - platform without the proxy library
 _EXTRACTED: dict[tuple, str] = {}
 
 
-def extracted_dir(path: Path, shared: bool = True) -> str:
-    """Extraction directory of an FMU file; shared=False gives a private copy (for FMUs that
-    can be instantiated only once per process: a separate library copy per instance)."""
+def run_time_files(binary: str):
+    """The zip entries an instance needs at run time: the model description, this platform's
+    binaries folder (the library and any it loads beside it) and resources/ (FMI hands its
+    location to the FMU); not sources/ nor documentation/, most of an FMU's files."""
+    folder = binary.rsplit("/", 1)[0] + "/"
+    return lambda name: (name == "modelDescription.xml" or name.startswith(folder)
+                         or name.startswith("resources/"))
+
+
+def extracted_dir(info: ModelInfo, shared: bool = True) -> str:
+    """Extraction directory of an FMU file (its run-time files); shared=False gives a private
+    copy (for FMUs that can be instantiated only once per process: a separate library copy per
+    instance)."""
+    path = info.path
     st = path.stat()
     key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
     if not shared:
@@ -315,7 +326,7 @@ def extracted_dir(path: Path, shared: bool = True) -> str:
     d = _EXTRACTED.get(key)
     if d is None or not os.path.isdir(d):
         d = tempfile.mkdtemp(prefix=f"cosim-{path.stem}-")
-        fmpy.extract(str(path), d)
+        fmpy.extract(str(path), d, include=run_time_files(info.binary))
         _EXTRACTED[key] = d
     return d
 
@@ -376,7 +387,7 @@ class Instance:
         self.n_forwarded = 0
         self.n_warnings = 0
         once = bool(info.capabilities.get("canBeInstantiatedOnlyOncePerProcess"))
-        self.unzipdir = extracted_dir(info.path, shared=not once)
+        self.unzipdir = extracted_dir(info, shared=not once)
         self.fmi = info.fmi
         self.prefix = f"fmi{self.fmi}"
         slave = FMU3Slave if self.fmi == 3 else FMU2Slave

@@ -55,3 +55,23 @@ def test_first_non_finite_is_the_earliest_row_then_the_leftmost_column():
     assert first_non_finite(v, [0, 1]) == (2, 0)
     assert first_non_finite(v, [1]) is None
     assert first_non_finite(v[:0], [0]) is None
+
+
+def test_a_non_finite_row_is_found_exactly_in_a_ring_that_wrapped(master_scenario, tmp_path,
+                                                                  capsys, monkeypatch):
+    """The rows stream through a ring of 64 rows (the smallest) that wraps four times before
+    r.y overflows at step 180 (1e306 * 180 > the largest double): the guard, reading the new
+    rows in place at each tick, still stops at that row."""
+    import cosim.stepping
+
+    monkeypatch.setattr(cosim.stepping, "RING_BYTES", 1)
+    doc = ramp_doc(["r.count", "r.y"])
+    doc["fmus"]["r"]["parameters"]["gain"] = 1e306
+    doc["experiment"]["stop"] = 30.0
+    out = tmp_path / "out"
+    rc = main(["run", str(master_scenario(doc)), "-o", str(out), "-q"])
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    assert f"run stopped: non-finite value inf in r.y at t={180 * 0.1!r} (step 180)" in err
+    rows = (out / "results.incomplete.csv").read_text().splitlines()
+    assert len(rows) == 1 + 181 and rows[-1].endswith(",180,inf")
