@@ -30,6 +30,8 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Slave
 
+from .enums import items_of
+
 log = logging.getLogger("cosim.fmu")
 
 # FMI 2.0 type name -> (ctypes element type, set function, get function)
@@ -105,6 +107,7 @@ class Variable:
     declared_type: str | None = None
     fmi: int = 2           # the FMI major version of the FMU that declares it
     shape: tuple = ()      # FMI 3 array dimensions (arrays are not supported by the master)
+    items: tuple = ()      # an Enumeration's (name, value) items (cosim/enums.py)
 
     @property
     def kind(self) -> str | None:
@@ -263,6 +266,7 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
             shape=tuple(d.start if d.start is not None else
                         (d.variable.name if d.variable is not None else "?")
                         for d in v.dimensions) if fmi == 3 else (),
+            items=items_of(v),
         )
     for u in md.outputs:
         info.dependencies[u.variable.name] = (
