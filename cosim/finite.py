@@ -51,9 +51,10 @@ class FiniteGuard:
                 raise NonFiniteOutput(inst, var, 0, self.ck.time_of(m.k), m.k, [], value=x)
 
     def _all_finite(self, m) -> bool:
-        """True when the new rows hold no NaN or infinity in any float store, read in place
-        in the ring (no copy); the float stores also hold connected outputs that are not
-        recorded, so False only sends the rows to the exact search."""
+        """True when the new rows hold no NaN or infinity in any float store: their sum,
+        read in place in the ring (no copy, no temporary), is finite. False sends the rows to
+        the exact search: the float stores also hold connected outputs that are not recorded,
+        and a sum of large finite values can overflow."""
         first, rows, ring = self.rows, m.rows_done, m.ring
         if rows <= first:
             return True
@@ -61,7 +62,7 @@ class FiniteGuard:
             return False
         a, b = first % ring, first % ring + rows - first
         parts = [slice(a, b)] if b <= ring else [slice(a, ring), slice(0, b - ring)]
-        return all(np.isfinite(m.rec[K][part]).all()
+        return all(np.isfinite(np.add.reduce(m.rec[K][part], axis=None))
                    for K in FLOAT_KINDS if K in m.rec for part in parts)
 
     def _locate(self, m) -> None:
