@@ -33,15 +33,16 @@ def item_list(v) -> str:
     return ", ".join(f"{name} ({value})" for name, value in v.items)
 
 
-def _type_words(v) -> str:
-    return f"enumeration {v.declared_type}" if v.declared_type else "the enumeration"
+def _type_words(v, fmu: str | None) -> str:
+    words = f"enumeration {v.declared_type}" if v.declared_type else "the enumeration"
+    return words + (f" of FMU {fmu}" if fmu else "")
 
 
-def resolve(v, value):
+def resolve(v, value, fmu: str | None = None):
     """A value for an Enumeration variable `v` (a cosim.fmu.Variable): an item's name gives
     its value, an item's value stays; (value, None), or (None, the reason it is refused)
-    naming the allowed items. Other variables and other kinds of value pass unchanged (the
-    type check reports those)."""
+    naming the allowed items (and `fmu`, the FMU's file name, when given). Other variables
+    and other kinds of value pass unchanged (the type check reports those)."""
     if v.type != "Enumeration" or not v.items:
         return value, None
     if isinstance(value, str):
@@ -51,12 +52,12 @@ def resolve(v, value):
         names = [name for name, _ in v.items]
         near = difflib.get_close_matches(value, names, n=1, cutoff=0.6)
         hint = f" (did you mean {near[0]}?)" if near else ""
-        return None, (f"{value!r} is not an item of {_type_words(v)}{hint}; items: "
+        return None, (f"{value!r} is not an item of {_type_words(v, fmu)}{hint}; items: "
                       f"{item_list(v)}")
     if isinstance(value, int) and not isinstance(value, bool):
         if any(k == value for _, k in v.items):
             return value, None
-        return None, (f"{value} is not the value of an item of {_type_words(v)}; items: "
+        return None, (f"{value} is not the value of an item of {_type_words(v, fmu)}; items: "
                       f"{item_list(v)}")
     return value, None
 
