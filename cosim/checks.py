@@ -21,6 +21,7 @@ import posixpath
 import re
 from dataclasses import dataclass, field
 
+from .enums import resolve as resolve_enum
 from .errors import BadInput, Issue, shown
 from .fmu import KIND_CTYPE, FmuReadError, ModelInfo, Variable, read_model_info, type_label
 from .scenario import (
@@ -291,6 +292,11 @@ class _Checker:
                     self.err("cannot be given a value: it is calculated by the FMU "
                              "(initial=calculated)", origin, inst, var)
                     continue
+                # an item's name gives its value
+                value, why = resolve_enum(v, value, self.infos[inst].path.name)
+                if why:
+                    self.err(why, origin, inst, var)
+                    continue
                 if not value_fits(v, value):
                     self.err(f"type mismatch: value {_fmt(value)} ({_json_kind(value)}) "
                              f"for {v.type} variable{_range_note(v, value)} (no conversion is "
@@ -475,7 +481,11 @@ class _Checker:
                 self.err(f"an event cannot set a variable of causality {v.causality} "
                          f"(only inputs and tunable parameters)", path, inst, var)
                 continue
-            if not value_fits(v, e.value):
+            value, why = resolve_enum(v, e.value, self.infos[inst].path.name)
+            if why:
+                self.err(why, e.origin + ".value", inst, var)
+                continue
+            if not value_fits(v, value):
                 self.err(f"type mismatch: event value {_fmt(e.value)} ({_json_kind(e.value)}) "
                          f"for {v.type} variable{_range_note(v, e.value)} (no conversion is "
                          f"done)", e.origin + ".value", inst, var)
@@ -505,7 +515,7 @@ class _Checker:
                          f"{e.origin})", e.origin, inst, var)
                 continue
             seen[key] = e.origin
-            events.append(Event(k, sc.start + k * sc.step, inst, v, e.value, e.origin))
+            events.append(Event(k, sc.start + k * sc.step, inst, v, value, e.origin))
         events.sort(key=lambda ev: ev.step)  # stable: same-step events keep file order
         return events
 
