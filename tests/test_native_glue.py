@@ -1,8 +1,8 @@
-"""The FMI 2 co-simulation glue (models/native/fmi2/fmi2_glue.c), compiled with the strict flags
-together with a toy model (tests/native_glue/Toy.c, variables.h) into an FMU in a tmp dir and
-driven through fmpy: values and steps, refused calls and their messages, model errors, reset,
-independent instances, FMU states and their serialisation, the host's allocator, and a
-warning-free mingw build."""
+"""The FMI 2 co-simulation glue (models/native/fmi2/fmi2_glue.c over models/native/glue/core.c),
+compiled with the strict flags together with a toy model (tests/native_glue/Toy.c,
+variables.h) into an FMU in a tmp dir and driven through fmpy: values and steps, refused
+calls and their messages, model errors, reset, independent instances, FMU states and their
+serialisation, the host's allocator, and a warning-free mingw build."""
 
 from __future__ import annotations
 
@@ -34,11 +34,12 @@ from tolerances import assert_close_rel, sum_ulps
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 GLUE = ROOT / "models" / "native" / "fmi2" / "fmi2_glue.c"
+CORE = ROOT / "models" / "native" / "glue"
 TOY_DIR = HERE / "native_glue"
-INCLUDES = [ROOT / "models" / "native" / "fmi2", ROOT / "models" / "native" / "src", TOY_DIR,
+INCLUDES = [CORE, ROOT / "models" / "native" / "src", TOY_DIR,
             Path(fmpy.__file__).parent / "c-code"]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror"]
-SOURCES = [TOY_DIR / "Toy.c", GLUE]
+SOURCES = [TOY_DIR / "Toy.c", GLUE, CORE / "core.c"]
 GUID = re.search(r'#define MODEL_GUID "([^"]+)"', (TOY_DIR / "variables.h").read_text())[1]
 
 # name: (vr, type, causality, variability, initial, start) -- as in tests/native_glue/variables.h
