@@ -451,6 +451,15 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
     "adc_fs_search": ("V", "full scale of the ADC of the search coils' (B, D) voltages: they "
                       "carry only back-EMF, so a smaller range than the drive coils'"),
     "adc_noise": ("1", "white gaussian input noise of the ADC in LSB rms"),
+    "attitude": (None, "true: observe roll, pitch and yaw from the coils' EMF through the "
+                 "attitude patterns and hold them with torque currents (rotations free); "
+                 "false: the attitude is taken as held"),
+    "f_att": ("1/s", "attitude loops' bandwidth in Hz: gains of (s + 2 pi f_att)^2"),
+    "Ixx": ("kg.m2", "moment of inertia about x the attitude loop assumes"),
+    "Iyy": ("kg.m2", "moment of inertia about y the attitude loop assumes"),
+    "Izz": ("kg.m2", "moment of inertia about z the attitude loop assumes"),
+    "t_still": ("s", "stillness (estimated speed below v_approach / 2) before leaving idle: "
+                "a mover set down tilted first falls onto its face (0: no wait)"),
 }
 
 
@@ -458,8 +467,8 @@ def _observer() -> Interface:
     from maglev.observer import ObserverSettings
 
     d = ObserverSettings()
-    v = [_param(n, getattr(d, n) if n in ("identify", "adc_bits") else float(getattr(d, n)), u,
-                desc)
+    kept = ("identify", "adc_bits", "attitude")      # bool and int parameters
+    v = [_param(n, getattr(d, n) if n in kept else float(getattr(d, n)), u, desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))
     v.append(_limit())

@@ -215,12 +215,17 @@ def test_off_nominal_run_meets_the_targets(off_nominal_run):
     assert rec["phase"][int(round((t_up + 0.01) / 1e-5))] == RISE
 
 
-def test_c_logic_equals_python_on_the_same_inputs(physics_lib):
+@pytest.mark.parametrize("attitude", [False, True])
+def test_c_logic_equals_python_on_the_same_inputs(physics_lib, attitude):
     """Both logics fed the same recorded voltages and currents (a closed loop of the Python
     flavour through a whole takeoff; reading errors and a 16-bit ADC with 1 LSB rms noise
     on): every output equal, the currents to rounding (the commutation's cos is numpy's in
-    Python, libm's in C: a few ulps)."""
-    s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0)
+    Python, libm's in C: a few ulps). With the attitude loops and the stillness wait on,
+    the voltages read carry a made-up attitude EMF (mV sines per coil of A and C, and
+    opposite ones on B and D, which the height's sum over B and D does not see) on top of
+    the held plant's, so that the attitude currents are not only noise."""
+    s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0, attitude=attitude,
+                         t_still=2e-3 if attitude else 0.0)
     plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
     logic = ObserverLogic(s)
     n, h, k_up = 35000, 1e-5, 17000
@@ -228,8 +233,12 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib):
     i = np.zeros((n, 12))
     lev = np.zeros(n, dtype=np.int32)
     py = np.zeros((n, 20))
+    wave = [2 * math.pi * (5.0 + j) for j in range(9)]
     for k in range(n):
         u[k], i[k], lev[k] = plant.u, plant.i, k >= k_up
+        if attitude:
+            e = [2e-3 * math.sin(wave[j] * k * h + j) for j in range(9)]
+            u[k] += e[0:3] + e[6:9] + e[3:6] + [-v for v in e[6:9]]
         py[k, 0] = logic.update(k * h, u[k].tolist(), i[k].tolist(), bool(lev[k]), h)
         py[k, 1:8] = (logic.phase, logic.z, logic.v, logic.F, logic.obs.K_hat,
                       logic.obs.R_hat, logic.z_ref)

@@ -64,6 +64,12 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.adc_noise = v->r[VR_adc_noise];
     s.seed = v->i[VR_seed];
     s.i_max = v->r[VR_i_max];
+    s.attitude = v->i[VR_attitude];
+    s.f_att = v->r[VR_f_att];
+    s.Ixx = v->r[VR_Ixx];
+    s.Iyy = v->r[VR_Iyy];
+    s.Izz = v->r[VR_Izz];
+    s.t_still = v->r[VR_t_still];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;

@@ -58,6 +58,10 @@ RELEASE_START = 0.95           # the release ramp starts at most at this fractio
 STREAM_MEAS = 30               # the controller's own measurement error (noise.py streams)
 STREAM_ADC_U, STREAM_ADC_I = 31, 32   # its ADC's input noise
 ADC_BITS_MAX = 32
+# torque per ampere at z = 0 of the attitude patterns (the wrench matrix of the paper's
+# geometry, maglev.wrench; the same at every (x, y) for the first harmonic): roll (c on A,
+# -c on C), pitch (w on B, -w on D), yaw (q on A, -q on C), q_j = sin(k x_hat + phi_j)
+G_ROLL, G_PITCH, G_YAW = -0.9950304, 1.1194092, 0.9950304     # [N m / A]
 
 # phases of the controller (output `phase`)
 IDLE, RAMP, RISE, HOVER, DESCENT, APPROACH, RELEASE = range(7)
@@ -103,6 +107,12 @@ class ObserverSettings(NamedTuple):
     adc_noise: float = 0.0                  # [LSB rms] white gaussian input noise
     seed: int = 0
     i_max: float = I_MAX                    # [A] limit of every coil's current (limits.py)
+    attitude: bool = False                  # observe and control roll, pitch and yaw
+    f_att: float = 15.0                     # attitude loop bandwidth [Hz]
+    Ixx: float = PAPER.Ixx                  # assumed moments of inertia [kg m^2]
+    Iyy: float = PAPER.Iyy
+    Izz: float = PAPER.Izz
+    t_still: float = 0.0                    # [s] stillness before leaving idle (0: none)
 
 
 def _finite(name, v, positive):
@@ -118,8 +128,11 @@ def check_settings(s: ObserverSettings) -> None:
                  "v_approach", "f_bw", "T_id", "T_K", "T_hold", "ramp_start", "ramp_rate", "z_lift",
                  "t_contact", "T_v", "T_off"):
         _finite(name, getattr(s, name), True)
-    for name in ("T_settle", "meas_err"):
+    for name in ("T_settle", "meas_err", "t_still"):
         _finite(name, getattr(s, name), False)
+    for name in ("f_att", "Ixx", "Iyy", "Izz"):
+        _finite(name, getattr(s, name), True)
+
     for name in ("K_f0", "K3"):
         v = getattr(s, name)
         if not (math.isfinite(v) and v != 0):
@@ -176,6 +189,22 @@ def coil_weights(x_hat: float, y_hat: float, tau: float) -> tuple[list[float], l
     return c, w
 
 
+def attitude_patterns(x_hat: float, y_hat: float, tau: float) -> list[list[float]]:
+    """The roll, pitch and yaw current patterns (12 each): c on A and -c on C; w on B and -w
+    on D; q on A and -q on C (q_j = sin(k x_hat + phi_j)). Each gives a pure torque about
+    its axis (G_* e^{-kz} per ampere) and no force, and the same pattern weighting the
+    coils' EMFs gives G_* e^{-kz} times that angular rate (docs/observer.md)."""
+    c, w = coil_weights(x_hat, y_hat, tau)
+    k = math.pi / tau
+    roll, pitch, yaw = [0.0] * 12, [0.0] * 12, [0.0] * 12
+    for j in range(3):
+        q = math.sin(k * x_hat + PHASES[j])
+        roll[j], roll[6 + j] = c[j], -c[j]
+        pitch[3 + j], pitch[9 + j] = w[3 + j], -w[3 + j]
+        yaw[j], yaw[6 + j] = q, -q
+    return [roll, pitch, yaw]
+
+
 def d_current(i, c) -> float:
     """i_d = sum_{A,C} c_j i_j / 3 [A]: F_z = 3 K_f0 e^{-kz} i_d."""
     s = 0.0
@@ -224,6 +253,34 @@ class FluxObserver:
         return self.s / self.denominator()
 
 
+class AttitudeObserver:
+    """Roll, pitch and yaw and their rates from the coils' EMF through the attitude patterns:
+    e_a = sum_j P_aj (u_j - R_hat i_j) = G_a e^{-kz} omega_a, and its trapezoidal integral
+    psi_a = G_a e^{-kz} theta_a (the flux linkage of the pattern, zero at the start's
+    attitude). The lift current cancels in each (A against C, B against D)."""
+
+    def __init__(self, patterns, G):
+        self.P, self.G = patterns, G
+        self.psi = [0.0, 0.0, 0.0]
+        self.e = [0.0, 0.0, 0.0]
+
+    def update(self, u, i, R_hat: float, h: float) -> None:
+        for a in range(3):
+            P = self.P[a]
+            e = 0.0
+            for j in range(12):
+                e += P[j] * (u[j] - R_hat * i[j])
+            self.psi[a] += 0.5 * h * (e + self.e[a])
+            self.e[a] = e
+
+    def angles_rates(self, z_hat: float, k: float) -> tuple[list[float], list[float]]:
+        """(theta, omega) [rad, rad/s] at the estimated height."""
+        f = math.exp(-k * z_hat)
+        th = [self.psi[a] / (self.G[a] * f) for a in range(3)]
+        om = [self.e[a] / (self.G[a] * f) for a in range(3)]
+        return th, om
+
+
 class Quintic:
     """z(s) on [0, T] from (z0, v0, 0) to (z1, v1, 0): z0 + v0 s + c3 s^3 + c4 s^4 + c5 s^5."""
 
@@ -270,11 +327,18 @@ class ObserverLogic:
                                  s.seed, width=12, stream=STREAM_ADC_U)   # in LSB / noise
         self.adc_i = ErrorStream(s.adc_noise * self.lsb_i if self.bits else 0.0, "gaussian",
                                  s.seed, width=12, stream=STREAM_ADC_I)
+        self.P = attitude_patterns(s.x_hat, s.y_hat, s.tau)
+        wa = 2.0 * math.pi * s.f_att
+        self.kp_a, self.kd_a = wa * wa, 2.0 * wa
+        self.J = [s.Ixx, s.Iyy, s.Izz]
         self.reset()
 
     def reset(self):
         s = self.s
         self.obs = FluxObserver(s.tau, s.K_f0, s.R_nom, self.w)
+        self.att = AttitudeObserver(self.P, [G_ROLL, G_PITCH, G_YAW])
+        self.theta = [0.0, 0.0, 0.0]      # estimated roll, pitch, yaw [rad]
+        self.omega = [0.0, 0.0, 0.0]      # and their rates [rad/s]
         self.phase, self.hop, self.identified = IDLE, False, not s.identify
         self.mode = LANDED
         self.t0 = 0.0                     # start of the phase [s]
@@ -288,6 +352,7 @@ class ObserverLogic:
         self.F_rel = 0.0
         self.z_ref = self.v_ref = 0.0
         self.z = self.v = self.v_f = 0.0
+        self.v_still = 0.0                # the speed low-passed over T_v while idle
         self.gain = 1.0                   # identified amplifier gain
         self.sums = [0.0, 0.0, 0.0, 0.0]  # sum u i, sum i^2, sum i i_cmd, sum i_cmd^2
         self.win = [0.0, 0.0, 0.0, 0.0, 0.0]  # in-flight window: Lambda at 0, d, N-d; A, B
@@ -386,6 +451,8 @@ class ObserverLogic:
                  for j in range(12)]
             i = [adc_read(i[j], ni[j], self.lsb_i, self.bits) for j in range(12)]
         ob.update(u, i, h)
+        if s.attitude:
+            self.att.update(u, i, ob.R_hat, h)
         i_prev = self._i
         ph = self.phase
         if ph == RAMP and 0.5 * s.T_hold <= t - self.t0 < s.T_hold:   # steady current
@@ -400,12 +467,21 @@ class ObserverLogic:
         if ph == RISE and s.identify and not self.win_done and self.z >= s.z_lift:
             self._flight_window(t, i, h)
         self.v_f += (h / s.T_v) * (self.v - self.v_f)
+        if s.attitude:
+            self.theta, self.omega = self.att.angles_rates(max(self.z, 0.0), self.k)
 
         if ph == IDLE:
+            # still: the speed within half the approach speed for t_still (a mover set down
+            # tilted first falls onto its face)
+            self.v_still += (h / s.T_v) * (self.v - self.v_still)
+            self.n_still = self.n_still + 1 if abs(self.v_still) < 0.5 * s.v_approach else 0
             ob.reset()
+            self.att.psi[0] = self.att.psi[1] = 0.0   # resting on its face: no roll, pitch
             self.z = self.v = self.v_f = 0.0
             self.win_on = self.win_done = False
-            if not self.identified:
+            if self.n_still * h < s.t_still:
+                pass
+            elif not self.identified:
                 self.phase, self.t0, self.t_q = RAMP, t, -1.0
                 self.sums = [0.0, 0.0, 0.0, 0.0]
             elif levitate:
@@ -463,6 +539,8 @@ class ObserverLogic:
         """The phase's command within the current limit (limits.py); the height error's
         integrator is held while the command saturates (no wind-up)."""
         xi = self._demand(t, h)
+        if self.s.attitude and self.phase != IDLE:
+            self._attitude_currents()
         self._i, self.F, self.saturated = limit_command(self._i, self.F, self.s.i_max)
         if xi is not None and not self.saturated:
             self.xi = xi
@@ -496,6 +574,20 @@ class ObserverLogic:
         self.F = s.m * (s.g + a)
         self._i = self._currents_for(self.F, max(self.z, 0.0), self.obs.K_hat)
         return xi
+
+    def _attitude_currents(self):
+        """Add the torques -J (k_p theta + k_d omega) of the attitude loops (poles of
+        (s + w_a)^2) through the patterns, at the estimated height."""
+        f = math.exp(-self.k * max(self.z, 0.0))
+        G = (G_ROLL, G_PITCH, G_YAW)
+        i = list(self._i)
+        for a in range(3):
+            T = -self.J[a] * (self.kp_a * self.theta[a] + self.kd_a * self.omega[a])
+            I_a = T / (G[a] * f)
+            P = self.P[a]
+            for j in range(12):
+                i[j] += I_a * P[j]
+        self._i = i
 
     def _mode(self) -> int:
         ph = self.phase

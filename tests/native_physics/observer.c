@@ -18,6 +18,8 @@ static ObserverSettings settings_of(const double *p) {
     s.t_contact = p[24]; s.T_v = p[25]; s.T_off = p[26]; s.meas_err = p[27];
     s.adc_bits = (int)p[28]; s.adc_fs_u = p[29]; s.adc_fs_i = p[30]; s.adc_fs_search = p[31];
     s.adc_noise = p[32]; s.seed = (int64_t)p[33]; s.i_max = p[34];
+    s.attitude = p[35] != 0; s.f_att = p[36]; s.Ixx = p[37]; s.Iyy = p[38]; s.Izz = p[39];
+    s.t_still = p[40];
     return s;
 }
 

@@ -37,7 +37,10 @@ int observer_check(const ObserverSettings *s, char *msg) {
         check_non_negative("meas_err", s->meas_err, msg) ||
         check_non_zero("K_f0", s->K_f0, msg) || check_non_zero("K3", s->K3, msg) ||
         check_finite("K2", s->K2, msg) || check_finite("x_hat", s->x_hat, msg) ||
-        check_finite("y_hat", s->y_hat, msg))
+        check_finite("y_hat", s->y_hat, msg) ||
+        check_non_negative("t_still", s->t_still, msg) ||
+        check_positive("f_att", s->f_att, msg) || check_positive("Ixx", s->Ixx, msg) ||
+        check_positive("Iyy", s->Iyy, msg) || check_positive("Izz", s->Izz, msg))
         return 1;
     if (!(s->z_approach < s->z_ce))
         return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_approach",
@@ -87,6 +90,52 @@ void coil_weights(double x_hat, double y_hat, double tau, double c[12], double w
         c[6 + j] = ca;
         w[3 + j] = cb;
         w[9 + j] = cb;
+    }
+}
+
+void attitude_patterns(double x_hat, double y_hat, double tau, double P[3][12]) {
+    const double phases[3] = {-4 * PI / 3, 0.0, 4 * PI / 3};
+    double c[12], w[12], k = PI / tau;
+    int a, j;
+    coil_weights(x_hat, y_hat, tau, c, w);
+    for (a = 0; a < 3; a++)
+        for (j = 0; j < 12; j++) P[a][j] = 0.0;
+    for (j = 0; j < 3; j++) {
+        double q = sin(k * x_hat + phases[j]);
+        P[0][j] = c[j];
+        P[0][6 + j] = -c[j];
+        P[1][3 + j] = w[3 + j];
+        P[1][9 + j] = -w[3 + j];
+        P[2][j] = q;
+        P[2][6 + j] = -q;
+    }
+}
+
+static void att_init(AttitudeObserver *o, const double P[3][12], const double G[3]) {
+    memcpy(o->P, P, sizeof o->P);
+    memcpy(o->G, G, sizeof o->G);
+    memset(o->psi, 0, sizeof o->psi);
+    memset(o->e, 0, sizeof o->e);
+}
+
+static void att_update(AttitudeObserver *o, const double u[12], const double i[12],
+                       double R_hat, double h) {
+    int a, j;
+    for (a = 0; a < 3; a++) {
+        double e = 0.0;
+        for (j = 0; j < 12; j++) e += o->P[a][j] * (u[j] - R_hat * i[j]);
+        o->psi[a] += 0.5 * h * (e + o->e[a]);
+        o->e[a] = e;
+    }
+}
+
+static void att_angles_rates(const AttitudeObserver *o, double z_hat, double k, double th[3],
+                             double om[3]) {
+    double f = exp(-k * z_hat);
+    int a;
+    for (a = 0; a < 3; a++) {
+        th[a] = o->psi[a] / (o->G[a] * f);
+        om[a] = o->e[a] / (o->G[a] * f);
     }
 }
 
@@ -185,6 +234,13 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
         error_stream_init(&lg->adc_i, lg->bits ? s->adc_noise * lg->lsb_i : 0.0, "gaussian",
                           s->seed, 12, OBS_STREAM_ADC_I, msg))
         return 1;
+    attitude_patterns(s->x_hat, s->y_hat, s->tau, lg->P);
+    w = 2.0 * PI * s->f_att;
+    lg->kp_a = w * w;
+    lg->kd_a = 2.0 * w;
+    lg->J[0] = s->Ixx;
+    lg->J[1] = s->Iyy;
+    lg->J[2] = s->Izz;
     observer_reset(lg);
     return 0;
 }
@@ -193,6 +249,14 @@ void observer_reset(ObserverLogic *lg) {
     const ObserverSettings *s = &lg->s;
     int j;
     flux_init(&lg->obs, s->tau, s->K_f0, s->R_nom, lg->w);
+    {
+        double G[3];
+        G[0] = OBS_G_ROLL;
+        G[1] = OBS_G_PITCH;
+        G[2] = OBS_G_YAW;
+        att_init(&lg->att, (const double (*)[12])lg->P, G);
+    }
+    for (j = 0; j < 3; j++) lg->theta[j] = lg->omega[j] = 0.0;
     lg->phase = OBS_IDLE;
     lg->hop = 0;
     lg->identified = !s->identify;
@@ -205,6 +269,7 @@ void observer_reset(ObserverLogic *lg) {
     lg->saturated = 0;
     lg->z_ref = lg->v_ref = 0.0;
     lg->z = lg->v = lg->v_f = 0.0;
+    lg->v_still = 0.0;
     lg->gain = 1.0;
     for (j = 0; j < 4; j++) lg->sums[j] = 0.0;
     for (j = 0; j < 5; j++) lg->win[j] = 0.0;
@@ -352,10 +417,26 @@ static int demand(ObserverLogic *lg, double t, double h, double *xi) {
     return 1;
 }
 
+/* add the torques -J (k_p theta + k_d omega) of the attitude loops through the patterns */
+static void attitude_currents(ObserverLogic *lg) {
+    double f = exp(-lg->k * (lg->z >= 0.0 ? lg->z : 0.0));
+    double G[3];
+    int a, j;
+    G[0] = OBS_G_ROLL;
+    G[1] = OBS_G_PITCH;
+    G[2] = OBS_G_YAW;
+    for (a = 0; a < 3; a++) {
+        double T = -lg->J[a] * (lg->kp_a * lg->theta[a] + lg->kd_a * lg->omega[a]);
+        double I_a = T / (G[a] * f);
+        for (j = 0; j < 12; j++) lg->i[j] += I_a * lg->P[a][j];
+    }
+}
+
 /* the phase's command within the current limit; the integrator held while it saturates */
 static void command(ObserverLogic *lg, double t, double h) {
     double xi = 0.0;
     int feedback = demand(lg, t, h, &xi);
+    if (lg->s.attitude && lg->phase != OBS_IDLE) attitude_currents(lg);
     lg->saturated = limit_command(lg->i, &lg->F, lg->s.i_max);
     if (feedback && !lg->saturated) lg->xi = xi;
 }
@@ -394,6 +475,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
         }
     }
     flux_update(ob, u, i, h);
+    if (s->attitude) att_update(&lg->att, u, i, ob->R_hat, h);
     memcpy(i_prev, lg->i, sizeof i_prev);
     ph = lg->phase;
     if (ph == OBS_RAMP && 0.5 * s->T_hold <= t - lg->t0 && t - lg->t0 < s->T_hold) {
@@ -410,12 +492,20 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
     if (ph == OBS_RISE && s->identify && !lg->win_done && lg->z >= s->z_lift)
         flight_window(lg, t, i, h);
     lg->v_f += (h / s->T_v) * (lg->v - lg->v_f);
+    if (s->attitude)
+        att_angles_rates(&lg->att, lg->z >= 0.0 ? lg->z : 0.0, lg->k, lg->theta, lg->omega);
 
     if (ph == OBS_IDLE) {
+        /* still: the speed within half the approach speed for t_still */
+        lg->v_still += (h / s->T_v) * (lg->v - lg->v_still);
+        lg->n_still = fabs(lg->v_still) < 0.5 * s->v_approach ? lg->n_still + 1 : 0;
         ob->Lambda = 0.0;
+        lg->att.psi[0] = lg->att.psi[1] = 0.0;   /* resting on its face: no roll, pitch */
         lg->z = lg->v = lg->v_f = 0.0;
         lg->win_on = lg->win_done = 0;
-        if (!lg->identified) {
+        if (lg->n_still * h < s->t_still) {
+            /* wait */
+        } else if (!lg->identified) {
             lg->phase = OBS_RAMP;
             lg->t0 = t;
             lg->t_q = -1.0;

@@ -12,6 +12,10 @@
 #define OBS_STREAM_ADC_U 31      /* its ADC's input noise */
 #define OBS_STREAM_ADC_I 32
 #define OBS_ADC_BITS_MAX 32
+/* torque per ampere at z = 0 of the roll, pitch and yaw patterns (observer.py G_ROLL..) */
+#define OBS_G_ROLL (-0.9950304)
+#define OBS_G_PITCH 1.1194092
+#define OBS_G_YAW 0.9950304
 #define OBS_RELEASE_START 0.95
 #define OBS_WINDOW_ITERATIONS 3  /* fixed-point passes of the in-flight K_hat */
 #define OBS_WINDOW_EDGE 1e-3     /* [s] the flux differences giving the window's end speeds */   /* the release ramp starts at most at this fraction of m g */
@@ -27,7 +31,14 @@ typedef struct {
     double adc_fs_u, adc_fs_i, adc_fs_search, adc_noise;
     int64_t seed;
     double i_max;              /* [A] limit of every coil's current (limits.h) */
+    int attitude;              /* observe and control roll, pitch and yaw */
+    double f_att, Ixx, Iyy, Izz, t_still;
 } ObserverSettings;
+
+/* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw) */
+typedef struct {
+    double P[3][12], G[3], psi[3], e[3];
+} AttitudeObserver;
 
 typedef struct {
     double k, K_hat, R_hat, Lambda, Lambda_prev, s;
@@ -57,12 +68,17 @@ typedef struct {
     double win_s;     /* the window's start, into the rise */
     double t_q;       /* when z_hat first reached z_lift / 8 in the ramp (-1: not yet) */
     double i[12];
+    double P[3][12], kp_a, kd_a, J[3];   /* attitude patterns and loop gains */
+    AttitudeObserver att;
+    double v_still;              /* the speed low-passed over T_v while idle */
+    double theta[3], omega[3];   /* estimated roll, pitch, yaw [rad] and rates [rad/s] */
 } ObserverLogic;
 
 /* 0 ok, else non-zero with a message naming the parameter (the checks of check_settings) */
 int observer_check(const ObserverSettings *s, char *msg);
 void coil_weights(double x_hat, double y_hat, double tau, double c[12], double w[12]);
 double d_current(const double i[12], const double c[12]);
+void attitude_patterns(double x_hat, double y_hat, double tau, double P[3][12]);
 double obs_adc_read(double x, double noise, double lsb, int bits);
 
 /* z = -ln((3 K_hat - k Lambda) / 3 K_hat) / k for a flux linkage Lambda */
