@@ -10,6 +10,7 @@ port tables show the names.
     items_of(fmpy_variable)     ((name, value), ...) from the model description
     resolve(v, value)           (the value to set, None) or (None, why it is refused)
     item_list(v)                'ideal (1), current_loop (2)'
+    type_text(v)                'Enumeration Amplifier: ideal (1), current_loop (2)'
     name_of(v, value)           'current_loop', or the value as text when no item has it
     ticks(variables)            value -> name for a plot axis of one enumeration type
 """
@@ -60,6 +61,15 @@ def resolve(v, value, fmu: str | None = None):
         return None, (f"{value} is not the value of an item of {_type_words(v, fmu)}; items: "
                       f"{item_list(v)}")
     return value, None
+
+
+def type_text(v) -> str:
+    """A variable's type as `cosim info` and the port tables show it; an Enumeration with its
+    type and items: 'Enumeration Amplifier: ideal (1), current_loop (2)'."""
+    if v.type != "Enumeration" or not v.items:
+        return v.type
+    return f"Enumeration {v.declared_type}: {item_list(v)}" if v.declared_type else \
+        f"Enumeration: {item_list(v)}"
 
 
 def name_of(v, value) -> str:

@@ -15,6 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .enums import type_text
 from .errors import BadInput, Issue
 from .fmu import FmuReadError, read_model_info
 
@@ -40,7 +41,8 @@ def render_table(fmu, causalities=("input", "output", "parameter")) -> str:
     out = ["| variable | causality | type | unit | description |",
            "| --- | --- | --- | --- | --- |"]
     for v in rows:
-        out.append(f"| `{_cell(v.name)}` | {v.causality} | {v.type} | {_cell(v.unit)} | "
+        out.append(f"| `{_cell(v.name)}` | {v.causality} | {_cell(type_text(v))} | "
+                   f"{_cell(v.unit)} | "
                    f"{_cell(v.description)} |")
     return "\n".join(out)
 

@@ -23,6 +23,9 @@ def _row(v, info) -> dict:
     row = {"name": v.name, "type": _type(v), "causality": v.causality,
            "variability": v.variability, "unit": v.unit, "start": v.start,
            "valueReference": v.vr, "description": v.description}
+    if v.items:                 # an Enumeration: its type and items
+        row["declaredType"] = v.declared_type
+        row["items"] = [{"name": n, "value": k} for n, k in v.items]
     if v.name in info.dependencies:
         deps = info.dependencies[v.name]
         row["dependencies"] = None if deps is None else list(deps)
@@ -37,6 +40,7 @@ def _feedthrough(deps) -> str:
 
 
 def run(args) -> int:
+    from ..enums import item_list, name_of
     from ..errors import BadInput, Issue
     from ..fmu import FmuReadError, read_model_info
 
@@ -74,7 +78,10 @@ def run(args) -> int:
             if v.unit:
                 extra.append(f"[{v.unit}]")
             if v.start is not None:
-                extra.append(f"start={v.start}")
+                extra.append(f"start={v.start}" + (f" ({name_of(v, int(v.start))})"
+                                                   if v.items else ""))
+            if v.items:
+                extra.append(f"{{{item_list(v)}}}")
             if v.causality in ("parameter", "calculatedParameter", "structuralParameter"):
                 extra.append(v.variability)
             if v.causality == "structuralParameter":
