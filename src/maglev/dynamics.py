@@ -503,6 +503,27 @@ class Mover:
         k4 = deriv(y + h * k3)
         return y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
 
+    # --- the right-hand side the RK4 stages evaluate (Model Exchange: maglev.plant_me) ---
+    def hold_currents(self, currents) -> None:
+        """Hold the coil currents [A] for `derivative` (what `step` does first)."""
+        self._set_currents(currents)
+
+    def derivative(self, y, zfree: bool) -> list[float]:
+        """dy/dt of y = (q, qd) (12) with the held currents: the accelerations each RK4 stage
+        of `step` takes (attitude held: _acc_t; rotating: accelerations), z held unless
+        zfree. Not for the mass-properties or friction models (their passes hold state)."""
+        if self.mass or self._fmode:
+            raise ValueError("derivative: the mass-properties and friction models have no "
+                             "plain right-hand side")
+        if self.rotating:
+            mask = self.free.copy()
+            mask[2] = zfree
+            q, qd = np.asarray(y[:6], float), np.asarray(y[6:], float)
+            return [*qd.tolist(),
+                    *accelerations(q, qd, self.wrench(q), self.body, mask).tolist()]
+        a = self._acc_t(y[0], y[1], y[2], zfree, y[6], y[7])
+        return [y[6], y[7], y[8], 0.0, 0.0, 0.0, a[0], a[1], a[2], 0.0, 0.0, 0.0]
+
     # --- one communication step ---------------------------------------------------
     def step(self, currents, h: float) -> None:
         """Advance by h [s] with the coil currents held at `currents` [A]."""

@@ -81,6 +81,12 @@ def thermal_step(T, P, T_mover, C_th, R_th, h):
     return T + (T_inf - T) * (-math.expm1(-h / (R_th * C_th)))
 
 
+def thermal_rate(T, P, T_mover, C_th, R_th):
+    """dT/dt [K/s] of the lumped coil model, C_th dT/dt = P - (T - T_mover)/R_th, whose
+    exact solution with P held is thermal_step."""
+    return (T_mover + P * R_th - T) / (R_th * C_th)
+
+
 def kf_scale(beta, T_magnet, T_mref):
     """K_f(T_m) / K_f0 = 1 + beta (T_m - T_mref)."""
     return 1.0 + beta * (T_magnet - T_mref)

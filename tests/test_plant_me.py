@@ -1,0 +1,187 @@
+"""The plant as Model Exchange (issue 24 item 4): maglev.plant_me (and its C mirror
+plant_me.c, and the ME FMUs) against the co-simulation plant.
+
+Two cases, both with the paper's plant and no controller:
+- takeoff: the paper's currents as inputs, from rest on the stator: the current for m g at the
+  false gap z_cf (Eq 14) for t_run (Eq 15), then the hover current at z_ce = 1 mm;
+- drop: from z = 1 mm with no current onto the stator, restitution 0.5: bounces, then rest.
+The CS plant runs at h = 1 us (RK4 error ~ (k h)^4: below 1e-16 relative); its touchdowns are
+located to 1e-15 s. The ME runs are integrated by an adaptive solver at relative tolerance
+rtol, so they differ from it by what that tolerance allows: bounds are stated per case as a
+multiple of rtol times the compared magnitude.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from maglev import strategy
+from maglev.commutation import coil_currents
+from maglev.dynamics import Body
+from maglev.params import PAPER, PAPER_SCENARIO
+from maglev.plant import Plant, ThermalOptions
+from maglev.plant_me import PlantME
+
+Z_CE = PAPER_SCENARIO.z_ce
+Z_CF = strategy.false_gap(Z_CE, PAPER.tau)
+T_RUN = strategy.run_time(Z_CE, PAPER.tau, PAPER.g)
+T_SWITCH = math.ceil(T_RUN / PAPER_SCENARIO.dt) * PAPER_SCENARIO.dt   # at the sample after
+
+
+def lift_currents(z_hat: float) -> np.ndarray:
+    return coil_currents(PAPER.m * PAPER.g, z_hat, 0.0, 0.0, PAPER.tau, PAPER.K_f0, PAPER.K2,
+                         PAPER.K3)
+
+
+def takeoff_currents(t: float) -> np.ndarray:
+    """The paper's currents without the controller: z_cf until the sample after t_run, then
+    z_ce (the paper's controller switches at a sample, 10 us)."""
+    return lift_currents(Z_CF if t < T_SWITCH else Z_CE)
+
+
+def no_current(t: float) -> np.ndarray:
+    return np.zeros(12)
+
+
+CASES = {   # z0, restitution, the current profile, its switching times, the stop time
+    "takeoff": (0.0, 0.0, takeoff_currents, [T_SWITCH], 0.1),
+    "drop": (1e-3, 0.5, no_current, [], 0.06),
+}
+
+
+def plant(case: str, **options) -> Plant:
+    z0, e, _, _, _ = CASES[case]
+    return Plant(PAPER, Body.from_params(PAPER, restitution=e), [0, 0, z0, 0, 0, 0],
+                 amp_err=0.0, **options)
+
+
+def run_cs(case: str, h: float, times, **options) -> dict:
+    """The CS plant at step h: z, v_z at the given times (multiples of h), the touchdown
+    speeds and the number of touchdowns."""
+    _, _, profile, _, stop = CASES[case]
+    pl = plant(case, **options)
+    n = round(stop / h)
+    want = {round(t / h) for t in times}
+    z, vz, impacts, T = {}, {}, [], {}
+    for k in range(n):
+        t0 = pl.mover.touchdowns
+        pl.step(profile((k + 0.5) * h), h)       # the step's currents (k h: round-off)
+        if pl.mover.touchdowns != t0:
+            impacts.append(pl.mover.v_impact)
+        if k + 1 in want:
+            z[k + 1], vz[k + 1], T[k + 1] = pl.mover.q[2], pl.mover.qd[2], pl.T.copy()
+    return {"z": [z[round(t / h)] for t in times], "vz": [vz[round(t / h)] for t in times],
+            "impacts": impacts, "T": [T[round(t / h)] for t in times]}
+
+
+def run_me(case: str, rtol: float, times, **options) -> dict:
+    """maglev.plant_me integrated by scipy's DOP853 with its event indicators as terminal
+    events (located to rtol), the profile's switches as time events."""
+    _, _, profile, switches, stop = CASES[case]
+    me = PlantME(plant(case, **options), sample=1e-5)
+    me.i_cmd = profile(0.0).tolist()
+    me.event_update()
+    t, out, impacts = 0.0, {}, []
+    nominal = np.array([1e-3] * 6 + [1e-2] * 6 + [300.0] * 12)
+
+    def f(tt, x):
+        me.time, me.x = tt, list(x)
+        return me.derivatives()
+
+    def indicator(j):
+        def g(tt, x):      # scipy stops at once on a zero at the start (a bounce's start)
+            me.time, me.x = tt, list(x)
+            return me.indicators()[j] if tt != t else 1.0
+        g.terminal, g.direction = True, -1
+        return g
+
+    ends = sorted({*switches, stop})
+    while t < stop:
+        t_end = next(e for e in ends if e > t)
+        wanted = [tt for tt in times if t < tt <= t_end]
+        sol = solve_ivp(f, (t, t_end), me.x, method="DOP853", rtol=rtol, atol=rtol * nominal,
+                        events=[indicator(0), indicator(1)], dense_output=True)
+        t_stop = sol.t[-1]
+        for tt in wanted:
+            if tt <= t_stop:
+                out[tt] = sol.sol(tt)
+        me.time, me.x = t_stop, sol.y[:, -1].tolist()
+        me.i_cmd = profile(t_stop).tolist()
+        n0 = me.touchdowns
+        me.event_update()
+        if me.touchdowns != n0:
+            impacts.append(me.v_impact)
+        t = t_stop
+    return {"z": [out[tt][2] for tt in times], "vz": [out[tt][8] for tt in times],
+            "impacts": impacts, "T": [out[tt][12:] for tt in times], "me": me}
+
+
+def test_derivative_is_the_rk4_right_hand_side():
+    """One classical RK4 step written on Mover.derivative equals Mover.step (the plant's own
+    integrator) bit for bit: the same accelerations at the same stage points, summed in the
+    same order (translation path; the rotating path likewise, every DOF free)."""
+    for free, q0 in (((False, False, True, False, False, False), [0, 0, 1e-3, 0, 0, 0]),
+                     ((True, True, True, False, False, False), [1e-3, -2e-3, 1e-3, 0, 0, 0]),
+                     ((True,) * 6, [1e-3, -2e-3, 3e-3, 0.01, -0.02, 0.03])):
+        cur, h = lift_currents(0.8e-3) * 1.01, 1e-5
+        a, b = (Plant(PAPER, Body.from_params(PAPER, free=free), q0).mover for _ in range(2))
+        for mv in (a, b):          # the same history (the wrench model keeps its basis)
+            mv.step(cur, h)        # leave rest: a non-zero velocity
+        y = np.array([*a.q, *a.qd])
+        a.hold_currents(cur)
+
+        def d(v, mv=a):
+            return np.array(mv.derivative(v, True))
+        k1 = d(y)
+        k2 = d(y + (h / 2) * k1)
+        k3 = d(y + (h / 2) * k2)
+        k4 = d(y + h * k3)
+        rk4 = y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+        b.step(cur, h)
+        assert np.array_equal(rk4, np.array([*b.q, *b.qd])), free
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_python_me_equals_cs_plant(case):
+    """z and v_z at 1 ms intervals and every touchdown speed, ME (DOP853, rtol 1e-10) against
+    the CS plant at 1 us. Bounds: z within 50 rtol z_ce, v_z within 50 rtol of the rise's
+    top speed v_max (an adaptive solver's global error is a small multiple of its tolerance
+    over these few hundred steps; measured 8 rtol on z, 12 on v_z at rtol 1e-10, 17 and 15
+    at 1e-8; the drop 2e-3 rtol: free fall is a polynomial); impact speeds within 50 rtol of
+    the first one."""
+    rtol = 1e-10
+    times = [k * 1e-3 for k in range(1, round(CASES[case][4] / 1e-3) + 1)]
+    cs, me = run_cs(case, 1e-6, times), run_me(case, rtol, times)
+    v_max = float(strategy.rise_speed(Z_CE / 2, Z_CE, PAPER.tau, PAPER.g)) \
+        if case == "takeoff" else math.sqrt(2 * PAPER.g * 1e-3)
+    dz = np.abs(np.subtract(me["z"], cs["z"])).max()
+    dv = np.abs(np.subtract(me["vz"], cs["vz"])).max()
+    assert dz <= 50 * rtol * Z_CE, dz / Z_CE
+    assert dv <= 50 * rtol * v_max, dv / v_max
+    if case == "drop":
+        n = min(len(cs["impacts"]), len(me["impacts"]))
+        assert n >= 10
+        assert np.abs(np.subtract(me["impacts"][:10], cs["impacts"][:10])).max() \
+            <= 50 * rtol * cs["impacts"][0]
+        assert cs["impacts"][0] == pytest.approx(math.sqrt(2 * PAPER.g * 1e-3), rel=1e-9)
+        assert me["me"].resting and cs["z"][-1] == 0.0 == me["z"][-1]
+    else:
+        assert cs["z"][-1] == pytest.approx(Z_CE, rel=1e-3)   # the late switch: 2e-5
+
+
+def test_python_me_heats_as_the_cs_plant():
+    """Thermal model on (fast coils, C_th = 0.05 J/K: 80 ms time constant): the temperatures
+    after 10 and 100 ms of the takeoff, ME against the CS plant at 1 us. The CS plant holds
+    R(T) over each step (an O(h) difference: ~ h/(R_th C_th) alpha dT relative); bound 1e-6
+    of the rise T - T_coil0."""
+    temps = ThermalOptions(enabled=True, C_th=0.05, T_mover=300.0)
+    times = [0.01, 0.1]
+    cs = run_cs("takeoff", 1e-6, times, temps=temps)
+    me = run_me("takeoff", 1e-10, times, temps=temps)
+    rise = np.abs(cs["T"][-1] - temps.T_coil0).max()
+    assert rise > 1.0
+    assert np.abs(np.subtract(me["T"], cs["T"])).max() <= 1e-6 * rise
