@@ -32,7 +32,7 @@ from scipy.optimize import brentq
 
 from .fixedla import mat_vec, vec_mat
 from .params import MotorParams
-from .wrench import WrenchModel, held, rotation
+from .wrench import WrenchModel, rotation
 
 REST_SPEED = 1e-6  # [m/s] a bounce slower than this comes to rest
 FREE, STICK, SLIP = 0, 1, 2   # friction mode of a pass: none (airborne, frictionless), ...
@@ -321,6 +321,7 @@ class Mover:
         self.q = q0.copy()
         self.qd = np.zeros(6) if qd0 is None else np.asarray(qd0, float).copy()
         self.free = np.array(body.free, dtype=bool)
+        self.model.xy_held = not (self.free[0] or self.free[1])
         self.qd[~self.free] = 0.0
         self.z_free = bool(self.free[2])
         self.rotating = bool(self.free[3:].any())
@@ -371,16 +372,18 @@ class Mover:
     # --- forces -------------------------------------------------------------------
     def _set_currents(self, currents):
         self._i = np.asarray(currents, float)
-        if not self.rotating:
+        if not self.rotating and self.model.n_waves != 2:   # Halbach: wrench.py's fast paths
+            self.model.currents(self.q, self._i)
+        elif not self.rotating:
             G = self.model.basis(self.q[3:6])
             self._Gi = np.empty(G.shape[:2], dtype=complex)          # (M, 6)
             self._Gi.real, self._Gi.imag = mat_vec(self.model.G_ri, self._i)
             self._Fc = self._Gi[:, :3].ravel().tolist()
 
     def wrench(self, q) -> np.ndarray:
+        if not self.rotating and self.model.n_waves != 2:    # field_model = "halbach"
+            return self.model.held(q[:3])
         if self._Gi is not None:
-            if self.model.n_waves != 2:    # field_model = "halbach"
-                return held(self.model.w, self._Gi, q[:3])
             k = self.params.k              # as _acc_t (dynamics.c wrench_at)
             ez = math.exp(-k * q[2])
             e0 = complex(ez * math.cos(k * q[0]), ez * math.sin(k * q[0]))
@@ -393,8 +396,8 @@ class Mover:
     def _acc_t(self, x, y, z, zfree, vx=0.0, vy=0.0):
         if self._fmode:
             return self._acc_tf(x, y, z, vx, vy)
-        if self.model.n_waves != 2:    # field_model = "halbach": one exp per plane wave
-            F = held(self.model.w, self._Gi[:, :3], (x, y, z))
+        if self.model.n_waves != 2:    # field_model = "halbach"
+            F = self.model.held((x, y, z), 3)
             f, m = self.free, self.body.m
             return (F[0] / m if f[0] else 0.0, F[1] / m if f[1] else 0.0,
                     F[2] / m - self.body.g if zfree else 0.0)
@@ -413,7 +416,7 @@ class Mover:
     def _force_t(self, x, y, z):
         """(F_x, F_y, F_z) at a position, the sums of _acc_t."""
         if self.model.n_waves != 2:
-            F = held(self.model.w, self._Gi[:, :3], (x, y, z))
+            F = self.model.held((x, y, z), 3)
             return float(F[0]), float(F[1]), float(F[2])
         k = self.params.k
         ez = math.exp(-k * z)

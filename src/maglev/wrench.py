@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .field import plane_waves
+from .field import halbach_waves, plane_waves
 from .fixedla import libm, mat_vec, vec_mat
 from .geometry import TURN_NODES, mover_bars, mover_turns
 from .params import MotorParams
@@ -264,11 +264,123 @@ def _basis_at(params: MotorParams, attitude: tuple[float, float, float]) -> np.n
     return G
 
 
+def wrench_matrix_reference(pose, params: MotorParams) -> np.ndarray:
+    """Gamma(q) by the closed form as it stands, no cache and no fast path: the basis at the
+    pose's attitude, one libm exp per wave (the reference of tests/test_wrench_fast.py)."""
+    pose = np.asarray(pose, float)
+    w, _ = plane_waves(params)
+    G = wrench_basis(rotation(*pose[3:6]), params)
+    return held(w, G.reshape(len(w), 72), pose[:3]).reshape(6, 12)
+
+
+# --- the Halbach fast paths (docs/physics.md, "Evaluating the wrench fast"; wrench.c) ------
+# |R' - R| <= 3 eps (eps: the largest entry of R' - R) moves u = R^T w by <= 3 eps |w| and
+# R d, R^T b by <= 3 eps |d|, |b|: every term of G_m(R') is within 3 eps (|w| |s|max + 2)
+# (1 + that) of G_m(R)'s, relative. Below BASIS_KEEP the basis is kept.
+BASIS_KEEP = 2.0 ** -46
+DECAY_SERIES = 0.125   # kappa_max |z - z_ref| up to which exp is a series from z_ref
+_MAX_DEGREE = 16
+_INV = [0.0] + [1.0 / r for r in range(1, _MAX_DEGREE + 1)]
+
+
+class _Waves(NamedTuple):
+    """The waves' integer harmonics, decay groups and the bounds' sizes (wrench.c
+    geometry_groups)."""
+    ia: np.ndarray         # (M,) a of w = (i a k, i b k, -kappa)
+    ib: np.ndarray
+    group: np.ndarray      # (M,) index into kappa (equal kappa bit for bit, first appearance)
+    kappa: np.ndarray      # (n_groups,)
+    kappa_max: float
+    n_harm: int            # max |a|, |b| + 1
+    reach: float           # |w|max |s|max + 2 (the basis-keeping bound)
+    ranks: tuple           # waves by their rank in their group: (indices, groups) per rank
+
+
+@lru_cache(maxsize=16)
+def _waves_of(params: MotorParams) -> _Waves:
+    w, _ = plane_waves(params)
+    k = params.k
+    if len(w) == 2:
+        ia, ib = [1, 0], [0, 1]
+    else:
+        ab = [(a, b) for a, b, _ in halbach_waves(params.halbach_order)]
+        ia, ib = [a for a, _ in ab], [b for _, b in ab]
+    assert all(w[m, 0].imag == ia[m] * k and w[m, 1].imag == ib[m] * k for m in range(len(w)))
+    kappa, group, w_max = [], [], 0.0
+    for m in range(len(w)):
+        kap = -w[m, 2].real
+        if kap not in kappa:
+            kappa.append(kap)
+        group.append(kappa.index(kap))
+        ww = 0.0
+        for a in range(3):
+            ww += math.hypot(w[m, a].real, w[m, a].imag) * math.hypot(w[m, a].real,
+                                                                   w[m, a].imag)
+        w_max = max(w_max, math.sqrt(ww))
+    st = _geometry(params)
+    s_max = 0.0
+    for c, h in zip(st.centre.tolist(), st.half.tolist(), strict=True):
+        ss = 0.0
+        for a in range(3):
+            r = abs(c[a]) + h[a]
+            ss += r * r
+        s_max = max(s_max, math.sqrt(ss))
+    group = np.array(group)
+    rank = np.zeros(len(w), int)
+    seen: dict[int, int] = {}
+    for m, g in enumerate(group.tolist()):
+        rank[m] = seen.get(g, 0)
+        seen[g] = rank[m] + 1
+    ranks = tuple((np.flatnonzero(rank == r), group[rank == r]) for r in range(rank.max() + 1))
+    n_harm = max(max(abs(a) for a in ia), max(abs(b) for b in ib)) + 1
+    return _Waves(np.array(ia), np.array(ib), group, np.array(kappa), max(kappa), n_harm,
+                  w_max * s_max + 2, ranks)
+
+
+def axis_table(k: float, x: float, n: int) -> tuple[list[float], list[float]]:
+    """e^{i a k x} for a < n as (re, im) lists: libm at a = 0 mod 8 (the closed form's argument
+    (a k) x), between them t[8q] t[r] with t[r] = t[r-1] t[1] (at most 7 products from libm
+    values: the error bound of tests/test_wrench_fast.py)."""
+    re, im = [1.0], [0.0]
+    for a in range(1, n):
+        r = a % 8
+        if r == 0 or a == 1:
+            re.append(math.cos((a * k) * x))
+            im.append(math.sin((a * k) * x))
+        else:
+            i, j = (a - 1, 1) if a < 8 else (a - r, r)
+            re.append(re[i] * re[j] - im[i] * im[j])
+            im.append(re[i] * im[j] + im[i] * re[j])
+    return re, im
+
+
+def _plane_phases(wv: _Waves, k: float, x: float, y: float):
+    """e^{i (a k x + b k y)} of every wave as (re, im) arrays, from the tables of x and y."""
+    X, Y = (tuple(map(np.array, axis_table(k, v, wv.n_harm))) for v in (x, y))
+    ax, bx = np.abs(wv.ia), np.abs(wv.ib)
+    xr, xi = X[0][ax], np.where(wv.ia < 0, -X[1][ax], X[1][ax])
+    yr, yi = Y[0][bx], np.where(wv.ib < 0, -Y[1][bx], Y[1][bx])
+    return xr * yr - xi * yi, xr * yi + xi * yr
+
+
+def series_degree(t: float) -> int:
+    """The degree N of exp's series for |x| <= t: the first with t^(N+1)/(N+1)! <= 2^-56."""
+    n, term = 1, t * t * _INV[2]
+    while term > 2.0 ** -56 and n < _MAX_DEGREE - 1:
+        n += 1
+        term *= t * _INV[n + 1]
+    return n
+
+
 class WrenchModel:
     """Gamma(q) with the attitude-dependent basis cached: the plant's fast path.
 
     While the attitude is unchanged (held, as in the paper's scenarios), an evaluation is
-    one complex exponential per plane wave and one contraction.
+    one complex exponential per plane wave and one contraction. The Halbach paths
+    (models/native/src/wrench.c, the same operations in the same order): the decays
+    exp(-kappa z) once per group of equal kappa, near z_ref by a series; the phases from
+    per-axis tables; with `xy_held` (x, y stay where they are) the sums over the groups of a
+    plane; the basis kept over rotations below BASIS_KEEP.
     """
 
     def __init__(self, params: MotorParams):
@@ -277,28 +389,118 @@ class WrenchModel:
         self.n_waves = len(self.w)
         self._k = params.k
         self._attitude = None
+        self._R = None
         self.G = self.G_ri = None
         self._Gr = None
+        self._wv = _waves_of(params)
+        self.xy_held = False          # set by the owner: x, y stay where they are
+        self._plane = None            # (x, y) of A
+        self._A = None                # (n_groups, 72): Re sum_{m in g} e^{i phi_m} G_m
+        self._z_ref = None
+        self._ez_ref = None
+        self._C = None                # held currents, x, y held: (n_groups, 6)
+        self._Gi = None               # held currents, x, y free: (re, im) of (M, 6)
 
     def basis(self, attitude) -> np.ndarray:
         att = (float(attitude[0]), float(attitude[1]), float(attitude[2]))
-        if att != self._attitude:
-            self.G = _basis_at(self.params, att)
-            self.G_ri = np.stack([self.G.real, self.G.imag])      # (2, M, 6, 12)
-            if self.n_waves != 2:
-                self._Gr = self.G.reshape(self.n_waves, 72)
-                self._attitude = att
+        if att == self._attitude:
+            return self.G
+        R = rotation(*att)
+        if self._attitude is not None:
+            eps = float(np.abs(R - self._R).max())
+            if 3 * eps * self._wv.reach <= BASIS_KEEP:
                 return self.G
-            # Re(e G) = Re(e) Re(G) - Im(e) Im(G): one real product per evaluation
-            self._Gr = np.concatenate([self.G.real, -self.G.imag], axis=0)[[0, 2, 1, 3]]
-            self._Gr = self._Gr.reshape(4, 72)
-            self._attitude = att
+        self.G = _basis_at(self.params, att)
+        self.G_ri = np.stack([self.G.real, self.G.imag])      # (2, M, 6, 12)
+        self._attitude, self._R, self._plane = att, R, None
+        if self.n_waves != 2:
+            self._Gr = self.G.reshape(self.n_waves, 72)
+            return self.G
+        # Re(e G) = Re(e) Re(G) - Im(e) Im(G): one real product per evaluation
+        self._Gr = np.concatenate([self.G.real, -self.G.imag], axis=0)[[0, 2, 1, 3]]
+        self._Gr = self._Gr.reshape(4, 72)
         return self.G
+
+    # -- Halbach -----------------------------------------------------------------------
+    def _plane_build(self, x: float, y: float) -> None:
+        er, ei = _plane_phases(self._wv, self._k, x, y)
+        terms = er[:, None] * self._Gr.real - ei[:, None] * self._Gr.imag     # (M, 72)
+        A = np.zeros((len(self._wv.kappa), 72))
+        for idx, grp in self._wv.ranks:      # each group's waves in order, as wrench.c
+            A[grp] += terms[idx]
+        self._A, self._plane = A, (x, y)
+
+    def _on_plane(self, q) -> bool:
+        return self._plane is not None and float(q[0]) == self._plane[0] \
+            and float(q[1]) == self._plane[1]
+
+    def _decays(self, z: float) -> np.ndarray:
+        """exp(-kappa_g z): ez_ref where z = z_ref, a series from it near it, else libm."""
+        kappa = self._wv.kappa
+        if self._z_ref is None:
+            return libm(math.exp, -kappa * z)
+        d = z - self._z_ref
+        t = self._wv.kappa_max * abs(d)
+        if not t <= DECAY_SERIES:
+            return libm(math.exp, -kappa * z)
+        if d == 0.0:
+            return self._ez_ref
+        x, s = -kappa * d, 1.0
+        for r in range(series_degree(t), 0, -1):
+            s = 1.0 + x * s * _INV[r]
+        return self._ez_ref * s
+
+    def _decay_ref(self, z: float, near: bool) -> None:
+        """z_ref = z (libm) unless z is it, or (near) within the series' reach of it."""
+        if self._z_ref is not None and (z == self._z_ref or (
+                near and self._wv.kappa_max * abs(z - self._z_ref) <= DECAY_SERIES)):
+            return
+        self._ez_ref = libm(math.exp, -self._wv.kappa * z)
+        self._z_ref = z
+
+    def currents(self, q, i) -> None:
+        """Halbach, attitude held: hold the currents i from pose q on, for `held`."""
+        self.basis(q[3:6])
+        self._decay_ref(float(q[2]), False)     # the step's stages are near: short series
+        if self.xy_held:
+            if not self._on_plane(q):
+                self._plane_build(float(q[0]), float(q[1]))
+            self._C = mat_vec(self._A.reshape(-1, 6, 12), i)
+            return
+        self._Gi = mat_vec(self.G_ri, i)                           # (2, M, 6)
+
+    def held(self, p, n: int = 6) -> np.ndarray:
+        """The wrench of the held currents (its first n entries) at p = (x, y, z): with
+        xy_held at the x, y of `currents`' pose, else anywhere."""
+        if self._C is None and self._Gi is None:      # no currents yet: wrench.c's zeros
+            return np.zeros(n)
+        ez = self._decays(float(p[2]))
+        if self.xy_held:
+            return vec_mat(ez, self._C[:, :n])
+        er, ei = _plane_phases(self._wv, self._k, float(p[0]), float(p[1]))
+        ez = ez[self._wv.group]
+        er, ei = ez * er, ez * ei
+        Gr, Gi = self._Gi[0][:, :n], self._Gi[1][:, :n]
+        terms = er[:, None] * Gr - ei[:, None] * Gi
+        return np.add.accumulate(terms, axis=0)[-1] + 0.0
+
+    def _matrix_halbach(self, q) -> np.ndarray:
+        if self.xy_held and not self._on_plane(q):
+            self._plane_build(float(q[0]), float(q[1]))
+        self._decay_ref(float(q[2]), True)
+        ez = self._decays(float(q[2]))
+        if self._on_plane(q):
+            return vec_mat(ez, self._A).reshape(6, 12)
+        er, ei = _plane_phases(self._wv, self._k, float(q[0]), float(q[1]))
+        ez = ez[self._wv.group]
+        er, ei = ez * er, ez * ei
+        terms = er[:, None] * self._Gr.real - ei[:, None] * self._Gr.imag
+        return (np.add.accumulate(terms, axis=0)[-1] + 0.0).reshape(6, 12)
 
     def matrix(self, pose) -> np.ndarray:
         self.basis(pose[3:6])
         if self.n_waves != 2:
-            return held(self.w, self._Gr, pose[:3]).reshape(6, 12)
+            return self._matrix_halbach(pose)
         k = self._k
         ez = math.exp(-k * pose[2])
         kx, ky = k * pose[0], k * pose[1]

@@ -60,6 +60,7 @@ int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q
     mv->body = *body;
     mv->n_sub = n_sub;
     wrench_model_init(&mv->model, p);
+    mv->model.xy_held = !body->free[0] && !body->free[1];
     for (j = 0; j < 6; j++) mv->q[j] = q0[j];
     mv->z_free = body->free[2];
     mv->rotating = body->free[3] || body->free[4] || body->free[5];
@@ -177,6 +178,10 @@ static void set_currents(Mover *mv, const double currents[N_COILS]) {
     int m, k, j;
     for (j = 0; j < N_COILS; j++) mv->i[j] = currents[j];
     if (mv->rotating) return;
+    if (mv->model.geo.n_waves != 2) {       /* Halbach modes: wrench.c's fast paths */
+        wrench_model_currents(&mv->model, mv->q, mv->i);
+        return;
+    }
     wrench_model_basis(&mv->model, mv->q + 3);
     for (m = 0; m < mv->model.geo.n_waves; m++)
         for (k = 0; k < 6; k++) {
@@ -188,8 +193,8 @@ static void set_currents(Mover *mv, const double currents[N_COILS]) {
 
 static void wrench_at(Mover *mv, const double q[6], double wrench[6]) {
     int k, j;
-    if (!mv->rotating && mv->model.geo.n_waves != 2) {   /* Halbach modes: one exp each */
-        wrench_held(&mv->model.geo, &mv->Gi[0][0], q, 6, wrench);
+    if (!mv->rotating && mv->model.geo.n_waves != 2) {   /* Halbach modes */
+        wrench_model_held(&mv->model, q, 6, wrench);
     } else if (!mv->rotating) {
         double k_ = mv->model.geo.k, ez = exp(-k_ * q[2]);
         cplx e0 = c_make(ez * cos(k_ * q[0]), ez * sin(k_ * q[0]));
@@ -215,7 +220,7 @@ static void force_t(const Mover *mv, double x, double y, double z, double F[3]) 
     if (mv->model.geo.n_waves != 2) {
         double q[3];
         q[0] = x; q[1] = y; q[2] = z;
-        wrench_held(&mv->model.geo, &mv->Gi[0][0], q, 3, F);
+        wrench_model_held(&mv->model, q, 3, F);
         return;
     }
     ez = exp(-k * z);
@@ -280,10 +285,10 @@ static void acc_t(const Mover *mv, double x, double y, double z, int zfree, doub
         acc_tf(mv, x, y, z, vx, vy, a);
         return;
     }
-    if (mv->model.geo.n_waves != 2) {          /* Halbach modes: one exp per plane wave */
+    if (mv->model.geo.n_waves != 2) {          /* Halbach modes */
         double q[3], F[3];
         q[0] = x; q[1] = y; q[2] = z;
-        wrench_held(&mv->model.geo, &mv->Gi[0][0], q, 3, F);
+        wrench_model_held(&mv->model, q, 3, F);
         a[0] = mv->body.free[0] ? F[0] / m : 0.0;
         a[1] = mv->body.free[1] ? F[1] / m : 0.0;
         a[2] = zfree ? F[2] / m - mv->body.g : 0.0;

@@ -21,7 +21,7 @@ typedef struct {
     int n_sub, z_free, rotating, contact, touchdowns;
     double q[6], qd[6], v_impact;
     double i[N_COILS];         /* currents held over the step */
-    cplx Gi[MAX_WAVES][6];     /* G_m i at the held attitude (translation-only path) */
+    cplx Gi[2][6];             /* G_m i, first harmonic, held attitude (Halbach: in model) */
     /* mass properties (Body.com and Body.foot in src/maglev; here set by mover_set_mass) */
     double com[3];             /* centre of mass, mover frame [m] (0: the origin) */
     double foot[2];            /* half-sizes of the bottom face [m] (0: contact at the origin) */

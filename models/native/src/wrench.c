@@ -1,6 +1,7 @@
 #include "wrench.h"
 
 #include <math.h>
+#include <stdlib.h>
 
 #define SERIES 0.1   /* |u d| below which sinh(x)/x and its derivative use their series */
 
@@ -110,11 +111,45 @@ static void halbach_init(Geometry *geo, const MotorParams *p, double k, double B
                 geo->b[nw][0] = c_make(0, -(A * (a * k / kap)));
                 geo->b[nw][1] = c_make(0, -(A * (c2 * k / kap)));
                 geo->b[nw][2] = c_make(A, 0);
+                geo->ia[nw] = a;
+                geo->ib[nw] = c2;
                 nw++;
             }
         }
     }
     geo->n_waves = nw;
+}
+
+/* the waves' decay groups (equal kappa = -Re w_z, bit for bit, in order of first
+ * appearance), the largest harmonic, |w| and the conductors' reach |s| (for the bounds) */
+static void geometry_groups(Geometry *geo) {
+    int m, g, a;
+    geo->n_groups = 0;
+    geo->n_harm = 1;
+    geo->kappa_max = geo->w_max = geo->s_max = 0.0;
+    for (m = 0; m < geo->n_waves; m++) {
+        double kap = -geo->w[m][2].re, ww = 0.0;
+        int ha = abs(geo->ia[m]), hb = abs(geo->ib[m]);
+        for (g = 0; g < geo->n_groups && geo->kappa[g] != kap; g++) {}
+        if (g == geo->n_groups) {
+            geo->kappa[geo->n_groups++] = kap;
+            geo->kappa[geo->n_groups] = 0.0;          /* the even pad of decays */
+        }
+        geo->group[m] = g;
+        if (kap > geo->kappa_max) geo->kappa_max = kap;
+        if (ha + 1 > geo->n_harm) geo->n_harm = ha + 1;
+        if (hb + 1 > geo->n_harm) geo->n_harm = hb + 1;
+        for (a = 0; a < 3; a++) ww += c_abs(geo->w[m][a]) * c_abs(geo->w[m][a]);
+        if (sqrt(ww) > geo->w_max) geo->w_max = sqrt(ww);
+    }
+    for (m = 0; m < geo->n_seg; m++) {
+        double ss = 0.0;
+        for (a = 0; a < 3; a++) {
+            double r = fabs(geo->centre[m][a]) + geo->half[m][a];
+            ss += r * r;
+        }
+        if (sqrt(ss) > geo->s_max) geo->s_max = sqrt(ss);
+    }
 }
 
 /* 4 units x 3 coils x 4 bars, coil-major; the layout of src/maglev/geometry.py */
@@ -150,14 +185,16 @@ void geometry_init(Geometry *geo, const MotorParams *p) {
     geo->k = k;
     if (p->field_model == FIELD_HALBACH) {
         halbach_init(geo, p, k, B0);
-        return;
+    } else {
+        geo->n_waves = 2;
+        /* w_0 = (ik, 0, -k), w_1 = (0, ik, -k); b_0 = B0 (-i, 0, 1), b_1 = B0 (0, -i, 1) */
+        geo->w[0][0] = c_make(0, k); geo->w[0][1] = c_make(0, 0); geo->w[0][2] = c_make(-k, 0);
+        geo->w[1][0] = c_make(0, 0); geo->w[1][1] = c_make(0, k); geo->w[1][2] = c_make(-k, 0);
+        geo->b[0][0] = c_make(0, -B0); geo->b[0][1] = c_make(0, 0); geo->b[0][2] = c_make(B0, 0);
+        geo->b[1][0] = c_make(0, 0); geo->b[1][1] = c_make(0, -B0); geo->b[1][2] = c_make(B0, 0);
+        geo->ia[0] = 1; geo->ib[0] = 0; geo->ia[1] = 0; geo->ib[1] = 1;
     }
-    geo->n_waves = 2;
-    /* w_0 = (ik, 0, -k), w_1 = (0, ik, -k); b_0 = B0 (-i, 0, 1), b_1 = B0 (0, -i, 1) */
-    geo->w[0][0] = c_make(0, k); geo->w[0][1] = c_make(0, 0); geo->w[0][2] = c_make(-k, 0);
-    geo->w[1][0] = c_make(0, 0); geo->w[1][1] = c_make(0, k); geo->w[1][2] = c_make(-k, 0);
-    geo->b[0][0] = c_make(0, -B0); geo->b[0][1] = c_make(0, 0); geo->b[0][2] = c_make(B0, 0);
-    geo->b[1][0] = c_make(0, 0); geo->b[1][1] = c_make(0, -B0); geo->b[1][2] = c_make(B0, 0);
+    geometry_groups(geo);
 }
 
 /* Integrals over [c - d, c + d] of e^{u s} (j0) and s e^{u s} (j1), complex u. Near u d = 0
@@ -248,18 +285,35 @@ void wrench_basis(const Geometry *geo, double R[3][3], cplx G[][6][N_COILS]) {
 void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
     geometry_init(&wm->geo, p);
     wm->cached = 0;
+    wm->xy_held = 0;
+    wm->plane = 0;
+    wm->has_z = 0;
 }
 
+/* |R' - R| <= 3 eps (eps: the largest entry of R' - R) moves u = R^T w by <= 3 eps |w| and
+ * R d, R^T b by <= 3 eps |d|, |b|: every term of G_m(R') is within
+ * 3 eps (|w| |s|max + 2) (1 + that) of G_m(R)'s, relative */
+#define BASIS_KEEP 0x1p-46
+
 void wrench_model_basis(WrenchModel *wm, const double attitude[3]) {
-    double R[3][3];
+    double R[3][3], eps = 0.0;
     int m, k, i;
     if (wm->cached && attitude[0] == wm->attitude[0] && attitude[1] == wm->attitude[1] &&
         attitude[2] == wm->attitude[2])
         return;
     rotation(attitude[0], attitude[1], attitude[2], R);
+    if (wm->cached) {
+        for (m = 0; m < 3; m++)
+            for (k = 0; k < 3; k++) eps = fmax(eps, fabs(R[m][k] - wm->R[m][k]));
+        if (3 * eps * (wm->geo.w_max * wm->geo.s_max + 2) <= BASIS_KEEP) return;
+    }
     wrench_basis(&wm->geo, R, wm->G);
-    for (m = 0; m < 3; m++) wm->attitude[m] = attitude[m];
+    for (m = 0; m < 3; m++) {
+        wm->attitude[m] = attitude[m];
+        for (k = 0; k < 3; k++) wm->R[m][k] = R[m][k];
+    }
     wm->cached = 1;
+    wm->plane = 0;
     if (wm->geo.n_waves != 2) return;
     /* Re(e G) = Re(e) Re(G) - Im(e) Im(G): one real product per evaluation */
     for (m = 0; m < 2; m++)
@@ -270,6 +324,196 @@ void wrench_model_basis(WrenchModel *wm, const double attitude[3]) {
             }
 }
 
+/* --- Halbach fast paths ------------------------------------------------------------------ */
+/* t[a] = e^{i a k x} for a < n: libm at a = 0 mod 8 (the closed form's argument (a k) x),
+ * between them t[8q] t[r] with t[r] = t[r-1] t[1]: at most 7 products from libm values */
+static void axis_table(double k, double x, int n, cplx *t) {
+    int a;
+    t[0] = c_make(1.0, 0.0);
+    for (a = 1; a < n; a++) {
+        int r = a % 8;
+        if (r == 0 || a == 1) t[a] = c_make(cos((a * k) * x), sin((a * k) * x));
+        else if (a < 8) t[a] = c_mul(t[a - 1], t[1]);
+        else t[a] = c_mul(t[a - r], t[r]);
+    }
+}
+
+/* e^{i (a k x + b k y)} of wave m from the tables of x and y */
+static cplx plane_phase(const Geometry *geo, const cplx *X, const cplx *Y, int m) {
+    int a = geo->ia[m], b = geo->ib[m];
+    cplx ex = X[a < 0 ? -a : a], ey = Y[b < 0 ? -b : b];
+    if (a < 0) ex.im = -ex.im;
+    if (b < 0) ey.im = -ey.im;
+    return c_mul(ex, ey);
+}
+
+/* A[g] = Re sum_{m in g} e^{i (a k x + b k y)} G_m, the waves in order */
+static void plane_build(WrenchModel *wm, double x, double y) {
+    const Geometry *geo = &wm->geo;
+    cplx X[MAX_HARM], Y[MAX_HARM];
+    int m, g, j;
+    axis_table(geo->k, x, geo->n_harm, X);
+    axis_table(geo->k, y, geo->n_harm, Y);
+    for (g = 0; g < geo->n_groups; g++)
+        for (j = 0; j < 6 * N_COILS; j++) wm->A[g][j] = 0.0;
+    for (m = 0; m < geo->n_waves; m++) {
+        cplx e = plane_phase(geo, X, Y, m);
+        const cplx *G = &wm->G[m][0][0];
+        double *A = wm->A[geo->group[m]];
+        for (j = 0; j < 6 * N_COILS; j++) A[j] += e.re * G[j].re - e.im * G[j].im;
+    }
+    for (j = 0; j < N_COILS; j++) {       /* coil j's column of every group, in one row */
+        for (g = 0; g < geo->n_groups; g++)
+            for (m = 0; m < 6; m++) wm->At[j][6 * g + m] = wm->A[g][m * N_COILS + j];
+        for (g = 6 * geo->n_groups; g < 6 * MAX_WAVES; g++) wm->At[j][g] = 0.0;
+    }
+    wm->plane = 1;
+    wm->plane_xy[0] = x;
+    wm->plane_xy[1] = y;
+}
+
+static int on_plane(const WrenchModel *wm, const double *q) {
+    return wm->plane && q[0] == wm->plane_xy[0] && q[1] == wm->plane_xy[1];
+}
+
+#define DECAY_SERIES 0.125   /* kappa_max |z - z_ref| up to which exp is a series from z_ref */
+#define MAX_DEGREE 16
+static const double INV[MAX_DEGREE + 1] = {0.0, 1.0 / 1, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5,
+    1.0 / 6, 1.0 / 7, 1.0 / 8, 1.0 / 9, 1.0 / 10, 1.0 / 11, 1.0 / 12, 1.0 / 13, 1.0 / 14,
+    1.0 / 15, 1.0 / 16};
+
+/* the series degree N for |x| <= t: the first with t^(N+1)/(N+1)! <= 2^-56 (x e^t: within
+ * 2^-55 of exp(x) relative for t <= 1/8, before rounding) */
+static int series_degree(double t) {
+    int n = 1;
+    double term = t * t * INV[2];
+    while (term > 0x1p-56 && n < MAX_DEGREE - 1) {
+        n++;
+        term *= t * INV[n + 1];
+    }
+    return n;
+}
+
+/* ez[g] = exp(-kappa_g z): ez_ref's where z = z_ref, a series from them near it, else libm */
+static void decays(const WrenchModel *wm, double z, double *ez) {
+    const Geometry *geo = &wm->geo;
+    double d = z - wm->z_ref, t = geo->kappa_max * fabs(d);
+    int g, r, n;
+    if (!wm->has_z || !(t <= DECAY_SERIES)) {
+        for (g = 0; g < geo->n_groups; g++) ez[g] = exp(-geo->kappa[g] * z);
+        return;
+    }
+    if (d == 0.0) {
+        for (g = 0; g < geo->n_groups; g++) ez[g] = wm->ez_ref[g];
+        return;
+    }
+    n = series_degree(t);
+    {
+        double x[MAX_WAVES + 1], s[MAX_WAVES + 1];
+        int ng = (geo->n_groups + 1) / 2 * 2;     /* kappa is 0 beyond: 2 at a time */
+        for (g = 0; g < ng; g++) {
+            x[g] = -geo->kappa[g] * d;
+            s[g] = 1.0;
+        }
+        for (r = n; r >= 1; r--)                  /* Horner, every group at once */
+            for (g = 0; g < ng; g += 2) {
+                s[g] = 1.0 + x[g] * s[g] * INV[r];
+                s[g + 1] = 1.0 + x[g + 1] * s[g + 1] * INV[r];
+            }
+        for (g = 0; g < geo->n_groups; g++) ez[g] = wm->ez_ref[g] * s[g];
+    }
+}
+
+/* z_ref = z (libm) unless z is it, or (near) within the series' reach of it */
+static void decay_ref(WrenchModel *wm, double z, int near) {
+    const Geometry *geo = &wm->geo;
+    int g;
+    if (wm->has_z && (z == wm->z_ref
+                      || (near && geo->kappa_max * fabs(z - wm->z_ref) <= DECAY_SERIES)))
+        return;
+    for (g = 0; g < geo->n_groups; g++) wm->ez_ref[g] = exp(-geo->kappa[g] * z);
+    wm->z_ref = z;
+    wm->has_z = 1;
+}
+
+void wrench_model_currents(WrenchModel *wm, const double q[6], const double i[N_COILS]) {
+    int m, k, j, g;
+    wrench_model_basis(wm, q + 3);
+    decay_ref(wm, q[2], 0);          /* the step's stages are near: short series */
+    if (wm->xy_held) {
+        if (!on_plane(wm, q)) plane_build(wm, q[0], q[1]);
+        int n = (6 * wm->geo.n_groups + 3) / 4 * 4;     /* At's rows are zero beyond */
+        double *restrict C = &wm->C[0][0];
+        for (g = 0; g < n; g++) C[g] = 0.0;
+        for (j = 0; j < N_COILS; j++) {       /* C[g][k] = sum_j A[g][k][j] i_j, j in order */
+            const double *restrict At = wm->At[j];
+            double ij = i[j];
+            for (g = 0; g < n; g += 4) {      /* 4 at a time: vector instructions at -O2 */
+                C[g] += At[g] * ij;
+                C[g + 1] += At[g + 1] * ij;
+                C[g + 2] += At[g + 2] * ij;
+                C[g + 3] += At[g + 3] * ij;
+            }
+        }
+        return;
+    }
+    for (m = 0; m < wm->geo.n_waves; m++)
+        for (k = 0; k < 6; k++) {
+            cplx s = c_make(0, 0);
+            for (j = 0; j < N_COILS; j++) s = c_add(s, c_scale(i[j], wm->G[m][k][j]));
+            wm->Gi[m][k] = s;
+        }
+}
+
+void wrench_model_held(const WrenchModel *wm, const double p[3], int n, double *out) {
+    const Geometry *geo = &wm->geo;
+    double ez[MAX_WAVES], s[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    int g, k, m;
+    decays(wm, p[2], ez);
+    if (wm->xy_held) {
+        for (g = 0; g < geo->n_groups; g++)
+            for (k = 0; k < n; k++) s[k] += ez[g] * wm->C[g][k];
+    } else {
+        cplx X[MAX_HARM], Y[MAX_HARM];
+        axis_table(geo->k, p[0], geo->n_harm, X);
+        axis_table(geo->k, p[1], geo->n_harm, Y);
+        for (m = 0; m < geo->n_waves; m++) {
+            cplx e = c_scale(ez[geo->group[m]], plane_phase(geo, X, Y, m));
+            for (k = 0; k < n; k++) s[k] += e.re * wm->Gi[m][k].re - e.im * wm->Gi[m][k].im;
+        }
+    }
+    for (k = 0; k < n; k++) out[k] = s[k];
+}
+
+/* Halbach: Gamma from the plane's groups (x, y held there) or from every wave */
+static void matrix_halbach(WrenchModel *wm, const double q[6], double *gamma) {
+    const Geometry *geo = &wm->geo;
+    double ez[MAX_WAVES], acc[6 * N_COILS];
+    int g, j, m;
+    if (wm->xy_held && !on_plane(wm, q)) plane_build(wm, q[0], q[1]);
+    decay_ref(wm, q[2], 1);
+    decays(wm, q[2], ez);
+    for (j = 0; j < 6 * N_COILS; j++) gamma[j] = 0.0;
+    if (on_plane(wm, q)) {
+        for (j = 0; j < 6 * N_COILS; j++) acc[j] = 0.0;
+        for (g = 0; g < geo->n_groups; g++) {
+            const double *A = wm->A[g];
+            double e = ez[g];
+            for (j = 0; j < 6 * N_COILS; j++) acc[j] += e * A[j];
+        }
+        for (j = 0; j < 6 * N_COILS; j++) gamma[j] = acc[j];
+    } else {
+        cplx X[MAX_HARM], Y[MAX_HARM];
+        axis_table(geo->k, q[0], geo->n_harm, X);
+        axis_table(geo->k, q[1], geo->n_harm, Y);
+        for (m = 0; m < geo->n_waves; m++) {
+            cplx e = c_scale(ez[geo->group[m]], plane_phase(geo, X, Y, m));
+            const cplx *G = &wm->G[m][0][0];
+            for (j = 0; j < 6 * N_COILS; j++) gamma[j] += e.re * G[j].re - e.im * G[j].im;
+        }
+    }
+}
+
 void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]) {
     double k = wm->geo.k, ez, kx, ky, ph[4];
     int j, r;
@@ -278,17 +522,7 @@ void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_C
     kx = k * q[0];
     ky = k * q[1];
     if (wm->geo.n_waves != 2) {
-        cplx e[MAX_WAVES];
-        int m;
-        wrench_phases(&wm->geo, q, e);
-        for (j = 0; j < 6 * N_COILS; j++) {
-            double s = 0.0;
-            for (m = 0; m < wm->geo.n_waves; m++) {
-                cplx g = wm->G[m][j / N_COILS][j % N_COILS];
-                s += e[m].re * g.re - e[m].im * g.im;
-            }
-            gamma[j / N_COILS][j % N_COILS] = s;
-        }
+        matrix_halbach(wm, q, &gamma[0][0]);
         return;
     }
     ph[0] = ez * cos(kx); ph[1] = ez * sin(kx); ph[2] = ez * cos(ky); ph[3] = ez * sin(ky);

@@ -18,6 +18,7 @@
 #define TURN_NODES 32                           /* Gauss-Legendre nodes across a bundle */
 #define MAX_SEGS (N_COILS * 4 * TURN_NODES)
 #define MAX_WAVES (4 * HALBACH_N_MODES)         /* a mode is at most 4 plane waves */
+#define MAX_HARM (HALBACH_ORDER + 1)            /* |a|, |b| of a wave (i a k, i b k, -k_ab) */
 
 typedef struct {
     int n_seg, per_coil;                /* bars (4 per coil) or turn segments */
@@ -29,14 +30,29 @@ typedef struct {
     int n_waves;
     cplx w[MAX_WAVES][3], b[MAX_WAVES][3];   /* plane waves */
     double k;
+    /* Halbach: wave m is (i a k, i b k, -kappa) with a = ia[m], b = ib[m]; its decay rate
+     * kappa[group[m]], the groups (equal kappa, bit for bit) in order of first appearance */
+    int ia[MAX_WAVES], ib[MAX_WAVES], group[MAX_WAVES], n_groups, n_harm;
+    double kappa[MAX_WAVES + 1], kappa_max;
+    double w_max, s_max;                /* max |w_m|, max |s| over the conductor boxes */
 } Geometry;
 
 typedef struct {
     Geometry geo;
     int cached;                         /* G (and Gr) hold the basis of `attitude` */
-    double attitude[3];
+    double attitude[3], R[3][3];        /* and of its rotation R */
     cplx G[MAX_WAVES][6][N_COILS];
     double Gr[4][6 * N_COILS];          /* 2 waves: Re G0, -Im G0, Re G1, -Im G1 */
+    /* Halbach, the fast paths (docs/physics.md, "Evaluating the wrench fast") */
+    int xy_held;                        /* set by the owner: x, y stay where they are */
+    int plane;                          /* A holds the plane (x, y) = plane_xy of G */
+    double plane_xy[2];
+    double A[MAX_WAVES][6 * N_COILS];   /* group g: Re sum_{m in g} e^{i (a k x + b k y)} G_m */
+    double At[N_COILS][6 * MAX_WAVES];  /* the same by coil: At[j][6 g + k] = A[g][12 k + j] */
+    int has_z;                          /* ez_ref[g] = exp(-kappa_g z_ref) */
+    double z_ref, ez_ref[MAX_WAVES];
+    double C[MAX_WAVES + 1][6];         /* held currents, x, y held: sum_j A[g][k][j] i_j */
+    cplx Gi[MAX_WAVES][6];              /* held currents, x, y free: (G_m i)[k] */
 } WrenchModel;
 
 void rotation(double roll, double pitch, double yaw, double R[3][3]);
@@ -52,7 +68,13 @@ void wrench_held(const Geometry *geo, const cplx *Gi, const double p[3], int n,
                  double *out);
 
 void wrench_model_init(WrenchModel *wm, const MotorParams *p);
-/* G of the attitude (roll, pitch, yaw), recomputed only when it changed */
+/* Halbach modes, attitude held: the currents i from q on (until the next call); then
+ * wrench_model_held is the wrench (its first n entries) at a position p = (x, y, z): with
+ * wm->xy_held, p's x, y must be q's (a sum over the decay rates), else anywhere */
+void wrench_model_currents(WrenchModel *wm, const double q[6], const double i[N_COILS]);
+void wrench_model_held(const WrenchModel *wm, const double p[3], int n, double *out);
+/* G of the attitude (roll, pitch, yaw), recomputed only when it changed by more than
+ * the rotation that leaves it within 2^-46 of its closed form (then kept) */
 void wrench_model_basis(WrenchModel *wm, const double attitude[3]);
 /* Gamma(q) [N/A, N.m/A] at pose q = (x, y, z, roll, pitch, yaw) */
 void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]);
