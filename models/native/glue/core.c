@@ -22,6 +22,12 @@
 #define SET_BEFORE_STEP 16u
 #define SET_IN_STEP 32u
 
+#if defined(__GNUC__)
+#define COLD __attribute__((cold, noinline))
+#else
+#define COLD
+#endif
+
 static const char *phase_name(const Instance *inst) {
     unsigned bit;
     for (bit = 0; bit < 5; bit++)
@@ -303,29 +309,50 @@ static int refuse_refs(Instance *inst, const char *fn, const unsigned vr[], size
     return 1;
 }
 
-/* One range check and one table look-up per reference; the messages only when refused. */
-int glue_check_refs(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
-                    const void *values, int type, int setting) {
-    unsigned need = ACCESS_TYPE(type);
-    size_t k;
-    if (nvr == 0) return 1;
-    if (!vr || !values) {
+/* Everything a get/set checks, in the order the messages come: the phase, the arrays, each
+ * reference; logs the first offence and returns 0 (the slow path, off the calls' hot path). */
+static COLD int refused(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
+                        const void *values, int type, int setting) {
+    if (!glue_enter(inst, fn, setting ? SETTABLE : ANY_PHASE)) return 0;
+    if (nvr > 0 && (!vr || !values)) {
         LOG_ERROR(inst, "%s: NULL value reference or value array for %lu variables", fn,
                   (unsigned long)nvr);
         return 0;
     }
-    if (setting) need |= inst->phase == PHASE_STEP ? SET_IN_STEP : SET_BEFORE_STEP;
+    return refuse_refs(inst, fn, vr, nvr, type, setting);
+}
+
+/* The hot path of every get and set: one range check and one table look-up per reference
+ * (access[]: its type, and whether it may be set in this phase); no message is built unless
+ * the call is refused. Getting is allowed in every phase, setting in SETTABLE ones. */
+static int refs_fit(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
+                    const void *values, int type, int setting) {
+    unsigned need = ACCESS_TYPE(type);
+    size_t k;
+    if (setting) {
+        if (inst->phase == PHASE_STEP) need |= SET_IN_STEP;
+        else if (inst->phase & (PHASE_INSTANTIATED | PHASE_INITIALIZATION))
+            need |= SET_BEFORE_STEP;
+        else return refused(inst, fn, vr, nvr, values, type, setting);
+    }
+    if (nvr == 0) return 1;
+    if (!vr || !values) return refused(inst, fn, vr, nvr, values, type, setting);
     for (k = 0; k < nvr; k++)
         if (vr[k] > TIME_VR || (inst->access[vr[k]] & need) != need)
-            return refuse_refs(inst, fn, vr, nvr, type, setting);
+            return refused(inst, fn, vr, nvr, values, type, setting);
     return 1;
 }
 
-/* The instance, entered and with vr[] checked, or NULL (logged) */
+int glue_check_refs(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
+                    const void *values, int type, int setting) {
+    return refs_fit(inst, fn, vr, nvr, values, type, setting);
+}
+
+/* The instance if c is one and the call may read or write vr[] now, else NULL (logged) */
 static Instance *checked(void *c, const char *fn, const unsigned vr[], size_t nvr,
                          const void *values, int type, int setting) {
-    Instance *inst = glue_enter(c, fn, setting ? SETTABLE : ANY_PHASE);
-    if (!inst || !glue_check_refs(inst, fn, vr, nvr, values, type, setting)) return NULL;
+    Instance *inst = (Instance *)c;
+    if (!inst || !refs_fit(inst, fn, vr, nvr, values, type, setting)) return NULL;
     return inst;
 }
 
