@@ -23,7 +23,7 @@ import numpy as np
 from . import __version__, parquet
 from .checks import Checked, check_scenario
 from .errors import ResultsNotWritten, RunFailure, RunInterrupted
-from .plots import write_plots
+from .plots import plot_progress, write_plots
 from .results import (
     SUMMARY_FILE,
     CsvStream,
@@ -299,16 +299,18 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
         if plots and sc.plots and (out.complete or stepped) and w.error is None:
             t0 = time.perf_counter()
             complete = out.complete
+            bar = plot_progress(len(sc.plots), progress)
             for p in sc.plots:
                 if w.signalled("drawing the plots"):
                     break
                 try:
-                    write_plots(outdir_p, [p], out.recording, complete)
+                    write_plots(outdir_p, [p], out.recording, complete, bar)
                 except OSError as e:
                     staged(outdir_p / marked(p.file, complete)).unlink(missing_ok=True)
                     w.failed(e, marked(p.file, complete))
                     break
                 drawn.append(p.file)
+            bar.close()
             timings["plots_s"] = time.perf_counter() - t0
             w.signalled("drawing the plots")
             if not out.complete:                     # the plots of an incomplete run

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from .enums import resolve as resolve_enum
 from .errors import BadInput, Issue, shown
 from .fmu import KIND_CTYPE, FmuReadError, ModelInfo, Variable, read_model_info, type_label
+from .plotspec import check_plots
 from .scenario import (
     Scenario,
     closest,
@@ -33,7 +34,6 @@ from .scenario import (
     substitute,
     wildcard_count,
 )
-from .units import display_scale
 
 GRID_TOL = 1e-6  # tolerance, in steps, for a time to count as a grid point
 MAX_STEPS = 10**9  # a run of more steps would not end in any sensible time (~1e7 steps/s)
@@ -564,42 +564,8 @@ class _Checker:
                 self.err(f"{_type_words(v)} variables cannot be recorded", origin, inst, var)
                 continue
             add(inst, v)
-        for p in self.sc.plots:
-            for i, series in enumerate(p.series):
-                where = f"{p.origin}.variables[{i}]"
-                inst, var = split_name(series.variable)
-                v = self.variable(inst, var, where)
-                if v is None:
-                    continue
-                if not connectable(v):
-                    self.err(f"{_type_words(v)} variables cannot be plotted", where, inst, var)
-                    continue
-                self.check_series(series, v, where, inst)
-                add(inst, v)
-            for i, w in enumerate(p.zoom):
-                if not self.sc.start <= w.start < w.stop <= self.sc.stop:
-                    self.err(f"zoom window {w.start!r} .. {w.stop!r} s must lie inside the run "
-                             f"({self.sc.start!r} .. {self.sc.stop!r} s) with start < stop",
-                             f"{p.origin}.zoom[{i}]", severity="warning"
-                             if w.start < w.stop else "error")
+        check_plots(self.sc, self.variable, self.err, add, self.infos)
         return rec
-
-    def check_series(self, series, v, where, inst) -> None:
-        """A display unit needs a scale: from an SI prefix of the FMU's unit, or given."""
-        if series.scale is not None:
-            if not (math.isfinite(series.scale) and series.scale != 0):
-                self.err(f"scale {series.scale!r} must be a finite non-zero number",
-                         f"{where}.scale", inst, v.name)
-            return
-        if series.unit is None or series.unit == v.unit:
-            series.scale = 1.0
-            return
-        scale = display_scale(v.unit, series.unit)
-        if scale is None:
-            self.err(f"display unit {series.unit!r} is not an SI prefix of the variable's unit "
-                     f"{v.unit!r}: give a scale", f"{where}.unit", inst, v.name)
-            return
-        series.scale = scale
 
     def check_outputs(self) -> None:
         """The results file and the plots: names inside the output directory (relative, no

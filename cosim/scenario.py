@@ -20,6 +20,7 @@ from typing import Any
 import jsonschema
 
 from .errors import BadInput, Issue, shorten, shown
+from .plotspec import PlotSpec, parse_plots
 
 FORMAT_VERSION = "1.0"
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -122,38 +123,6 @@ class EventSpec:
     variable: str  # instance.variable
     value: Any
     origin: str
-
-
-@dataclass
-class Series:
-    """One plotted variable: display value = scale * value, in `unit` (None: the FMU's)."""
-
-    variable: str
-    unit: str | None = None
-    scale: float | None = None
-    label: str | None = None
-
-
-@dataclass
-class Window:
-    start: float
-    stop: float
-    title: str | None = None
-
-
-@dataclass
-class PlotSpec:
-    file: str
-    series: list[Series]
-    title: str | None
-    ylabel: str | None
-    origin: str
-    ticks: dict[int, str] = field(default_factory=dict)    # named values of the y axis
-    zoom: list[Window] = field(default_factory=list)        # extra panels: time windows
-
-    @property
-    def variables(self) -> list[str]:
-        return [s.variable for s in self.series]
 
 
 @dataclass
@@ -379,14 +348,7 @@ def load_scenario(source, overrides: Overrides | None = None, base_dir=None) -> 
     out = doc.get("outputs", {})
     record = [(v, json_path(["outputs", "variables", i]))
               for i, v in enumerate(out.get("variables", []))]
-    plots = [PlotSpec(p["file"],
-                      [Series(v) if isinstance(v, str) else
-                       Series(v["variable"], v.get("unit"), v.get("scale"), v.get("label"))
-                       for v in p["variables"]],
-                      p.get("title"), p.get("ylabel"), json_path(["outputs", "plots", i]),
-                      {int(k): name for k, name in p.get("ticks", {}).items()},
-                      [Window(w["start"], w["stop"], w.get("title")) for w in p.get("zoom", [])])
-             for i, p in enumerate(out.get("plots", []))]
+    plots = parse_plots(out)
     canon = json.dumps(doc, sort_keys=True, separators=(",", ":"))
     return Scenario(
         file=label,
