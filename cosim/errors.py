@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .fmi import STATUS_NAMES
+
 EXIT_OK = 0
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -160,5 +162,3 @@ class ResultsNotWritten(RunFailure):
         return (f"cannot write the results in {self.directory}: {self.function}"
                 + (f"; kept {self.kept}" if self.kept else ""))
 
-
-STATUS_NAMES = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}

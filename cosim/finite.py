@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import NonFiniteOutput
-from .fmu import FLOAT_KINDS, FLOAT_TYPES
+from .fmi import FLOAT_KINDS, FLOAT_TYPES
 
 
 def first_non_finite(values: np.ndarray, columns: list[int]) -> tuple[int, int] | None:
@@ -62,8 +62,9 @@ class FiniteGuard:
             return False
         a, b = first % ring, first % ring + rows - first
         parts = [slice(a, b)] if b <= ring else [slice(a, ring), slice(0, b - ring)]
-        return all(np.isfinite(np.add.reduce(m.rec[K][part], axis=None))
-                   for K in FLOAT_KINDS if K in m.rec for part in parts)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return all(np.isfinite(np.add.reduce(m.rec[K][part], axis=None))
+                       for K in FLOAT_KINDS if K in m.rec for part in parts)
 
     def _locate(self, m) -> None:
         """The exact search over a copy of the new rows: raises at the first recorded

@@ -31,62 +31,17 @@ from fmpy.fmi2 import (
 from fmpy.fmi3 import FMU3Slave
 
 from .enums import items_of
+from .fmi import (  # FLOAT_TYPES, KIND_CTYPE, type_label: checks.py and plots.py take them here
+    DISCARD,
+    FLOAT_TYPES,  # noqa: F401
+    KIND_CTYPE,  # noqa: F401
+    KIND_OF_TYPE,
+    KIND_OF_TYPE3,
+    WARNING,
+    type_label,  # noqa: F401
+)
 
 log = logging.getLogger("cosim.fmu")
-
-# FMI 2.0 type name -> (ctypes element type, set function, get function)
-CTYPES = {
-    "Real": (ctypes.c_double, "fmi2SetReal", "fmi2GetReal"),
-    "Integer": (ctypes.c_int, "fmi2SetInteger", "fmi2GetInteger"),
-    "Enumeration": (ctypes.c_int, "fmi2SetInteger", "fmi2GetInteger"),
-    "Boolean": (ctypes.c_int, "fmi2SetBoolean", "fmi2GetBoolean"),
-    "String": (ctypes.c_char_p, "fmi2SetString", "fmi2GetString"),
-}
-# FMI 3.0 type name -> (ctypes element type, the <Type> of fmi3Set<Type>/fmi3Get<Type>)
-CTYPES3 = {
-    "Float64": (ctypes.c_double, "Float64"), "Float32": (ctypes.c_float, "Float32"),
-    "Int8": (ctypes.c_int8, "Int8"), "UInt8": (ctypes.c_uint8, "UInt8"),
-    "Int16": (ctypes.c_int16, "Int16"), "UInt16": (ctypes.c_uint16, "UInt16"),
-    "Int32": (ctypes.c_int32, "Int32"), "UInt32": (ctypes.c_uint32, "UInt32"),
-    "Int64": (ctypes.c_int64, "Int64"), "UInt64": (ctypes.c_uint64, "UInt64"),
-    "Enumeration": (ctypes.c_int64, "Int64"),         # FMI 3 enumerations travel as Int64
-    "Boolean": (ctypes.c_bool, "Boolean"),            # C bool: one byte
-    "String": (ctypes.c_char_p, "String"),
-}
-# The numeric "kinds" the loop moves around: one value store per kind. FMI 2 Real and FMI 3
-# Float64 are one kind (double), FMI 2 Integer and FMI 3 Int32 one (int32), and Boolean one
-# (stored as FMI 2's int; FMI 3's one-byte bool is converted on the way in and out).
-KIND_OF_TYPE = {
-    "Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
-}
-KIND_OF_TYPE3 = {
-    "Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "Enumeration": "Int64",
-    **{t: t for t in ("Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64",
-                      "UInt64")},
-}
-# kind -> ctypes element type of its store (every kind in a fixed order)
-KIND_CTYPE = {
-    "Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int,
-    "Float32": ctypes.c_float, "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
-    "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16, "UInt32": ctypes.c_uint32,
-    "Int64": ctypes.c_int64, "UInt64": ctypes.c_uint64,
-}
-FLOAT_KINDS = ("Real", "Float32")
-FLOAT_TYPES = ("Real", "Float64", "Float32")    # written with repr in the CSV
-
-
-def type_label(v) -> str:
-    """'FMI 3 Float64', 'FMI 2 Real': a variable's type as its FMU declares it."""
-    return f"FMI {v.fmi} {v.type}" + ("[]" if v.shape else "")
-
-
-def io_functions(v) -> tuple[object, str, str]:
-    """(ctypes element type, set function, get function) of a variable, by FMI version."""
-    if v.fmi == 3:
-        ctype, t = CTYPES3[v.type]
-        return ctype, f"fmi3Set{t}", f"fmi3Get{t}"
-    return CTYPES[v.type]
-
 
 class FmuReadError(Exception):
     """The FMU file is missing, unreadable or not usable by this master."""
@@ -411,7 +366,7 @@ class Instance:
     # -- logging ------------------------------------------------------------------------------
     def _on_log(self, status: int, category, text: str) -> None:
         self.messages.append((status, text))
-        if 1 <= status <= 2:    # Error and worse: shown once, in the failure's report
+        if WARNING <= status <= DISCARD:   # Error and worse: shown once, in the failure's report
             self.n_warnings += 1
             if self.n_forwarded < self.LOG_FORWARD:
                 self.n_forwarded += 1
@@ -426,7 +381,7 @@ class Instance:
 
     def failure_messages(self, n: int = 10) -> list[str]:
         """The FMU's messages of status Discard or worse (else its last few messages)."""
-        bad = [t for st, t in self.messages if st >= 2]
+        bad = [t for st, t in self.messages if st >= DISCARD]
         return bad[-n:] if bad else self.recent_messages(5)
 
     # -- lifecycle ----------------------------------------------------------------------------

@@ -25,6 +25,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+from .fmi import WARNING
+from .plan import Convert, DoStep, Move
+
 log = logging.getLogger("cosim")
 
 NATIVE = Path(__file__).resolve().parent / "native"
@@ -147,8 +150,76 @@ def library():
     return lib
 
 
-__all__ = ["Op", "RecordCopy", "LoopState", "CsvColumn", "CSV_TYPE", "library", "cache_dir",
-           "MAX_WARNINGS",
+def c_executor(m, lib):
+    """The C loop behind the generated loop's signature: it runs the plan between the
+    points where Python has work (events, progress ticks, a failing call)."""
+    ops = m.plan.ops()
+    c_ops = (Op * max(len(ops), 1))()
+    for o, op in zip(c_ops, ops, strict=False):
+        if isinstance(op, Move):
+            o.kind, o.ptr, o.src, o.bytes = OP_MOVE, op.dst, op.src, op.nbytes
+            continue
+        if isinstance(op, Convert):
+            o.kind = OP_INT_TO_BOOL if op.to_bool else OP_BOOL_TO_INT
+            o.ptr, o.src, o.n = op.dst, op.src, op.n
+            continue
+        o.fn = ctypes.cast(op.fn, ctypes.c_void_p).value
+        o.component = op.component
+        if isinstance(op, DoStep):
+            o.kind = OP_STEP3 if op.fmi3 else OP_STEP
+        elif op.fmi3:
+            o.kind = OP_SET3 if op.is_set else OP_GET3
+            o.vr, o.n = ctypes.addressof(op.vrs), op.n
+            o.ptr = ctypes.cast(op.ptr, ctypes.c_void_p).value
+        else:
+            o.kind = OP_SET if op.is_set else OP_GET
+            o.vr, o.n = ctypes.addressof(op.vrs), op.n
+            o.ptr = ctypes.cast(op.ptr, ctypes.c_void_p).value
+    recs = (RecordCopy * max(len(m.plan.records), 1))(
+        *[RecordCopy(r.base, r.row_bytes, r.src) for r in m.plan.records])
+    n_ops, n_recs = len(ops), len(m.plan.records)
+    state = LoopState()
+    state.ring = m.ring
+    event_k = (ctypes.c_longlong * max(n_ops, 1))(*([-1] * max(n_ops, 1)))
+    state.event_k = event_k            # per op: the first eventHandlingNeeded (FMI 3)
+    seen_event = set()
+    fn = lib.cosim_loop_mixed if m.plan.fmi3 else lib.cosim_loop
+
+    def run(k0, k1, start, h, dec, row, next_rec, nxt, special, finish):
+        state.k, state.row, state.next_rec = k0, row, next_rec
+        try:
+            while state.k < k1:
+                if state.k == nxt:
+                    nxt = special(state.k, state.row)
+                st = fn(c_ops, n_ops, recs, n_recs, min(nxt, k1), start, h, dec,
+                        ctypes.byref(state))
+                for j in range(min(state.n_warnings, MAX_WARNINGS)):
+                    op = ops[state.warning_op[j]]
+                    m._status(WARNING, op.instance, op.function, state.warning_k[j])
+                if state.n_warnings > MAX_WARNINGS:     # counted, not located
+                    last = ops[state.warning_op[MAX_WARNINGS - 1]].instance
+                    m._warn_count[last] = m._warn_count.get(last, 0) + \
+                        state.n_warnings - MAX_WARNINGS
+                if state.n_event_requests:          # cosim_loop_mixed only
+                    for i in range(n_ops):
+                        if event_k[i] >= 0 and i not in seen_event:
+                            seen_event.add(i)
+                            m._event_request(ops[i].instance, event_k[i])
+                if st == FLAGGED:
+                    op = ops[state.op]
+                    m._flagged(state.status, op.instance, state.k, state.flags,
+                                  state.last_successful_time)
+                elif st:
+                    op = ops[state.op]
+                    m._status(st, op.instance, op.function, state.k)
+        finally:
+            finish(state.k, state.row, state.next_rec)
+
+    return run
+
+
+__all__ = ["c_executor", "Op", "RecordCopy", "LoopState", "CsvColumn", "CSV_TYPE", "library",
+           "cache_dir", "MAX_WARNINGS",
            "OP_MOVE", "OP_SET", "OP_GET", "OP_STEP", "OP_SET3", "OP_GET3", "OP_STEP3",
            "OP_BOOL_TO_INT", "OP_INT_TO_BOOL", "FLAGGED", "FLAG_TERMINATE",
            "FLAG_EARLY_RETURN"]

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import BadInput, Issue
-from .fmu import FLOAT_TYPES
+from .fmi import FLOAT_TYPES
 from .results import BatchWriter, write_units
 
 SUFFIX = ".parquet"
@@ -100,7 +100,7 @@ class ParquetStream(BatchWriter):
         self._start(self._write, rec)
 
     def finish(self, rec, complete: bool) -> str:
-        from .stepping import StreamedRecording
+        from .recording import StreamedRecording
 
         if self.writer is None:      # the run never reached its first row: no rows, names
             self._empty(rec)

@@ -1,6 +1,6 @@
 """A finished results file read back, a column or a block of rows at a time: what a
-StreamedRecording (stepping.py) gives the metrics, the plots and API users of a run whose rows
-went to the file instead of memory.
+StreamedRecording (recording.py) gives the metrics, the plots and API users of a run whose
+rows went to the file instead of memory.
 
 The file is opened once, when the run's writing ends (CsvStream.finish), and read through
 that descriptor: the renames that make the run's files final do not disturb it. Doubles read

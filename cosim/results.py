@@ -33,9 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from . import native_loop
-from .fmu import FLOAT_TYPES
+from .fmi import FLOAT_TYPES
+from .plan import C_TYPE
 from .readback import CsvReader
-from .stepping import C_TYPE, Recording, StreamedRecording
+from .recording import Recording, StreamedRecording
 
 SUMMARY_FILE = "summary.json"
 INCOMPLETE_SUFFIX = ".incomplete"
@@ -209,7 +210,7 @@ class CsvStream(BatchWriter):
     """A running run's rows, appended to '<stem>.incomplete.csv' at every flush (a tick).
 
     flush() hands the rows recorded since the last one to a writer thread and returns; the
-    next flush first waits for that thread, so a Master's ring of rows (stepping.py,
+    next flush first waits for that thread, so a Master's ring of rows (master.py,
     ring_bytes) is never overwritten before its rows are written, and one batch at most is
     in flight. With the C loop the thread formats the rows straight from the ring in C
     (native/csvwrite.c, the GIL released: on a second core the CSV costs the stepping

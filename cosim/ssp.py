@@ -28,6 +28,8 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from .checks import Checked
+from .enums import name_of
+from .fmi import SSC_TYPE, SSC_TYPE3
 from .ssp_format import (
     ANNOTATION_TYPE,
     COSIM_NS,
@@ -42,19 +44,14 @@ from .ssp_format import (
 
 ECOS_NS = "http://github.com/Ecos-platform/ecos"
 CONNECTOR_CAUSALITIES = ("input", "output", "parameter", "calculatedParameter")
-SSC_TYPE = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String",
-            "Enumeration": "Integer"}
-# FMI 3 types -> SSP 1.0 connector types (SSP 1.0 knows Real, Integer, Boolean, String)
-SSC_TYPE3 = {"Float64": "Real", "Float32": "Real", "Boolean": "Boolean", "String": "String",
-             "Enumeration": "Integer",
-             **{t: "Integer" for t in ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
-                                       "Int64", "UInt64")}}
 
 
 def ssc_type(v) -> str | None:
     """The SSP connector type of an FMI 2 or FMI 3 variable (None: not a connector)."""
     if getattr(v, "shape", ()):
         return None
+    if getattr(v, "items", ()):         # an FMI Enumeration with its items: SSP's own type
+        return "Enumeration"
     return (SSC_TYPE3 if getattr(v, "fmi", 2) == 3 else SSC_TYPE).get(v.type)
 
 for _p, _u in NS.items():
@@ -72,10 +69,13 @@ def _num(x: float) -> str:
     return repr(float(x))
 
 
-def _value_text(vtype: str, value) -> str:
+def _value_text(vtype: str, value, v=None) -> str:
+    """A value as SSP writes it; an Enumeration (of variable v) by its item's name."""
     if vtype == "Real":
         return _num(value)
-    if vtype in ("Integer", "Enumeration"):
+    if vtype == "Enumeration":
+        return name_of(v, value)
+    if vtype == "Integer":
         return str(int(value))
     if vtype == "Boolean":
         return "true" if value else "false"
@@ -121,9 +121,28 @@ def _fmu_names(ck: Checked) -> dict[str, str]:
     return out
 
 
+def _enumeration_names(ck: Checked) -> dict[tuple, str]:
+    """(declared type, items) -> its name in the SSD's ssd:Enumerations, one per distinct
+    enumeration of the FMUs' connectors (a name two different ones share gets _2, _3)."""
+    out: dict[tuple, str] = {}
+    for info in ck.infos.values():
+        for v in info.variables.values():
+            key = (v.declared_type, v.items)
+            if ssc_type(v) != "Enumeration" or key in out:
+                continue
+            base = v.declared_type or "Enumeration"
+            name, n = base, 1
+            while name in out.values():
+                n += 1
+                name = f"{base}_{n}"
+            out[key] = name
+    return out
+
+
 def system_structure(ck: Checked, name: str | None = None) -> bytes:
     """The SystemStructure.ssd of a checked scenario."""
     sc = ck.scenario
+    enums = _enumeration_names(ck)
     sys_name = name or (Path(sc.file).stem if sc.file != "<dict>" else "system")
     sources = _fmu_names(ck)
     root = ET.Element(_q("ssd", "SystemStructureDescription"),
@@ -149,6 +168,8 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
             if v.description:
                 c.set("description", v.description)
             t = ET.SubElement(c, _q("ssc", vt))
+            if vt == "Enumeration":
+                t.set("name", enums[(v.declared_type, v.items)])
             if vt == "Real" and v.unit:
                 t.set("unit", v.unit)
                 used_units[v.unit] = units.get(v.unit, {})
@@ -163,6 +184,8 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
             for v, value in values:
                 p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": v.name})
                 vt = ssc_type(v)
+                # an Enumeration by value: ssv:Integer (ecos refuses ssv:Enumeration)
+                vt = "Integer" if vt == "Enumeration" else vt
                 el = ET.SubElement(p, _q("ssv", vt), {"value": _value_text(vt, value)})
                 if vt == "Real" and v.unit:
                     el.set("unit", v.unit)
@@ -176,6 +199,12 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
     info = _oms_annotation(system)
     ET.SubElement(info, f"{{{OMS_NS}}}FixedStepMaster",
                   {"description": OMS_MASTER, "stepSize": _num(sc.step)})
+    if enums:                           # SSP 1.0: after the system, before the units
+        enums_el = ET.SubElement(root, _q("ssd", "Enumerations"))
+        for (_, items), ename in enums.items():
+            e = ET.SubElement(enums_el, _q("ssc", "Enumeration"), {"name": ename})
+            for item, value in items:
+                ET.SubElement(e, _q("ssc", "Item"), {"name": item, "value": str(value)})
     if used_units:
         units_el = ET.SubElement(root, _q("ssd", "Units"))
         for uname in sorted(used_units):
@@ -194,7 +223,8 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
     for e in ck.events:
         ET.SubElement(ex, f"{{{COSIM_NS}}}Event",
                       {"time": _num(e.time), "variable": f"{e.instance}.{e.var.name}",
-                       "type": ssc_type(e.var), "value": _value_text(ssc_type(e.var), e.value)})
+                       "type": ssc_type(e.var),
+                       "value": _value_text(ssc_type(e.var), e.value, e.var)})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -215,8 +245,9 @@ def ecos_scenario(ck: Checked) -> bytes | None:
     for e in ck.events:
         a = ET.SubElement(root, f"{{{ECOS_NS}}}action", {"t": _num(e.time), "eps": eps})
         var = ET.SubElement(a, f"{{{ECOS_NS}}}variable", {"id": f"{e.instance}::{e.var.name}"})
-        ET.SubElement(var, f"{{{ECOS_NS}}}{tags[ssc_type(e.var)]}",
-                      {"value": _value_text(ssc_type(e.var), e.value)})
+        vt = ssc_type(e.var)            # ecos sets an Enumeration by its value
+        ET.SubElement(var, f"{{{ECOS_NS}}}{tags[vt]}",
+                      {"value": _value_text("Integer" if vt == "Enumeration" else vt, e.value)})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 

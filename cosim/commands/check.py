@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import STATUS_NAMES
+from ..fmi import STATUS_NAMES
 from ._common import add_override_arguments, overrides_from_args
 
 NAME = "check"
@@ -34,7 +34,7 @@ def run(args) -> int:
         print(w.format(), file=sys.stderr)
     if not args.no_init:
         from ..errors import BadInput, Issue
-        from ..stepping import initialise_only
+        from ..master import initialise_only
 
         refused = initialise_only(ck)
         if refused is not None:

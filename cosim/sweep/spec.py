@@ -206,7 +206,7 @@ def base_values(doc: dict, varies: list[Vary], sets: dict, file: str) -> dict:
 def check_spec(spec: SweepSpec) -> None:
     """Bad input before anything runs: the scenario, the variables, the metrics function."""
     from ..api import check, load_metrics
-    from ..checks import INT_TYPES
+    from ..fmi import INT_TYPES
 
     issues = []
     for name in spec.seed_params:
