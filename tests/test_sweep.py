@@ -119,19 +119,9 @@ def test_seeds_reach_the_fmu(master_scenario, tmp_path, capsys):
         assert float(r["noise.r"]) == expected_r(seed, 10)   # bit for bit
         assert r["success"] == ("true" if float(r["noise.r"]) < 0.5 else "false")
     assert (out / "points.csv").is_file() and (out / "hist_noise.r.png").is_file()
-    if _has_pyarrow():
-        import pyarrow.parquet as pq
-
-        t = pq.read_table(out / "results.parquet")
-        assert t.column("noise.r").to_pylist() == [float(r["noise.r"]) for r in rows]
-
-
-def _has_pyarrow() -> bool:
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    # one table format beside the records a resume reads
+    assert {p.name for p in out.iterdir() if not p.name.endswith(".png")} == \
+        {"cases.jsonl", "results.csv", "points.csv", "sweep.json"}
 
 
 def test_failing_cases_are_recorded_and_the_sweep_goes_on(master_scenario, tmp_path, capsys):

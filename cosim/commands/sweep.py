@@ -19,9 +19,9 @@ each, or with --isolation process a fresh process per case), on a local pool (--
 default all cores) or on a Dask distributed cluster (--scheduler ADDRESS); the same seed
 index gives the same numbers either way. Each finished case is appended to OUTDIR/cases.jsonl;
 rerunning the same command resumes (finished cases are skipped). A failing case is recorded
-with its message and the sweep goes on. Writes OUTDIR/results.csv (and results.parquet with
-pyarrow), points.csv (per grid point: success rate, median/5 %/95 %/max of each metric) and
-figures.
+with its message and the sweep goes on. Writes OUTDIR/results.csv (one row per case, from
+cases.jsonl), points.csv (per grid point: success rate, median/5 %/95 %/max of each metric)
+and figures.
 
 Metrics: --metrics module:function, called in the case's process as f(result) with the
 cosim.api.RunResult; returns a dict of numbers. Defaults for --metrics, --seed-param and

@@ -14,8 +14,8 @@ Generic (knows nothing of what the scenario models):
   parameter values and its seeds);
 - a failing case (FMU error, non-finite value, crash, timeout, metrics error) is recorded with
   its message and the sweep goes on;
-- the table (results.csv, results.parquet if pyarrow is present), per-point aggregates
-  (points.csv) and figures (histograms; metric against each varied parameter).
+- the table (results.csv), per-point aggregates (points.csv) and figures (histograms;
+  metric against each varied parameter).
 
 The metrics come from a function given by reference ("module:function", called as f(result)
 in the case's process with the cosim.api.RunResult; it returns a dict of numbers). Defaults for
@@ -29,7 +29,7 @@ Modules (this package re-exports their public names):
 - workers: the long-lived worker processes (one pool per process);
 - procs: starting case processes, killing the live ones, crash and timeout records;
 - store: cases.jsonl (append, read back on resume, torn lines);
-- tables: results.csv, results.parquet, points.csv;
+- tables: results.csv, points.csv;
 - figures: the matplotlib figures (matplotlib imported when drawing);
 - run: run_sweep (resume, progress, execution, outputs).
 One case itself runs in cosim.sweep_case.
@@ -57,7 +57,6 @@ from .spec import (
 )
 from .store import CASES_FILE, Appender, read_records
 from .tables import (
-    PARQUET_FILE,
     POINTS_FILE,
     TABLE_FILE,
     metric_names,
@@ -65,16 +64,15 @@ from .tables import (
     point_rows,
     table_rows,
     write_csv_rows,
-    write_parquet,
 )
 from .workers import close_workers, run_in_worker
 
 __all__ = [
-    "CASES_FILE", "COND_RE", "DEFAULT_METRICS", "ISOLATIONS", "NAME_RE", "OPS", "PARQUET_FILE",
-    "POINTS_FILE", "SWEEP_FILE", "TABLE_FILE", "Appender", "Case", "Condition", "SweepOutcome",
+    "CASES_FILE", "COND_RE", "DEFAULT_METRICS", "ISOLATIONS", "NAME_RE", "OPS", "POINTS_FILE",
+    "SWEEP_FILE", "TABLE_FILE", "Appender", "Case", "Condition", "SweepOutcome",
     "SweepSpec", "Vary", "base_values", "case_id", "check_spec", "close_workers", "expand",
     "grid_points", "kill_live", "metric_names", "parse_condition", "parse_vary", "point_key",
     "point_rows", "read_records", "run_in_subprocess", "run_in_worker", "run_sweep",
     "seed_value", "sidecar", "success_of", "table_rows", "write_csv_rows", "write_outputs",
-    "write_parquet", "write_plots",
+    "write_plots",
 ]

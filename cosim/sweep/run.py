@@ -16,13 +16,11 @@ from .execute import kill_live, run_dask, run_local, sigterm_as_interrupt
 from .figures import write_plots
 from .store import CASES_FILE, Appender, read_records
 from .tables import (
-    PARQUET_FILE,
     POINTS_FILE,
     TABLE_FILE,
     point_rows,
     table_rows,
     write_csv_rows,
-    write_parquet,
 )
 
 if TYPE_CHECKING:
@@ -130,8 +128,6 @@ def write_outputs(spec: SweepSpec, out: SweepOutcome, outdir: Path, plots: bool 
     files = {"cases": CASES_FILE, "sweep": SWEEP_FILE}
     write_csv_rows(outdir / TABLE_FILE, rows)
     files["table"] = TABLE_FILE
-    if write_parquet(outdir / PARQUET_FILE, rows):
-        files["parquet"] = PARQUET_FILE
     if rows:
         write_csv_rows(outdir / POINTS_FILE, point_rows(spec, rows))
         files["points"] = POINTS_FILE

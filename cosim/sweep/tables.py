@@ -1,5 +1,6 @@
-"""The tables of a sweep: one row per case (results.csv, and results.parquet when pyarrow is
-installed; imported when writing) and the aggregates per grid point (points.csv)."""
+"""The tables of a sweep: one row per case (results.csv) and the aggregates per grid point
+(points.csv). Both derive from cases.jsonl (the records a resume reads): one table format,
+written again at the end of every run."""
 
 from __future__ import annotations
 
@@ -16,7 +17,6 @@ if TYPE_CHECKING:
     from .spec import SweepSpec
 
 TABLE_FILE = "results.csv"
-PARQUET_FILE = "results.parquet"
 POINTS_FILE = "points.csv"
 
 
@@ -80,30 +80,6 @@ def write_csv_rows(path: Path, rows: list[dict]) -> None:
         for r in rows:
             w.writerow([_fmt(r.get(k)) for k in cols])
     os.replace(tmp, path)
-
-
-def write_parquet(path: Path, rows: list[dict]) -> bool:
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        return False
-    cols: list[str] = []
-    for r in rows:
-        for k in r:
-            if k not in cols:
-                cols.append(k)
-    data = {}
-    for k in cols:
-        vals = [r.get(k) for r in rows]
-        kinds = {type(v) for v in vals if v is not None}
-        if kinds <= {int, float} and float in kinds:
-            vals = [None if v is None else float(v) for v in vals]
-        elif len(kinds) > 1:
-            vals = [None if v is None else _fmt(v) for v in vals]
-        data[k] = vals
-    pq.write_table(pa.table(data), path)
-    return True
 
 
 def point_key(row: dict, spec: SweepSpec) -> tuple:
