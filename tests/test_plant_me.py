@@ -185,3 +185,74 @@ def test_python_me_heats_as_the_cs_plant():
     rise = np.abs(cs["T"][-1] - temps.T_coil0).max()
     assert rise > 1.0
     assert np.abs(np.subtract(me["T"], cs["T"])).max() <= 1e-6 * rise
+
+
+# --- the C mirror (models/native/src/plant_me.c): bit for bit -------------------------------
+def run_fixed_python(free, restitution, q0, opt, currents, h) -> np.ndarray:
+    """tests/native_physics/plant_me.c's driver: RK4 on the ME derivatives, an event update
+    after every step (58 columns: x, resting, v_impact, indicators, u, i, wrench)."""
+    amp_err, per_coil, seed, therm, C_th, sample, T_m0, drift = opt
+    pl = Plant(PAPER, Body.from_params(PAPER, free=free, restitution=restitution), q0,
+               amp_err=amp_err, amp_per_coil=bool(per_coil), seed=int(seed),
+               temps=ThermalOptions(enabled=bool(therm), C_th=C_th, T_magnet0=T_m0,
+                                    T_magnet_drift=drift))
+    me = PlantME(pl, sample)
+    me.i_cmd = currents[0].tolist()
+    me.event_update()
+    out = np.zeros((len(currents), 58))
+    for k, cur in enumerate(currents):
+        me.i_cmd = cur.tolist()
+        x0, t0, ks = list(me.x), me.time, [me.derivatives()]
+        for c in (0.5, 0.5, 1.0):
+            me.x = [x0[j] + (c * h) * ks[-1][j] for j in range(24)]
+            me.time = t0 + c * h
+            ks.append(me.derivatives())
+        k1, k2, k3, k4 = ks
+        me.x = [x0[j] + (h / 6) * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]) for j in range(24)]
+        me.time = (k + 1) * h
+        me.event_update()
+        o = me.outputs()
+        out[k] = [*me.x, me.resting, me.v_impact, *me.indicators(), *o["u"], *o["i"],
+                  *o["wrench"]]
+    return out
+
+
+FIXED = {   # free, restitution, q0, opt (amp_err, per_coil, seed, thermal, C_th, sample,
+    # T_magnet0, T_magnet_drift), currents, h
+    "takeoff": ((False, False, True, False, False, False), 0.0, [0, 0, 0, 0, 0, 0],
+                (0.005, 0, 3, 0, 21.43, 1e-5, 293.15, 0.0),
+                np.vstack([np.tile(lift_currents(Z_CF), (7600, 1)),
+                           np.tile(lift_currents(Z_CE), (400, 1))]), 1e-5),
+    "drop_thermal": ((True, True, True, False, False, False), 0.5, [1e-3, -2e-3, 1e-3, 0, 0, 0],
+                     (0.005, 1, 5, 1, 0.05, 3e-5, 310.0, 50.0),
+                     np.vstack([np.tile(lift_currents(0.5e-3), (300, 1)),
+                                np.zeros((2700, 12))]), 1e-5),
+    "rotating": ((True,) * 6, 0.0, [1e-3, -2e-3, 3e-3, 0.01, -0.02, 0.03],
+                 (0.0, 0, 0, 0, 21.43, 1e-5, 293.15, 0.0),
+                 np.tile(lift_currents(0.8e-3) * 1.01, (60, 1)), 1e-5),
+}
+
+
+@pytest.mark.parametrize("case", FIXED)
+def test_c_me_equals_python(physics_lib, case):
+    """The same fixed-step driver over plant_me.c and maglev.plant_me: every state, event and
+    output bit for bit (the C mirror's rule: the same operations in the same order)."""
+    import ctypes
+
+    from helpers import arr, msgbuf, ptr, pvec
+    free, e, q0, opt, currents, h = FIXED[case]
+    out = np.zeros((len(currents), 58))
+    m = msgbuf()
+    rc = physics_lib.t_plant_me_run(ptr(pvec()), (ctypes.c_int * 6)(*free), ctypes.c_double(e),
+                                    ptr(arr(q0)), ptr(arr(opt)), ptr(arr(currents)),
+                                    len(currents), ctypes.c_double(h), ptr(out), m)
+    assert rc == 0, m.value
+    py = run_fixed_python(free, e, q0, opt, currents, h)
+    d = np.abs(out - py)
+    k, j = np.unravel_index(d.argmax(), d.shape)
+    assert np.array_equal(out, py), f"step {k}, column {j}: {out[k, j]!r} vs {py[k, j]!r}"
+    if case == "drop_thermal":
+        assert py[:, 25].max() > 0.1     # it bounced (at step ends: no rest, the chatter of
+        # an event found one step late; the event-located runs above come to rest)
+    if case == "takeoff":
+        assert py[-1, 2] > 0.9 * Z_CE

@@ -1128,3 +1128,31 @@ double mover_contact_force(Mover *mv) {
     wrench_at(mv, mv->q, w);
     return fmax(0.0, mv->body.m * mv->body.g - w[2]);
 }
+
+/* --- the right-hand side the RK4 stages evaluate (Model Exchange: plant_me.c) --------------- */
+void mover_hold_currents(Mover *mv, const double currents[N_COILS]) {
+    set_currents(mv, currents);
+}
+
+int mover_derivative(Mover *mv, const double y[12], int zfree, double dy[12]) {
+    double a[3];
+    int j;
+    if (mv->mass || mv->fmode) return 1;
+    if (mv->rotating) {
+        int mask[6];
+        for (j = 0; j < 6; j++) mask[j] = mv->body.free[j];
+        mask[2] = zfree;
+        deriv_g(mv, y, mask, dy);
+        return 0;
+    }
+    acc_t(mv, y[0], y[1], y[2], zfree, y[6], y[7], a);
+    for (j = 0; j < 12; j++) dy[j] = 0.0;
+    for (j = 0; j < 3; j++) { dy[j] = y[6 + j]; dy[6 + j] = a[j]; }
+    return 0;
+}
+
+double mover_lift(Mover *mv, const double q[6]) {
+    double w[6];
+    wrench_at(mv, q, w);
+    return w[2];
+}

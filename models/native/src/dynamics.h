@@ -71,4 +71,12 @@ double mechanical_energy(const Body *b, const double com[3], const double q[6],
 /* wrench (6) and back-EMF (12) at the current state and held currents */
 void mover_coil_outputs(Mover *mv, double wrench[6], double emf[N_COILS]);
 
+/* The right-hand side each RK4 stage of mover_step evaluates (Model Exchange, plant_me.c):
+ * hold the currents, then dy/dt of y = (q, qd) (12) with z held unless zfree. 0, or 1 for
+ * the mass-properties and friction models (their passes hold state: no plain right-hand
+ * side). mover_lift: F_z [N] of the held currents at pose q. */
+void mover_hold_currents(Mover *mv, const double currents[N_COILS]);
+int mover_derivative(Mover *mv, const double y[12], int zfree, double dy[12]);
+double mover_lift(Mover *mv, const double q[6]);
+
 #endif

@@ -13,6 +13,10 @@ double thermal_step(double T, double P, double T_mover, double C_th, double R_th
     return T + (T_inf - T) * (-expm1(-h / (R_th * C_th)));
 }
 
+double thermal_rate(double T, double P, double T_mover, double C_th, double R_th) {
+    return (T_mover + P * R_th - T) / (R_th * C_th);
+}
+
 double kf_scale(double beta, double T_magnet, double T_mref) {
     return 1.0 + beta * (T_magnet - T_mref);
 }

@@ -14,6 +14,8 @@ typedef struct {
 double resistance_at(double R20, double alpha, double T);     /* R20 (1 + alpha (T - T_REF)) */
 /* T after h with the heating power P held: the exact solution of the linear ODE */
 double thermal_step(double T, double P, double T_mover, double C_th, double R_th, double h);
+/* dT/dt of the same model, C_th dT/dt = P - (T - T_mover)/R_th (Model Exchange) */
+double thermal_rate(double T, double P, double T_mover, double C_th, double R_th);
 double kf_scale(double beta, double T_magnet, double T_mref);  /* 1 + beta (T_m - T_mref) */
 /* 0 ok, else non-zero with "parameter X = v ..." (the order of check_thermal_options) */
 int check_thermal_options(const ThermalOptions *t, char *msg);

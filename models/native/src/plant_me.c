@@ -1,0 +1,159 @@
+#include "plant_me.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "message.h"
+#include "params.h"
+
+int plant_me_support_error(const Plant *pl, char *msg) {
+    if (pl->loop_on) {
+        snprintf(msg, MESSAGE_MAX, "amplifier = 'current_loop' is a sampled PI: only the "
+                 "co-simulation plant has it (Model Exchange: amplifier = 'ideal')");
+        return 1;
+    }
+    if (pl->L != 0.0 || pl->coupled) {
+        snprintf(msg, MESSAGE_MAX, "L_coil, M_adjacent, M_outer and M_units must be 0 in Model "
+                 "Exchange (the ideal amplifier imposes the currents; their inductive voltage "
+                 "is a co-simulation plant's sample average)");
+        return 1;
+    }
+    if (pl->mover.mass || pl->mover.friction) {
+        snprintf(msg, MESSAGE_MAX, "the mass-properties (com, foot) and friction (mu_static) "
+                 "options are co-simulation only");
+        return 1;
+    }
+    return 0;
+}
+
+int plant_me_init(PlantME *me, const Plant *pl, double sample, char *msg) {
+    int j;
+    if (plant_me_support_error(pl, msg)) return 1;
+    if (!(isfinite(sample) && sample > 0)) {
+        char r[32];
+        snprintf(msg, MESSAGE_MAX, "parameter amp_sample = %s must be a finite number > 0",
+                 repr_double(sample, r));
+        return 1;
+    }
+    memset(me, 0, sizeof *me);
+    me->plant = *pl;
+    me->sample = sample;
+    for (j = 0; j < 6; j++) { me->x[j] = pl->mover.q[j]; me->x[6 + j] = pl->mover.qd[j]; }
+    for (j = 0; j < N_COILS; j++) me->x[12 + j] = pl->T[j];
+    me->resting = pl->mover.contact;
+    return 0;
+}
+
+void plant_me_currents(const PlantME *me, double i[N_COILS]) {
+    int j, w = me->plant.amp.width;
+    for (j = 0; j < N_COILS; j++) i[j] = me->i_cmd[j] * (1.0 + me->eps[w > 1 ? j : 0]);
+}
+
+static double scale(const PlantME *me) {
+    const ThermalOptions *t = &me->plant.temps;
+    if (!me->plant.scaled) return 1.0;
+    return kf_scale(t->beta_Kf, t->T_magnet0 + t->T_magnet_drift * me->time, t->T_magnet_ref);
+}
+
+/* the mover holds s i (held again only when it changes) */
+static void hold(PlantME *me) {
+    double i[N_COILS], cur[N_COILS], s = scale(me);
+    int j;
+    plant_me_currents(me, i);
+    for (j = 0; j < N_COILS; j++) cur[j] = me->plant.scaled ? s * i[j] : i[j];
+    if (me->held_valid && memcmp(cur, me->held, sizeof cur) == 0) return;
+    mover_hold_currents(&me->plant.mover, cur);
+    memcpy(me->held, cur, sizeof cur);
+    me->held_valid = 1;
+}
+
+static void resistances(const PlantME *me, double R[N_COILS]) {
+    const Plant *pl = &me->plant;
+    int j;
+    for (j = 0; j < N_COILS; j++)
+        R[j] = pl->R_of_T ? resistance_at(pl->params.R, pl->temps.alpha_R, me->x[12 + j])
+                          : pl->params.R;
+}
+
+void plant_me_derivatives(PlantME *me, double dx[ME_N_STATES]) {
+    Plant *pl = &me->plant;
+    Mover *mv = &pl->mover;
+    int j;
+    hold(me);
+    mover_derivative(mv, me->x, mv->z_free && !me->resting, dx);   /* refused options: init */
+    if (me->resting) dx[2] = 0.0;       /* z held on the stator (v_z is 0 there) */
+    if (pl->temps.enabled) {
+        const ThermalOptions *t = &pl->temps;
+        double i[N_COILS], R[N_COILS];
+        plant_me_currents(me, i);
+        resistances(me, R);
+        for (j = 0; j < N_COILS; j++)
+            dx[12 + j] = thermal_rate(me->x[12 + j], R[j] * i[j] * i[j], t->T_mover, t->C_th,
+                                      t->R_th);
+    } else {
+        for (j = 0; j < N_COILS; j++) dx[12 + j] = 0.0;
+    }
+}
+
+void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]) {
+    Mover *mv = &me->plant.mover;
+    z[0] = z[1] = ME_UNARMED;
+    if (!mv->z_free) return;
+    if (me->resting) {
+        hold(me);
+        z[1] = mv->body.m * mv->body.g - mover_lift(mv, me->x);
+    } else {
+        z[0] = me->x[2] - mv->z_floor;
+    }
+}
+
+int plant_me_next_sample(const PlantME *me, double *t) {
+    if (!(me->plant.amp.size > 0)) return 0;
+    *t = (double)me->k_sample * me->sample;
+    return 1;
+}
+
+int plant_me_event_update(PlantME *me) {
+    Mover *mv = &me->plant.mover;
+    double t_next, x0[ME_N_STATES];
+    memcpy(x0, me->x, sizeof x0);
+    while (plant_me_next_sample(me, &t_next) && t_next <= me->time) {
+        error_stream_draw(&me->plant.amp, me->eps);
+        me->k_sample++;
+    }
+    if (mv->z_free && !me->resting && me->x[2] - mv->z_floor <= 0.0 && me->x[8] <= 0) {
+        double vz = me->x[8], bounce;      /* touchdown: the CS plant's impact law */
+        me->v_impact = fabs(vz);
+        me->touchdowns++;
+        me->x[2] = mv->z_floor;
+        bounce = -mv->body.restitution * vz;
+        if (bounce > REST_SPEED) {
+            me->x[8] = bounce;
+        } else {
+            me->x[8] = 0.0;
+            me->resting = 1;
+        }
+    }
+    if (me->resting) {                      /* lift-off (dynamics.c lift_off) */
+        hold(me);
+        if (mover_lift(mv, me->x) > mv->body.m * mv->body.g) me->resting = 0;
+    }
+    return memcmp(x0, me->x, sizeof x0) != 0;
+}
+
+void plant_me_outputs(PlantME *me, double pose[6], double twist[6], double u[N_COILS],
+                      double i[N_COILS], double wrench[6]) {
+    Plant *pl = &me->plant;
+    Mover *mv = &pl->mover;
+    double emf[N_COILS], R[N_COILS], s = scale(me);
+    int j;
+    hold(me);
+    for (j = 0; j < 6; j++) { mv->q[j] = me->x[j]; mv->qd[j] = me->x[6 + j]; }
+    mover_coil_outputs(mv, wrench, emf);
+    mover_twist(mv, twist);
+    plant_me_currents(me, i);
+    resistances(me, R);
+    for (j = 0; j < N_COILS; j++) u[j] = R[j] * i[j] + (pl->scaled ? s * emf[j] : emf[j]);
+    for (j = 0; j < 6; j++) pose[j] = me->x[j];
+}

@@ -1,0 +1,42 @@
+/* The plant as a Model Exchange system (mirrors src/maglev/plant_me.py, whose docstring says
+ * what it holds): continuous states q (6), qd (6), the coil temperatures (12); derivatives
+ * from the mover's RK4 right-hand side (mover_derivative) and thermal_rate; the stator
+ * contact as event indicators with the CS plant's impact law; the amplifier's error redrawn
+ * at time events every `sample` seconds. */
+#ifndef PLANT_ME_H
+#define PLANT_ME_H
+
+#include "plant.h"
+
+#define ME_N_STATES 24
+#define ME_N_INDICATORS 2
+#define ME_UNARMED 1.0      /* the indicator of the mode the mover is not in */
+
+typedef struct {
+    Plant plant;               /* built as the CS plant's (plant_init, mover_set_*) */
+    double sample;             /* [s] the amplifier error's period */
+    double time, x[ME_N_STATES];
+    double i_cmd[N_COILS], eps[N_COILS];
+    long k_sample;             /* draws so far */
+    int resting, touchdowns;
+    double v_impact;
+    int held_valid;            /* held[] is what mover_hold_currents was given */
+    double held[N_COILS];
+} PlantME;
+
+/* 0, or 1 with the reason in msg (MESSAGE_MAX) when the plant has an option ME lacks */
+int plant_me_support_error(const Plant *pl, char *msg);
+/* From a plant just initialised; 0, or 1 with the reason in msg */
+int plant_me_init(PlantME *me, const Plant *pl, double sample, char *msg);
+void plant_me_currents(const PlantME *me, double i[N_COILS]);   /* i_cmd (1 + eps) */
+void plant_me_derivatives(PlantME *me, double dx[ME_N_STATES]);
+void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]);
+/* 1 and the next time event (the amplifier's next draw) in *t, or 0 without errors */
+int plant_me_next_sample(const PlantME *me, double *t);
+/* the discrete part at an event at me->time; 1 if x changed */
+int plant_me_event_update(PlantME *me);
+/* the CS plant's outputs at (time, x): u = R i + s e (L = 0) */
+void plant_me_outputs(PlantME *me, double pose[6], double twist[6], double u[N_COILS],
+                      double i[N_COILS], double wrench[6]);
+
+#endif

@@ -1,0 +1,53 @@
+/* The Model Exchange plant (models/native/src/plant_me.c) driven by a fixed-step RK4 with an
+ * event update after every step: the same driver as tests/test_plant_me.py writes in Python,
+ * so that C and Python are compared operation for operation. */
+#include <string.h>
+
+#include "plant_me.h"
+#include "testapi.h"
+
+/* opt = (amp_err, per_coil, seed, thermal, C_th, sample, T_magnet0, T_magnet_drift),
+ * free[6], restitution, q0[6]; currents (n, 12), one row per step of h; out per step:
+ * x (24), resting, v_impact, indicators (2), u (12), i (12), wrench (6) = 58 values. */
+API int t_plant_me_run(const double *p, const int *free_, double restitution, const double *q0,
+                       const double *opt, const double *currents, int n, double h,
+                       double *out, char *msg) {
+    MotorParams m = params_of(p);
+    static Plant pl;
+    static PlantME me;
+    Body b;
+    PlantOptions o;
+    int j, k, s;
+    b.m = m.m; b.g = m.g; b.inertia[0] = m.Ixx; b.inertia[1] = m.Iyy; b.inertia[2] = m.Izz;
+    for (j = 0; j < 6; j++) b.free[j] = free_[j];
+    b.restitution = restitution;
+    plant_options_default(&o);
+    o.amp_err = opt[0]; o.amp_per_coil = (int)opt[1]; o.seed = (long long)opt[2];
+    o.temps.enabled = opt[3] != 0; o.temps.C_th = opt[4];
+    o.temps.T_magnet0 = opt[6]; o.temps.T_magnet_drift = opt[7];
+    if (plant_init(&pl, &m, &b, q0, &o, msg) || plant_me_init(&me, &pl, opt[5], msg)) return 1;
+    memcpy(me.i_cmd, currents, sizeof me.i_cmd);
+    plant_me_event_update(&me);
+    for (k = 0; k < n; k++) {
+        double *r = out + k * 58, x0[ME_N_STATES], kk[4][ME_N_STATES], t0 = me.time, pose[6],
+               twist[6];
+        static const double c[3] = {0.5, 0.5, 1.0};
+        memcpy(me.i_cmd, currents + 12 * k, sizeof me.i_cmd);
+        memcpy(x0, me.x, sizeof x0);
+        plant_me_derivatives(&me, kk[0]);
+        for (s = 1; s < 4; s++) {
+            for (j = 0; j < ME_N_STATES; j++) me.x[j] = x0[j] + (c[s - 1] * h) * kk[s - 1][j];
+            me.time = t0 + c[s - 1] * h;
+            plant_me_derivatives(&me, kk[s]);
+        }
+        for (j = 0; j < ME_N_STATES; j++)
+            me.x[j] = x0[j] + (h / 6) * (kk[0][j] + 2 * kk[1][j] + 2 * kk[2][j] + kk[3][j]);
+        me.time = (k + 1) * h;
+        plant_me_event_update(&me);
+        memcpy(r, me.x, sizeof me.x);
+        r[24] = me.resting; r[25] = me.v_impact;
+        plant_me_indicators(&me, r + 26);
+        plant_me_outputs(&me, pose, twist, r + 28, r + 40, r + 52);
+    }
+    return 0;
+}
