@@ -1,4 +1,4 @@
-"""Build the native flavour of the four FMUs: Python-free C, sources inside, linux64 + win64.
+"""Build the native flavour of the five FMUs: Python-free C, sources inside, linux64 + win64.
 
 For each model of models/interface.py (the declaration both flavours are built from) this
   1. writes variables.h (value references, start values, groups) from the declaration;

@@ -1,4 +1,4 @@
-"""The four FMUs' interfaces, declared once: names, causalities, start values, units and
+"""The five FMUs' interfaces, declared once: names, causalities, start values, units and
 descriptions, in value-reference order.
 
 Both flavours are built from this: the pythonfmu scripts register their variables from it

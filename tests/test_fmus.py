@@ -1,4 +1,4 @@
-"""The four FMUs of both flavours (pythonfmu and native C): standard-clean, each alone equal
+"""The five FMUs of both flavours (pythonfmu and native C): standard-clean, each alone equal
 to src/maglev, robust in a host."""
 
 import math
