@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from .enums import ticks as enum_ticks
+
 Value = float | str   # a number, or "instance.parameter": its value in the scenario or FMU
 
 VIEW_KEYS = ("unit", "offset", "ylabel", "ylim", "time_unit")
@@ -328,6 +330,8 @@ def check_plots(sc, variable, err, add, infos: dict) -> None:
             if v is not None:
                 c.series(s, v, where, s.variable.partition(".")[0])
             found.append((s, v))
+        if not p.ticks:     # Enumerations of one type: their item names on the axis
+            p.ticks = enum_ticks(v for _, v in found if v is not None)
         c.view(p.view, found, p.origin)
         for i, w in enumerate(p.zoom):
             where = f"{p.origin}.zoom[{i}]"
