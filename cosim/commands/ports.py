@@ -14,7 +14,7 @@ causality, type, unit, description) from its modelDescription.xml.
 
 
 def add_arguments(p) -> None:
-    p.add_argument("fmus", nargs="+", metavar="FMU")
+    p.add_argument("fmus", nargs="+", metavar="FMU", help=".fmu files (FMI 2.0 or 3.0)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--update", metavar="DOC", help="rewrite the tables in DOC")
     g.add_argument("--check", metavar="DOC", help="exit 1 when DOC is out of date")
