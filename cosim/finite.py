@@ -10,6 +10,7 @@ import numpy as np
 
 from .errors import NonFiniteOutput
 from .fmi import FLOAT_KINDS, FLOAT_TYPES
+from .observers import Observer
 
 
 def first_non_finite(values: np.ndarray, columns: list[int]) -> tuple[int, int] | None:
@@ -25,9 +26,10 @@ def first_non_finite(values: np.ndarray, columns: list[int]) -> tuple[int, int] 
     return row, columns[int(np.argmax(bad[row]))]
 
 
-class FiniteGuard:
+class FiniteGuard(Observer):
     """Checks the rows a running Master recorded since the last check, and the connected
-    Real outputs it does not record; raises NonFiniteOutput. `cut`: the rows to keep."""
+    Real outputs it does not record, at every tick and at the end; raises NonFiniteOutput.
+    `cut`: the rows to keep (applied to the Master's rows once they are final)."""
 
     def __init__(self, checked):
         self.ck = checked
@@ -49,6 +51,20 @@ class FiniteGuard:
             if not np.isfinite(x):
                 self.cut = m.rows_done
                 raise NonFiniteOutput(inst, var, 0, self.ck.time_of(m.k), m.k, [], value=x)
+
+    def tick(self, m, k: int) -> None:
+        self.check(m)
+
+    def stepped(self, m) -> None:
+        self.check(m)
+
+    def rows_final(self, m, ended) -> None:
+        try:
+            if ended is not None:       # the rows up to where the FMU ended the run
+                self.check(m)
+        finally:
+            if self.cut is not None:    # nothing after the first non-finite row
+                m.rows_done = min(m.rows_done, self.cut)
 
     def _all_finite(self, m) -> bool:
         """True when the new rows hold no NaN or infinity in any float store: their sum,

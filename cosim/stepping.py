@@ -6,10 +6,7 @@ results sink (CSV or Parquet streaming, api.py), each a plug-in, none inside the
 
 from __future__ import annotations
 
-import contextlib
 import signal
-import sys
-import threading
 import time as _time
 from dataclasses import dataclass, field
 
@@ -19,6 +16,7 @@ from .checks import Checked
 from .errors import RunFailure, RunInterrupted
 from .fmi import ERROR, FATAL, OK, STATUS_NAMES
 from .master import Master
+from .observers import Interrupted, Observer, ProgressBar, SignalWatch, Sink, stop_on_signals
 from .recording import Recording, StreamedRecording, grid_time
 from .statuses import Terminated
 
@@ -42,53 +40,16 @@ class Outcome:
 
 FLUSH_S = 0.25   # wall seconds between ticks: progress, streamed rows, signals
 RING_BYTES = 8 << 20   # the recorded rows a streaming run (a sink) keeps in memory
-SIGNALS = ("SIGINT", "SIGTERM")
-
-
-@dataclass
-class Interrupted(Exception):
-    """SIGINT or SIGTERM arrived; the run stops between two steps."""
-
-    signum: int
-
-    @property
-    def name(self) -> str:
-        return signal.Signals(self.signum).name
-
-
-@contextlib.contextmanager
-def stop_on_signals(flag: dict):
-    """SIGINT and SIGTERM only set flag["signum"] and count flag["count"] (a handler that
-    raised would land inside an FMU's own Python code, or between two renames of the
-    results); the loop looks at it every tick, the writing of the results between its
-    steps. Nested uses with one flag share it. Main thread only."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def note(signum, frame):
-        flag["signum"] = signum
-        flag["count"] = flag.get("count", 0) + 1
-
-    old = {}
-    for name in SIGNALS:
-        sig = getattr(signal, name)
-        old[sig] = signal.signal(sig, note)
-    try:
-        yield
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
 
 
 def run_checked(checked: Checked, progress: bool = False, loop: str | None = None,
-                sink=None, signals: dict | None = None) -> Outcome:
+                sink=None, signals: dict | None = None,
+                observers: list[Observer] = ()) -> Outcome:
     """Initialize, step and terminate; never raises for FMU failures (see Outcome.failure).
     loop: "c", "python" or None (the C loop when it can be had). sink(master), if given, is
-    called about every FLUSH_S seconds and at the end: the rows recorded so far can be
-    streamed out (a killed run keeps them); a RunFailure it raises (results that cannot be
-    written) ends the run. A non-finite output ends it too (cosim.finite). signals: the flag
-    dict of a caller's stop_on_signals (a signal before the run stops it at once)."""
+    called about every FLUSH_S seconds and at the end (observers.Sink); a non-finite output
+    ends the run (cosim.finite); signals: the flag dict of a caller's stop_on_signals (a
+    signal before the run stops it at once). observers: further plug-ins, after those."""
     from .finite import FiniteGuard
 
     m = Master(checked, loop, ring_bytes=RING_BYTES if sink is not None else None)
@@ -99,47 +60,37 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
     failure = None
     ended = None
     interrupted = None
-    bar = None
     flag: dict = signals if signals is not None else {}
+    obs = [SignalWatch(flag), *([ProgressBar(n)] if progress else []), guard,
+           *([Sink(sink)] if sink is not None else []), *observers]
     with stop_on_signals(flag):
         try:
             m.initialize()
             clocks["init"] = _time.perf_counter()
-            if progress:
-                from tqdm import tqdm
-
-                bar = tqdm(total=n, unit="step", file=sys.stderr, delay=1.0, mininterval=0.5,
-                           dynamic_ncols=True, leave=False)
             clock = {"t": _time.perf_counter(), "k": 0}
 
             def on_tick(k):
-                if "signum" in flag:
-                    raise Interrupted(flag["signum"])
-                if bar is not None:
-                    bar.update(k - bar.n)
-                guard.check(m)
-                if sink is not None:
-                    sink(m)
+                for ob in obs:
+                    ob.tick(m, k)
                 # next tick after about FLUSH_S of wall time at the pace so far
                 now = _time.perf_counter()
                 rate = (k - clock["k"]) / max(now - clock["t"], 1e-6)
                 clock.update(t=now, k=k)
                 return int(min(max(rate * FLUSH_S, 16), 10**7))
 
-            if "signum" in flag:
-                raise Interrupted(flag["signum"])
+            for ob in obs:
+                ob.started(m)
             m.loop(0, n, on_tick, min(256, max(n, 1)))
             clocks["loop"] = _time.perf_counter()
-            guard.check(m)
-            if bar:
-                bar.update(n - bar.n)
+            for ob in obs:
+                ob.stepped(m)
         except Terminated as e:             # the FMU asked for it: a complete, shorter run
             ended = e
         except RunFailure as e:
             failure = e
         except (Interrupted, KeyboardInterrupt) as e:
             interrupted = e.signum if isinstance(e, Interrupted) else signal.SIGINT
-            failure = RunInterrupted("master", signal.Signals(interrupted).name, 0,
+            failure = RunInterrupted("master", signal.Signals(interrupted).name, OK,
                                      checked.time_of(m.k), m.k, [])
         except Exception as e:  # a bug or an FMU crashing the call: still keep what we have
             import traceback
@@ -148,23 +99,16 @@ def run_checked(checked: Checked, progress: bool = False, loop: str | None = Non
                                  checked.time_of(m.k), m.k,
                                  traceback.format_exc().splitlines())
         finally:
-            if bar is not None:
-                bar.close()
+            for ob in obs:
+                ob.stopping(m)
             # Error/Fatal: do not call fmi2Terminate; Discard and interruptions still allow it
             status = failure.status if isinstance(failure, RunFailure) else OK
             m.close(failed=status >= ERROR and interrupted is None)
     wall = _time.perf_counter() - t0
     if hasattr(m, "rec"):
-        if ended is not None:           # the rows up to where the FMU ended the run
+        for ob in obs:
             try:
-                guard.check(m)
-            except RunFailure as e:
-                failure = e
-        if guard.cut is not None:       # nothing after the first non-finite row
-            m.rows_done = min(m.rows_done, guard.cut)
-        if sink is not None:
-            try:
-                sink(m)
+                ob.rows_final(m, ended)
             except RunFailure as e:
                 failure = failure or e
     rec = m.recording() if hasattr(m, "rec") else Recording(

@@ -45,7 +45,7 @@ def format_value(v) -> str:
 
 
 def run(args) -> int:
-    from ..stepping import stop_on_signals
+    from ..observers import stop_on_signals
 
     flag: dict = {}
     with stop_on_signals(flag):     # honoured from here to the exit, writing included
