@@ -10,8 +10,8 @@ the run's steps. Flavours: the native FMUs built from this tree, the pythonfmu F
 with --before REV the native FMUs built from that commit (a git worktree in a temporary
 folder), so that before and after alternate within each round (before, after, pythonfmu).
 Each run is a process of its own (the native FMUs of two commits export the same names).
-Steps per run: as many as fit in --budget seconds of the slowest flavour by a 3-step probe
-(at least 3, at most 3000), the same for every flavour of an option.
+Steps per run and flavour: as many as fit in --budget seconds by 3- and 8-step probes (at
+least 5, at most 3000), every run from t = 0.
 
 Prints option -> native median, pythonfmu median, ratio to the default (native), and with
 --before the before median and before / after.
@@ -61,7 +61,8 @@ TARGETS_US = {"default": 0.38, "halbach order 32, attitude held": 10.0,
               "halbach order 32, roll pitch yaw free": 50.0,
               "first harmonic, roll pitch yaw free": 5.0}
 
-# one run in a fresh process: the plant's doStep median [us] and the run's wall time [s]
+# one run in a fresh process: the plant's doStep median [us], the run's wall time and the
+# time inside the FMUs' functions [s]
 RUN = r'''
 import json, sys, time
 sys.path[:0] = [sys.argv[1], sys.argv[1] + "/benchmarks", sys.argv[1] + "/tests"]
@@ -78,7 +79,7 @@ t0 = time.perf_counter()
 plan.run()
 wall = time.perf_counter() - t0
 print(json.dumps({"plant_us": plan.step_median_us()["plant"], "wall_s": wall,
-                  "steps": ck.n_steps}))
+                  "inside_s": plan.inside_s(), "steps": ck.n_steps}))
 sys.stdout.flush()
 import os
 os._exit(0)
@@ -126,22 +127,25 @@ def build_before(rev: str, tmp: Path, log) -> Path:
                        capture_output=True)
 
 
-def steps_for(flavours: dict[str, Path], sets: dict, budget: float) -> int:
-    slowest = max(run_once(d, sets, 3)["wall_s"] / 3 for d in flavours.values())
-    return max(3, min(3000, int(budget / max(slowest, 1e-9))))
+def steps_for(fmu_dir: Path, sets: dict, budget: float) -> int:
+    """Steps that take about `budget` s: the cost per step from 3- and 8-step probes (the
+    first steps' set-up, the basis of the Halbach field, left out)."""
+    w3, w8 = (run_once(fmu_dir, sets, n)["inside_s"] for n in (3, 8))
+    per_step = max((w8 - w3) / 5, 1e-7)
+    return max(5, min(3000, int(budget / per_step)))
 
 
 def compare(pairs: int, flavours: dict[str, Path], options: dict, budget: float,
             log) -> dict:
-    """{option: {"steps": n, flavour: [plant doStep median us per round]}}."""
+    """{option: {"steps": {flavour: n}, flavour: [plant doStep median us per round]}}."""
     out = {}
     for name, sets in options.items():
-        n = steps_for(flavours, sets, budget)
+        n = {f: steps_for(d, sets, budget) for f, d in flavours.items()}
         out[name] = {"sets": sets, "steps": n} | {f: [] for f in flavours}
         for r in range(pairs):
             for f, d in flavours.items():
-                log(f"dostep round {r + 1}/{pairs}: {name}, {f}, {n} steps")
-                out[name][f].append(run_once(d, sets, n)["plant_us"])
+                log(f"dostep round {r + 1}/{pairs}: {name}, {f}, {n[f]} steps")
+                out[name][f].append(run_once(d, sets, n[f])["plant_us"])
     return out
 
 
@@ -177,7 +181,8 @@ def table(D: dict) -> list[dict]:
     rows = []
     for name, o in opts.items():
         nat, py = statistics.median(o["native"]), statistics.median(o["pythonfmu"])
-        row = {"option": name, "steps": o["steps"], "native_us": nat, "pythonfmu_us": py,
+        row = {"option": name, "steps": "/".join(str(v) for v in o["steps"].values()),
+               "native_us": nat, "pythonfmu_us": py,
                "native_over_default": nat / base if base else None,
                "target_us": TARGETS_US.get(name)}
         if "before" in o:

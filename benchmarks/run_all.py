@@ -4,8 +4,8 @@ comparison reported as the median of its pairwise ratios with min and max.
     .venv/bin/python benchmarks/run_all.py [--pairs 5] [--stop T] [--trivial-steps N]
                                            [--overhead-steps N]
                                            [--only paper|trivial|native|overhead|recording|
-                                                   sweep]
-                                           [--skip ...]
+                                                   sweep|dostep]
+                                           [--skip ...] [--dostep-before REV]
                                            [--json benchmarks/results.json] [--readme README.md]
 
 Both flavours of the FMUs are built into temporary folders first (the pythonfmu flavour by
@@ -51,6 +51,11 @@ models.build_native.build_all); fmus/ is not used.
    workers (--isolation worker) against a process per case (--isolation process), the two
    alternating in each round, 2 local workers: the paper scenario with the native FMUs over 8
    and 40 seeds (cases per second), and with the pythonfmu FMUs to 0.02 s over 4 seeds.
+
+9. the plant doStep per plant option (benchmarks/bench_dostep_options.py: default, Halbach
+   order 16 and 32, rotations free, nested turns, thermal, current loop, everything at once):
+   the median plant doStep of the paper scenario's first steps, native and pythonfmu, and
+   with --dostep-before REV the native FMUs of that commit, alternating in each round.
 
 `--only native` measures item 5 alone (with the pythonfmu runs it is compared with).
 `--only` with some parts keeps the other parts' figures of the --json file and fills in the
@@ -104,7 +109,7 @@ RECORD_PER_SIM_S = 0.1        # item 7: stepping_s per simulated second, every s
 RECORD_INSIDE_RATIO = 1.5     # item 7: loop_s / time inside the FMUs' functions
 RECORD_DECIMATED_RATIO = 1.3  # item 7: stepping_s every step / stepping_s decimation 1000
 BEGIN, END = "<!-- figures:begin -->", "<!-- figures:end -->"
-PARTS = ["paper", "trivial", "native", "overhead", "recording", "sweep"]
+PARTS = ["paper", "trivial", "native", "overhead", "recording", "sweep", "dostep"]
 SWEEP_RATIO_NATIVE = 5.0      # item 8: worker / process cases per second, native paper sweep
 SWEEP_NATIVE_SEEDS = (8, 40)  # item 8: the native sweeps' sizes (2 workers)
 
@@ -715,6 +720,30 @@ def sweep_part(pairs: int, log, fmus: dict[str, Path], tmp: Path) -> dict:
     return out
 
 
+def dostep_part(pairs: int, log, fmus: dict[str, Path], tmp: Path, before) -> dict:
+    """Item 9: the plant doStep per option (bench_dostep_options), on the flavours built."""
+    import bench_dostep_options as bd
+
+    return bd.measure(pairs, before, 2.0, tmp, log, native=fmus["native"],
+                      python=fmus["python"])
+
+
+def dostep_rows(D: dict, ratio_row) -> None:
+    import bench_dostep_options as bd
+
+    opts = D["options"]
+    for name, o in opts.items():
+        t = bd.TARGETS_US.get(name)
+        ratio_row(f"9. plant doStep, {name}", "native", o["native"], "pythonfmu",
+                  o["pythonfmu"], unit="us", target=f"native <= {t:g} us" if t else None)
+        if "default" in opts and name != "default":
+            ratio_row(f"9. plant doStep, {name} / default", "native", o["native"],
+                      "native default", opts["default"]["native"], unit="us")
+        if "before" in o:
+            ratio_row(f"9. plant doStep, {name}, before / after", f"native at {D['before']}",
+                      o["before"], f"native at {D['head']}", o["native"], unit="us")
+
+
 def sweep_rows(W: dict, ratio_row) -> None:
     for key in sorted((k for k in W if k.startswith("native_")), key=lambda k: W[k]["cases"]):
         r = W[key]
@@ -729,7 +758,7 @@ def sweep_rows(W: dict, ratio_row) -> None:
 
 
 def rows_of(P: dict, T: dict, O: dict | None = None, R: dict | None = None,
-            W: dict | None = None) -> list[dict]:
+            W: dict | None = None, D: dict | None = None) -> list[dict]:
     rows = []
 
     def ratio_row(what, a_label, a, b_label, b, unit="s", target=None):
@@ -867,6 +896,8 @@ def rows_of(P: dict, T: dict, O: dict | None = None, R: dict | None = None,
         recording_rows(R, ratio_row, value_row)
     if W:
         sweep_rows(W, ratio_row)
+    if D:
+        dostep_rows(D, ratio_row)
     return rows
 
 
@@ -941,6 +972,12 @@ def targets(rows) -> list[tuple[str, bool, str]]:
         out.append((f"paper native: stepping every step recorded <= "
                     f"{RECORD_DECIMATED_RATIO:g} x decimation 1000",
                     r["median"] <= RECORD_DECIMATED_RATIO, f"{r['median']:.3f} x"))
+    for r in rows:
+        m = re.fullmatch(r"9\. plant doStep, (.+)", r["what"])
+        if m and r["target"]:
+            lim = float(r["target"].split("<= ")[1].split()[0])
+            out.append((f"native plant doStep, {m.group(1)}: <= {lim:g} µs",
+                        r["A_median"] <= lim, f"{r['A_median']:.3f} µs"))
     return out
 
 
@@ -978,7 +1015,7 @@ def table_lines(rows, markdown: bool) -> list[str]:
 def readme_block(res: dict, rows) -> str:
     mc, cfg = res["machine"], res["config"]
     P, T, O, R = res.get("paper"), res.get("trivial"), res.get("overhead"), res.get("recording")
-    W = res.get("sweep")
+    W, D = res.get("sweep"), res.get("dostep")
     lines = [BEGIN, "",
              f"Generated by `{cfg['command']}` on {res['date']} (UTC).",
              f"Machine: `{mc['platform']}`, {mc['cpus']} CPUs (shared with other work), load "
@@ -1029,6 +1066,13 @@ def readme_block(res: dict, rows) -> str:
                      "(the cases and the table) with long-lived workers (`--isolation "
                      "worker`, A) and with a process per case (`--isolation process`, B), "
                      "alternating in each round, 2 local workers; cases per second.")
+    if D:
+        lines.append(f"Plant doStep per option (9.): measured {D['date']} (load average at "
+                     f"start {D['machine']['load_avg_start'][0]:.2f}) at {D['head']}"
+                     + (f", against the native FMUs of {D['before']}" if D["before"] else "")
+                     + ": the paper scenario's first steps (from t = 0: the takeoff) with the "
+                     "option's plant parameters, the median plant fmi2DoStep (native_host.py),"
+                     " each run a process of its own, the flavours alternating in each round.")
     lines += ["",
               "Each round runs every command once (A B A B ...); \"median\" is the median of "
               "the per-round ratios A/B (or of the values), min and max over the rounds; "
@@ -1064,7 +1108,9 @@ def main(argv=None) -> int:
                     help="measure only these parts (repeatable): paper = items 1, 3, 4; "
                          "trivial = item 2; native = item 5 (the native flavour); overhead "
                          "= item 6 (no-op FMI functions); recording = item 7; sweep = item 8 "
-                         "(sweep throughput)")
+                         "(sweep throughput); dostep = item 9 (plant doStep per option)")
+    ap.add_argument("--dostep-before", metavar="REV",
+                    help="dostep: also the native FMUs of this commit (before / after)")
     ap.add_argument("--json", default=str(HERE / "results.json"))
     ap.add_argument("--readme", help="fill the figures block of this README")
     ap.add_argument("--render", metavar="JSON",
@@ -1093,8 +1139,8 @@ def main(argv=None) -> int:
     res["config"]["parts"] = sorted(parts)
     with tempfile.TemporaryDirectory(prefix="bench-all-") as tmp:
         tmp = Path(tmp)
-        fmus = (build_flavours(tmp / "fmus", log) if parts & {"paper", "native", "sweep"}
-                else None)
+        fmus = (build_flavours(tmp / "fmus", log)
+                if parts & {"paper", "native", "sweep", "dostep"} else None)
         if "recording" in parts:
             if fmus is None:
                 from models.build_native import build_all as build_native
@@ -1111,6 +1157,8 @@ def main(argv=None) -> int:
             res["paper"] = paper_part(a.pairs, a.stop, tmp, log, fmus, parts)
         if "sweep" in parts:
             res["sweep"] = sweep_part(a.pairs, log, fmus, tmp)
+        if "dostep" in parts:
+            res["dostep"] = dostep_part(a.pairs, log, fmus, tmp, a.dostep_before)
     res["machine"]["load_avg_end"] = list(os.getloadavg())
     res["crashes"] = CRASHES
     res["elapsed_s"] = time.perf_counter() - t0
@@ -1118,7 +1166,7 @@ def main(argv=None) -> int:
         old = json.loads(Path(a.json).read_text())
         res = old | {part: res[part] for part in parts if part in res}
     rows = rows_of(res.get("paper"), res.get("trivial"), res.get("overhead"),
-                   res.get("recording"), res.get("sweep"))
+                   res.get("recording"), res.get("sweep"), res.get("dostep"))
     res["rows"] = rows
     res["targets"] = [{"target": t, "met": ok, "value": v} for t, ok, v in targets(rows)]
     mc = res["machine"]
