@@ -29,7 +29,7 @@ from cosim.cli import main as cosim  # noqa: E402
 
 def one(workers: int, cases: int, stop: float, outdir: Path) -> tuple[float, list[dict]]:
     args = ["sweep", str(ROOT / "scenarios" / "paper_short_sweep.json"), "--seeds", str(cases),
-            "--stop-time", str(stop), "--metrics", "cosim.sweep_case:final_values",
+            "--stop-time", str(stop), "--metrics", "cosim.sweep.case:final_values",
             "--workers", str(workers), "-o", str(outdir), "-q", "--no-plots"]
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):

@@ -364,7 +364,7 @@ def test_a_copied_scenario_without_its_sweep_file_is_swept_with_final_values(
 
 
 def test_a_metric_that_is_not_a_number_is_a_clear_case_error():
-    from cosim.sweep_case import clean_metrics
+    from cosim.sweep.case import clean_metrics
 
     assert clean_metrics({"a": 1, "b": 2.5, "c": True}) == {"a": 1, "b": 2.5, "c": True}
     with pytest.raises(ValueError, match=r"metric 'ripple' is \[1.0, 2.0\] \(list\): a "

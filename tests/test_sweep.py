@@ -132,7 +132,7 @@ def test_failing_cases_are_recorded_and_the_sweep_goes_on(master_scenario, tmp_p
     out = tmp_path / "out"
     rc = main(["sweep", str(sc), "--vary", "faulty.raise_at=-1,4", "--vary", "gain.k=1,nan",
                "-o", str(out), "-q", "--workers", "2", "--metrics",
-               "cosim.sweep_case:final_values"])
+               "cosim.sweep.case:final_values"])
     assert rc == 0
     assert "3 failed" in capsys.readouterr().out
     rows = {(r["faulty.raise_at"], r["gain.k"]): r for r in read_table(out / "results.csv")}
@@ -220,7 +220,7 @@ def test_interrupted_sweep_exits_1(master_scenario, tmp_path, monkeypatch, capsy
     (["--seeds", "0"], "--seeds must be at least 1"),
     (["--seed-param", "noise.nope", "--seeds", "2"], "nope"),
     (["--metrics", "no_such_module_x:f"], "cannot import"),
-    (["--metrics", "cosim.sweep_case"], "expected module:function"),
+    (["--metrics", "cosim.sweep.case"], "expected module:function"),
     (["--success", "r <"], "expected metric<value"),
     (["--workers", "0"], "--workers must be at least 1"),
     (["--one-at-a-time", "--vary", "noise.r=1,2"], "base value of noise.r"),
@@ -256,7 +256,7 @@ def test_dask_local_cluster_gives_the_local_numbers_bit_for_bit(tmp_path, paper_
         ("estimator", "PowerEstimator.fmu"))]
     common = ["sweep", str(ROOT / "scenarios" / "paper_short_sweep.json"), "--stop-time",
               "0.005", "--seeds", "2", "--vary", "plant.amp_err=0.005,0.02", "--metrics",
-              "cosim.sweep_case:final_values", "-q", "--no-plots", *swap]
+              "cosim.sweep.case:final_values", "-q", "--no-plots", *swap]
     assert main([*common, "-o", str(tmp_path / "local"), "--workers", "2"]) == 0
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:

@@ -110,7 +110,7 @@ def test_a_crash_and_a_hang_kill_only_their_worker_and_the_sweep_goes_on(sleeper
     gets a fresh one. The records are those of a process per case."""
     sc = sleeper_scenario(sleeper, tmp_path)
     args = ["sweep", str(sc), "--vary", "s.crash_at=2,-1", "--vary", "s.sleep_us=5e6,0",
-            "--timeout", "4", "--workers", "1", "--metrics", "cosim.sweep_case:final_values"]
+            "--timeout", "4", "--workers", "1", "--metrics", "cosim.sweep.case:final_values"]
     worker, process = both_modes(args, tmp_path)
     assert_same_results(worker, process, 4)
     by_point = {(r["params"]["s.crash_at"], r["params"]["s.sleep_us"]): r
@@ -128,7 +128,7 @@ def test_a_crash_and_a_hang_kill_only_their_worker_and_the_sweep_goes_on(sleeper
 
 def case_spec(sc: Path, sleep_us: float = 0.0) -> dict:
     return {"scenario": str(sc), "base_dir": str(sc.parent), "sets": {"s.sleep_us": sleep_us},
-            "metrics": "cosim.sweep_case:final_values", "pythonpath": [os.getcwd()],
+            "metrics": "cosim.sweep.case:final_values", "pythonpath": [os.getcwd()],
             "cwd": os.getcwd()}
 
 

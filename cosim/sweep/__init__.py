@@ -6,8 +6,8 @@ Generic (knows nothing of what the scenario models):
   --seed-param variables, each given a distinct deterministic value (seed_value) that depends
   only on the variable's name and the seed index, never on workers or scheduling;
 - execution: every case in a process apart from the sweep, a long-lived worker running many
-  cases (`python -m cosim.sweep_case --worker`, the default) or a fresh interpreter of its own
-  (`python -m cosim.sweep_case`, --isolation process), from a thread pool (local) or from Dask
+  cases (`python -m cosim.sweep --worker`, the default) or a fresh interpreter of its own
+  (`python -m cosim.sweep`, --isolation process), from a thread pool (local) or from Dask
   distributed tasks (--scheduler ADDRESS); a crash or a timeout kills only its process;
 - each finished case is appended to OUTDIR/cases.jsonl at once (flushed); a rerun skips the
   case ids already there (a case id hashes the scenario file, the fixed overrides, the case's
@@ -32,7 +32,7 @@ Modules (this package re-exports their public names):
 - tables: results.csv, points.csv;
 - figures: the matplotlib figures (matplotlib imported when drawing);
 - run: run_sweep (resume, progress, execution, outputs).
-One case itself runs in cosim.sweep_case.
+One case itself runs in cosim.sweep.case (case.py).
 """
 
 from .cases import Case, case_id, expand, grid_points, seed_value

@@ -1,5 +1,5 @@
-"""Sweep cases in a process apart from the sweep: `python -m cosim.sweep_case < spec.json`
-runs one case; `python -m cosim.sweep_case --worker` runs one case per line of stdin until
+"""Sweep cases in a process apart from the sweep: `python -m cosim.sweep < spec.json`
+runs one case; `python -m cosim.sweep --worker` runs one case per line of stdin until
 its end (a long-lived worker, cosim.sweep.workers: the imports and the FMUs' unzipping and
 library loading done once, a fresh FMU instance per case).
 
@@ -23,8 +23,8 @@ import traceback
 
 import numpy as np
 
-from .errors import shorten
-from .plugins import load_function
+from ..errors import shorten
+from ..plugins import load_function
 
 MARK = "@@cosim-sweep-record@@ "
 BEGIN = "@@cosim-sweep-begin@@"
@@ -77,9 +77,9 @@ def run_case(spec: dict) -> dict:
     t0 = time.perf_counter()
     rec = {"status": "failed", "error": None, "metrics": {}}
     try:
-        from .api import run_scenario
+        from ..api import run_scenario
 
-        metrics = load_function(spec.get("metrics") or "cosim.sweep_case:final_values")
+        metrics = load_function(spec.get("metrics") or "cosim.sweep.case:final_values")
         res = run_scenario(spec["scenario"], sets=spec.get("sets") or {},
                            fmus=spec.get("fmus") or {}, stop_time=spec.get("stop_time"),
                            step=spec.get("step"), algorithm=spec.get("algorithm"),
@@ -122,12 +122,9 @@ def main(argv: list[str] | None = None) -> int:
         serve()
     else:
         write_record(run_case(json.loads(sys.stdin.read())))
-    from .fmu import hard_exit, needs_hard_exit
+    from ..fmu import hard_exit, needs_hard_exit
 
     if needs_hard_exit():   # PythonFMU's exit-time destructor can abort the process
         hard_exit(0)
     return 0
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

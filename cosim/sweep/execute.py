@@ -1,6 +1,6 @@
 """Running cases, started from a local thread pool or as Dask distributed tasks: each case in
 a long-lived worker process that runs many (isolation "worker", cosim.sweep.workers) or in a
-fresh `python -m cosim.sweep_case` process of its own (isolation "process"); a timeout kills
+fresh `python -m cosim.sweep` process of its own (isolation "process"); a timeout kills
 the process; killing the running cases on an interrupt, and SIGTERM handled like Ctrl-C."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from typing import TYPE_CHECKING
 
 from ..errors import BadInput, Issue
-from ..sweep_case import MARK
+from .case import MARK
 from .procs import crashed, forget, kill_live, start_case_process, timed_out
 from .workers import close_workers, run_in_worker
 
@@ -26,7 +26,7 @@ ISOLATIONS = ("worker", "process")
 
 
 def run_in_subprocess(spec: dict, timeout: float | None = None) -> dict:
-    """Run one case in a fresh `python -m cosim.sweep_case`; return its record (never raises
+    """Run one case in a fresh `python -m cosim.sweep`; return its record (never raises
     for a failing case). Usable as a Dask task: it only needs cosim importable."""
     t0 = time.perf_counter()
     proc = start_case_process(spec)

@@ -9,23 +9,23 @@ import subprocess
 import sys
 import threading
 
-from ..sweep_case import PARENT_ENV
+from .case import PARENT_ENV
 
 _LIVE: set = set()
 _LIVE_LOCK = threading.Lock()
 
 
 def start_case_process(spec: dict, *args: str) -> subprocess.Popen:
-    """`python -m cosim.sweep_case ARGS` with the spec's PYTHONPATH and working directory
+    """`python -m cosim.sweep ARGS` with the spec's PYTHONPATH and working directory
     (the submitting directory, when it exists here too), registered as live."""
     env = dict(os.environ)
     extra = spec.get("pythonpath") or []
     if extra:
         env["PYTHONPATH"] = os.pathsep.join([*extra, env.get("PYTHONPATH", "")]).rstrip(
             os.pathsep)
-    env[PARENT_ENV] = str(os.getpid())      # the case dies with this process (sweep_case)
+    env[PARENT_ENV] = str(os.getpid())      # the case dies with this process (case.py)
     cwd = spec.get("cwd")
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.sweep_case", *args],
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.sweep", *args],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env,
                             cwd=cwd if cwd and os.path.isdir(cwd) else None)

@@ -19,7 +19,7 @@ from ..plugins import load_function
 from ..scenario import parse_json, parse_value
 from .cases import Case, Vary, expand
 
-DEFAULT_METRICS = "cosim.sweep_case:final_values"
+DEFAULT_METRICS = "cosim.sweep.case:final_values"
 NAME_RE = re.compile(r"^[A-Za-z_][\w-]*\.[^\s=]+$")
 
 

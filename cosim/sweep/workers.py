@@ -1,4 +1,4 @@
-"""Long-lived case workers: `python -m cosim.sweep_case --worker` processes that run many
+"""Long-lived case workers: `python -m cosim.sweep --worker` processes that run many
 cases each (the imports done and the FMUs unzipped and their libraries loaded once; a fresh
 FMU instance per case), so that a sweep of short cases is not mostly process start-up.
 
@@ -23,7 +23,7 @@ import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
-from ..sweep_case import BEGIN, MARK
+from .case import BEGIN, MARK
 from .procs import crashed, forget, start_case_process, timed_out
 
 STDERR_KEEP = 50            # lines of a case's stderr kept for its crash record
@@ -33,7 +33,7 @@ STDERR_KEEP = 50            # lines of a case's stderr kept for its crash record
 CASES_PER_WORKER = 100
 
 # The workers are started from one thread that lives as long as this process: Linux's
-# parent-death signal (cosim.sweep_case.die_with_parent) fires when the *thread* that
+# parent-death signal (cosim.sweep.case.die_with_parent) fires when the *thread* that
 # started a process ends, and the threads of a pool come and go.
 _SPAWNER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cosim-sweep-spawner")
 _IDLE: list[Worker] = []
