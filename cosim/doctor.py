@@ -13,7 +13,6 @@ Generic: nothing here knows a particular model; the facts come from the FMU file
 from __future__ import annotations
 
 import ast
-import json
 import os
 import re
 import shutil
@@ -27,13 +26,15 @@ from pathlib import Path
 
 from .errors import BadInput, Issue
 from .fmu import FmuReadError, read_model_info
-
-# The contract of a native front that loads Python by itself (the project's models/native
-# loader follows it): beside binaries/<platform>/<id>.so, pythonfmu's own binary as
-# <id>.pythonfmu.so, and HOST_FILE with lines libpython=, pythonhome=, pythonpath= and
-# override_env= (the environment variable that, when set, names another libpython).
-HOST_FILE = "resources/python_host.txt"
-INNER_SUFFIX = ".pythonfmu.so"
+from .pyhost import (
+    HOST_FILE,
+    INNER_SUFFIX,
+    check_imports,
+    parse_host_file,
+    pystart_library,
+    python_version_of,
+    this_python_host,
+)
 
 KIND_NATIVE = "native"  # plain compiled FMU, no Python
 KIND_PYTHONFMU = "pythonfmu"  # pythonfmu's binary: needs Python in the process
@@ -106,15 +107,6 @@ def unresolved_libraries(so_bytes: bytes) -> list[str] | None:
 # ---------------------------------------------------------------------------------------------
 # Python in an FMU
 
-def parse_host_file(text: str) -> dict[str, str]:
-    out = {}
-    for line in text.splitlines():
-        k, eq, v = line.partition("=")
-        if eq:
-            out[k.strip()] = v.strip()
-    return out
-
-
 def imported_packages(z: zipfile.ZipFile) -> list[str]:
     """Top-level modules the Python files under resources/ import that are neither in the
     standard library nor shipped in resources/ themselves."""
@@ -141,53 +133,6 @@ def imported_packages(z: zipfile.ZipFile) -> list[str]:
                 found.add(node.module.split(".")[0])
     std = set(getattr(sys, "stdlib_module_names", ())) | {"__future__"}
     return sorted(m for m in found if m not in std and m not in shipped)
-
-
-def python_version_of(libpython: str) -> str | None:
-    m = re.search(r"libpython(\d+\.\d+)", os.path.basename(libpython))
-    return m.group(1) if m else None
-
-
-def this_python_host() -> dict[str, str]:
-    """libpython, home and site-packages of the interpreter running cosim."""
-    import sysconfig
-
-    lib = ""
-    if sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        lib = os.path.join(sysconfig.get_config_var("LIBDIR") or "",
-                           sysconfig.get_config_var("INSTSONAME")
-                           or sysconfig.get_config_var("LDLIBRARY") or "")
-    paths = sysconfig.get_paths()
-    site = os.pathsep.join(dict.fromkeys([paths["purelib"], paths["platlib"]]))
-    return {"libpython": lib, "pythonhome": sys.base_prefix, "pythonpath": site}
-
-
-def check_imports(host: dict[str, str], packages: list[str]) -> dict[str, str | None]:
-    """package -> version (or "" if it has none) when the recorded Python imports it with
-    that PYTHONHOME/PYTHONPATH, None when it cannot; {} when no interpreter is found."""
-    ver = python_version_of(host.get("libpython", "")) or ""
-    home = host.get("pythonhome", "")
-    exe = None
-    for cand in (f"python{ver}", "python3") if ver else ("python3",):
-        p = Path(home) / "bin" / cand
-        if p.is_file() and os.access(p, os.X_OK):
-            exe = str(p)
-            break
-    if exe is None or not packages:
-        return {}
-    code = ("import importlib, json, sys\nout = {}\nfor n in sys.argv[1:]:\n"
-            "    try:\n        m = importlib.import_module(n)\n"
-            "        out[n] = str(getattr(m, '__version__', ''))\n"
-            "    except Exception:\n        out[n] = None\nprint(json.dumps(out))\n")
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONHOME", "PYTHONPATH")}
-    env.update({"PYTHONHOME": home, "PYTHONPATH": host.get("pythonpath", ""),
-                "PYTHONNOUSERSITE": "1"})
-    try:
-        res = subprocess.run([exe, "-s", "-c", code, *packages], env=env,
-                             capture_output=True, text=True, timeout=120)
-        return json.loads(res.stdout.strip().splitlines()[-1])
-    except (OSError, ValueError, IndexError, subprocess.TimeoutExpired):
-        return {}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -373,7 +318,7 @@ def report(d: Diagnosis) -> str:
         lines.append("  a non-Python host (ecos, Simulink, OpenModelica): libpython loaded "
                      "with global symbol scope before the FMU, Python started before pythonfmu "
                      "starts it (else the host may crash on exit), PYTHONHOME / PYTHONPATH; "
-                     "cosim's pystart library (cosim/native/pystart.c, built on demand, links "
+                     "cosim's pystart library (cosim/pyhost/pystart.c, built on demand, links "
                      "the libpython above) does the first two when preloaded:")
         lines.append("    env " + " ".join(f"{k}={v}" for k, v in env.items()) + " HOST ...")
         lines.append("    or: cosim doctor FMU... --exec HOST ...")
@@ -403,32 +348,6 @@ def diagnose_all(paths) -> list[Diagnosis]:
                         out.append(d)
         except (zipfile.BadZipFile, KeyError, OSError) as e:
             raise BadInput(Issue(f"not a readable SSP package: {e}", file=str(p))) from None
-    return out
-
-
-def pystart_library(libpython: str) -> Path | None:
-    """cosim/native/pystart.c built against `libpython` (cached under ~/.cache/cosim), or
-    None when there is no C compiler."""
-    import hashlib
-
-    src = Path(__file__).parent / "native" / "pystart.c"
-    gcc = shutil.which("gcc") or shutil.which("cc")
-    if gcc is None or not sys.platform.startswith("linux"):
-        return None
-    key = hashlib.sha256(src.read_bytes() + libpython.encode()).hexdigest()[:16]
-    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cosim"
-    out = cache / f"pystart-{key}.so"
-    if out.is_file():
-        return out
-    cache.mkdir(parents=True, exist_ok=True)
-    lib = Path(libpython)
-    tmp = out.with_name(out.name + f".{os.getpid()}.part")
-    cmd = [gcc, "-shared", "-fPIC", "-O2", str(src), "-o", str(tmp), "-Wl,--no-as-needed",
-           f"-L{lib.parent}", f"-l:{lib.name}", f"-Wl,-rpath,{lib.parent}"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise BadInput(Issue(f"building {src} against {libpython} failed:\n{res.stderr}"))
-    os.replace(tmp, out)
     return out
 
 

@@ -8,7 +8,7 @@ For each model script in models/ (one FMU each) this
      variable, the ModelStructure with the declared dependencies (pythonfmu writes none,
      which FMI reads as every output depending on every input, and no InitialUnknowns), a
      GUID derived from the sources (same sources, same GUID);
-  3. puts the native loader (models/native/loader.c, compiled with gcc) in front of
+  3. puts the native loader (cosim/pyhost/loader.c, compiled with gcc) in front of
      pythonfmu's Linux binary: it loads libpython into hosts that have none and reports
      fmi2Error (not pythonfmu's fmi2Fatal) for a Python exception such as a bad parameter;
   4. records the source hash inside the FMU, so a later build with unchanged sources
@@ -30,7 +30,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from cosim.doctor import HOST_FILE, INNER_SUFFIX  # the native front's contract, written once
+from cosim.pyhost import HOST_FILE, INNER_SUFFIX, LOADER_C  # the front's contract, once
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS_DIR = ROOT / "models"
@@ -83,7 +83,7 @@ def python_host_config() -> str:
 
 
 def _sources(name: str) -> list[Path]:
-    files = [MODELS_DIR / f"{name}.py", *GLUE, Path(__file__), NATIVE_DIR / "loader.c"]
+    files = [MODELS_DIR / f"{name}.py", *GLUE, Path(__file__), LOADER_C]
     files += [MODELS_DIR / f for f in MODELS[name]]
     files += sorted(MAGLEV_DIR.rglob("*.py"))
     return files
@@ -169,11 +169,11 @@ def compile_loader(out: Path) -> Path | None:
     headers = Path(fmpy.__file__).parent / "c-code"
     cmd = [gcc, "-shared", "-fPIC", "-O2", "-Wall", "-Wno-format-truncation", f"-I{headers}",
            f'-DHOST_FILE_NAME="{Path(HOST_FILE).name}"', f'-DINNER_SUFFIX="{INNER_SUFFIX}"',
-           str(NATIVE_DIR / "loader.c"), "-o", str(out), "-ldl", "-lpthread",
+           str(LOADER_C), "-o", str(out), "-ldl", "-lpthread",
            "-Wl,-z,nodelete"]  # never unmapped: pythonfmu objects keep its logger
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
-        raise BuildError(f"compiling {NATIVE_DIR / 'loader.c'} failed:\n{res.stderr}")
+        raise BuildError(f"compiling {LOADER_C} failed:\n{res.stderr}")
     return out
 
 

@@ -1,7 +1,7 @@
 """The pythonfmu flavour in a plain C host exits cleanly (issue: every FMU passed a C
 checker, then the PowerEstimator's process aborted at exit, glibc "free(): corrupted unsorted
 chunks", after pythonfmu's finalizePythonInterpreter wrote into a block an earlier exit
-handler had freed). The native front now resets that state first (models/native/loader.c)."""
+handler had freed). The native front now resets that state first (cosim/pyhost/loader.c)."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 (the PYTHONHOME the build recorded is gone, and the host sets only MAGLEV_LIBPYTHON, or it and
 PYTHONPATH), fmi2Instantiate returns NULL with the reason logged, as it does for a missing
 libpython, instead of Python's "Fatal Python error: init_fs_encoding ... No module named
-'encodings'" ending the process (models/native/loader.c, check_stdlib). A plain C host
+'encodings'" ending the process (cosim/pyhost/loader.c, check_stdlib). A plain C host
 (tests/native_host/exit_check.c) exits 4 when fmi2Instantiate returns NULL."""
 
 from __future__ import annotations
