@@ -372,6 +372,14 @@ static void plane_build(WrenchModel *wm, double x, double y) {
     wm->plane_xy[1] = y;
 }
 
+/* c[u] += a[u] s for u < n, n a multiple of 8: each entry one product and one sum, as a
+ * plain loop; the fixed inner count and restrict let -O2 use vector instructions */
+static void axpy8(double *restrict c, const double *restrict a, double s, int n) {
+    int g, u;
+    for (g = 0; g < n; g += 8)
+        for (u = 0; u < 8; u++) c[g + u] += a[g + u] * s;
+}
+
 static int on_plane(const WrenchModel *wm, const double *q) {
     return wm->plane && q[0] == wm->plane_xy[0] && q[1] == wm->plane_xy[1];
 }
@@ -392,6 +400,13 @@ static int series_degree(double t) {
         term *= t * INV[n + 1];
     }
     return n;
+}
+
+/* s[g] = 1 + x[g] s[g] inv for g < n, n even (vector instructions at -O2) */
+static void horner_step(double *restrict s, const double *restrict x, double inv, int n) {
+    int g, u;
+    for (g = 0; g < n; g += 2)
+        for (u = 0; u < 2; u++) s[g + u] = 1.0 + x[g + u] * s[g + u] * inv;
 }
 
 /* ez[g] = exp(-kappa_g z): ez_ref's where z = z_ref, a series from them near it, else libm */
@@ -415,11 +430,7 @@ static void decays(const WrenchModel *wm, double z, double *ez) {
             x[g] = -geo->kappa[g] * d;
             s[g] = 1.0;
         }
-        for (r = n; r >= 1; r--)                  /* Horner, every group at once */
-            for (g = 0; g < ng; g += 2) {
-                s[g] = 1.0 + x[g] * s[g] * INV[r];
-                s[g + 1] = 1.0 + x[g + 1] * s[g + 1] * INV[r];
-            }
+        for (r = n; r >= 1; r--) horner_step(s, x, INV[r], ng);   /* every group at once */
         for (g = 0; g < geo->n_groups; g++) ez[g] = wm->ez_ref[g] * s[g];
     }
 }
@@ -442,19 +453,11 @@ void wrench_model_currents(WrenchModel *wm, const double q[6], const double i[N_
     decay_ref(wm, q[2], 0);          /* the step's stages are near: short series */
     if (wm->xy_held) {
         if (!on_plane(wm, q)) plane_build(wm, q[0], q[1]);
-        int n = (6 * wm->geo.n_groups + 3) / 4 * 4;     /* At's rows are zero beyond */
-        double *restrict C = &wm->C[0][0];
+        int n = (6 * wm->geo.n_groups + 7) / 8 * 8;     /* At's rows are zero beyond */
+        double *C = &wm->C[0][0];
         for (g = 0; g < n; g++) C[g] = 0.0;
-        for (j = 0; j < N_COILS; j++) {       /* C[g][k] = sum_j A[g][k][j] i_j, j in order */
-            const double *restrict At = wm->At[j];
-            double ij = i[j];
-            for (g = 0; g < n; g += 4) {      /* 4 at a time: vector instructions at -O2 */
-                C[g] += At[g] * ij;
-                C[g + 1] += At[g + 1] * ij;
-                C[g + 2] += At[g + 2] * ij;
-                C[g + 3] += At[g + 3] * ij;
-            }
-        }
+        for (j = 0; j < N_COILS; j++)         /* C[g][k] = sum_j A[g][k][j] i_j, j in order */
+            axpy8(C, wm->At[j], i[j], n);
         return;
     }
     for (m = 0; m < wm->geo.n_waves; m++)
@@ -496,11 +499,7 @@ static void matrix_halbach(WrenchModel *wm, const double q[6], double *gamma) {
     for (j = 0; j < 6 * N_COILS; j++) gamma[j] = 0.0;
     if (on_plane(wm, q)) {
         for (j = 0; j < 6 * N_COILS; j++) acc[j] = 0.0;
-        for (g = 0; g < geo->n_groups; g++) {
-            const double *A = wm->A[g];
-            double e = ez[g];
-            for (j = 0; j < 6 * N_COILS; j++) acc[j] += e * A[j];
-        }
+        for (g = 0; g < geo->n_groups; g++) axpy8(acc, wm->A[g], ez[g], 6 * N_COILS);
         for (j = 0; j < 6 * N_COILS; j++) gamma[j] = acc[j];
     } else {
         cplx X[MAX_HARM], Y[MAX_HARM];

@@ -51,7 +51,7 @@ typedef struct {
     double At[N_COILS][6 * MAX_WAVES];  /* the same by coil: At[j][6 g + k] = A[g][12 k + j] */
     int has_z;                          /* ez_ref[g] = exp(-kappa_g z_ref) */
     double z_ref, ez_ref[MAX_WAVES];
-    double C[MAX_WAVES + 1][6];         /* held currents, x, y held: sum_j A[g][k][j] i_j */
+    double C[MAX_WAVES + 2][6];         /* held currents, x, y held: sum_j A[g][k][j] i_j */
     cplx Gi[MAX_WAVES][6];              /* held currents, x, y free: (G_m i)[k] */
 } WrenchModel;
 
