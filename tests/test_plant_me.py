@@ -256,3 +256,105 @@ def test_c_me_equals_python(physics_lib, case):
         # an event found one step late; the event-located runs above come to rest)
     if case == "takeoff":
         assert py[-1, 2] > 0.9 * Z_CE
+
+
+# --- the FMU (models/build_native_me.py) through fmpy's Model Exchange simulation ----------
+NOMINAL_Z, NOMINAL_V = 1e-3, 1e-2     # the FMU's state nominals (CVode's atol = rtol x these)
+
+
+@pytest.fixture(scope="module")
+def me_fmu(tmp_path_factory) -> str:
+    from conftest import built_once
+
+    from models.build_native_me import NAME, build_me
+    dest = built_once(tmp_path_factory, "fmus_native_me",
+                      lambda d: build_me(d, log=lambda *a: None))
+    return str(dest / f"{NAME}.fmu")
+
+
+def input_signal(profile, switches, stop) -> np.ndarray:
+    """fmpy's input table of a piecewise constant current profile (a switch: two rows at its
+    time, which fmpy takes as an input event)."""
+    from models.interface import COILS
+    rows = [(0.0, *profile(0.0))]
+    for s in switches:
+        rows += [(s, *profile(s - 1e-9)), (s, *profile(s))]
+    rows.append((stop, *profile(stop)))
+    return np.array(rows, dtype=[("time", float)] + [(f"i_{c}", float) for c in COILS])
+
+
+def run_fmpy(fmu: str, case: str, rtol: float, stop=None, **start) -> np.ndarray:
+    from fmpy import simulate_fmu
+    z0, e, profile, switches, stop_case = CASES[case]
+    stop = stop or stop_case
+    return simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", stop_time=stop,
+                        relative_tolerance=rtol, output_interval=1e-3,
+                        start_values={"z0": z0, "restitution": e, "amp_err": 0.0, **start},
+                        input=input_signal(profile, [s for s in switches if s < stop], stop),
+                        output=["z", "vz", "v_impact", "contact"])
+
+
+def at(result, times, name) -> np.ndarray:
+    t = result["time"]
+    return np.array([result[name][np.flatnonzero(np.isclose(t, tt, rtol=0, atol=1e-12))[-1]]
+                     for tt in times])
+
+
+def test_fmu_validates_and_declares_model_exchange(me_fmu):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(me_fmu) == []
+    md = read_model_description(me_fmu)
+    assert md.modelExchange is not None and md.coSimulation is None
+    assert md.numberOfContinuousStates == 24 and md.numberOfEventIndicators == 2
+    states = [d.variable.derivative.name for d in md.derivatives]
+    assert states[:7] == ["x", "y", "z", "roll", "pitch", "yaw", "qd_x"] and \
+        states[-1] == "T_D3"
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_fmpy_cvode_equals_cs_plant(me_fmu, case):
+    """fmpy's CVode (BDF) at rtol 1e-8 against the CS plant at 1 us, every 1 ms. CVode's
+    absolute tolerance is rtol x the nominals (1 mm, 10 mm/s). Bounds: z within 100 rtol z_ce
+    (measured 22 on the takeoff, 7 on the drop), v_z within 100 rtol v_max (measured 5.3 on
+    the takeoff), except where the drop's last bounces are lower than the solver resolves:
+    there the ME mover rests at an impact speed of about sqrt(2 g atol_z) while the CS one
+    bounces on to REST_SPEED, so v_z within 2 sqrt(2 g rtol NOMINAL_Z) (measured 2.5e-7 m/s
+    of 2.8e-6); the first touchdown's speed sqrt(2 g z0) within 100 rtol of it."""
+    rtol = 1e-8
+    times = [k * 1e-3 for k in range(1, round(CASES[case][4] / 1e-3) + 1)]
+    cs, r = run_cs(case, 1e-6, times), run_fmpy(me_fmu, case, rtol)
+    z, vz = at(r, times, "z"), at(r, times, "vz")
+    assert np.abs(z - cs["z"]).max() <= 100 * rtol * Z_CE
+    if case == "takeoff":
+        v_max = float(strategy.rise_speed(Z_CE / 2, Z_CE, PAPER.tau, PAPER.g))
+        assert np.abs(vz - cs["vz"]).max() <= 100 * rtol * v_max
+        assert z[-1] == pytest.approx(Z_CE, rel=1e-3)
+    else:
+        v0 = math.sqrt(2 * PAPER.g * 1e-3)
+        assert np.abs(vz - cs["vz"]).max() <= max(100 * rtol * v0,
+                                                  2 * math.sqrt(2 * PAPER.g * rtol * NOMINAL_Z))
+        assert at(r, [0.02], "v_impact")[0] == pytest.approx(v0, rel=100 * rtol)
+        assert at(r, [times[-1]], "contact")[0] and z[-1] == 0.0 == cs["z"][-1]
+
+
+def test_fmpy_amplifier_error_at_time_events(me_fmu):
+    """amp_err = 0.5 %: the ME FMU draws the error at time events every amp_sample = 10 us,
+    the k-th draw the CS plant's k-th doStep's (10 us steps, internal steps of 1 us): 10 ms of
+    the takeoff. CVode restarts at each of the N = 1000 events, so its error grows ~ N atol:
+    bounds 5 N atol (atol = rtol x nominal) on z and on v_z (measured 0.5 N atol on z, 1.0 N
+    atol on v_z at rtol 1e-10). The errors matter: without them z differs by far more."""
+    rtol, n = 1e-10, 1000
+    times = [k * 1e-3 for k in range(1, 11)]
+    r = run_fmpy(me_fmu, "takeoff", rtol, stop=0.01, amp_err=0.005)
+    pl = Plant(PAPER, Body.from_params(PAPER), [0] * 6, amp_err=0.005, h_max=1e-6)
+    z, vz = [], []
+    for k in range(n):
+        pl.step(takeoff_currents(k * 1e-5), 1e-5)
+        if (k + 1) % 100 == 0:
+            z.append(pl.mover.q[2])
+            vz.append(pl.mover.qd[2])
+    dz = np.abs(at(r, times, "z") - z).max()
+    assert dz <= 5 * n * rtol * NOMINAL_Z
+    assert np.abs(at(r, times, "vz") - vz).max() <= 5 * n * rtol * NOMINAL_V
+    assert np.abs(np.array(run_cs("takeoff", 1e-6, times)["z"][:10]) - z).max() > 100 * dz

@@ -16,8 +16,10 @@ event indicators (N_INDICATORS = 2): the gap z - z_floor while flying (a touchdo
     crossing to <= 0), m g - F_z while resting (a lift-off is its crossing to < 0); the
     indicator of the other mode is held at 1.
 events: at a touchdown the CS plant's impact law (dynamics.Mover._substep): v_impact = |v_z|,
-    z = z_floor, v_z = -e v_z if that exceeds REST_SPEED, else resting; a resting mover lifts
-    off when F_z > m g, as the CS plant checks at each substep's start.
+    z = z_floor, v_z = -e v_z if that exceeds REST_SPEED, else resting; a root with v_z > 0
+    (a bounce lower than the solver resolves, whose root it finds again at once) rests, as
+    the CS plant's grazing touchdown does; a resting mover lifts off when F_z > m g, as the
+    CS plant checks at each substep's start.
 
 What the CS plant has and this does not (refused by `support_error`): the current loop (a
 sampled PI with its own period), L_coil > 0 (imposed currents with an inductive voltage
@@ -37,6 +39,9 @@ from .plant import Plant
 N_STATES = 24
 N_INDICATORS = 2
 UNARMED = 1.0      # the indicator of the mode the mover is not in
+# a host at an event within this fraction of the period before the draw's time is at it (its
+# time is a sum of steps, the draw's k sample)
+SAMPLE_SLACK = 1e-6
 
 
 def support_error(plant: Plant) -> str | None:
@@ -147,13 +152,14 @@ class PlantME:
         from the new x)."""
         pl, mv = self.plant, self.plant.mover
         t_next = self.next_sample()
-        while t_next is not None and t_next <= self.time:
+        while t_next is not None and t_next <= self.time + SAMPLE_SLACK * self.sample:
             self.eps = pl.amp.draw().tolist()
             self.k_sample += 1
             t_next = self.next_sample()
         x0 = list(self.x)
-        if mv.z_free and not self.resting and self.x[2] - mv.z_floor <= 0.0 and self.x[8] <= 0:
-            vz = self.x[8]             # touchdown: the CS plant's impact law
+        if mv.z_free and not self.resting and self.x[2] - mv.z_floor <= 0.0:
+            vz = self.x[8]             # touchdown: the CS plant's impact law (v_z > 0: its
+            # grazing case, a bounce too low for the solver to resolve: it rests)
             self.v_impact = abs(vz)
             self.touchdowns += 1
             self.x[2] = mv.z_floor

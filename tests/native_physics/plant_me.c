@@ -13,7 +13,6 @@ API int t_plant_me_run(const double *p, const int *free_, double restitution, co
                        const double *opt, const double *currents, int n, double h,
                        double *out, char *msg) {
     MotorParams m = params_of(p);
-    static Plant pl;
     static PlantME me;
     Body b;
     PlantOptions o;
@@ -25,7 +24,8 @@ API int t_plant_me_run(const double *p, const int *free_, double restitution, co
     o.amp_err = opt[0]; o.amp_per_coil = (int)opt[1]; o.seed = (long long)opt[2];
     o.temps.enabled = opt[3] != 0; o.temps.C_th = opt[4];
     o.temps.T_magnet0 = opt[6]; o.temps.T_magnet_drift = opt[7];
-    if (plant_init(&pl, &m, &b, q0, &o, msg) || plant_me_init(&me, &pl, opt[5], msg)) return 1;
+    if (plant_init(&me.plant, &m, &b, q0, &o, msg) || plant_me_init(&me, opt[5], msg))
+        return 1;
     memcpy(me.i_cmd, currents, sizeof me.i_cmd);
     plant_me_event_update(&me);
     for (k = 0; k < n; k++) {

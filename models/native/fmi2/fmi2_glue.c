@@ -62,11 +62,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         host.allocate = functions->allocateMemory;
         host.release = functions->freeMemory;
     }
+#if defined(ME_STATES)      /* a Model Exchange FMU (variables.h; entry points: me/me2.c) */
+    if (fmuType != fmi2ModelExchange) {
+        glue_log_early(&FMI2, &host, name, "%s is a Model Exchange FMU, not co-simulation",
+                       MODEL_IDENTIFIER_STRING);
+        return NULL;
+    }
+#else
     if (fmuType != fmi2CoSimulation) {
         glue_log_early(&FMI2, &host, name, "%s supports co-simulation only, not model "
                        "exchange", MODEL_IDENTIFIER_STRING);
         return NULL;
     }
+#endif
     if (!fmuGUID || strcmp(fmuGUID, MODEL_GUID) != 0) {
         glue_log_early(&FMI2, &host, name, "%s: wrong GUID %s (this binary is %s)",
                        MODEL_IDENTIFIER_STRING, fmuGUID ? fmuGUID : "(null)", MODEL_GUID);

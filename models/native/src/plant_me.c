@@ -27,7 +27,8 @@ int plant_me_support_error(const Plant *pl, char *msg) {
     return 0;
 }
 
-int plant_me_init(PlantME *me, const Plant *pl, double sample, char *msg) {
+int plant_me_init(PlantME *me, double sample, char *msg) {
+    const Plant *pl = &me->plant;
     int j;
     if (plant_me_support_error(pl, msg)) return 1;
     if (!(isfinite(sample) && sample > 0)) {
@@ -36,12 +37,18 @@ int plant_me_init(PlantME *me, const Plant *pl, double sample, char *msg) {
                  repr_double(sample, r));
         return 1;
     }
-    memset(me, 0, sizeof *me);
-    me->plant = *pl;
     me->sample = sample;
+    me->time = 0.0;
     for (j = 0; j < 6; j++) { me->x[j] = pl->mover.q[j]; me->x[6 + j] = pl->mover.qd[j]; }
-    for (j = 0; j < N_COILS; j++) me->x[12 + j] = pl->T[j];
+    for (j = 0; j < N_COILS; j++) {
+        me->x[12 + j] = pl->T[j];
+        me->i_cmd[j] = me->eps[j] = me->held[j] = 0.0;
+    }
+    me->k_sample = 0;
     me->resting = pl->mover.contact;
+    me->touchdowns = 0;
+    me->v_impact = 0.0;
+    me->held_valid = 0;
     return 0;
 }
 
@@ -118,12 +125,14 @@ int plant_me_event_update(PlantME *me) {
     Mover *mv = &me->plant.mover;
     double t_next, x0[ME_N_STATES];
     memcpy(x0, me->x, sizeof x0);
-    while (plant_me_next_sample(me, &t_next) && t_next <= me->time) {
+    while (plant_me_next_sample(me, &t_next)
+           && t_next <= me->time + ME_SAMPLE_SLACK * me->sample) {
         error_stream_draw(&me->plant.amp, me->eps);
         me->k_sample++;
     }
-    if (mv->z_free && !me->resting && me->x[2] - mv->z_floor <= 0.0 && me->x[8] <= 0) {
-        double vz = me->x[8], bounce;      /* touchdown: the CS plant's impact law */
+    if (mv->z_free && !me->resting && me->x[2] - mv->z_floor <= 0.0) {
+        double vz = me->x[8], bounce;      /* touchdown: the CS plant's impact law (v_z > 0:
+                                            * its grazing case, plant_me.py) */
         me->v_impact = fabs(vz);
         me->touchdowns++;
         me->x[2] = mv->z_floor;

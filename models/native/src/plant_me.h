@@ -11,6 +11,7 @@
 #define ME_N_STATES 24
 #define ME_N_INDICATORS 2
 #define ME_UNARMED 1.0      /* the indicator of the mode the mover is not in */
+#define ME_SAMPLE_SLACK 1e-6   /* plant_me.py SAMPLE_SLACK */
 
 typedef struct {
     Plant plant;               /* built as the CS plant's (plant_init, mover_set_*) */
@@ -26,8 +27,9 @@ typedef struct {
 
 /* 0, or 1 with the reason in msg (MESSAGE_MAX) when the plant has an option ME lacks */
 int plant_me_support_error(const Plant *pl, char *msg);
-/* From a plant just initialised; 0, or 1 with the reason in msg */
-int plant_me_init(PlantME *me, const Plant *pl, double sample, char *msg);
+/* The ME state of me->plant, a plant just initialised (in place); 0, or 1 with the reason
+ * in msg */
+int plant_me_init(PlantME *me, double sample, char *msg);
 void plant_me_currents(const PlantME *me, double i[N_COILS]);   /* i_cmd (1 + eps) */
 void plant_me_derivatives(PlantME *me, double dx[ME_N_STATES]);
 void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]);
