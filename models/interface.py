@@ -460,6 +460,13 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
     "Izz": ("kg.m2", "moment of inertia about z the attitude loop assumes"),
     "t_still": ("s", "stillness (estimated speed below v_approach / 2) before leaving idle: "
                 "a mover set down tilted first falls onto its face (0: no wait)"),
+    "identify_mass": (None, "true: identify K_f0 and the mass (over the lift coils' share "
+                      "of the force) from Newton over the rise and the hover's start, neither "
+                      "assumed; then a T_correct quintic to the corrected z_ce, and both "
+                      "refined in hover (needs identify); false: the mass m is taken as known"),
+    "T_mass": ("s", "identify_mass: the hover window of the first solve (also the hover "
+               "window's least length before it refines)"),
+    "T_correct": ("s", "identify_mass: the quintic from the corrected height estimate to z_ce"),
 }
 
 
@@ -467,7 +474,7 @@ def _observer() -> Interface:
     from maglev.observer import ObserverSettings
 
     d = ObserverSettings()
-    kept = ("identify", "adc_bits", "attitude")      # bool and int parameters
+    kept = ("identify", "adc_bits", "attitude", "identify_mass")      # bool and int parameters
     v = [_param(n, getattr(d, n) if n in kept else float(getattr(d, n)), u, desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))

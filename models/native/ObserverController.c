@@ -70,6 +70,9 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.Iyy = v->r[VR_Iyy];
     s.Izz = v->r[VR_Izz];
     s.t_still = v->r[VR_t_still];
+    s.identify_mass = v->i[VR_identify_mass];
+    s.T_mass = v->r[VR_T_mass];
+    s.T_correct = v->r[VR_T_correct];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;

@@ -54,6 +54,9 @@ AC = (0, 1, 2, 6, 7, 8)        # lift coils (units A and C)
 BD = (3, 4, 5, 9, 10, 11)      # search coils (units B and D)
 WINDOW_ITERATIONS = 3          # fixed-point passes of the in-flight K_hat (each ~1e-3 x)
 WINDOW_EDGE = 1e-3             # [s] the flux differences giving the window's end speeds
+MASS_ITERATIONS = 5            # fixed-point passes of the mass window (each ~1e-2 x)
+MASS_EDGE = 5e-3               # [s] the flux differences giving the mass window's speeds
+MASS_START_EDGE = 2e-3         # [s] ... at its start (short: the rise's jerk is there)
 RELEASE_START = 0.95           # the release ramp starts at most at this fraction of m g
 STREAM_MEAS = 30               # the controller's own measurement error (noise.py streams)
 STREAM_ADC_U, STREAM_ADC_I = 31, 32   # its ADC's input noise
@@ -113,6 +116,9 @@ class ObserverSettings(NamedTuple):
     Iyy: float = PAPER.Iyy
     Izz: float = PAPER.Izz
     t_still: float = 0.0                    # [s] stillness before leaving idle (0: none)
+    identify_mass: bool = False             # K_f0 and the mass from two windows in flight
+    T_mass: float = 0.01                    # [s] the second window, at the hover's start
+    T_correct: float = 0.02                 # [s] the quintic to z_ce after that solve
 
 
 def _finite(name, v, positive):
@@ -130,7 +136,7 @@ def check_settings(s: ObserverSettings) -> None:
         _finite(name, getattr(s, name), True)
     for name in ("T_settle", "meas_err", "t_still"):
         _finite(name, getattr(s, name), False)
-    for name in ("f_att", "Ixx", "Iyy", "Izz"):
+    for name in ("f_att", "Ixx", "Iyy", "Izz", "T_mass", "T_correct"):
         _finite(name, getattr(s, name), True)
 
     for name in ("K_f0", "K3"):
@@ -360,6 +366,16 @@ class ObserverLogic:
         self.win_n = self.win_d = self.win_N = 0
         self.win_s = 0.0
         self.t_q = -1.0                   # when z_hat first reached z_lift / 8 in the ramp
+        self.m_hat = s.m                  # the mass the force command assumes [kg]
+        self.T_cur = s.T_rise             # duration of the current rise [s]
+        # the mass window: Lambda at 0, d, n_b - d, n_b, n_e - d, n_e; A1, B1, A2, B2
+        self.mw = [0.0] * 10
+        self.mw_on = self.mw_done = False
+        self.mw_n = self.mw_d = self.mw_da = 0
+        self.mw_nb = self.mw_ne = -1
+        self.mw_j = 0.0                   # the planned jerk at the start's speed
+        self.w3_on = False                # the hover window: A, B, T, start speed
+        self.w3 = [0.0, 0.0, 0.0, 0.0]
         self._i = [0.0] * 12
 
     # --- helpers ------------------------------------------------------------------------
@@ -371,9 +387,10 @@ class ObserverLogic:
         s = self.s
         return s.m * s.g * (s.ramp_start + s.ramp_rate * max(t - self.t0 - s.T_hold, 0.0))
 
-    def _start_rise(self, t: float, z0: float, v0: float):
+    def _start_rise(self, t: float, z0: float, v0: float, T: float | None = None):
         self.phase, self.t0 = RISE, t
-        self.traj = Quintic(z0, v0, self.s.z_ce, 0.0, self.s.T_rise)
+        self.T_cur = self.s.T_rise if T is None else T
+        self.traj = Quintic(z0, v0, self.s.z_ce, 0.0, self.T_cur)
         self.xi = 0.0
 
     def _start_approach(self, t: float, z0: float, armed: bool):
@@ -438,6 +455,101 @@ class ObserverLogic:
             self.z, self.v = ob.z_hat(), ob.v_hat()
             self.win_done = True
 
+    def _mass_window(self, t: float, i, h: float):
+        """K_f0 and the mass from Newton over two windows in flight, neither assuming m:
+        M (g T + v_end - v_start) = 3 K A - k B, A = int i_d dt, B = int Lambda i_d dt, for
+        the rise (from z_lift to d samples into the hover) and for the hover's first T_mass.
+        Two equations in K (the search coils' K_f0, which scales the flux height) and M (the
+        mass over the lift coils' share of that K: a lift pattern off in x by dx lifts
+        cos(k dx) of what the search coils' K says, and M absorbs it). The end speeds are
+        flux-height differences over d samples (they scale with K: fixed-point passes), at
+        rest or nearly so at each end. Then a quintic of T_correct takes the mover from the
+        corrected height estimate to z_ce (the integrator restarts: the new M is right)."""
+        s, ob = self.s, self.obs
+        if not self.mw_on:
+            self.mw_on = True
+            self.mw_n = 0
+            self.mw_d = 2 * max(1, int(round(MASS_EDGE / (2.0 * h))))
+            self.mw_da = 2 * max(1, int(round(MASS_START_EDGE / (2.0 * h))))
+            self.mw = [ob.Lambda] + [0.0] * 9
+            self.mw_j = self.traj.jerk(t - self.t0 + 0.5 * self.mw_da * h)   # at the start
+            return
+        self.mw_n += 1
+        n, d, nb, ne = self.mw_n, self.mw_d, self.mw_nb, self.mw_ne
+        if n == self.mw_da:
+            self.mw[1] = ob.Lambda
+        if nb >= 0 and n == nb - d:
+            self.mw[2] = ob.Lambda
+        if nb >= 0 and n == nb:
+            self.mw[3] = ob.Lambda
+        if nb >= 0 and n == ne - d:
+            self.mw[4] = ob.Lambda
+        if nb >= 0 and n == ne:
+            self.mw[5] = ob.Lambda
+        i_d = d_current(i, self.c)
+        Lm = 0.5 * (ob.Lambda + ob.Lambda_prev)
+        if 2 * n > self.mw_da and (nb < 0 or 2 * n <= 2 * nb - d):
+            self.mw[6] += h * i_d
+            self.mw[7] += h * i_d * Lm
+        elif nb >= 0 and 2 * n > 2 * nb - d and 2 * n <= 2 * ne - d:
+            self.mw[8] += h * i_d
+            self.mw[9] += h * i_d * Lm
+        if nb >= 0 and n == ne:
+            L0, L1, L2, L3, L4, L5, A1, B1, A2, B2 = self.mw
+            T2, dh = (ne - nb) * h, d * h
+            K, M = ob.K_hat, self.m_hat
+            for _ in range(MASS_ITERATIONS):
+                vb = (flux_height(L3, K, self.k) - flux_height(L2, K, self.k)) / dh
+                ve = (flux_height(L5, K, self.k) - flux_height(L4, K, self.k)) / dh
+                X1 = self._rise_excess(K, h)
+                X2 = s.g * T2 + ve - vb
+                det = X2 * A1 - X1 * A2
+                if det == 0.0 or X2 == 0.0:
+                    break
+                K = self.k * (X2 * B1 - X1 * B2) / (3.0 * det)
+                M = (3.0 * K * A2 - self.k * B2) / X2
+            ob.K_hat, self.m_hat = K, M
+            self.mw_done = True
+            self.z, self.v = ob.z_hat(), ob.v_hat()
+            self._start_rise(t, self.z, self.v, s.T_correct)
+            self.w3_on = False
+
+    def _rise_excess(self, K: float, h: float) -> float:
+        """g T1 + v_b - v_a of the rise's window for the force constant K; the start's
+        mean speed is its midpoint's + (d h)^2 / 24 jerk (the planned one)."""
+        L0, L1, L2, L3 = self.mw[0:4]
+        d, da = self.mw_d, self.mw_da
+        va = (flux_height(L1, K, self.k) - flux_height(L0, K, self.k)) / (da * h)
+        vb = (flux_height(L3, K, self.k) - flux_height(L2, K, self.k)) / (d * h)
+        T1 = (2 * self.mw_nb - d - da) * (0.5 * h)     # between the blocks' midpoints
+        return self.s.g * T1 + vb - va + (da * h) * (da * h) / 24.0 * self.mw_j
+
+    def _hover_mass(self, i, h: float):
+        """In hover after the solve: the rise's window against a hover window growing from
+        T_settle on (its speeds the low-passed v_hat at its ends: ~0, over a long T), K_hat
+        and m_hat following the solution through the T_K filter (magnet drift too)."""
+        s, ob = self.s, self.obs
+        if not self.w3_on:
+            self.w3_on = True
+            self.w3 = [0.0, 0.0, 0.0, self.v_f]
+            return
+        i_d = d_current(i, self.c)
+        A3 = self.w3[0] + h * i_d
+        B3 = self.w3[1] + h * i_d * 0.5 * (ob.Lambda + ob.Lambda_prev)
+        T3 = self.w3[2] + h
+        self.w3 = [A3, B3, T3, self.w3[3]]
+        if T3 < s.T_mass:
+            return
+        X1 = self._rise_excess(ob.K_hat, h)
+        X3 = s.g * T3 + self.v_f - self.w3[3]
+        det = X3 * self.mw[6] - X1 * A3
+        if det == 0.0:
+            return
+        K = self.k * (X3 * self.mw[7] - X1 * B3) / (3.0 * det)
+        M = (3.0 * K * A3 - self.k * B3) / X3
+        ob.K_hat += (h / s.T_K) * (K - ob.K_hat)
+        self.m_hat += (h / s.T_K) * (M - self.m_hat)
+
     # --- one sample -----------------------------------------------------------------------
     def update(self, t: float, u, i, levitate: bool, h: float) -> int:
         s, ob = self.s, self.obs
@@ -464,8 +576,12 @@ class ObserverLogic:
                 Scc += i_prev[j] * i_prev[j]
             self.sums = [Sui, Sii, Sic, Scc]
         self.z, self.v = ob.z_hat(), ob.v_hat()
-        if ph == RISE and s.identify and not self.win_done and self.z >= s.z_lift:
+        if (ph == RISE and s.identify and not s.identify_mass and not self.win_done
+                and self.z >= s.z_lift):
             self._flight_window(t, i, h)
+        if s.identify_mass and not self.mw_done and (
+                self.mw_on and ph in (RISE, HOVER) or ph == RISE and self.z >= s.z_lift):
+            self._mass_window(t, i, h)
         self.v_f += (h / s.T_v) * (self.v - self.v_f)
         if s.attitude:
             self.theta, self.omega = self.att.angles_rates(max(self.z, 0.0), self.k)
@@ -479,6 +595,10 @@ class ObserverLogic:
             self.att.psi[0] = self.att.psi[1] = 0.0   # resting on its face: no roll, pitch
             self.z = self.v = self.v_f = 0.0
             self.win_on = self.win_done = False
+            self.w3_on = False
+            if not self.mw_done:      # K_f0 and the mass are identified once
+                self.mw_on = False
+                self.mw_nb = self.mw_ne = -1
             if self.n_still * h < s.t_still:
                 pass
             elif not self.identified:
@@ -494,6 +614,9 @@ class ObserverLogic:
                 self.z, self.v = ob.z_hat(), ob.v_hat()
                 if levitate:
                     self._start_rise(t, self.z, self.v)
+                elif s.identify_mass:       # an identification flight to z_ce and back
+                    self.hop = True
+                    self._start_rise(t, self.z, self.v)
                 else:
                     self.hop = True
                     self.xi = 0.0
@@ -502,16 +625,27 @@ class ObserverLogic:
                 self.identified = True      # no lift-off: keep the nominal values
                 self.phase = IDLE
         elif ph == RISE:
-            if t - self.t0 >= s.T_rise:
+            if t - self.t0 >= self.T_cur:
                 self.phase, self.t0 = HOVER, t
+                if self.mw_on and self.mw_nb < 0:     # the rise's window ends in the hover
+                    d = self.mw_d
+                    self.mw_nb = self.mw_n + max(d, int(round(s.T_settle / h)))
+                    self.mw_ne = self.mw_nb + max(2 * d, int(round(s.T_mass / h)))
+                    if self.mw_nb - d == self.mw_n:   # the end's speed block starts here
+                        self.mw[2] = ob.Lambda
         elif ph == HOVER:
-            if not levitate:
+            if levitate:
+                self.hop = False            # the identification flight becomes the flight
+            if not levitate and (not self.hop or self.w3_on):   # (identified: back down)
                 self.phase, self.t0 = DESCENT, t
                 self.traj = Quintic(s.z_ce, 0.0, s.z_approach, -s.v_approach, s.T_descent)
+            elif s.identify and t - self.t0 >= s.T_settle and s.identify_mass:
+                if self.mw_done:
+                    self._hover_mass(i, h)
             elif s.identify and t - self.t0 >= s.T_settle:
                 i_d = d_current(i, self.c)
                 if i_d != 0.0:
-                    K_inst = (s.m * s.g / i_d + self.k * ob.Lambda) / 3.0
+                    K_inst = (self.m_hat * s.g / i_d + self.k * ob.Lambda) / 3.0
                     ob.K_hat += (h / s.T_K) * (K_inst - ob.K_hat)
         elif ph == DESCENT:
             if t - self.t0 >= s.T_descent:
@@ -524,7 +658,7 @@ class ObserverLogic:
             if self.armed and self.n_still * h >= s.t_contact:
                 # released from below the weight: the amplifier's error cannot lift it again
                 self.phase, self.t0 = RELEASE, t
-                self.F_rel = min(self.F, RELEASE_START * s.m * s.g)
+                self.F_rel = min(self.F, RELEASE_START * self.m_hat * s.g)
                 ob.reset()
                 self.z = self.v = self.v_f = 0.0
         elif ph == RELEASE:
@@ -571,7 +705,7 @@ class ObserverLogic:
         e = self.z - z_ref
         xi = self.xi + h * e
         a = a_ref - self.kp * e - self.kd * (self.v - v_ref) - self.ki * xi
-        self.F = s.m * (s.g + a)
+        self.F = self.m_hat * (s.g + a)
         self._i = self._currents_for(self.F, max(self.z, 0.0), self.obs.K_hat)
         return xi
 

@@ -40,7 +40,8 @@ int observer_check(const ObserverSettings *s, char *msg) {
         check_finite("y_hat", s->y_hat, msg) ||
         check_non_negative("t_still", s->t_still, msg) ||
         check_positive("f_att", s->f_att, msg) || check_positive("Ixx", s->Ixx, msg) ||
-        check_positive("Iyy", s->Iyy, msg) || check_positive("Izz", s->Izz, msg))
+        check_positive("Iyy", s->Iyy, msg) || check_positive("Izz", s->Izz, msg) ||
+        check_positive("T_mass", s->T_mass, msg) || check_positive("T_correct", s->T_correct, msg))
         return 1;
     if (!(s->z_approach < s->z_ce))
         return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_approach",
@@ -270,6 +271,15 @@ void observer_reset(ObserverLogic *lg) {
     lg->z_ref = lg->v_ref = 0.0;
     lg->z = lg->v = lg->v_f = 0.0;
     lg->v_still = 0.0;
+    lg->m_hat = s->m;
+    lg->T_cur = s->T_rise;
+    for (j = 0; j < 10; j++) lg->mw[j] = 0.0;
+    lg->mw_on = lg->mw_done = 0;
+    lg->mw_n = lg->mw_d = lg->mw_da = 0;
+    lg->mw_nb = lg->mw_ne = -1;
+    lg->mw_j = 0.0;
+    lg->w3_on = 0;
+    for (j = 0; j < 4; j++) lg->w3[j] = 0.0;
     lg->gain = 1.0;
     for (j = 0; j < 4; j++) lg->sums[j] = 0.0;
     for (j = 0; j < 5; j++) lg->win[j] = 0.0;
@@ -298,11 +308,16 @@ static double ramp_force(const ObserverLogic *lg, double t) {
     return s->m * s->g * (s->ramp_start + s->ramp_rate * (held >= 0.0 ? held : 0.0));
 }
 
-static void start_rise(ObserverLogic *lg, double t, double z0, double v0) {
+static void start_rise_for(ObserverLogic *lg, double t, double z0, double v0, double T) {
     lg->phase = OBS_RISE;
     lg->t0 = t;
-    quintic_init(&lg->traj, z0, v0, lg->s.z_ce, 0.0, lg->s.T_rise);
+    lg->T_cur = T;
+    quintic_init(&lg->traj, z0, v0, lg->s.z_ce, 0.0, T);
     lg->xi = 0.0;
+}
+
+static void start_rise(ObserverLogic *lg, double t, double z0, double v0) {
+    start_rise_for(lg, t, z0, v0, lg->s.T_rise);
 }
 
 static void start_approach(ObserverLogic *lg, double t, double z0, int armed) {
@@ -374,6 +389,107 @@ static void flight_window(ObserverLogic *lg, double t, const double i[12], doubl
     }
 }
 
+/* g T1 + v_b - v_a of the rise's window for the force constant K (observer.py) */
+static double rise_excess(const ObserverLogic *lg, double K, double h) {
+    int d = lg->mw_d, da = lg->mw_da;
+    double va = (flux_height(lg->mw[1], K, lg->k) - flux_height(lg->mw[0], K, lg->k)) / (da * h);
+    double vb = (flux_height(lg->mw[3], K, lg->k) - flux_height(lg->mw[2], K, lg->k)) / (d * h);
+    double T1 = (2 * lg->mw_nb - d - da) * (0.5 * h);   /* between the blocks' midpoints */
+    return lg->s.g * T1 + vb - va + (da * h) * (da * h) / 24.0 * lg->mw_j;
+}
+
+/* K_f0 and the mass from Newton over the rise's window and the hover's first T_mass
+ * (observer.py _mass_window) */
+static void mass_window(ObserverLogic *lg, double t, const double i[12], double h) {
+    const ObserverSettings *s = &lg->s;
+    FluxObserver *ob = &lg->obs;
+    int n, d, nb, ne, j;
+    double i_d, Lm;
+    if (!lg->mw_on) {
+        int d1 = (int)rint(OBS_MASS_EDGE / (2.0 * h));
+        int da1 = (int)rint(OBS_MASS_START_EDGE / (2.0 * h));
+        lg->mw_on = 1;
+        lg->mw_n = 0;
+        lg->mw_d = 2 * (d1 >= 1 ? d1 : 1);
+        lg->mw_da = 2 * (da1 >= 1 ? da1 : 1);
+        lg->mw[0] = ob->Lambda;
+        for (j = 1; j < 10; j++) lg->mw[j] = 0.0;
+        lg->mw_j = quintic_jerk(&lg->traj, t - lg->t0 + 0.5 * lg->mw_da * h);
+        return;
+    }
+    lg->mw_n += 1;
+    n = lg->mw_n;
+    d = lg->mw_d;
+    nb = lg->mw_nb;
+    ne = lg->mw_ne;
+    if (n == lg->mw_da) lg->mw[1] = ob->Lambda;
+    if (nb >= 0 && n == nb - d) lg->mw[2] = ob->Lambda;
+    if (nb >= 0 && n == nb) lg->mw[3] = ob->Lambda;
+    if (nb >= 0 && n == ne - d) lg->mw[4] = ob->Lambda;
+    if (nb >= 0 && n == ne) lg->mw[5] = ob->Lambda;
+    i_d = d_current(i, lg->c);
+    Lm = 0.5 * (ob->Lambda + ob->Lambda_prev);
+    if (2 * n > lg->mw_da && (nb < 0 || 2 * n <= 2 * nb - d)) {
+        lg->mw[6] += h * i_d;
+        lg->mw[7] += h * i_d * Lm;
+    } else if (nb >= 0 && 2 * n > 2 * nb - d && 2 * n <= 2 * ne - d) {
+        lg->mw[8] += h * i_d;
+        lg->mw[9] += h * i_d * Lm;
+    }
+    if (nb >= 0 && n == ne) {
+        double T2 = (ne - nb) * h, dh = d * h;
+        double K = ob->K_hat, M = lg->m_hat;
+        int p;
+        for (p = 0; p < OBS_MASS_ITERATIONS; p++) {
+            double vb = (flux_height(lg->mw[3], K, lg->k) - flux_height(lg->mw[2], K, lg->k)) / dh;
+            double ve = (flux_height(lg->mw[5], K, lg->k) - flux_height(lg->mw[4], K, lg->k)) / dh;
+            double X1 = rise_excess(lg, K, h);
+            double X2 = s->g * T2 + ve - vb;
+            double det = X2 * lg->mw[6] - X1 * lg->mw[8];
+            if (det == 0.0 || X2 == 0.0) break;
+            K = lg->k * (X2 * lg->mw[7] - X1 * lg->mw[9]) / (3.0 * det);
+            M = (3.0 * K * lg->mw[8] - lg->k * lg->mw[9]) / X2;
+        }
+        ob->K_hat = K;
+        lg->m_hat = M;
+        lg->mw_done = 1;
+        lg->z = flux_z_hat(ob);
+        lg->v = flux_v_hat(ob);
+        start_rise_for(lg, t, lg->z, lg->v, s->T_correct);
+        lg->w3_on = 0;
+    }
+}
+
+/* in hover after the solve: the rise's window against a growing hover window (observer.py
+ * _hover_mass) */
+static void hover_mass(ObserverLogic *lg, const double i[12], double h) {
+    const ObserverSettings *s = &lg->s;
+    FluxObserver *ob = &lg->obs;
+    double i_d, A3, B3, T3, X1, X3, det, K, M;
+    if (!lg->w3_on) {
+        lg->w3_on = 1;
+        lg->w3[0] = lg->w3[1] = lg->w3[2] = 0.0;
+        lg->w3[3] = lg->v_f;
+        return;
+    }
+    i_d = d_current(i, lg->c);
+    A3 = lg->w3[0] + h * i_d;
+    B3 = lg->w3[1] + h * i_d * 0.5 * (ob->Lambda + ob->Lambda_prev);
+    T3 = lg->w3[2] + h;
+    lg->w3[0] = A3;
+    lg->w3[1] = B3;
+    lg->w3[2] = T3;
+    if (T3 < s->T_mass) return;
+    X1 = rise_excess(lg, ob->K_hat, h);
+    X3 = s->g * T3 + lg->v_f - lg->w3[3];
+    det = X3 * lg->mw[6] - X1 * A3;
+    if (det == 0.0) return;
+    K = lg->k * (X3 * lg->mw[7] - X1 * B3) / (3.0 * det);
+    M = (3.0 * K * A3 - lg->k * B3) / X3;
+    ob->K_hat += (h / s->T_K) * (K - ob->K_hat);
+    lg->m_hat += (h / s->T_K) * (M - lg->m_hat);
+}
+
 /* lg->F and lg->i the phase asks for; 1 with the integrator's next value in *xi, or 0
  * when the phase has no feedback */
 static int demand(ObserverLogic *lg, double t, double h, double *xi) {
@@ -411,7 +527,7 @@ static int demand(ObserverLogic *lg, double t, double h, double *xi) {
     e = lg->z - ref[0];
     *xi = lg->xi + h * e;
     a = ref[2] - lg->kp * e - lg->kd * (lg->v - ref[1]) - lg->ki * *xi;
-    lg->F = s->m * (s->g + a);
+    lg->F = lg->m_hat * (s->g + a);
     z_hat = lg->z >= 0.0 ? lg->z : 0.0;
     currents_for(lg, lg->F, z_hat, lg->obs.K_hat, lg->i);
     return 1;
@@ -489,8 +605,13 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
     }
     lg->z = flux_z_hat(ob);
     lg->v = flux_v_hat(ob);
-    if (ph == OBS_RISE && s->identify && !lg->win_done && lg->z >= s->z_lift)
+    if (ph == OBS_RISE && s->identify && !s->identify_mass && !lg->win_done &&
+        lg->z >= s->z_lift)
         flight_window(lg, t, i, h);
+    if (s->identify_mass && !lg->mw_done &&
+        ((lg->mw_on && (ph == OBS_RISE || ph == OBS_HOVER)) ||
+         (ph == OBS_RISE && lg->z >= s->z_lift)))
+        mass_window(lg, t, i, h);
     lg->v_f += (h / s->T_v) * (lg->v - lg->v_f);
     if (s->attitude)
         att_angles_rates(&lg->att, lg->z >= 0.0 ? lg->z : 0.0, lg->k, lg->theta, lg->omega);
@@ -503,6 +624,11 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
         lg->att.psi[0] = lg->att.psi[1] = 0.0;   /* resting on its face: no roll, pitch */
         lg->z = lg->v = lg->v_f = 0.0;
         lg->win_on = lg->win_done = 0;
+        lg->w3_on = 0;
+        if (!lg->mw_done) {   /* K_f0 and the mass are identified once */
+            lg->mw_on = 0;
+            lg->mw_nb = lg->mw_ne = -1;
+        }
         if (lg->n_still * h < s->t_still) {
             /* wait */
         } else if (!lg->identified) {
@@ -521,6 +647,9 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             lg->v = flux_v_hat(ob);
             if (levitate) {
                 start_rise(lg, t, lg->z, lg->v);
+            } else if (s->identify_mass) {   /* an identification flight to z_ce and back */
+                lg->hop = 1;
+                start_rise(lg, t, lg->z, lg->v);
             } else {
                 lg->hop = 1;
                 lg->xi = 0.0;
@@ -531,19 +660,29 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             lg->phase = OBS_IDLE;
         }
     } else if (ph == OBS_RISE) {
-        if (t - lg->t0 >= s->T_rise) {
+        if (t - lg->t0 >= lg->T_cur) {
             lg->phase = OBS_HOVER;
             lg->t0 = t;
+            if (lg->mw_on && lg->mw_nb < 0) {   /* the rise's window ends in the hover */
+                int d = lg->mw_d, N = (int)rint(s->T_mass / h);
+                int N_s = (int)rint(s->T_settle / h);
+                lg->mw_nb = lg->mw_n + (d >= N_s ? d : N_s);
+                lg->mw_ne = lg->mw_nb + (2 * d >= N ? 2 * d : N);
+                if (lg->mw_nb - d == lg->mw_n) lg->mw[2] = ob->Lambda;   /* end block starts */
+            }
         }
     } else if (ph == OBS_HOVER) {
-        if (!levitate) {
+        if (levitate) lg->hop = 0;   /* the identification flight becomes the flight */
+        if (!levitate && (!lg->hop || lg->w3_on)) {   /* (identified: back down) */
             lg->phase = OBS_DESCENT;
             lg->t0 = t;
             quintic_init(&lg->traj, s->z_ce, 0.0, s->z_approach, -s->v_approach, s->T_descent);
+        } else if (s->identify && t - lg->t0 >= s->T_settle && s->identify_mass) {
+            if (lg->mw_done) hover_mass(lg, i, h);
         } else if (s->identify && t - lg->t0 >= s->T_settle) {
             double i_d = d_current(i, lg->c);
             if (i_d != 0.0) {
-                double K_inst = (s->m * s->g / i_d + lg->k * ob->Lambda) / 3.0;
+                double K_inst = (lg->m_hat * s->g / i_d + lg->k * ob->Lambda) / 3.0;
                 ob->K_hat += (h / s->T_K) * (K_inst - ob->K_hat);
             }
         }
@@ -557,7 +696,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             lg->armed = 1;
         }
         if (lg->armed && lg->n_still * h >= s->t_contact) {
-            double F_max = OBS_RELEASE_START * s->m * s->g;
+            double F_max = OBS_RELEASE_START * lg->m_hat * s->g;
             lg->phase = OBS_RELEASE;
             lg->t0 = t;
             lg->F_rel = lg->F <= F_max ? lg->F : F_max;

@@ -3,10 +3,12 @@
 #ifndef OBSERVER_H
 #define OBSERVER_H
 
+#include "names.h"
+
 #include <stdint.h>
 
 #include "commutation.h"
-#include "rng.h"
+#include "noise.h"
 
 #define OBS_STREAM_MEAS 30       /* the controller's own measurement error */
 #define OBS_STREAM_ADC_U 31      /* its ADC's input noise */
@@ -18,6 +20,9 @@
 #define OBS_G_YAW 0.9950304
 #define OBS_RELEASE_START 0.95
 #define OBS_WINDOW_ITERATIONS 3  /* fixed-point passes of the in-flight K_hat */
+#define OBS_MASS_ITERATIONS 5    /* fixed-point passes of the mass window */
+#define OBS_MASS_START_EDGE 2e-3 /* [s] ... at its start (short: the rise's jerk is there) */
+#define OBS_MASS_EDGE 5e-3       /* [s] the flux differences giving the mass window's speeds */
 #define OBS_WINDOW_EDGE 1e-3     /* [s] the flux differences giving the window's end speeds */   /* the release ramp starts at most at this fraction of m g */
 
 enum { OBS_IDLE, OBS_RAMP, OBS_RISE, OBS_HOVER, OBS_DESCENT, OBS_APPROACH, OBS_RELEASE };
@@ -33,6 +38,8 @@ typedef struct {
     double i_max;              /* [A] limit of every coil's current (limits.h) */
     int attitude;              /* observe and control roll, pitch and yaw */
     double f_att, Ixx, Iyy, Izz, t_still;
+    int identify_mass;         /* K_f0 and the mass from two windows in flight */
+    double T_mass, T_correct;
 } ObserverSettings;
 
 /* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw) */
@@ -71,6 +78,12 @@ typedef struct {
     double P[3][12], kp_a, kd_a, J[3];   /* attitude patterns and loop gains */
     AttitudeObserver att;
     double v_still;              /* the speed low-passed over T_v while idle */
+    double m_hat, T_cur;         /* the mass the force assumes; the current rise's length */
+    double mw[10];               /* mass window: Lambda at 0, d, nb - d, nb, ne - d, ne; A1, B1, A2, B2 */
+    int mw_on, mw_done, mw_n, mw_d, mw_da, mw_nb, mw_ne;
+    double mw_j;                 /* the planned jerk at the start's speed */
+    int w3_on;
+    double w3[4];                /* hover window: A, B, T, start speed */
     double theta[3], omega[3];   /* estimated roll, pitch, yaw [rad] and rates [rad/s] */
 } ObserverLogic;
 
