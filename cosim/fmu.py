@@ -91,6 +91,7 @@ class ModelInfo:
     # output -> the variables it depends on directly at a communication point (ModelStructure
     # Outputs); None where undeclared, which FMI reads as every input
     dependencies: dict[str, tuple[str, ...] | None] = field(default_factory=dict)
+    kinds: tuple[str, ...] = ("CoSimulation",)   # the interfaces it offers (cosim runs CS)
 
     @property
     def fmi(self) -> int:
@@ -122,8 +123,9 @@ def unsafe_entry(name: str) -> bool:
     return False
 
 
-def read_model_info(path: str | os.PathLike) -> ModelInfo:
-    """Read an FMU's interface; raise FmuReadError with a readable message on any problem."""
+def read_model_info(path: str | os.PathLike, cosimulation: bool = True) -> ModelInfo:
+    """Read an FMU's interface; raise FmuReadError with a readable message on any problem.
+    cosimulation=False (cosim info) also reads a Model Exchange-only FMU."""
     path = Path(path)
     try:
         os.stat(path)
@@ -164,10 +166,18 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
     if md.fmiVersion not in ("2.0", "3.0"):
         raise FmuReadError(f"FMI version {md.fmiVersion} not supported (need 2.0 or 3.0): "
                            f"{path}")
-    if md.coSimulation is None:
+    kinds = tuple(k for k, el in (("CoSimulation", md.coSimulation),
+                                  ("ModelExchange", md.modelExchange)) if el is not None)
+    if md.coSimulation is None and (cosimulation or md.modelExchange is None):
+        if md.modelExchange is not None:
+            raise FmuReadError(f"{path.name} is a Model Exchange FMU (no <CoSimulation>): "
+                               "cosim is a co-simulation master and runs co-simulation FMUs "
+                               "only; integrate it with a Model Exchange host (e.g. "
+                               f"fmpy.simulate_fmu(..., fmi_type='ModelExchange')): {path}")
         raise FmuReadError(f"FMU does not support co-simulation: {path}")
     fmi = 3 if md.fmiVersion == "3.0" else 2
-    ident = md.coSimulation.modelIdentifier
+    cs = md.coSimulation or md.modelExchange   # info of a Model Exchange-only FMU
+    ident = cs.modelIdentifier
     plat = fmpy.platform_tuple if fmi == 3 else fmpy.platform
     binary = f"binaries/{plat}/{ident}{fmpy.sharedLibraryExtension}"
     if binary not in names:
@@ -197,7 +207,8 @@ def read_model_info(path: str | os.PathLike) -> ModelInfo:
             **({"hasEventMode": md.coSimulation.hasEventMode,
                 "mightReturnEarlyFromDoStep": md.coSimulation.mightReturnEarlyFromDoStep}
                if fmi == 3 else {}),
-        },
+        } if md.coSimulation is not None else {},
+        kinds=kinds,
         problems=problems,
         binary=binary,
     )

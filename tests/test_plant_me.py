@@ -358,3 +358,30 @@ def test_fmpy_amplifier_error_at_time_events(me_fmu):
     assert dz <= 5 * n * rtol * NOMINAL_Z
     assert np.abs(at(r, times, "vz") - vz).max() <= 5 * n * rtol * NOMINAL_V
     assert np.abs(np.array(run_cs("takeoff", 1e-6, times)["z"][:10]) - z).max() > 100 * dz
+
+
+# --- cosim (a co-simulation master): shows both kinds, refuses Model Exchange-only ---------
+def test_cosim_info_shows_the_kinds(me_fmu, native_fmus, capsys):
+    from cosim.cli import main
+    assert main(["info", me_fmu]) == 0
+    assert "kinds: model exchange (cosim runs co-simulation only)" in capsys.readouterr().out
+    assert main(["info", "--json", me_fmu]) == 0
+    assert '"ModelExchange"' in capsys.readouterr().out
+    assert main(["info", str(native_fmus["MaglevPlanarMotor"])]) == 0
+    assert "  kinds: co-simulation\n" in capsys.readouterr().out
+
+
+def test_cosim_refuses_a_model_exchange_fmu(me_fmu, tmp_path, capsys):
+    """exit 2 naming the FMU and why (the scenario checks read every FMU first)."""
+    import json
+
+    from cosim.cli import main
+    sc = tmp_path / "me.json"
+    sc.write_text(json.dumps({"format": "1.0", "fmus": {"plant": {"path": me_fmu}},
+                              "connections": [],
+                              "experiment": {"start": 0.0, "stop": 1e-4, "step": 1e-5,
+                                             "unconnected_inputs": "use-start"}}))
+    assert main(["check", str(sc)]) == 2
+    err = capsys.readouterr().err
+    assert "MaglevPlanarMotorME.fmu is a Model Exchange FMU (no <CoSimulation>)" in err
+    assert "cosim is a co-simulation master" in err
