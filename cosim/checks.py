@@ -21,9 +21,10 @@ import posixpath
 import re
 from dataclasses import dataclass, field
 
+from .connections import Connection, ConnectionChecks
 from .enums import resolve as resolve_enum
 from .errors import BadInput, Issue, shown
-from .fmu import KIND_CTYPE, FmuReadError, ModelInfo, Variable, read_model_info, type_label
+from .fmu import FmuReadError, ModelInfo, Variable, read_model_info
 from .plotspec import check_plots
 from .scenario import (
     Scenario,
@@ -31,45 +32,11 @@ from .scenario import (
     expand_pattern,
     is_pattern,
     split_name,
-    substitute,
-    wildcard_count,
 )
+from .values import a_or_an, as_json, connectable, json_kind, range_note, type_words, value_fits
 
 GRID_TOL = 1e-6  # tolerance, in steps, for a time to count as a grid point
 MAX_STEPS = 10**9  # a run of more steps would not end in any sensible time (~1e7 steps/s)
-
-CONNECTABLE = ("Real", "Integer", "Enumeration", "Boolean")   # FMI 2 (see connectable)
-REAL_TYPES = ("Real", "Float64", "Float32")
-INT_TYPES = ("Integer", "Enumeration", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
-             "Int64", "UInt64")
-
-
-def connectable(v: Variable) -> bool:
-    """Whether the loop can move (connect, record, plot) the variable's values."""
-    return v.kind is not None
-
-
-def _int_range(v: Variable) -> tuple[int, int]:
-    import ctypes
-
-    c = KIND_CTYPE[v.kind]
-    bits = 8 * ctypes.sizeof(c)
-    signed = c(-1).value == -1
-    return (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if signed else (0, (1 << bits) - 1)
-
-
-@dataclass
-class Connection:
-    src: str  # instance
-    src_var: Variable
-    dst: str
-    dst_var: Variable
-    origin: str  # JSON path of the scenario entry
-    pattern: str | None = None  # "a.x_* -> b.x_*" when expanded from a pattern
-
-    @property
-    def label(self) -> str:
-        return f"{self.src}.{self.src_var.name} -> {self.dst}.{self.dst_var.name}"
 
 
 @dataclass
@@ -101,69 +68,8 @@ class Checked:
         return self.scenario.start + k * self.scenario.step
 
 
-def value_fits(var: Variable, value) -> bool:
-    if var.type in REAL_TYPES:
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-    if var.type in INT_TYPES:
-        if not isinstance(value, int) or isinstance(value, bool):
-            return False
-        if var.kind is None:
-            return True
-        lo, hi = _int_range(var)
-        return lo <= value <= hi
-    if var.type == "Boolean":
-        return isinstance(value, bool)
-    if var.type == "String":
-        return isinstance(value, str)
-    return False
 
-
-def _type_words(v: Variable) -> str:
-    return type_label(v) if v.fmi == 3 else v.type
-
-
-def _range_note(v: Variable, value) -> str:
-    if v.type in INT_TYPES and v.kind is not None and isinstance(value, int) \
-            and not isinstance(value, bool):
-        lo, hi = _int_range(v)
-        return f" (out of its range {lo} .. {hi})"
-    return ""
-
-
-SAME_KIND = ("FMI 2 Real = FMI 3 Float64, FMI 2 Integer = FMI 3 Int32 and Boolean = Boolean "
-             "connect across versions; other types only to the same type")
-
-
-def _same_kind_note(s: Variable, d: Variable) -> str:
-    if "Enumeration" in (s.type, d.type):
-        if s.type == d.type:     # across versions: int (FMI 2) and Int64 (FMI 3)
-            return ("an FMI 2 Enumeration (int) and an FMI 3 Enumeration (Int64) are "
-                    "different sizes; " + SAME_KIND)
-        return "an Enumeration connects only to the same enumeration; " + SAME_KIND
-    return SAME_KIND
-
-
-def _json_kind(value) -> str:
-    if isinstance(value, bool):
-        return "boolean"
-    if isinstance(value, int):
-        return "integer"
-    if isinstance(value, float):
-        return "number"
-    return "string"
-
-
-def _a(word: str) -> str:
-    return ("an " if word[0] in "aeiou" else "a ") + word
-
-
-def _fmt(value) -> str:
-    import json
-
-    return json.dumps(value)
-
-
-class _Checker:
+class _Checker(ConnectionChecks):
     def __init__(self, sc: Scenario):
         self.sc = sc
         self.issues: list[Issue] = []
@@ -245,25 +151,6 @@ class _Checker:
             return None
         return n
 
-    def check_order(self, conns: list[Connection]) -> tuple[list[str], bool]:
-        names = list(self.sc.instances)
-        if self.sc.order is not None:
-            bad = False
-            for i, n in enumerate(self.sc.order):
-                if n not in names:
-                    bad = True
-                    hint = closest(n, names)
-                    self.err(f"order names unknown instance {n!r}"
-                             + (f" (closest: {', '.join(hint)})" if hint else ""),
-                             f"$.experiment.order[{i}]", fmu=n)
-            missing = [n for n in names if n not in self.sc.order]
-            if missing:
-                bad = True
-                self.err(f"order must list every instance; missing: {', '.join(missing)}",
-                         "$.experiment.order")
-            return (names if bad else list(self.sc.order)), False
-        return derive_order(names, [(c.src, c.dst) for c in conns]), True
-
     def check_parameters(self) -> dict[str, list[tuple[Variable, object]]]:
         out: dict[str, list[tuple[Variable, object]]] = {}
         for inst, spec in self.sc.instances.items():
@@ -282,7 +169,7 @@ class _Checker:
                              f"(FMI 3 arrays are not supported)", origin, inst, var)
                     continue
                 if v.causality not in ("parameter", "input"):
-                    self.err(f"cannot be given a start value: it is {_a(v.causality)} "
+                    self.err(f"cannot be given a start value: it is {a_or_an(v.causality)} "
                              f"(only parameters and inputs can)", origin, inst, var)
                     continue
                 if v.variability == "constant":
@@ -298,162 +185,13 @@ class _Checker:
                     self.err(why, origin, inst, var)
                     continue
                 if not value_fits(v, value):
-                    self.err(f"type mismatch: value {_fmt(value)} ({_json_kind(value)}) "
-                             f"for {v.type} variable{_range_note(v, value)} (no conversion is "
+                    self.err(f"type mismatch: value {as_json(value)} ({json_kind(value)}) "
+                             f"for {v.type} variable{range_note(v, value)} (no conversion is "
                              f"done)", origin, inst, var)
                     continue
                 out[inst].append((v, value))
         return out
 
-    def check_connections(self) -> list[Connection]:
-        conns: list[Connection] = []
-        for c in self.sc.connections:
-            si, sv = split_name(c.src)
-            di, dv = split_name(c.dst)
-            if is_pattern(si) or is_pattern(di):
-                self.err("wildcards are allowed in the variable part only", c.origin)
-                continue
-            s_info = self.instance(si, c.origin + ".from")
-            d_info = self.instance(di, c.origin + ".to")
-            if is_pattern(sv) or is_pattern(dv):
-                if wildcard_count(sv) != wildcard_count(dv):
-                    self.err(f"pattern {c.src!r} -> {c.dst!r}: both sides need the same "
-                             f"number of wildcards", c.origin)
-                    continue
-                if s_info is None or d_info is None:
-                    continue
-                conns += self.expand(c, si, sv, s_info, di, dv, d_info)
-                continue
-            s = self.variable(si, sv, c.origin + ".from", "output")
-            d = self.variable(di, dv, c.origin + ".to", "input")
-            if s is None or d is None:
-                continue
-            conn = Connection(si, s, di, d, c.origin)
-            if self.check_pair(conn):
-                conns.append(conn)
-        return conns
-
-    def expand(self, c, si, sv, s_info, di, dv, d_info) -> list[Connection]:
-        label = f"{c.src} -> {c.dst}"
-        srcs = expand_pattern(sv, [v.name for v in s_info.by_causality("output")])
-        dsts = expand_pattern(dv, [v.name for v in d_info.by_causality("input")])
-        if not srcs and not dsts:
-            self.err(f"pattern {label} matches no output of {si} and no input of {di}",
-                     c.origin)
-            return []
-        out = []
-        for cap, sname in srcs.items():
-            if cap not in dsts:
-                self.pattern_missing(di, substitute(dv, cap), d_info, c.origin + ".to", label,
-                                     f"{si}.{sname}", "input")
-                continue
-            conn = Connection(si, s_info.variables[sname], di, d_info.variables[dsts[cap]],
-                              c.origin, pattern=label)
-            if self.check_pair(conn):
-                out.append(conn)
-        for cap, dname in dsts.items():
-            if cap not in srcs:
-                self.pattern_missing(si, substitute(sv, cap), s_info, c.origin + ".from", label,
-                                     f"{di}.{dname}", "output")
-        return out
-
-    def pattern_missing(self, inst, var, info, origin, label, partner, wanted):
-        if self.sc.instances[inst].swapped:
-            self.swap_missing.setdefault(inst, []).append((var, origin))
-            return
-        names = [v.name for v in info.by_causality(wanted)]
-        hint = closest(var, names)
-        self.err(f"pattern {label}: {partner} has no partner: no {wanted} {var!r} in FMU "
-                 f"{info.path.name}" + (f"; closest names: {', '.join(hint)}" if hint else ""),
-                 origin, inst, var)
-
-    def check_pair(self, c: Connection) -> bool:
-        ok = True
-        where = c.origin + (f" (pattern {c.pattern})" if c.pattern else "")
-        s, d = c.src_var, c.dst_var
-        if s.causality != "output":
-            self.err(f"causality: {c.label}: the source is {_a(s.causality)}; connections go "
-                     f"from an output to an input", where, c.src, s.name)
-            ok = False
-        if d.causality != "input":
-            self.err(f"causality: {c.label}: the destination is {_a(d.causality)}; connections "
-                     f"go from an output to an input", where, c.dst, d.name)
-            ok = False
-        if not ok:
-            return False
-        fmi3 = 3 in (s.fmi, d.fmi)
-        label = type_label if fmi3 else (lambda v: v.type)   # FMI 2 only: the old words
-        if not fmi3 and not connectable(s):
-            self.err(f"{c.label}: {s.type} connections are not supported", where, c.src, s.name)
-            return False
-        for v, inst in ((s, c.src), (d, c.dst)):
-            if fmi3 and not connectable(v):
-                self.err(f"{c.label}: {type_label(v)} connections are not supported "
-                         f"({inst}.{v.name} is {_a(type_label(v))}; connectable: FMI 2 Real, "
-                         f"Integer, Enumeration, Boolean; FMI 3 Float32/64, (U)Int8..64, "
-                         f"Enumeration, Boolean, not arrays)", where, inst, v.name)
-                return False
-        if s.kind != d.kind or (s.type == "Enumeration") != (d.type == "Enumeration") or \
-                not connectable(d):
-            note = f"; {_same_kind_note(s, d)}" if fmi3 else ""
-            self.err(f"type mismatch: {c.label}: {label(s)} -> {label(d)} (no conversion is "
-                     f"done{note})", where, c.dst, d.name)
-            return False
-        if s.type == "Enumeration" and s.declared_type != d.declared_type:
-            self.err(f"type mismatch: {c.label}: enumeration {s.declared_type} -> "
-                     f"{d.declared_type}", where, c.dst, d.name)
-            return False
-        if s.unit != d.unit:
-            if s.unit and d.unit:
-                self.err(f"unit mismatch: {c.label}: {s.unit!r} -> {d.unit!r} "
-                         f"(no conversion is done)", where, c.dst, d.name)
-                return False
-            sev = "error" if self.sc.one_sided_units == "error" else "warning"
-            self.err(f"unit on one side only: {c.label}: {s.unit or 'no unit'} -> "
-                     f"{d.unit or 'no unit'}", where, c.dst, d.name, severity=sev)
-            return sev == "warning"
-        return True
-
-    def check_inputs(self, conns, start_values) -> None:
-        fed: dict[tuple[str, str], Connection] = {}
-        for c in conns:
-            key = (c.dst, c.dst_var.name)
-            if key in fed:
-                first = fed[key]
-                self.err(f"input fed twice: by {first.src}.{first.src_var.name} "
-                         f"({first.origin}) and by {c.src}.{c.src_var.name} ({c.origin})",
-                         c.origin, c.dst, c.dst_var.name)
-            else:
-                fed[key] = c
-        for inst, values in start_values.items():
-            for v, _ in values:
-                if (inst, v.name) in fed:
-                    c = fed[(inst, v.name)]
-                    origin = self.sc.instances[inst].parameters[v.name][1]
-                    self.err(f"input fed twice: connected from {c.src}.{c.src_var.name} "
-                             f"({c.origin}) and given a value here", origin, inst, v.name)
-        unread = set(self.sc.instances) - set(self.infos)
-        fed_by_unread = {c.dst.split(".", 1)[0] for c in self.sc.connections
-                         if c.src.split(".", 1)[0] in unread}
-        for inst, info in self.infos.items():
-            if inst in fed_by_unread:
-                continue    # fed by an FMU that could not be read: that error says it all
-            given = {v.name for v, _ in start_values.get(inst, [])}
-            given |= set(self.sc.instances[inst].parameters)  # bad ones were reported already
-            loose = [v.name for v in info.by_causality("input")
-                     if (inst, v.name) not in fed and v.name not in given]
-            if not loose:
-                continue
-            if self.sc.unconnected_inputs == "use-start":
-                self.err(f"inputs neither connected nor given a value, using the FMU's start "
-                         f"values: {', '.join(loose)}", f"$.fmus.{inst}", inst,
-                         severity="warning")
-            else:
-                self.err(f"inputs neither connected nor given a value: {', '.join(loose)} "
-                         f"(connect them, give them a value in fmus.{inst}.parameters, or set "
-                         f"experiment.unconnected_inputs to \"use-start\")", f"$.fmus.{inst}",
-                         inst)
-        self._fed = fed
 
     def check_events(self, n_steps: int | None) -> list[Event]:
         sc = self.sc
@@ -486,8 +224,8 @@ class _Checker:
                 self.err(why, e.origin + ".value", inst, var)
                 continue
             if not value_fits(v, value):
-                self.err(f"type mismatch: event value {_fmt(e.value)} ({_json_kind(e.value)}) "
-                         f"for {v.type} variable{_range_note(v, e.value)} (no conversion is "
+                self.err(f"type mismatch: event value {as_json(e.value)} ({json_kind(e.value)}) "
+                         f"for {v.type} variable{range_note(v, e.value)} (no conversion is "
                          f"done)", e.origin + ".value", inst, var)
                 continue
             if n_steps is None:
@@ -561,7 +299,7 @@ class _Checker:
             if v is None:
                 continue
             if not connectable(v):
-                self.err(f"{_type_words(v)} variables cannot be recorded", origin, inst, var)
+                self.err(f"{type_words(v)} variables cannot be recorded", origin, inst, var)
                 continue
             add(inst, v)
         check_plots(self.sc, self.variable, self.err, add, self.infos)
@@ -617,23 +355,6 @@ class _Checker:
             raise BadInput(self.issues)
         return Checked(self.sc, self.infos, conns, order, derived, n_steps, events, record,
                        start_values, warnings=list(self.issues))
-
-
-def derive_order(names: list[str], edges: list[tuple[str, str]]) -> list[str]:
-    """Topological order of the instances along connections (Kahn); on a cycle, the first
-    remaining instance in declaration order goes next. Deterministic."""
-    preds = {n: set() for n in names}
-    for s, d in edges:
-        if s != d:
-            preds[d].add(s)
-    order: list[str] = []
-    left = list(names)
-    while left:
-        ready = [n for n in left if not (preds[n] & set(left))]
-        nxt = ready[0] if ready else left[0]
-        order.append(nxt)
-        left.remove(nxt)
-    return order
 
 
 def check_scenario(sc: Scenario) -> Checked:

@@ -71,13 +71,17 @@ class Reference:
 @dataclass
 class PlotEvent:
     """Where a marker goes: each row at which `variable` changes (to one of `becomes`, when
-    given), moved by sum(scale * value at that row) of the `after` variables."""
+    given), moved by sum(scale * value at that row) of the `after` variables; or, with
+    `event`, the time of each of the scenario's timed events that sets that variable (to one
+    of `becomes`), e.g. a command input, which is not recorded."""
 
     name: str
-    variable: str
+    variable: str | None
     becomes: list | None
     after: list[tuple[str, float]]
     origin: str
+    event: str | None = None
+    times: list[float] = field(default_factory=list)    # resolved for `event`
 
 
 @dataclass
@@ -117,11 +121,11 @@ def _view(d: dict, base: View | None = None) -> View:
 
 def parse_plots(outputs: dict) -> list[PlotSpec]:
     """The PlotSpecs of a schema-valid `outputs` section."""
-    events = [PlotEvent(e["name"], e["variable"],
+    events = [PlotEvent(e["name"], e.get("variable"),
                         None if "becomes" not in e else
                         (e["becomes"] if isinstance(e["becomes"], list) else [e["becomes"]]),
                         [(a["variable"], float(a.get("scale", 1.0))) for a in e.get("after", [])],
-                        f"$.outputs.plot_events[{i}]")
+                        f"$.outputs.plot_events[{i}]", e.get("event"))
               for i, e in enumerate(outputs.get("plot_events", []))]
     params = list(outputs.get("plot_parameters", []))
     plots = []
@@ -173,15 +177,15 @@ class _PlotChecker:
 
     def recorded(self, qname: str, where: str, what: str = "plotted"):
         """The variable, added to the recording (None when it cannot be)."""
-        from .checks import _type_words, connectable
         from .scenario import split_name
+        from .values import connectable, type_words
 
         inst, var = split_name(qname)
         v = self.variable(inst, var, where)
         if v is None:
             return None
         if not connectable(v):
-            self.err(f"{_type_words(v)} variables cannot be {what}", where, inst, var)
+            self.err(f"{type_words(v)} variables cannot be {what}", where, inst, var)
             return None
         self.add(inst, v)
         return v
@@ -270,6 +274,10 @@ class _PlotChecker:
                 self.err(f"plot event {e.name!r} is also defined at {out[e.name].origin} "
                          "(give each its own name)", f"{e.origin}.name")
                 continue
+            if e.event is not None:
+                if self.scheduled(e):
+                    out[e.name] = e
+                continue
             names = [(e.variable, f"{e.origin}.variable")] + [
                 (var, f"{e.origin}.after[{j}].variable") for j, (var, _) in enumerate(e.after)]
             if not all([self.offered(q, where) for q, where in names]):
@@ -281,6 +289,20 @@ class _PlotChecker:
                     self.err(f"scale {scale!r} must be finite", f"{e.origin}.after[{j}].scale")
                 self.recorded(var, f"{e.origin}.after[{j}].variable", "added to a time")
         return out
+
+    def scheduled(self, e: PlotEvent) -> bool:
+        """An event marker: the times of the scenario's events that set e.event."""
+        if e.after:
+            self.err("after needs a recorded row: give variable instead of event",
+                     f"{e.origin}.after")
+            return False
+        e.times = sorted(ev.time for ev in self.sc.events if ev.variable == e.event
+                         and (e.becomes is None or any(_same(ev.value, b) for b in e.becomes)))
+        if not e.times:     # e.g. a variant that feeds the input by a connection instead
+            wanted = "" if e.becomes is None else f" to {' or '.join(map(str, e.becomes))}"
+            self.err(f"no timed event ($.events) sets {e.event}{wanted}: no marker",
+                     f"{e.origin}.event", severity="warning")
+        return True
 
     def caption(self, parameters: list[str]) -> str:
         """The scenario's name, the parameters the plot names and whatever the command line
@@ -303,6 +325,11 @@ class _PlotChecker:
         if changed:
             parts.append("changed: " + ", ".join(changed))
         return "; ".join(parts)
+
+
+def _same(a, b) -> bool:
+    """JSON values equal as JSON sees them (true is not 1)."""
+    return a == b and isinstance(a, bool) == isinstance(b, bool)
 
 
 def _number(v) -> str:

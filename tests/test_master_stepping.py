@@ -242,7 +242,7 @@ def test_default_records_all_outputs_and_writes_summary(master_scenario, tmp_pat
 
 
 def test_derived_order_breaks_cycles_by_declaration_order():
-    from cosim.checks import derive_order
+    from cosim.connections import derive_order
 
     assert derive_order(["b", "a", "c"], [("a", "b"), ("b", "c"), ("c", "a")]) == ["b", "c", "a"]
     assert derive_order(["a", "b", "x"], [("a", "b"), ("b", "a"), ("x", "a")]) == ["x", "a", "b"]
