@@ -25,14 +25,9 @@ from .connections import Connection, ConnectionChecks
 from .enums import resolve as resolve_enum
 from .errors import BadInput, Issue, shown
 from .fmu import FmuReadError, ModelInfo, Variable, read_model_info
+from .names import closest, expand_pattern, is_pattern, split_name
 from .plotspec import check_plots
-from .scenario import (
-    Scenario,
-    closest,
-    expand_pattern,
-    is_pattern,
-    split_name,
-)
+from .scenario import Scenario
 from .values import a_or_an, as_json, connectable, json_kind, range_note, type_words, value_fits
 
 GRID_TOL = 1e-6  # tolerance, in steps, for a time to count as a grid point

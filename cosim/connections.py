@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from .fmi import type_label
 from .fmu import Variable
-from .scenario import closest, expand_pattern, is_pattern, split_name, substitute, wildcard_count
+from .names import closest, expand_pattern, is_pattern, split_name, substitute, wildcard_count
 from .values import a_or_an, connectable, same_kind_note
 
 

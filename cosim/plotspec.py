@@ -165,7 +165,7 @@ class _PlotChecker:
         """Whether a plot's decoration (reference, offset, marker, caption parameter) can be
         drawn: an FMU swapped in by --fmu may lack its variable, and the plot then goes
         without it (a warning) instead of refusing the run."""
-        from .scenario import split_name
+        from .names import split_name
 
         inst, var = split_name(qname)
         spec, info = self.sc.instances.get(inst), self.infos.get(inst)
@@ -177,7 +177,7 @@ class _PlotChecker:
 
     def recorded(self, qname: str, where: str, what: str = "plotted"):
         """The variable, added to the recording (None when it cannot be)."""
-        from .scenario import split_name
+        from .names import split_name
         from .values import connectable, type_words
 
         inst, var = split_name(qname)
@@ -197,7 +197,7 @@ class _PlotChecker:
             return float(value)
         if not self.offered(value, where):
             return None
-        from .scenario import split_name
+        from .names import split_name
 
         inst, var = split_name(value)
         v = self.variable(inst, var, where)
@@ -341,7 +341,7 @@ def _number(v) -> str:
 def check_plots(sc, variable, err, add, infos: dict) -> None:
     """Check sc.plots against the FMUs and resolve them (scales, reference values, markers,
     captions); every variable they read joins the recording (add)."""
-    from .scenario import closest_hint
+    from .names import closest_hint
 
     if not sc.plots:
         return
