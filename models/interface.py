@@ -467,6 +467,12 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
     "T_mass": ("s", "identify_mass: the hover window of the first solve (also the hover "
                "window's least length before it refines)"),
     "T_correct": ("s", "identify_mass: the quintic from the corrected height estimate to z_ce"),
+    "offset_u": ("V", "sensing option: each u reading's constant offset, drawn once per "
+                 "channel from the seed, uniform on +-offset_u (0: none)"),
+    "offset_i": ("A", "sensing option: each i reading's constant offset, drawn once per "
+                 "channel from the seed, uniform on +-offset_i (0: none)"),
+    "T_cal": ("s", "the readings' offsets calibrated at rest with no current, averaged over "
+              "T_cal after t_still before the first ramp, and subtracted (0: none)"),
 }
 
 

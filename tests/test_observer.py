@@ -215,7 +215,7 @@ def test_off_nominal_run_meets_the_targets(off_nominal_run):
     assert rec["phase"][int(round((t_up + 0.01) / 1e-5))] == RISE
 
 
-@pytest.mark.parametrize("option", ["none", "attitude", "mass"])
+@pytest.mark.parametrize("option", ["none", "attitude", "stage"])
 def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     """Both logics fed the same recorded voltages and currents (a closed loop of the Python
     flavour through a whole takeoff; reading errors and a 16-bit ADC with 1 LSB rms noise
@@ -223,16 +223,18 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     Python, libm's in C: a few ulps). With the attitude loops and the stillness wait on,
     the voltages read carry a made-up attitude EMF (mV sines per coil of A and C, and
     opposite ones on B and D, which the height's sum over B and D does not see) on top of
-    the held plant's, so that the attitude currents are not only noise. With the mass
-    identified, the run reaches the solve, the corrective rise and the hover refinement."""
-    attitude = option == "attitude"
+    the held plant's, so that the attitude currents are not only noise. The stage's set
+    (attitude, mass identified, per-channel offsets calibrated at rest) reaches the
+    calibration, the solve, the corrective rise and the hover refinement."""
+    attitude = option != "none"
     extra = {"attitude": {"attitude": True, "t_still": 2e-3},
-             "mass": {"identify_mass": True, "ramp_start": 0.8, "ramp_rate": 2.0,
-                      "ramp_end": 1.25}}.get(option, {})
+             "stage": {"attitude": True, "t_still": 5e-3, "identify_mass": True,
+                       "ramp_start": 0.8, "ramp_rate": 3.0, "ramp_end": 1.25,
+                       "offset_u": 2e-3, "offset_i": 1e-3, "T_cal": 5e-3}}.get(option, {})
     s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0, **extra)
     plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
     logic = ObserverLogic(s)
-    n, h, k_up = (38000 if option == "mass" else 35000), 1e-5, 17000
+    n, h, k_up = (38000 if option == "stage" else 35000), 1e-5, 17000
     u = np.zeros((n, 12))
     i = np.zeros((n, 12))
     lev = np.zeros(n, dtype=np.int32)
@@ -248,8 +250,9 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
                       logic.obs.R_hat, logic.z_ref)
         py[k, 8:] = logic.currents()
         plant.step(logic.currents(), h)
-    if option == "mass":    # ramp, the identification flight's rise, solve, hover refining
+    if option == "stage":   # ramp, the identification flight's rise, solve, hover refining
         assert set(py[:, 1].astype(int).tolist()) >= {1, 2, 3}
+        assert logic.calibrated and logic.cal[0] != 0.0
         assert logic.mw_done and logic.w3_on and logic.w3[2] > s.T_mass
     else:
         assert set(py[:, 1].astype(int).tolist()) >= {0, 1, 2, 5, 6}   # ramp, hop, rise

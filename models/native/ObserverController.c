@@ -73,6 +73,9 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.identify_mass = v->i[VR_identify_mass];
     s.T_mass = v->r[VR_T_mass];
     s.T_correct = v->r[VR_T_correct];
+    s.offset_u = v->r[VR_offset_u];
+    s.offset_i = v->r[VR_offset_i];
+    s.T_cal = v->r[VR_T_cal];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;

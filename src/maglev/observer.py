@@ -60,6 +60,7 @@ MASS_START_EDGE = 2e-3         # [s] ... at its start (short: the rise's jerk is
 RELEASE_START = 0.95           # the release ramp starts at most at this fraction of m g
 STREAM_MEAS = 30               # the controller's own measurement error (noise.py streams)
 STREAM_ADC_U, STREAM_ADC_I = 31, 32   # its ADC's input noise
+STREAM_OFFSET = 33             # its channels' constant offsets (drawn once)
 ADC_BITS_MAX = 32
 # torque per ampere at z = 0 of the attitude patterns (the wrench matrix of the paper's
 # geometry, maglev.wrench; the same at every (x, y) for the first harmonic): roll (c on A,
@@ -119,6 +120,9 @@ class ObserverSettings(NamedTuple):
     identify_mass: bool = False             # K_f0 and the mass from two windows in flight
     T_mass: float = 0.01                    # [s] the second window, at the hover's start
     T_correct: float = 0.02                 # [s] the quintic to z_ce after that solve
+    offset_u: float = 0.0                   # [V] half-width of each u channel's offset
+    offset_i: float = 0.0                   # [A] half-width of each i channel's offset
+    T_cal: float = 0.0                      # [s] offsets calibrated at rest (0: none)
 
 
 def _finite(name, v, positive):
@@ -134,7 +138,7 @@ def check_settings(s: ObserverSettings) -> None:
                  "v_approach", "f_bw", "T_id", "T_K", "T_hold", "ramp_start", "ramp_rate", "z_lift",
                  "t_contact", "T_v", "T_off"):
         _finite(name, getattr(s, name), True)
-    for name in ("T_settle", "meas_err", "t_still"):
+    for name in ("T_settle", "meas_err", "t_still", "offset_u", "offset_i", "T_cal"):
         _finite(name, getattr(s, name), False)
     for name in ("f_att", "Ixx", "Iyy", "Izz", "T_mass", "T_correct"):
         _finite(name, getattr(s, name), True)
@@ -333,6 +337,12 @@ class ObserverLogic:
                                  s.seed, width=12, stream=STREAM_ADC_U)   # in LSB / noise
         self.adc_i = ErrorStream(s.adc_noise * self.lsb_i if self.bits else 0.0, "gaussian",
                                  s.seed, width=12, stream=STREAM_ADC_I)
+        # each reading's constant offset (uniform on +-offset_u, +-offset_i, one per channel)
+        o = [0.0] * 24
+        if s.offset_u > 0.0 or s.offset_i > 0.0:
+            o = ErrorStream(1.0, "uniform", s.seed, width=24, stream=STREAM_OFFSET).draw().tolist()
+        self.off_u = [s.offset_u * o[j] for j in range(12)]
+        self.off_i = [s.offset_i * o[12 + j] for j in range(12)]
         self.P = attitude_patterns(s.x_hat, s.y_hat, s.tau)
         wa = 2.0 * math.pi * s.f_att
         self.kp_a, self.kd_a = wa * wa, 2.0 * wa
@@ -359,6 +369,10 @@ class ObserverLogic:
         self.z_ref = self.v_ref = 0.0
         self.z = self.v = self.v_f = 0.0
         self.v_still = 0.0                # the speed low-passed over T_v while idle
+        self.cal = [0.0] * 24             # the offsets calibrated at rest (u, i)
+        self.cal_sum = [0.0] * 24
+        self.n_cal = self.n_cal_sum = 0
+        self.calibrated = s.T_cal <= 0.0
         self.gain = 1.0                   # identified amplifier gain
         self.sums = [0.0, 0.0, 0.0, 0.0]  # sum u i, sum i^2, sum i i_cmd, sum i_cmd^2
         self.win = [0.0, 0.0, 0.0, 0.0, 0.0]  # in-flight window: Lambda at 0, d, N-d; A, B
@@ -514,6 +528,20 @@ class ObserverLogic:
             self._start_rise(t, self.z, self.v, s.T_correct)
             self.w3_on = False
 
+    def _calibrate(self, u, i, h: float):
+        """At rest with no current, every reading is its offset: their means over T_cal,
+        after t_still (a mover set down tilted falls first, its EMF would count)."""
+        self.n_cal += 1
+        if self.n_cal * h <= self.s.t_still:
+            return
+        for j in range(12):
+            self.cal_sum[j] += u[j]
+            self.cal_sum[12 + j] += i[j]
+        self.n_cal_sum += 1
+        if self.n_cal_sum * h >= self.s.T_cal:
+            self.cal = [self.cal_sum[j] / self.n_cal_sum for j in range(24)]
+            self.calibrated = True
+
     def _rise_excess(self, K: float, h: float) -> float:
         """g T1 + v_b - v_a of the rise's window for the force constant K; the start's
         mean speed is its midpoint's + (d h)^2 / 24 jerk (the planned one)."""
@@ -553,6 +581,9 @@ class ObserverLogic:
     # --- one sample -----------------------------------------------------------------------
     def update(self, t: float, u, i, levitate: bool, h: float) -> int:
         s, ob = self.s, self.obs
+        if s.offset_u > 0.0 or s.offset_i > 0.0:
+            u = [u[j] + self.off_u[j] for j in range(12)]
+            i = [i[j] + self.off_i[j] for j in range(12)]
         if s.meas_err > 0.0:
             e = self.meas.draw().tolist()
             u = [u[j] * (1.0 + e[j]) for j in range(12)]
@@ -562,6 +593,11 @@ class ObserverLogic:
             u = [adc_read(u[j], self.noise_u[j] * nu[j], self.lsb[j], self.bits)
                  for j in range(12)]
             i = [adc_read(i[j], ni[j], self.lsb_i, self.bits) for j in range(12)]
+        if s.T_cal > 0.0:
+            if not self.calibrated and self.phase == IDLE:
+                self._calibrate(u, i, h)
+            u = [u[j] - self.cal[j] for j in range(12)]
+            i = [i[j] - self.cal[12 + j] for j in range(12)]
         ob.update(u, i, h)
         if s.attitude:
             self.att.update(u, i, ob.R_hat, h)
@@ -599,7 +635,7 @@ class ObserverLogic:
             if not self.mw_done:      # K_f0 and the mass are identified once
                 self.mw_on = False
                 self.mw_nb = self.mw_ne = -1
-            if self.n_still * h < s.t_still:
+            if self.n_still * h < s.t_still or not self.calibrated:
                 pass
             elif not self.identified:
                 self.phase, self.t0, self.t_q = RAMP, t, -1.0

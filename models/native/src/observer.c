@@ -41,7 +41,10 @@ int observer_check(const ObserverSettings *s, char *msg) {
         check_non_negative("t_still", s->t_still, msg) ||
         check_positive("f_att", s->f_att, msg) || check_positive("Ixx", s->Ixx, msg) ||
         check_positive("Iyy", s->Iyy, msg) || check_positive("Izz", s->Izz, msg) ||
-        check_positive("T_mass", s->T_mass, msg) || check_positive("T_correct", s->T_correct, msg))
+        check_positive("T_mass", s->T_mass, msg) || check_positive("T_correct", s->T_correct, msg) ||
+        check_non_negative("offset_u", s->offset_u, msg) ||
+        check_non_negative("offset_i", s->offset_i, msg) ||
+        check_non_negative("T_cal", s->T_cal, msg))
         return 1;
     if (!(s->z_approach < s->z_ce))
         return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_approach",
@@ -235,6 +238,21 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
         error_stream_init(&lg->adc_i, lg->bits ? s->adc_noise * lg->lsb_i : 0.0, "gaussian",
                           s->seed, 12, OBS_STREAM_ADC_I, msg))
         return 1;
+    {   /* each reading's constant offset (uniform on +-offset_u, +-offset_i, per channel) */
+        double o[24];
+        int j;
+        for (j = 0; j < 24; j++) o[j] = 0.0;
+        if (s->offset_u > 0.0 || s->offset_i > 0.0) {
+            ErrorStream st;
+            if (error_stream_init(&st, 1.0, "uniform", s->seed, 24, OBS_STREAM_OFFSET, msg))
+                return 1;
+            error_stream_draw(&st, o);
+        }
+        for (j = 0; j < 12; j++) {
+            lg->off_u[j] = s->offset_u * o[j];
+            lg->off_i[j] = s->offset_i * o[12 + j];
+        }
+    }
     attitude_patterns(s->x_hat, s->y_hat, s->tau, lg->P);
     w = 2.0 * PI * s->f_att;
     lg->kp_a = w * w;
@@ -271,6 +289,9 @@ void observer_reset(ObserverLogic *lg) {
     lg->z_ref = lg->v_ref = 0.0;
     lg->z = lg->v = lg->v_f = 0.0;
     lg->v_still = 0.0;
+    for (j = 0; j < 24; j++) lg->cal[j] = lg->cal_sum[j] = 0.0;
+    lg->n_cal = lg->n_cal_sum = 0;
+    lg->calibrated = s->T_cal <= 0.0;
     lg->m_hat = s->m;
     lg->T_cur = s->T_rise;
     for (j = 0; j < 10; j++) lg->mw[j] = 0.0;
@@ -386,6 +407,22 @@ static void flight_window(ObserverLogic *lg, double t, const double i[12], doubl
         lg->z = flux_z_hat(ob);
         lg->v = flux_v_hat(ob);
         lg->win_done = 1;
+    }
+}
+
+/* at rest with no current every reading is its offset: the means over T_cal after t_still */
+static void calibrate(ObserverLogic *lg, const double u[12], const double i[12], double h) {
+    int j;
+    lg->n_cal += 1;
+    if (lg->n_cal * h <= lg->s.t_still) return;
+    for (j = 0; j < 12; j++) {
+        lg->cal_sum[j] += u[j];
+        lg->cal_sum[12 + j] += i[j];
+    }
+    lg->n_cal_sum += 1;
+    if (lg->n_cal_sum * h >= lg->s.T_cal) {
+        for (j = 0; j < 24; j++) lg->cal[j] = lg->cal_sum[j] / lg->n_cal_sum;
+        lg->calibrated = 1;
     }
 }
 
@@ -573,12 +610,18 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
     int j, ph;
     memcpy(u, u_in, sizeof u);
     memcpy(i, i_in, sizeof i);
+    if (s->offset_u > 0.0 || s->offset_i > 0.0) {
+        for (j = 0; j < 12; j++) {
+            u[j] += lg->off_u[j];
+            i[j] += lg->off_i[j];
+        }
+    }
     if (s->meas_err > 0.0) {
         double e[24];
         error_stream_draw(&lg->meas, e);
         for (j = 0; j < 12; j++) {
-            u[j] = u_in[j] * (1.0 + e[j]);
-            i[j] = i_in[j] * (1.0 + e[12 + j]);
+            u[j] = u[j] * (1.0 + e[j]);
+            i[j] = i[j] * (1.0 + e[12 + j]);
         }
     }
     if (lg->bits) {
@@ -588,6 +631,13 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
         for (j = 0; j < 12; j++) {
             u[j] = obs_adc_read(u[j], lg->noise_u[j] * nu[j], lg->lsb[j], lg->bits);
             i[j] = obs_adc_read(i[j], ni[j], lg->lsb_i, lg->bits);
+        }
+    }
+    if (s->T_cal > 0.0) {
+        if (!lg->calibrated && lg->phase == OBS_IDLE) calibrate(lg, u, i, h);
+        for (j = 0; j < 12; j++) {
+            u[j] -= lg->cal[j];
+            i[j] -= lg->cal[12 + j];
         }
     }
     flux_update(ob, u, i, h);
@@ -629,7 +679,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             lg->mw_on = 0;
             lg->mw_nb = lg->mw_ne = -1;
         }
-        if (lg->n_still * h < s->t_still) {
+        if (lg->n_still * h < s->t_still || !lg->calibrated) {
             /* wait */
         } else if (!lg->identified) {
             lg->phase = OBS_RAMP;

@@ -11,6 +11,7 @@
 #define OBS_STREAM_MEAS 30       /* the controller's own measurement error */
 #define OBS_STREAM_ADC_U 31      /* its ADC's input noise */
 #define OBS_STREAM_ADC_I 32
+#define OBS_STREAM_OFFSET 33     /* its channels' constant offsets (drawn once) */
 #define OBS_ADC_BITS_MAX 32
 /* torque per ampere at z = 0 of the roll, pitch and yaw patterns (observer.py G_ROLL..) */
 #define OBS_G_ROLL (-0.9950304)
@@ -38,6 +39,7 @@ typedef struct {
     double f_att, Ixx, Iyy, Izz, t_still;
     int identify_mass;         /* K_f0 and the mass from two windows in flight */
     double T_mass, T_correct;
+    double offset_u, offset_i, T_cal;   /* per-channel offsets' half-widths; calibration */
 } ObserverSettings;
 
 /* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw) */
@@ -82,6 +84,9 @@ typedef struct {
     double mw_j;                 /* the planned jerk at the start's speed */
     int w3_on;
     double w3[4];                /* hover window: A, B, T, start speed */
+    double off_u[12], off_i[12]; /* each reading's constant offset */
+    double cal[24], cal_sum[24]; /* the offsets calibrated at rest (u, i) */
+    int n_cal, n_cal_sum, calibrated;
     double theta[3], omega[3];   /* estimated roll, pitch, yaw [rad] and rates [rad/s] */
 } ObserverLogic;
 
