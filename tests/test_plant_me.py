@@ -262,14 +262,25 @@ def test_c_me_equals_python(physics_lib, case):
 NOMINAL_Z, NOMINAL_V = 1e-3, 1e-2     # the FMU's state nominals (CVode's atol = rtol x these)
 
 
-@pytest.fixture(scope="module")
-def me_fmu(tmp_path_factory) -> str:
+def built_me(tmp_path_factory, fmi_version: int) -> str:
     from conftest import built_once
 
     from models.build_native_me import NAME, build_me
-    dest = built_once(tmp_path_factory, "fmus_native_me",
-                      lambda d: build_me(d, log=lambda *a: None))
+    dest = built_once(tmp_path_factory, f"fmus_native{'' if fmi_version == 2 else 3}_me",
+                      lambda d: build_me(d, log=lambda *a: None, fmi_version=fmi_version))
     return str(dest / f"{NAME}.fmu")
+
+
+@pytest.fixture(scope="module")
+def me_fmu(tmp_path_factory) -> str:
+    """MaglevPlanarMotorME.fmu, FMI 2"""
+    return built_me(tmp_path_factory, 2)
+
+
+@pytest.fixture(scope="module")
+def me3_fmu(tmp_path_factory) -> str:
+    """MaglevPlanarMotorME.fmu, FMI 3"""
+    return built_me(tmp_path_factory, 3)
 
 
 def input_signal(profile, switches, stop) -> np.ndarray:
@@ -300,16 +311,26 @@ def at(result, times, name) -> np.ndarray:
                      for tt in times])
 
 
-def test_fmu_validates_and_declares_model_exchange(me_fmu):
+def test_fmus_validate_and_declare_model_exchange(me_fmu, me3_fmu):
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
-    assert validate_fmu(me_fmu) == []
-    md = read_model_description(me_fmu)
-    assert md.modelExchange is not None and md.coSimulation is None
-    assert md.numberOfContinuousStates == 24 and md.numberOfEventIndicators == 2
-    states = [d.variable.derivative.name for d in md.derivatives]
-    assert states[:7] == ["x", "y", "z", "roll", "pitch", "yaw", "qd_x"] and \
-        states[-1] == "T_D3"
+    for fmu in (me_fmu, me3_fmu):
+        assert validate_fmu(fmu) == []
+        md = read_model_description(fmu)
+        assert md.modelExchange is not None and md.coSimulation is None
+        assert md.numberOfContinuousStates == 24 and md.numberOfEventIndicators == 2
+        states = [d.variable.derivative.name for d in md.derivatives]
+        assert states[:7] == ["x", "y", "z", "roll", "pitch", "yaw", "qd_x"] and \
+            states[-1] == "T_D3"
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_fmi3_me_equals_fmi2_me(me_fmu, me3_fmu, case):
+    """The same model file, the same ME core under both versions' signatures: fmpy's CVode
+    runs give the same bits."""
+    a, b = run_fmpy(me_fmu, case, 1e-8), run_fmpy(me3_fmu, case, 1e-8)
+    for name in ("time", "z", "vz", "v_impact", "contact"):
+        assert np.array_equal(a[name], b[name]), name
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -371,17 +392,18 @@ def test_cosim_info_shows_the_kinds(me_fmu, native_fmus, capsys):
     assert "  kinds: co-simulation\n" in capsys.readouterr().out
 
 
-def test_cosim_refuses_a_model_exchange_fmu(me_fmu, tmp_path, capsys):
+def test_cosim_refuses_a_model_exchange_fmu(me_fmu, me3_fmu, tmp_path, capsys):
     """exit 2 naming the FMU and why (the scenario checks read every FMU first)."""
     import json
 
     from cosim.cli import main
-    sc = tmp_path / "me.json"
-    sc.write_text(json.dumps({"format": "1.0", "fmus": {"plant": {"path": me_fmu}},
-                              "connections": [],
-                              "experiment": {"start": 0.0, "stop": 1e-4, "step": 1e-5,
-                                             "unconnected_inputs": "use-start"}}))
-    assert main(["check", str(sc)]) == 2
-    err = capsys.readouterr().err
-    assert "MaglevPlanarMotorME.fmu is a Model Exchange FMU (no <CoSimulation>)" in err
-    assert "cosim is a co-simulation master" in err
+    for fmu in (me_fmu, me3_fmu):
+        sc = tmp_path / "me.json"
+        sc.write_text(json.dumps({"format": "1.0", "fmus": {"plant": {"path": fmu}},
+                                  "connections": [],
+                                  "experiment": {"start": 0.0, "stop": 1e-4, "step": 1e-5,
+                                                 "unconnected_inputs": "use-start"}}))
+        assert main(["check", str(sc)]) == 2
+        err = capsys.readouterr().err
+        assert "MaglevPlanarMotorME.fmu is a Model Exchange FMU (no <CoSimulation>)" in err
+        assert "cosim is a co-simulation master" in err

@@ -55,6 +55,7 @@ static void publish_me(Values *v, PlantME *me) {
     plant_me_derivatives(me, dx);
     memcpy(&v->r[GROUP_der_qd], dx + 6, 6 * sizeof(double));
     memcpy(&v->r[GROUP_der_T], dx + 12, N_COILS * sizeof(double));
+    plant_me_indicators(me, &v->r[GROUP_indicators]);
 }
 
 int model_initialize(Values *v, void *state, char *msg) {

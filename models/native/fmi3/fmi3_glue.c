@@ -67,10 +67,22 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage) {
     GlueHost host = host_of(instanceEnvironment, logMessage);
+#if defined(ME_STATES)      /* a Model Exchange FMU (variables.h; entry points: me/me3.c) */
+    const char *name = instanceName ? instanceName : "";
+    (void)resourcePath; (void)visible;
+    if (!instantiationToken || strcmp(instantiationToken, MODEL_GUID) != 0) {
+        glue_log_early(&FMI3, &host, name, "%s: wrong instantiation token %s (this binary is "
+                       "%s)", MODEL_IDENTIFIER_STRING,
+                       instantiationToken ? instantiationToken : "(null)", MODEL_GUID);
+        return NULL;
+    }
+    return glue_instantiate(&FMI3, &host, name, loggingOn);
+#else
     (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
     glue_log_early(&FMI3, &host, instanceName, "%s supports co-simulation only, not model "
                    "exchange", MODEL_IDENTIFIER_STRING);
     return NULL;
+#endif
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName,
@@ -108,6 +120,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName,
     (void)earlyReturnAllowed;   /* steps never return early */
     (void)requiredIntermediateVariables;
     (void)intermediateUpdate;   /* providesIntermediateUpdate is false */
+#if defined(ME_STATES)
+    glue_log_early(&FMI3, &host, name, "%s is a Model Exchange FMU, not co-simulation",
+                   MODEL_IDENTIFIER_STRING);
+    return NULL;
+#endif
     if (eventModeUsed) {
         glue_log_early(&FMI3, &host, name, "%s has no event mode (hasEventMode is false): "
                        "instantiate it with eventModeUsed = false", MODEL_IDENTIFIER_STRING);
@@ -379,9 +396,11 @@ static fmi3Status refuse(fmi3Instance instance, const char *fn, const char *why)
 #define NO_EVENTS "hasEventMode is false"
 #define NO_CLOCKS "the FMU has no clocks"
 
+#if !defined(ME_STATES)     /* a Model Exchange FMU has these in me/me3.c */
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
     return refuse(instance, "fmi3EnterEventMode", NO_EVENTS);
 }
+#endif
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
     return refuse(instance, "fmi3EnterStepMode", NO_EVENTS ": the FMU is in step mode after "
@@ -402,6 +421,7 @@ fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
     return refuse(instance, "fmi3EvaluateDiscreteStates", NO_EVENTS);
 }
 
+#if !defined(ME_STATES)
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation,
                                     fmi3Boolean *nominalsOfContinuousStatesChanged,
@@ -413,6 +433,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     (void)nextEventTimeDefined; (void)nextEventTime;
     return refuse(instance, "fmi3UpdateDiscreteStates", NO_EVENTS);
 }
+#endif
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
                                                fmi3ValueReference valueReference,
@@ -522,6 +543,7 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
 }
 
 /* Model Exchange */
+#if !defined(ME_STATES)
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
     return refuse(instance, "fmi3EnterContinuousTimeMode", NO_ME);
@@ -579,6 +601,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
     (void)nContinuousStates;
     return refuse(instance, "fmi3GetNumberOfContinuousStates", NO_ME);
 }
+#endif
 
 /* Scheduled Execution */
 
