@@ -11,7 +11,7 @@ with --before REV the native FMUs built from that commit (a git worktree in a te
 folder), so that before and after alternate within each round (before, after, pythonfmu).
 Each run is a process of its own (the native FMUs of two commits export the same names).
 Steps per run and flavour: as many as fit in --budget seconds by 3- and 8-step probes (at
-least 5, at most 3000), every run from t = 0.
+least 3, at most 3000), every run from t = 0.
 
 Prints option -> native median, pythonfmu median, ratio to the default (native), and with
 --before the before median and before / after.
@@ -130,9 +130,11 @@ def build_before(rev: str, tmp: Path, log) -> Path:
 def steps_for(fmu_dir: Path, sets: dict, budget: float) -> int:
     """Steps that take about `budget` s: the cost per step from 3- and 8-step probes (the
     first steps' set-up, the basis of the Halbach field, left out)."""
-    w3, w8 = (run_once(fmu_dir, sets, n)["inside_s"] for n in (3, 8))
-    per_step = max((w8 - w3) / 5, 1e-7)
-    return max(5, min(3000, int(budget / per_step)))
+    w3 = run_once(fmu_dir, sets, 3)["inside_s"]
+    if w3 > budget:                  # a second or more per step: the fewest steps
+        return 3
+    per_step = max((run_once(fmu_dir, sets, 8)["inside_s"] - w3) / 5, 1e-7)
+    return max(3, min(3000, int(budget / per_step)))
 
 
 def compare(pairs: int, flavours: dict[str, Path], options: dict, budget: float,
