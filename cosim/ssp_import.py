@@ -13,6 +13,8 @@ What is read, as SSP 1.0 writes it and as tools write it:
   ssd:ParameterBinding                    inline ssd:ParameterValues/ssv:ParameterSet or a
                                           source= .ssv file; prefix= is honoured
   ssv:Parameter                           ssv:Real/Integer/Boolean/String/Enumeration value
+                                          (an Enumeration's by item name, as SSP 1.0 writes
+                                          it, or by value; the checks resolve the name)
   ssd:Connection                          startElement.startConnector -> endElement.endConnector
   ssd:DefaultExperiment                   startTime, stopTime; cosim's own annotation (what
                                           `cosim export-ssp` writes) adds stepSize, algorithm,
@@ -109,7 +111,9 @@ def _event(e: ET.Element, where: str, label: str) -> dict:
         value = text in ("true", "1")
     elif vtype == "Real":
         value = _number(text, at, label)
-    elif vtype in ("Integer", "Enumeration"):
+    elif vtype == "Enumeration":
+        value = _enumeration(text)
+    elif vtype == "Integer":
         try:
             value = int(text)
         except ValueError:
@@ -124,6 +128,15 @@ def _event(e: ET.Element, where: str, label: str) -> dict:
     return {"time": time, "variable": variable, "value": value}
 
 
+def _enumeration(text: str):
+    """An Enumeration's value as SSP gives it: the item's name (SSP 1.0), or its value as
+    some tools write it; the checks turn a name into the FMU's value (cosim/enums.py)."""
+    try:
+        return int(text)
+    except ValueError:
+        return text
+
+
 def _value(el: ET.Element, where: str, label: str):
     for tag in VALUE_TAGS:
         v = el.find(_q("ssv", tag))
@@ -135,7 +148,9 @@ def _value(el: ET.Element, where: str, label: str):
         try:
             if tag == "Real":
                 return _number(text, where, label), v.get("unit")
-            if tag in ("Integer", "Enumeration"):
+            if tag == "Enumeration":
+                return _enumeration(text), None
+            if tag == "Integer":
                 return int(text), None
             if tag == "Boolean":
                 if text not in ("true", "false", "1", "0"):

@@ -20,8 +20,9 @@ class MaglevPlanarMotor(Fmi2Slave):
     def initialize(self):
         try:
             params = MotorParams(**{n: getattr(self, n) for n in GEOMETRY},
-                                 n_turns=self.n_turns, field_model=self.field_model,
-                                 halbach_order=self.halbach_order, coil_model=self.coil_model)
+                                 n_turns=self.n_turns, field_model=self.choice("field_model"),
+                                 halbach_order=self.halbach_order,
+                                 coil_model=self.choice("coil_model"))
             body = Body.from_params(params, free=[getattr(self, f"free_{d}") for d in DOFS],
                                     restitution=self.restitution,
                                     com=(self.com_x, self.com_y, self.com_z),
@@ -34,9 +35,9 @@ class MaglevPlanarMotor(Fmi2Slave):
                                    self.C_th, self.R_th, self.beta_Kf, self.T_magnet0,
                                    self.T_magnet_ref, self.T_magnet_drift)
             self.plant = Plant(params, body, q0, n_sub=self.n_sub, inductance=self.L_coil,
-                               amp_err=self.amp_err, amp_dist=self.amp_err_dist,
+                               amp_err=self.amp_err, amp_dist=self.choice("amp_err_dist"),
                                amp_per_coil=self.amp_err_per_coil, seed=self.seed,
-                               amplifier=self.amplifier, M_adjacent=self.M_adjacent,
+                               amplifier=self.choice("amplifier"), M_adjacent=self.M_adjacent,
                                M_outer=self.M_outer, loop=loop, temps=temps,
                                M_units=self.M_units, h_max=self.h_max)
         except ValueError as e:

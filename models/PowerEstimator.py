@@ -16,7 +16,7 @@ class PowerEstimator(Fmi2Slave):
     def initialize(self):
         try:
             self.meter = PowerMeter(
-                self.R_hat, self.error_model, self.power_err, self.sigma_u, self.sigma_i,
+                self.R_hat, self.choice("error_model"), self.power_err, self.sigma_u, self.sigma_i,
                 self.lsb_u, self.lsb_i, self.window, self.seed, L_hat=self.L_hat,
                 adc_bits_u=self.adc_bits_u, adc_bits_i=self.adc_bits_i,
                 adc_fs_u=self.adc_fs_u, adc_fs_i=self.adc_fs_i, adc_noise_u=self.adc_noise_u,

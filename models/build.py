@@ -5,9 +5,11 @@ For each model script in models/ (one FMU each) this
      runs with the project not installed (a Python with numpy, scipy and pythonfmu's
      runtime is enough);
   2. rewrites modelDescription.xml: SI units (UnitDefinitions) and descriptions on every
-     variable, the ModelStructure with the declared dependencies (pythonfmu writes none,
-     which FMI reads as every output depending on every input, and no InitialUnknowns), a
-     GUID derived from the sources (same sources, same GUID);
+     variable, each choice parameter (registered as an Integer: pythonfmu has no
+     Enumeration) as an Enumeration of its type in TypeDefinitions, the ModelStructure
+     with the declared dependencies (pythonfmu writes none, which FMI reads as every output
+     depending on every input, and no InitialUnknowns), a GUID derived from the sources
+     (same sources, same GUID);
   3. puts the native loader (cosim/pyhost/loader.c, compiled with gcc) in front of
      pythonfmu's Linux binary: it loads libpython into hosts that have none and reports
      fmi2Error (not pythonfmu's fmi2Fatal) for a Python exception such as a bad parameter;
@@ -121,10 +123,27 @@ def model_structure_fmi2(ms, iface, index: dict[str, int]) -> None:
                           dependencies=" ".join(map(str, known)))
 
 
+def type_definitions_fmi2(iface):
+    """FMI 2 <TypeDefinitions>: a SimpleType with an <Enumeration> of Items per choice type
+    the interface uses (interface.CHOICES), or None when it has no choice parameter."""
+    used = list(dict.fromkeys(v.choice for v in iface.variables if v.choice))
+    if not used:
+        return None
+    from models.interface import CHOICES
+
+    el = ET.Element("TypeDefinitions")
+    for name in used:
+        enum = ET.SubElement(ET.SubElement(el, "SimpleType", name=name), "Enumeration")
+        for k, item in enumerate(CHOICES[name], 1):
+            ET.SubElement(enum, "Item", name=item, value=str(k))
+    return el
+
+
 def fix_model_description(xml: bytes, meta: dict, guid: str, iface) -> bytes:
     root = ET.fromstring(xml)
     root.set("guid", "{" + guid + "}")
     used = set()
+    choices = {v.name: v.choice for v in iface.variables}
     for sv in root.iter("ScalarVariable"):
         name = sv.get("name")
         if name not in meta:
@@ -143,13 +162,20 @@ def fix_model_description(xml: bytes, meta: dict, guid: str, iface) -> bytes:
                 real.set("min", f"{lo:.16g}")
                 real.set("max", f"{hi:.16g}")
             used.add(unit)
-    # UnitDefinitions right after CoSimulation (schema order)
+        choice = choices[name]
+        if choice:                  # registered as an Integer holding the item's value
+            sv.find("Integer").tag = "Enumeration"
+            sv.find("Enumeration").set("declaredType", choice)
+    # UnitDefinitions right after CoSimulation, then TypeDefinitions (schema order)
     units = ET.Element("UnitDefinitions")
     for u in sorted(used):
         el = ET.SubElement(units, "Unit", name=u)
         ET.SubElement(el, "BaseUnit", {k: str(v) for k, v in UNITS[u].items()})
     cs = root.find("CoSimulation")
     root.insert(list(root).index(cs) + 1, units)
+    types = type_definitions_fmi2(iface)
+    if types is not None:
+        root.insert(list(root).index(units) + 1, types)
     index = {sv.get("name"): i + 1 for i, sv in enumerate(root.iter("ScalarVariable"))}
     ms = root.find("ModelStructure")
     for old in list(ms):

@@ -36,8 +36,14 @@ from typing import NamedTuple
 from xml.etree import ElementTree as ET
 
 from maglev.params import PAPER
-from models.build import UNITS, BuildError, model_structure_fmi2, recorded_hash
-from models.interface import AUTHOR, INTERFACES, Interface, Variable, range_unit
+from models.build import (
+    UNITS,
+    BuildError,
+    model_structure_fmi2,
+    recorded_hash,
+    type_definitions_fmi2,
+)
+from models.interface import AUTHOR, CHOICES, INTERFACES, Interface, Variable, range_unit
 
 ROOT = Path(__file__).resolve().parent.parent
 NATIVE = ROOT / "models" / "native"
@@ -95,7 +101,7 @@ def xml_start(v: Variable) -> str:
         return text if float(text) == v.start else repr(v.start)
     if v.type == "Boolean":
         return "true" if v.start else "false"
-    return str(v.start)
+    return str(v.start_value)       # an Enumeration: its item's value
 
 
 def range_attributes(v: Variable) -> dict[str, str]:
@@ -123,12 +129,16 @@ def variables_header(iface: Interface, guid: str) -> str:
         lines += [f"#define GROUP_{g} {first}", f"#define GROUP_{g}_SIZE {len(members)}"]
     for name, value in CONSTANTS.get(iface.name, {}).items():
         lines.append(f"#define {name} ({value!r})")
-    types = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Boolean": "TYPE_BOOLEAN",
-             "String": "TYPE_STRING"}
+    # an Enumeration is an Integer to the glue (FMI 2 sets it with fmi2SetInteger; FMI 3's
+    # fmi3SetInt64 goes to the same int)
+    types = {"Real": "TYPE_REAL", "Integer": "TYPE_INTEGER", "Enumeration": "TYPE_INTEGER",
+             "Boolean": "TYPE_BOOLEAN", "String": "TYPE_STRING"}
+    lines += choices_header(iface)
     lines += ["", "static const VariableInfo VARIABLES[N_VARIABLES] = {"]
     for v in vs:
         real = repr(float(v.start)) if v.type == "Real" else "0.0"
-        integer = str(int(v.start)) if v.type in ("Integer", "Boolean") else "0"
+        integer = str(int(v.start_value)) if v.type in ("Integer", "Boolean", "Enumeration") \
+            else "0"
         string = _c_string(v.start) if v.type == "String" else "NULL"
         slot = strings.index(v) if v.type == "String" else -1
         lines.append(f"    {{{_c_string(v.name)}, {types[v.type]}, "
@@ -141,6 +151,31 @@ def variables_header(iface: Interface, guid: str) -> str:
               for vr, v in ranged] or ["    {-1, 0.0, 0.0, \"\"},"]
     lines += ["};", "", "#endif", ""]
     return "\n".join(lines)
+
+
+def choices_header(iface: Interface) -> list[str]:
+    """variables.h's choice parameters (FMI Enumerations, read as ints): per choice the item
+    names by value (ITEMS_<name>[value - 1]), CHOICE_NAME(v, name) the name of its value, and
+    the CHOICES table ranges.c checks the values against (a value not 1 .. n is refused at
+    initialisation, as interface.choice_error says)."""
+    choices = [(vr, v) for vr, v in enumerate(iface.variables) if v.choice]
+    lines = [""]
+    for _, v in choices:
+        names = ", ".join(_c_string(n) for n in v.items)
+        lines.append(f"static const char *const ITEMS_{v.name}[{len(v.items)}] = {{{names}}};")
+    lines += ["#define CHOICE_NAME(v, name) (ITEMS_##name[(v)->i[VR_##name] - 1])",
+              "typedef struct { int vr; int n; const char *const *items; } ChoiceInfo;",
+              f"#define N_CHOICES {len(choices)}",
+              f"static const ChoiceInfo CHOICES[{max(len(choices), 1)}] = {{"]
+    lines += [f"    {{{vr}, {len(v.items)}, ITEMS_{v.name}}}," for vr, v in choices] \
+        or ["    {-1, 0, NULL},"]
+    return lines + ["};"]
+
+
+def insert_after(root, tag: str, el) -> None:
+    """Put `el` (if any) right after root's child `tag` (the schemas' element order)."""
+    if el is not None:
+        root.insert(list(root).index(root.find(tag)) + 1, el)
 
 
 def common_elements(root, iface: Interface, prefix: str, extra_units=frozenset()) -> None:
@@ -174,6 +209,7 @@ def model_description(iface: Interface, guid: str, sources: list[str]) -> bytes:
     for f in sources:
         ET.SubElement(files, "File", name=f)
     common_elements(root, iface, "fmi2")
+    insert_after(root, "UnitDefinitions", type_definitions_fmi2(iface))
     mv = ET.SubElement(root, "ModelVariables")
     for vr, v in enumerate(iface.variables):
         sv = ET.SubElement(mv, "ScalarVariable", {
@@ -185,6 +221,8 @@ def model_description(iface: Interface, guid: str, sources: list[str]) -> bytes:
         if v.type == "Real":
             attrs["unit"] = v.unit
             attrs.update(range_attributes(v))
+        if v.choice:
+            attrs["declaredType"] = v.choice
         ET.SubElement(sv, v.type, attrs)
     model_structure_fmi2(ET.SubElement(root, "ModelStructure"), iface,
                          {v.name: vr + 1 for vr, v in enumerate(iface.variables)})
@@ -313,7 +351,22 @@ def build_all(dest: Path | str | None = None, force: bool = False, log=print,
 
 # ---- FMI 3.0 ---------------------------------------------------------------------------------
 
-FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String",
+              "Enumeration": "Enumeration"}
+
+
+def type_definitions_fmi3(iface: Interface):
+    """FMI 3 <TypeDefinitions>: an <EnumerationType> of Items per choice type the interface
+    uses (the same items and values as type_definitions_fmi2), or None."""
+    used = list(dict.fromkeys(v.choice for v in iface.variables if v.choice))
+    if not used:
+        return None
+    el = ET.Element("TypeDefinitions")
+    for name in used:
+        enum = ET.SubElement(el, "EnumerationType", name=name)
+        for k, item in enumerate(CHOICES[name], 1):
+            ET.SubElement(enum, "Item", name=item, value=str(k))
+    return el
 
 
 def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> bytes:
@@ -334,6 +387,7 @@ def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> b
         "canReturnEarlyAfterIntermediateUpdate": "false", "hasEventMode": "false",
         "providesEvaluateDiscreteStates": "false"})
     common_elements(root, iface, "fmi3", extra_units={"s"})     # s: the time variable
+    insert_after(root, "UnitDefinitions", type_definitions_fmi3(iface))
     mv = ET.SubElement(root, "ModelVariables")
     # FMI 3 requires the independent variable; its value reference follows the interface's
     # (the glue's TIME_VR = N_VARIABLES), so every other one is the FMI 2 one
@@ -343,6 +397,8 @@ def model_description_fmi3(iface: Interface, guid: str, sources: list[str]) -> b
     for vr, v in enumerate(iface.variables):
         attrs = {"name": v.name, "valueReference": str(vr), "causality": v.causality,
                  "variability": v.variability}
+        if v.choice:
+            attrs["declaredType"] = v.choice
         has_start = v.causality != "output"
         if has_start and v.type != "String":
             attrs["start"] = xml_start(v)

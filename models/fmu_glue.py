@@ -6,16 +6,20 @@ class with the regex `class X(Fmi2Slave):`); its class name picks its interface.
 itself up in `initialize` (at fmi2ExitInitializationMode), after which the parameters'
 physical ranges (interface.RANGES) are checked. Plain
 variables become attributes; each group of consecutive Reals (the 12 coil channels, the
-pose, ...) becomes one list `self._<group>`, to be read or written whole in do_step.
+pose, ...) becomes one list `self._<group>`, to be read or written whole in do_step. A choice
+parameter (an FMI Enumeration) is registered as an Integer holding its item's value (pythonfmu
+has no Enumeration; models/build.py declares it in the model description), checked before
+`initialize`, and read by name with `self.choice(name)`.
 """
 
 from __future__ import annotations
 
-from interface import AUTHOR, INTERFACES, range_error
+from interface import AUTHOR, INTERFACES, choice_error, range_error
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 
-KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+KINDS = {"Real": Real, "Integer": Integer, "Enumeration": Integer, "Boolean": Boolean,
+         "String": String}
 CAUSALITIES = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
                "output": Fmi2Causality.output}
 VARIABILITIES = {"fixed": Fmi2Variability.fixed, "continuous": Fmi2Variability.continuous,
@@ -46,20 +50,31 @@ class Model(Fmi2Slave):
                 if v.causality == "input":
                     setter = lambda x, values=values, j=j: values.__setitem__(j, x)  # noqa: E731
             else:
-                setattr(self, v.name, v.start)
+                setattr(self, v.name, v.start_value)
             self._register(v, getter, setter)
         for g, values in lists.items():
             setattr(self, f"_{g}", values)
+        self._items = {v.name: v.items for v in INTERFACES[type(self).__name__].variables
+                       if v.choice}
 
     def exit_initialization_mode(self):
         """The model's own checks and set-up, then the physical ranges: a value the physics
         takes but its range refuses fails here (the same order as the native flavour)."""
+        iface = INTERFACES[type(self).__name__]
+        why = choice_error(iface, {v.name: getattr(self, v.name) for v in iface.variables
+                                   if v.choice})
+        if why:
+            fail(iface.name, why)
         try:
             self.initialize()
         except ArithmeticError:     # an absurd value overflowed before its range was read
             self._check_ranges()
             raise
         self._check_ranges()
+
+    def choice(self, name: str) -> str:
+        """The item name of a choice parameter (its value checked at initialisation)."""
+        return self._items[name][getattr(self, name) - 1]
 
     def _check_ranges(self):
         iface = INTERFACES[type(self).__name__]

@@ -10,15 +10,24 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from maglev.electrics import AMPLIFIERS
 from maglev.limits import I_MAX
-from maglev.params import PAPER, PAPER_SCENARIO
+from maglev.noise import DISTRIBUTIONS
+from maglev.params import COIL_MODELS, FIELD_MODELS, PAPER, PAPER_SCENARIO
 from maglev.plant import LoopOptions, ThermalOptions
-from maglev.power import SENSING
+from maglev.power import ERROR_MODELS, SENSING
 
 COILS = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))   # the port contract's order
 LIFT_COILS = COILS[0:3] + COILS[6:9]                           # units A and C
 AUTHOR = "maglev-cosim"
 TYPES = {float: "Real", int: "Integer", bool: "Boolean", str: "String"}
+# The choice parameters' FMI enumeration types: type name -> item names, from the one list of
+# src/maglev where each option is defined. Item k (from 1, as Modelica numbers them) has the
+# value k; the native model reads that integer, the pythonfmu one maps it back to the name.
+CHOICES = {
+    "Amplifier": AMPLIFIERS, "Distribution": DISTRIBUTIONS, "FieldModel": FIELD_MODELS,
+    "CoilModel": COIL_MODELS, "ErrorModel": ERROR_MODELS,
+}
 
 
 @dataclass(frozen=True)
@@ -35,10 +44,22 @@ class Variable:
     # FMI's ModelStructure dependencies). Our co-simulation outputs change only in doStep:
     # none, the default
     depends_on: tuple[str, ...] = ()
+    # a choice parameter: its enumeration type (a key of CHOICES); start is the item's name
+    choice: str | None = None
 
     @property
     def type(self) -> str:
-        return TYPES[type(self.start)]
+        return "Enumeration" if self.choice else TYPES[type(self.start)]
+
+    @property
+    def items(self) -> tuple[str, ...]:
+        """A choice's item names; item k (from 1) has the value k."""
+        return CHOICES[self.choice] if self.choice else ()
+
+    @property
+    def start_value(self):
+        """The start as FMI carries it (a choice: its item's value)."""
+        return self.items.index(self.start) + 1 if self.choice else self.start
 
     @property
     def variability(self) -> str:
@@ -131,6 +152,22 @@ def range_error(iface: Interface, values) -> str | None:
     return None
 
 
+def choice_error(iface: Interface, values) -> str | None:
+    """The first choice parameter whose value is not one of its items, as 'parameter
+    amplifier = 3 must be one of 1 (ideal), 2 (current_loop)', or None; values: name -> int."""
+    for v in iface.variables:
+        if v.choice and values[v.name] not in range(1, len(v.items) + 1):
+            return (f"parameter {v.name} = {values[v.name]} must be one of "
+                    + ", ".join(f"{k} ({n})" for k, n in enumerate(v.items, 1)))
+    return None
+
+
+def _choice(name, choice, start, description):
+    if start not in CHOICES[choice]:
+        raise ValueError(f"{name}: start {start!r} is not an item of {choice}")
+    return Variable(name, "parameter", start, None, description, choice=choice)
+
+
 def range_unit(v: Variable) -> str:
     """' kg' after a range, nothing for dimensionless values."""
     return "" if v.unit in (None, "1") else f" {v.unit}"
@@ -175,7 +212,7 @@ def _electrics_and_temperatures() -> list[Variable]:
     Their defaults keep the paper's model; temperatures in K like every variable (SI)."""
     lp, tp = LoopOptions(), ThermalOptions()
     return [
-        _param("amplifier", "ideal", None,
+        _choice("amplifier", "Amplifier", "ideal",
                "ideal: i = i_cmd (1 + amp_err error) every sample (the paper's); "
                "current_loop: a PI current loop per coil on the coils' R-L with supply limit "
                "and sensing errors (needs L_coil > 0; amp_err is not used)"),
@@ -224,13 +261,13 @@ def _field_and_coils() -> list[Variable]:
     """Options of the plant (issue 13): the stator field and the coil model (docs/physics.md,
     "Field harmonics and nested-turn coils"); the defaults are the paper's model."""
     return [
-        _param("field_model", PAPER.field_model, None,
+        _choice("field_model", "FieldModel", PAPER.field_model,
                "first_harmonic: the paper's field; halbach: the modes of a 2D Halbach array "
                "fitted to magpylib (maglev.halbach_modes), the fundamental as first_harmonic"),
         _param("halbach_order", PAPER.halbach_order, None,
                "halbach: the modes (m, n) with m^2 + n^2 <= halbach_order^2 (1 to 32; 32 is "
                "within 1 % of magpylib's |B| over 0.5-3 mm)"),
-        _param("coil_model", PAPER.coil_model, None,
+        _choice("coil_model", "CoilModel", PAPER.coil_model,
                "bars: each coil four rectangular bars (the paper's); turns: nested rectangular "
                "turns with end turns filling the bundle"),
     ]
@@ -265,7 +302,8 @@ def _plant() -> Interface:
           _param("amp_err", PAPER_SCENARIO.amp_err, "1",
                  "size of the amplifier's relative current error (uniform: half-width; "
                  "gaussian: standard deviation); 0 turns it off"),
-          _param("amp_err_dist", "uniform", None, "uniform or gaussian"),
+          _choice("amp_err_dist", "Distribution", "uniform",
+                  "distribution of the amplifier's error (see amp_err)"),
           _param("amp_err_per_coil", False, None,
                  "false: one error for all coils per sample (the paper's levitation-force "
                  "error); true: one per coil"),
@@ -308,7 +346,7 @@ def _plant() -> Interface:
 # --- estimator -----------------------------------------------------------------------------
 def _estimator() -> Interface:
     v = [_param("R_hat", PAPER.R, "Ohm", "coil resistance the estimator assumes"),
-         _param("error_model", "paper", None,
+         _choice("error_model", "ErrorModel", "paper",
                 "none; paper: relative zero-mean uniform error on P_z every sample; sensor: "
                 "gaussian noise on each u and i channel, then ADC quantisation; adc: u and i "
                 "as read by an ADC (adc_* parameters)"),

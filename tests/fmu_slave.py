@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 
+from cosim.enums import resolve
 from cosim.fmu import Instance, read_model_info
 
 _NAMES = itertools.count()
@@ -28,11 +29,20 @@ class Slave:
 
     def get(self, name: str):
         v = self.vars[name]
-        return getattr(self.fmu, f"get{ACCESSORS[v.type]}")([v.vr])[0]
+        return getattr(self.fmu, f"get{self._accessor(v)}")([v.vr])[0]
 
     def set(self, name: str, value) -> None:
+        """An Enumeration also by item name (cosim/enums.py resolves it)."""
         v = self.vars[name]
-        getattr(self.fmu, f"set{ACCESSORS[v.type]}")([v.vr], [value])
+        value, why = resolve(v, value)
+        if why:
+            raise ValueError(f"{name}: {why}")
+        getattr(self.fmu, f"set{self._accessor(v)}")([v.vr], [value])
+
+    def _accessor(self, v) -> str:
+        if v.type == "Enumeration":     # FMI 2 sets it as an Integer, FMI 3 as an Int64
+            return "Int64" if v.fmi == 3 else "Integer"
+        return ACCESSORS[v.type]
 
     def init(self, **values) -> None:
         """Initialise at t = 0 with these parameter (or input) values."""

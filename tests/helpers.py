@@ -47,9 +47,11 @@ class Host:
         self.fmu.enterInitializationMode()
         for k, v in values.items():
             var = self.vr[k]
+            if var.type == "Enumeration" and isinstance(v, str):    # by item name
+                v = item_value(var, v)
             {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-             "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}[var.type](
-                [var.valueReference], [v])
+             "Enumeration": self.fmu.setInteger, "Boolean": self.fmu.setBoolean,
+             "String": self.fmu.setString}[var.type]([var.valueReference], [v])
         self.fmu.exitInitializationMode()
 
     def get(self, name):
@@ -60,6 +62,19 @@ class Host:
         for _ in range(n):
             self.fmu.doStep(self.t, h)
             self.t += h
+
+
+def item_value(variable, name: str) -> int:
+    """The value of an FMPy Enumeration variable's item `name`."""
+    return next(int(i.value) for i in variable.declaredType.items if i.name == name)
+
+
+def choice_values(fmu, values: dict) -> dict:
+    """start_values for fmpy.simulate_fmu with choice parameters given by item name: the
+    names turned into their values (fmpy sets Enumerations by value only)."""
+    md = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+    return {k: item_value(md[k], v) if md[k].type == "Enumeration" and isinstance(v, str)
+            else v for k, v in values.items()}
 
 
 # --- the C test library's arguments ----------------------------------------------------------

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
-from helpers import Host
+from helpers import Host, choice_values
 from tolerances import EPS, STATE_ULPS, STEP_ULPS, assert_close_rel, assert_results_close, sum_ulps
 
 from maglev import electrics
@@ -145,7 +145,8 @@ def test_estimator_alone_equals_lift_power(fmus):
     sig = np.array(list(zip(t, *u, *i, strict=True)), dtype=dtype)
     res = simulate_fmu(str(fmus["PowerEstimator"]), stop_time=1e-3, step_size=1e-4,
                        output_interval=1e-4, input=sig, output=["P_z", "P_elec", "P_R"],
-                       start_values={"error_model": "none"})
+                       start_values=choice_values(fmus["PowerEstimator"],
+                                                  {"error_model": "none"}))
     # the output after the step from t_k is computed from the inputs at t_k
     k = np.arange(len(t) - 1)
     P_elec = (u[:, k] * i[:, k]).sum(0)
@@ -157,7 +158,8 @@ def test_estimator_alone_equals_lift_power(fmus):
 
 
 def test_estimator_paper_error_is_relative_and_bounded(fmus):
-    sv = {"u_A1": 10.0, "i_A1": 1.0, "error_model": "paper"}
+    sv = choice_values(fmus["PowerEstimator"],
+                       {"u_A1": 10.0, "i_A1": 1.0, "error_model": "paper"})
     res = simulate_fmu(str(fmus["PowerEstimator"]), stop_time=2e-3, step_size=1e-5,
                        output_interval=1e-5, output=["P_z"], start_values=sv)
     exact = 10.0 - PAPER.R
@@ -168,8 +170,9 @@ def test_estimator_paper_error_is_relative_and_bounded(fmus):
 
 
 def test_estimator_sensor_model_and_window(fmus):
-    sv = {"u_A1": 10.0, "i_A1": 1.0, "error_model": "sensor", "sigma_u": 0.01,
-          "sigma_i": 0.001, "lsb_u": 0.005, "window": 8, "seed": 3}
+    sv = choice_values(fmus["PowerEstimator"],
+                       {"u_A1": 10.0, "i_A1": 1.0, "error_model": "sensor", "sigma_u": 0.01,
+                        "sigma_i": 0.001, "lsb_u": 0.005, "window": 8, "seed": 3})
     run = lambda: simulate_fmu(str(fmus["PowerEstimator"]), stop_time=2e-3,  # noqa: E731
                                step_size=1e-5, output_interval=1e-5, output=["P_z"],
                                start_values=sv)["P_z"][1:]
@@ -379,27 +382,30 @@ REFUSALS = [
     ("FalseGapController", {"t_c": 1e-3}, "condition 2 (t_c < 2/5 Delta T)", BOTH),
     ("FalseGapController", {"power_err": 0.01}, "condition 3 (P_zt < P_zmin)", BOTH),
     ("DesiredGapController", {"z_ce": -1e-3}, "parameter z_ce = -0.001", BOTH),
-    ("PowerEstimator", {"error_model": "magic"}, "error model 'magic' is not one of", BOTH),
+    # a choice parameter (an Enumeration) set to a value no item has
+    ("PowerEstimator", {"error_model": 5},
+     "parameter error_model = 5 must be one of 1 (none), 2 (paper), 3 (sensor), 4 (adc)", BOTH),
     ("PowerEstimator", {"R_hat": -1.0}, "parameter R_hat = -1.0", BOTH),
     # plant: sub-steps, amplifier error, contact
     ("MaglevPlanarMotor", {"n_sub": 0}, "parameter n_sub = 0 must be an integer >= 1", BOTH),
-    ("MaglevPlanarMotor", {"amp_err_dist": "cauchy"}, "error distribution 'cauchy'", BOTH),
+    ("MaglevPlanarMotor", {"amp_err_dist": 0},
+     "parameter amp_err_dist = 0 must be one of 1 (uniform), 2 (gaussian)", BOTH),
     ("MaglevPlanarMotor", {"restitution": 2.0}, "parameter restitution = 2.0 must be in", BOTH),
     # plant: current loop and heating (tests/test_native_electrics.py)
     ("MaglevPlanarMotor", {"amplifier": "current_loop"},
      "parameter L_coil = 0.0 must be a finite number > 0", BOTH),
-    ("MaglevPlanarMotor", {"amplifier": "pwm"},
-     "parameter amplifier = 'pwm' must be one of ideal, current_loop", BOTH),
+    ("MaglevPlanarMotor", {"amplifier": 3},
+     "parameter amplifier = 3 must be one of 1 (ideal), 2 (current_loop)", BOTH),
     ("MaglevPlanarMotor", {"C_th": -1.0}, "parameter C_th = -1.0 must be a finite number > 0",
      BOTH),
     ("MaglevPlanarMotor", {"amplifier": "current_loop", "L_coil": 1.5e-3,
                            "loop_bandwidth": 80e3},
      "parameter loop_bandwidth = 80000.0 must be below half the loop_rate = 100000.0", BOTH),
     # plant: field and coil models (tests/test_native_field.py)
-    ("MaglevPlanarMotor", {"field_model": "fourier"},
-     "parameter field_model = 'fourier' must be one of first_harmonic, halbach", BOTH),
-    ("MaglevPlanarMotor", {"coil_model": "wire"},
-     "parameter coil_model = 'wire' must be one of bars, turns", BOTH),
+    ("MaglevPlanarMotor", {"field_model": -1},
+     "parameter field_model = -1 must be one of 1 (first_harmonic), 2 (halbach)", BOTH),
+    ("MaglevPlanarMotor", {"coil_model": 3},
+     "parameter coil_model = 3 must be one of 1 (bars), 2 (turns)", BOTH),
     ("MaglevPlanarMotor", {"halbach_order": 0},
      "parameter halbach_order = 0 must be an integer in [1, 32]", BOTH),
     # plant: mass properties and footprint (tests/test_native_mass.py)
@@ -423,8 +429,6 @@ REFUSALS = [
      BOTH),
     ("PowerEstimator", {"adc_noise_u": float("nan")},
      "parameter adc_noise_u = nan must be a finite number", BOTH),
-    ("PowerEstimator", {"error_model": "adcx"},
-     "error model 'adcx' is not one of none, paper, sensor, adc", BOTH),
     # the observer controller (tests/test_observer.py)
     ("ObserverController", {"z_approach": 2e-3},
      "parameter z_approach = 0.002 must be smaller than z_ce = 0.001", BOTH),

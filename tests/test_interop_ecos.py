@@ -139,7 +139,14 @@ def test_export_ssp_writes_a_complete_system_structure(fmus, tmp_path):
                 ps[(comp.get("name"), p.get("name"))] = (p[0].tag.split("}")[1], p[0].attrib)
     assert ps[("plant", "amp_err")] == ("Real", {"value": "0.0", "unit": "1"})
     assert ps[("plant", "seed")] == ("Integer", {"value": "1"})
-    assert ps[("estimator", "error_model")] == ("String", {"value": "none"})
+    # an Enumeration's value as an ssv:Integer (ecos knows no ssv:Enumeration); its
+    # connector is of the SSD's enumeration type, with the items (ssd:Enumerations)
+    assert ps[("estimator", "error_model")] == ("Integer", {"value": "1"})
+    assert comps["estimator"].find(f".//{{{NS['ssd']}}}Connector[@name='error_model']")[0].get(
+        "name") == "ErrorModel"
+    enum = {e.get("name"): [(i.get("name"), i.get("value")) for i in e]
+            for e in root.find(f"{{{NS['ssd']}}}Enumerations")}
+    assert enum["ErrorModel"] == [("none", "1"), ("paper", "2"), ("sensor", "3"), ("adc", "4")]
     assert ps[("controller", "levitate")] == ("Boolean", {"value": "false"})
     assert ps[("controller", "z_ce")] == ("Real", {"value": "0.001", "unit": "m"})
     # every unit used is defined, with its SI base units

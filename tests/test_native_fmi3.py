@@ -61,7 +61,8 @@ def test_interface_equals_fmi2_native(native3_fmus, native_fmus, name):
     assert md3.fmiVersion == "3.0" and md2.fmiVersion == "2.0"
     assert md3.coSimulation.modelIdentifier == name
     assert md3.modelExchange is None and md3.scheduledExecution is None
-    types = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String"}
+    types = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "String": "String",
+             "Enumeration": "Enumeration"}
     independent = [v for v in md3.modelVariables if v.causality == "independent"]
     assert [(v.name, v.type) for v in independent] == [("time", "Float64")]
     vs3 = [v for v in md3.modelVariables if v.causality != "independent"]
@@ -73,6 +74,10 @@ def test_interface_equals_fmi2_native(native3_fmus, native_fmus, name):
         assert types[v3.type] == v2.type, v2.name
         u3 = v3.declaredType.unit if v3.declaredType else v3.unit
         assert u3 == v2.unit, v2.name
+        if v2.type == "Enumeration":        # the same type of the same items and values
+            assert v3.declaredType.name == v2.declaredType.name, v2.name
+            assert [(i.name, i.value) for i in v3.declaredType.items] == \
+                [(i.name, i.value) for i in v2.declaredType.items], v2.name
     assert [u.name for u in md3.unitDefinitions] == sorted(
         {u.name for u in md2.unitDefinitions} | {"s"})
     assert [o.variable.name for o in md3.outputs] == [o.variable.name for o in md2.outputs]

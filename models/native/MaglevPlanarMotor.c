@@ -32,6 +32,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     char why[MESSAGE_MAX] = "";
     double com[3], foot[2];
     int j;
+    if (check_choices(v, msg)) return 1;     /* CHOICE_NAME below needs a valid value */
     p.tau = v->r[VR_tau]; p.K_f0 = v->r[VR_K_f0]; p.K2 = PAPER_K2; p.K3 = PAPER_K3;   /* not plant parameters: the defaults */
     p.m = v->r[VR_m]; p.g = v->r[VR_g]; p.R = v->r[VR_R]; p.n_turns = v->i[VR_n_turns];
     p.h_coil = v->r[VR_h_coil]; p.L_side = v->r[VR_L_side]; p.c_bundle = v->r[VR_c_bundle];
@@ -48,12 +49,12 @@ int model_initialize(Values *v, void *state, char *msg) {
     plant_options_default(&o);
     o.inductance = v->r[VR_L_coil];
     o.amp_err = v->r[VR_amp_err];
-    o.amp_dist = v->s[SLOT_amp_err_dist];
+    o.amp_dist = CHOICE_NAME(v, amp_err_dist);
     o.amp_per_coil = v->i[VR_amp_err_per_coil];
     o.seed = v->i[VR_seed];
     o.n_sub = v->i[VR_n_sub];
     o.h_max = v->r[VR_h_max];
-    o.amplifier = v->s[SLOT_amplifier];
+    o.amplifier = CHOICE_NAME(v, amplifier);
     o.M_adjacent = v->r[VR_M_adjacent]; o.M_outer = v->r[VR_M_outer];
     o.M_units = v->i[VR_M_units] != 0;
     o.loop.loop_rate = v->r[VR_loop_rate]; o.loop.bandwidth = v->r[VR_loop_bandwidth];
@@ -67,7 +68,8 @@ int model_initialize(Values *v, void *state, char *msg) {
     o.temps.T_magnet_ref = v->r[VR_T_magnet_ref];
     o.temps.T_magnet_drift = v->r[VR_T_magnet_drift];
     if (motor_params_check(&p, why) ||
-        motor_params_set_models(&p, v->s[SLOT_field_model], v->s[SLOT_coil_model], why) ||
+        motor_params_set_models(&p, CHOICE_NAME(v, field_model), CHOICE_NAME(v, coil_model),
+                                why) ||
         plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why) ||
         mover_set_mass(&s->plant.mover, com, foot, why) ||
         mover_set_friction(&s->plant.mover, v->r[VR_mu_static], v->r[VR_mu_kinetic], why)) {

@@ -14,8 +14,9 @@ int model_initialize(Values *v, void *state, char *msg) {
     MeterOptions o;
     SensingOptions so = SENSING_DEFAULTS;
     char why[MESSAGE_MAX] = "";
+    if (check_choices(v, msg)) return 1;     /* CHOICE_NAME below needs a valid value */
     o.R_hat = v->r[VR_R_hat];
-    o.model = v->s[SLOT_error_model];
+    o.model = CHOICE_NAME(v, error_model);
     o.power_err = v->r[VR_power_err];
     o.sigma_u = v->r[VR_sigma_u];
     o.sigma_i = v->r[VR_sigma_i];
