@@ -9,7 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import cases, observer_cases, report, runs
+from . import cases, observer_cases, observer_stage, report, runs
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -25,7 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"run only these cases ({', '.join(cases.CASES)}; default: all of "
                         f"them) or the case set {observer_cases.NAME} (ObserverController "
                         "against the issue 14 targets beside the paper strategy, 4 runs per "
-                        "seed, best with --fmus fmus/native; not in the default run); "
+                        "seed, best with --fmus fmus/native; not in the default run) or "
+                        f"{observer_stage.NAME} (issue 25: the conditions of a real stage, "
+                        f"{len(observer_stage.CONDITIONS)} of them, 2 runs each per seed); "
                         "repeatable")
     p.add_argument("--update-readme", metavar="FILE",
                    help="with --report: put the table and figures into FILE between "
@@ -42,7 +44,8 @@ def _bad(msg: str) -> int:
 
 def run(args: argparse.Namespace) -> int:
     names = args.case or list(cases.CASES)
-    known = [*cases.CASES, observer_cases.NAME]
+    observer_sets = (observer_cases.NAME, observer_stage.NAME)
+    known = [*cases.CASES, *observer_sets]
     unknown = [n for n in names if n not in known]
     if unknown:
         return _bad(f"--case: unknown case(s) {', '.join(unknown)}; the cases are "
@@ -51,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         return _bad(f"--seeds {args.seeds}: at least 1 seed")
     try:
         fmus = runs.fmu_paths(Path(args.fmus))
-        if observer_cases.NAME in names:
+        if any(n in observer_sets for n in names):
             obs_fmus = observer_cases.fmu_paths(Path(args.fmus))
     except runs.MissingFMU as e:
         return _bad(str(e))
@@ -62,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             return _bad("--update-readme needs --report (the figures it links)")
         if report.BEGIN not in (readme.read_text() if readme.is_file() else ""):
             return _bad(f"--update-readme {readme}: no {report.BEGIN} block in that file")
-        if all(n == observer_cases.NAME for n in names):
+        if all(n in observer_sets for n in names):
             return _bad(f"--update-readme: the {observer_cases.NAME} case set has its own "
                         f"page ({observer_cases.PAGE} in the report), not the README's table")
     if outdir is not None:
@@ -79,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
             r, tr = cases.case_noisy(fmus, args.seeds, workers=args.workers)
         elif name == observer_cases.NAME:
             r, tr = observer_cases.case_observer(obs_fmus, args.seeds, workers=args.workers)
+        elif name == observer_stage.NAME:
+            r, tr = observer_stage.case_stage(obs_fmus, args.seeds, workers=args.workers)
         else:
             r, tr = cases.CASES[name](fmus)
         rows += r
