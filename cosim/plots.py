@@ -114,7 +114,8 @@ class _Rows:
 
 
 def _watched(p: PlotSpec) -> list[tuple]:
-    keys = [(e.variable, *(a for a, _ in e.after)) for e in p.marker_events]
+    keys = [(e.variable, *(a for a, _ in e.after)) for e in p.marker_events
+            if e.event is None]
     if p.ticks and len(p.series) == 1:        # named levels: shaded stretches of each
         keys.append((p.series[0].variable,))
     return list(dict.fromkeys(keys))
@@ -147,6 +148,9 @@ def event_times(p: PlotSpec, rows: _Rows) -> dict[str, np.ndarray]:
     """Each marker event's times [s]."""
     out = {}
     for e in p.marker_events:
+        if e.event is not None:               # the scenario's timed events
+            out[e.name] = np.asarray(e.times, dtype=np.float64)
+            continue
         t, x = rows.changes[(e.variable, *(a for a, _ in e.after))].result()
         if e.becomes is not None:
             keep = np.isin(x[:, 0], np.asarray(e.becomes, dtype=np.float64))

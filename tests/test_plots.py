@@ -124,8 +124,8 @@ def test_markers_sit_where_the_recording_says(paper):
     assert abs(hover - m["hover switch at [s]"]) < 2e-5     # the metric: one sample apart
     (landing,) = markers(whole, "landing switch")
     assert abs(landing - m["landing switch at [s]"]) < 2e-5
-    (release,) = markers(whole, "levitate release")
-    assert release == t[changes_to(res, "controller.levitate", [0])][0]
+    # the scenario's event (levitate is a command input, set by it, not recorded)
+    assert markers(whole, "levitate release") == [0.8753]
     contacts = t[changes_to(res, "plant.contact", [1])]
     assert len(contacts) == 2 and markers(whole, "contact") == list(contacts)
     # the windows of the rise and of the landing: mode change + t_run -+ dT
@@ -192,8 +192,8 @@ def test_progress_line_and_the_written_files(paper, tmp_path, capsys):
      "$.outputs.plots[0].zoom[0].time_unit", "not an SI prefix of s"),
     (lambda o: o["plots"][0]["zoom"][0].update(unit="N"),
      "$.outputs.plots[0].zoom[0].unit", "not an SI prefix of the variable's unit 'm'"),
-    (lambda o: o["plot_events"][0].update(variable="controller.levitat"),
-     "$.outputs.plot_events[0].variable", "unknown variable 'levitat'"),
+    (lambda o: o["plot_events"][1].update(variable="controller.mod"),
+     "$.outputs.plot_events[1].variable", "unknown variable 'mod'"),
     (lambda o: o["plot_events"].append(dict(o["plot_events"][0])),
      "$.outputs.plot_events[6].name", "also defined at $.outputs.plot_events[0]"),
     (lambda o: o["plot_parameters"].append("controller.P_zmni"),
@@ -210,6 +210,16 @@ def test_bad_plot_sections_name_their_json_path(native_fmus, edit, where, words)
         check(doc, base_dir=PAPER.parent)
     issues = [i for i in e.value.issues if i.json_path == where]
     assert issues and words in issues[0].message, [i.format() for i in e.value.issues]
+
+
+def test_an_event_marker_without_its_event_is_a_warning(native_fmus):
+    """A variant without the timed landing command (levitate fed otherwise) still runs."""
+    doc = paper_doc(native_fmus)
+    del doc["events"][1]
+    ck = check(doc, base_dir=PAPER.parent)
+    (w,) = [w for w in ck.warnings if w.json_path == "$.outputs.plot_events[0].event"]
+    assert "no timed event ($.events) sets controller.levitate to False: no marker" in w.message
+    assert [e.times for e in ck.scenario.plots[0].marker_events][:1] == [[]]
 
 
 def test_the_schema_refuses_unknown_plot_keys_with_their_path(native_fmus):
