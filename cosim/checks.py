@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from .connections import Connection, ConnectionChecks
 from .enums import resolve as resolve_enum
 from .errors import BadInput, Issue, shown
-from .fmu import FmuReadError, ModelInfo, Variable, read_model_info
+from .modeldesc import FmuReadError, ModelInfo, Variable, read_model_info
 from .names import closest, expand_pattern, is_pattern, split_name
 from .plotspec import check_plots
 from .scenario import Scenario

@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .fmi import type_label
-from .fmu import Variable
+from .modeldesc import Variable
 from .names import closest, expand_pattern, is_pattern, split_name, substitute, wildcard_count
 from .values import a_or_an, connectable, same_kind_note
 

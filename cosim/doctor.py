@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import BadInput, Issue
-from .fmu import FmuReadError, read_model_info
+from .modeldesc import FmuReadError, read_model_info
 from .pyhost import (
     HOST_FILE,
     INNER_SUFFIX,

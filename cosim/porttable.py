@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .enums import type_text
 from .errors import BadInput, Issue
-from .fmu import FmuReadError, read_model_info
+from .modeldesc import FmuReadError, read_model_info
 
 BEGIN = "<!-- ports:begin -->"
 END = "<!-- ports:end -->"

@@ -5,7 +5,7 @@ how a type and a value are named."""
 from __future__ import annotations
 
 from .fmi import FLOAT_TYPES, INT_TYPES, KIND_CTYPE, type_label
-from .fmu import Variable
+from .modeldesc import Variable
 
 
 def connectable(v: Variable) -> bool:

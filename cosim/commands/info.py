@@ -45,7 +45,7 @@ def _feedthrough(deps) -> str:
 def run(args) -> int:
     from ..enums import item_list, name_of
     from ..errors import BadInput, Issue
-    from ..fmu import FmuReadError, read_model_info
+    from ..modeldesc import FmuReadError, read_model_info
 
     try:
         info = read_model_info(args.fmu, cosimulation=False)
