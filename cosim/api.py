@@ -15,14 +15,12 @@ import logging
 import os
 import platform
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
-
-import numpy as np
 
 from . import __version__, parquet
 from .checks import Checked, check_scenario
 from .errors import ResultsNotWritten, RunFailure, RunInterrupted
+from .fmi import OK
 from .plots import plot_progress, write_plots
 from .results import (
     SUMMARY_FILE,
@@ -36,72 +34,11 @@ from .results import (
     units_path,
     write_summary,
 )
+from .runresult import RunResult
 from .scenario import Overrides, Scenario, load_scenario, parse_value
-from .stepping import Outcome, Recording, run_checked, stop_on_signals
+from .stepping import Outcome, run_checked, stop_on_signals
 
 log = logging.getLogger("cosim")
-
-
-@dataclass
-class RunResult:
-    """Recorded values and the run summary of one run."""
-
-    complete: bool
-    recording: Recording
-    summary: dict
-    checked: Checked
-    outdir: Path | None = None
-    files: dict[str, str] = field(default_factory=dict)
-    failure: RunFailure | None = None
-
-    @property
-    def time(self) -> np.ndarray:
-        return self.recording.time
-
-    @property
-    def columns(self) -> list[str]:
-        return list(self.recording.columns)
-
-    @property
-    def values(self) -> np.ndarray:
-        return self.recording.values
-
-    @property
-    def units(self) -> dict[str, str | None]:
-        return dict(zip(self.recording.columns, self.recording.units, strict=True))
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        if name == "time":
-            return self.recording.time
-        return self.recording.column(self._index(name))
-
-    def _index(self, name: str) -> int:
-        try:
-            return self.recording.columns.index(name)
-        except ValueError:
-            raise KeyError(f"{name!r} was not recorded; recorded: "
-                           f"{', '.join(self.recording.columns)}") from None
-
-    def blocks(self, names: list[str], rows: int = 1 << 16):
-        """(time, {name: float64 values}) of consecutive blocks of at most `rows` rows of the
-        named columns, in row order: a walk through the run in bounded memory (a streamed
-        run's rows are read back from its file a block at a time, a run kept in memory is
-        sliced). The values are those of result[name], row for row."""
-        cols = [self._index(name) for name in names]
-        for _, t, block in self.recording.chunks(cols, rows):
-            yield t, {name: block[:, i] for i, name in enumerate(names)}
-
-    def __contains__(self, name: str) -> bool:
-        return name == "time" or name in self.recording.columns
-
-    def to_structured(self) -> np.ndarray:
-        """Structured array with a 'time' field and one field per column (like fmpy)."""
-        dt = np.dtype([("time", np.float64)] + [(c, np.float64) for c in self.columns])
-        out = np.empty(len(self.time), dtype=dt)
-        out["time"] = self.time
-        for j, c in enumerate(self.columns):
-            out[c] = self.values[:, j]
-        return out
 
 
 def make_overrides(sets=None, fmus=None, stop_time=None, step=None, algorithm=None,
@@ -228,7 +165,7 @@ class _Writing:
             return
         out = self.out
         # status 0: the FMUs are fine, they are terminated as after an interrupt
-        self.error = ResultsNotWritten("master", f"writing {what}: {e.strerror or e}", 0,
+        self.error = ResultsNotWritten("master", f"writing {what}: {e.strerror or e}", OK,
                                        self.ck.time_of(out.steps_done), out.steps_done, [],
                                        directory=str(self.outdir))
         if out.failure is None:
@@ -244,7 +181,7 @@ class _Writing:
         out = self.out
         if out.complete:
             signum = self.flag["signum"]
-            out.failure = RunInterrupted("master", signal_name(signum), 0,
+            out.failure = RunInterrupted("master", signal_name(signum), OK,
                                          self.ck.time_of(out.steps_done), out.steps_done, [],
                                          phase=phase)
             out.complete, out.signum = False, signum
@@ -269,7 +206,7 @@ def _run_and_write(ck: Checked, outdir_p: Path | None, progress: bool, plots: bo
                 raise err
         except OSError as e:
             raise ResultsNotWritten("master", f"writing {stream.path.name}: {e.strerror or e}",
-                                    0, ck.time_of(m.k), m.k, [],
+                                    OK, ck.time_of(m.k), m.k, [],
                                     directory=str(outdir_p)) from None
 
     out = run_checked(ck, progress=progress, sink=sink if stream else None, signals=flag)
