@@ -49,6 +49,33 @@ def test_per_point_sweeps_carry_the_factor_and_point_settings(tmp_path):
     assert "estimator.adc_bits_i=12" in argv and "--vary" not in argv
 
 
+def test_each_controller_gets_its_own_scenario_seeds_and_settings(tmp_path):
+    """The full-fidelity point: the plant options for both controllers, the estimator's ADC
+    for the paper strategy only (ObserverController has no estimator instance), the
+    observer's own ADC and attitude loops; each controller's scenario and seed parameters."""
+    f = rb.BY_NAME["full_fidelity"]
+    (paper_dir, _, paper), = f.sweeps(tmp_path, "paper")
+    (obs_dir, _, obs), = f.sweeps(tmp_path, "observer")
+    assert paper_dir == tmp_path / "full_fidelity" / "p0"
+    assert obs_dir == tmp_path / "observer" / "full_fidelity" / "p0"
+    for sets in (paper, obs):
+        assert sets["plant.field_model"] == "halbach" and sets["plant.halbach_order"] == 32
+        assert sets["plant.coil_model"] == "turns" and sets["plant.amplifier"] == "current_loop"
+        assert sets["plant.free_roll"] and sets["plant.free_pitch"] and sets["plant.com_z"] > 0
+        assert sets["plant.thermal"] and sets["plant.M_units"]
+    assert paper["estimator.error_model"] == "adc" and paper["estimator.adc_bits_u"] == 16
+    assert not any(k.startswith("estimator.") for k in obs)
+    assert obs["controller.adc_bits"] == 16 and obs["controller.attitude"] is True
+    argv = rb.sweep_argv(f, 2, obs_dir, obs, tmp_path, 2, "observer")
+    assert argv[1] == str(rb.OBSERVER.scenario)
+    assert argv[argv.index("--metrics") + 1] == rb.OBSERVER.metrics
+    assert [argv[i + 1] for i, a in enumerate(argv) if a == "--seed-param"] == [
+        "plant.seed", "controller.seed"]
+    # the superseded factors are not run by default, and each has its successor
+    assert all(rb.BY_NAME[f.superseded_by] for f in rb.FACTORS if f.superseded_by)
+    assert {old for old, _ in rb.COMPARISONS} <= set(rb.BY_NAME)
+
+
 def test_a_factor_runs_and_reports(native_fmus, tmp_path):
     """Two points of the resistance factor, two seeds each, on the short paper scenario with
     the native FMUs: the table holds 2 cases per point and the R̂ = R point lands softly."""

@@ -1,16 +1,20 @@
-"""The paper strategy against the plant options of the realism issue, one factor at a time
-and combined: `cosim sweep` runs, then docs/robustness.md.
+"""The paper strategy (and ObserverController) against the plant options of the realism
+issue, one factor at a time, combined and at full fidelity: `cosim sweep` runs, then
+docs/robustness.md.
 
     .venv/bin/python -m validation.robustness [--seeds 100] [--only NAME ...]
-        [--report-only] [--workers 2] [--fmu-dir fmus/native] [-o sweeps/realism]
+        [--controllers paper observer] [--report-only] [--workers 2]
+        [--isolation worker] [--stop-time T] [--fmu-dir fmus/study] [-o sweeps/realism]
         [--report docs/robustness.md]
 
-Every factor is one sweep of the shipped paper scenario (full 0.8 s hover) with the native
-FMUs: one parameter varied over the factor's points, the factor's other settings fixed with
---set, seeds 0..N-1 (the same noise at every point). Success, as the issue defines it: landed,
-touchdown below 10 mm/s, hover within +-5 um of z_ce (`ripple`, the largest |z - z_ce| while
-hovering). The physical axis of each factor (K of copper, K of magnet, ...) is converted to
-the FMU parameter here, once.
+Every factor is one sweep per controller of the shipped paper scenario (full 0.8 s hover;
+ObserverController: its own scenario with the same plant and hover, see OBSERVER) with the
+native FMUs: one parameter varied over the factor's points, the factor's other settings fixed
+with --set, seeds 0..N-1 (the same noise at every point). Success, as the issue defines it:
+landed, touchdown below 10 mm/s, hover within +-5 um of z_ce (`ripple`, the largest
+|z - z_ce| while hovering). The physical axis of each factor (K of copper, K of magnet, ...)
+is converted to the FMU parameter here, once. Factors that a later one supersedes (order 16,
+the short scenario) keep their stored sweeps for the comparison and run only with --only.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import argparse
 import csv
 import math
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,23 +44,52 @@ BETA_NDFEB = -1.2e-3  # NdFeB remanence temperature coefficient [1/K]
 
 
 @dataclass(frozen=True)
+class Controller:
+    """A takeoff/landing controller the study runs: its scenario (None: the factor's own, the
+    paper strategy's), the metrics and seed parameters of its sweeps."""
+    name: str                     # "paper": sweeps in outdir/<factor>; else outdir/<name>/<factor>
+    label: str
+    metrics: str
+    seed_params: tuple[str, ...]
+    scenario: Path | None = None
+
+
+PAPER_STRATEGY = Controller("paper", "paper strategy", METRICS, SEED_PARAMS)
+# the observer's scenario: the paper's plant and errors, identification from t = 0, takeoff
+# command at 0.2 s, the same 0.8 s hover after t_run (docs/observer.md)
+OBSERVER = Controller("observer", "ObserverController", "validation.robustness:observer_realism",
+                      ("plant.seed", "controller.seed"),
+                      ROOT / "scenarios" / "observer_takeoff_hover_landing.json")
+CONTROLLERS = {c.name: c for c in (PAPER_STRATEGY, OBSERVER)}
+
+
+@dataclass(frozen=True)
 class Factor:
     name: str                     # folder under the output directory
     title: str
     axis: str                     # the physical quantity on the x axis, with its unit
     param: str | None             # the varied FMU parameter; None: points carry their sets
     points: tuple                 # (x, parameter value) or, with param None, (x, {sets})
-    sets: dict = field(default_factory=dict)    # fixed for every point
+    sets: dict = field(default_factory=dict)    # fixed for every point and controller
     realistic: float | None = None   # the x a real machine sees (for the headline)
-    scenario: Path = SCENARIO
+    scenario: Path = SCENARIO     # the paper strategy's scenario
     note: str = ""                # what the reader must know about this factor's runs
+    controllers: tuple[str, ...] = ("paper",)
+    per_controller: dict = field(default_factory=dict)   # controller -> its own fixed --sets
+    superseded_by: str = ""       # the factor that redoes this one at full fidelity
 
-    def sweeps(self, outdir: Path) -> list[tuple[Path, float | None, dict]]:
+    def folder(self, outdir: Path, controller: str = "paper") -> Path:
+        return outdir / self.name if controller == "paper" else outdir / controller / self.name
+
+    def sweeps(self, outdir: Path, controller: str = "paper"
+               ) -> list[tuple[Path, float | None, dict]]:
         """(folder, x or None for a varied sweep, --set values) of each sweep this factor
-        is made of: one sweep varying `param`, or one per point."""
+        is made of for one controller: one sweep varying `param`, or one per point."""
+        base = self.folder(outdir, controller)
+        fixed = {**self.sets, **self.per_controller.get(controller, {})}
         if self.param is not None:
-            return [(outdir / self.name, None, dict(self.sets))]
-        return [(outdir / self.name / f"p{k}", x, {**self.sets, **sets})
+            return [(base, None, fixed)]
+        return [(base / f"p{k}", x, {**fixed, **sets})
                 for k, (x, sets) in enumerate(self.points)]
 
     def x_of(self, value) -> float:
@@ -67,6 +101,18 @@ class Factor:
             elif math.isclose(float(pv), _num(value), rel_tol=1e-12):
                 return x
         raise KeyError(f"{self.param} = {value!r} is not a point of factor {self.name}")
+
+
+def observer_realism(result) -> dict:
+    """ObserverController's sweep metrics (validation.observer_metrics.observer) under the
+    names the report reads: ripple = hover_dev (the worst |z - z_ce| from 1.5 t_run after the
+    takeoff command to the landing command); no window rule, so no switch causes."""
+    from validation.observer_metrics import observer
+
+    out = observer(result)
+    out["ripple"] = out["hover_dev"]
+    out["hover_by_zero_power"] = out["landing_by_zero_power"] = math.nan
+    return out
 
 
 def _rhat(dT: float) -> float:
@@ -84,8 +130,24 @@ L_COIL, M_ADJACENT, M_OUTER = 1.4998e-3, -0.2814e-3, -0.0379e-3
 CURRENT_LOOP = {"plant.amplifier": "current_loop", "plant.L_coil": L_COIL,
                 "plant.M_adjacent": M_ADJACENT, "plant.M_outer": M_OUTER}
 ADC_BITS = (12, 14, 16, 18, 20)
-HALBACH_ORDER = 16      # equals order 32 within 0.3 % in touchdown speed (one seed, measured)
+HALBACH_ORDER = 32      # the fitted modes within 1 % of magpylib's |B| over 0.5-3 mm
+HALBACH_ORDER_OLD = 16  # the first study's (superseded: its sweeps are kept for the comparison)
 SHORT = ROOT / "scenarios" / "paper_short_sweep.json"
+# centre of mass 10 mm above the coil plane of a 200 x 200 mm plate, roll and pitch free (yaw
+# stays held: the planar stage's position loop, docs/physics.md)
+ROTATIONS_FREE = {"plant.free_roll": True, "plant.free_pitch": True,
+                  "plant.foot_x": 0.1, "plant.foot_y": 0.1}
+COM_Z = 0.01
+HALBACH = {"plant.field_model": "halbach", "plant.halbach_order": HALBACH_ORDER}
+SENSED_LOOP = {**CURRENT_LOOP, "plant.loop_bandwidth": 2000.0, "plant.gain_err": 0.005,
+               "plant.offset_err": 1e-3, "plant.noise_rms": 1e-3}
+WARM = {"plant.thermal": True, "plant.T_magnet0": 294.15}
+ESTIMATOR_ADC = {"estimator.error_model": "adc", "estimator.adc_bits_u": 16,
+                 "estimator.adc_bits_i": 16, "estimator.adc_noise_u": 1.0,
+                 "estimator.adc_noise_i": 1.0}
+OBSERVER_ADC = {"controller.adc_bits": 16, "controller.adc_noise": 1.0}
+OBSERVER_ATTITUDE = {"controller.attitude": True}   # it observes and holds the rotations
+BOTH = ("paper", "observer")
 
 FACTORS = (
     Factor("r_hat", "Resistance the estimator assumes (R̂ = R (1 + α ΔT), α = 3.93e-3 /K)",
@@ -110,33 +172,59 @@ FACTORS = (
            sets={"estimator.error_model": "adc", "estimator.adc_noise_u": 1.0,
                  "estimator.adc_noise_i": 1.0},
            note="the adc error model replaces the paper's 0.1 % power error"),
-    Factor("halbach", "Field harmonics of a real 2D Halbach array (modes fitted to magpylib, "
-           f"order {HALBACH_ORDER}; the fundamental as in the paper's model)",
+    Factor("halbach32", "Field harmonics of a real 2D Halbach array (modes fitted to "
+           f"magpylib, order {HALBACH_ORDER}; the fundamental as in the paper's model)",
            "field harmonics on", None,
-           ((0.0, {"plant.field_model": "first_harmonic"}),
-            (1.0, {"plant.field_model": "halbach", "plant.halbach_order": HALBACH_ORDER}))),
+           ((0.0, {"plant.field_model": "first_harmonic"}), (1.0, HALBACH)),
+           controllers=BOTH),
     Factor("turns", "Nested rectangular turns with end turns instead of four bars per coil",
            "nested turns on", "plant.coil_model", ((0.0, "bars"), (1.0, "turns"))),
-    Factor("com", "Centre of mass above the coil plane with roll and pitch free, one "
-           "amplifier error per coil (30 ms hover: the short scenario)",
+    Factor("com_full", "Centre of mass above the coil plane with roll and pitch free, one "
+           "amplifier error per coil (the full 0.8 s hover)",
            "centre of mass above the coil plane [mm]", None,
-           tuple((c * 1e3, {"plant.com_z": c}) for c in (0.0, 0.01)),
-           sets={"plant.free_roll": True, "plant.free_pitch": True,
-                 "plant.amp_err_per_coil": True, "plant.foot_x": 0.1, "plant.foot_y": 0.1},
-           scenario=SHORT, note="rotations free cost ~20 s per paper-length case in C (the "
-           "basis is recomputed at every attitude), so these points use the short scenario "
-           "(landing command 30 ms after the hover switch, stop at 0.2 s)"),
+           tuple((c * 1e3, {"plant.com_z": c}) for c in (0.0, COM_Z)),
+           sets={**ROTATIONS_FREE, "plant.amp_err_per_coil": True}, controllers=BOTH,
+           per_controller={"observer": OBSERVER_ATTITUDE},
+           note="yaw stays held (the planar stage's position loop); ObserverController runs "
+           "with its attitude loops on (attitude = true)"),
     Factor("combined", "All at once: current loop (L, M, 2 kHz, 0.5 % gain, 1 mA offset, "
            "1 mA noise), self-heating, magnet 1 K warm, 16-bit ADC with 1 LSB noise, nested "
            "turns", "combined", None, ((1.0, {}),),
-           sets={**CURRENT_LOOP, "plant.loop_bandwidth": 2000.0, "plant.gain_err": 0.005,
-                 "plant.offset_err": 1e-3, "plant.noise_rms": 1e-3, "plant.thermal": True,
-                 "plant.T_magnet0": 294.15, "plant.coil_model": "turns",
-                 "estimator.error_model": "adc", "estimator.adc_noise_u": 1.0,
-                 "estimator.adc_noise_i": 1.0},
-           note="the field stays first-harmonic (the Halbach field costs 14 s per case)"),
+           sets={**SENSED_LOOP, **WARM, "plant.coil_model": "turns", **ESTIMATOR_ADC},
+           note="the field stays first-harmonic (the Halbach field cost 14 s per case then)"),
+    Factor("full_fidelity", "Full fidelity, every option at once: current loop (L, M within "
+           "and between units, 2 kHz, 0.5 % gain, 1 mA offset, 1 mA noise), self-heating, "
+           f"magnet 1 K warm, Halbach field order {HALBACH_ORDER}, nested turns, centre of "
+           "mass 10 mm up with roll and pitch free, 16-bit ADC with 1 LSB noise",
+           "full fidelity", None, ((1.0, {}),),
+           sets={**SENSED_LOOP, "plant.M_units": True, **WARM, **HALBACH,
+                 "plant.coil_model": "turns", **ROTATIONS_FREE, "plant.com_z": COM_Z},
+           controllers=BOTH,
+           per_controller={"paper": ESTIMATOR_ADC, "observer": {**OBSERVER_ADC,
+                                                                **OBSERVER_ATTITUDE}},
+           note="the current loop replaces the amplifier's 0.5 % error (its sensing gains, "
+           "offsets and noise per coil instead); the paper strategy's estimator reads u and i "
+           "through the ADC (no L̂ term), ObserverController every u and i (its meas_err "
+           "0.1 % as well) and holds the attitude (attitude = true)"),
+    # -- superseded: the first study's cheaper versions, kept for the comparison
+    Factor("halbach", "Field harmonics of a real 2D Halbach array (order "
+           f"{HALBACH_ORDER_OLD})", "field harmonics on", None,
+           ((0.0, {"plant.field_model": "first_harmonic"}),
+            (1.0, {"plant.field_model": "halbach", "plant.halbach_order": HALBACH_ORDER_OLD})),
+           note=f"order {HALBACH_ORDER_OLD} of the fitted modes (it cost 14 s per case, order "
+           f"{HALBACH_ORDER} 40 s, then)", superseded_by="halbach32"),
+    Factor("com", "Centre of mass above the coil plane with roll and pitch free, one "
+           "amplifier error per coil (30 ms hover: the short scenario)",
+           "centre of mass above the coil plane [mm]", None,
+           tuple((c * 1e3, {"plant.com_z": c}) for c in (0.0, COM_Z)),
+           sets={**ROTATIONS_FREE, "plant.amp_err_per_coil": True},
+           scenario=SHORT, note="rotations free cost ~20 s per paper-length case in C then, so "
+           "these points used the short scenario (landing command 30 ms after the hover "
+           "switch, stop at 0.2 s)", superseded_by="com_full"),
 )
 BY_NAME = {f.name: f for f in FACTORS}
+# (earlier, full fidelity): the pairs the report compares
+COMPARISONS = (("halbach", "halbach32"), ("com", "com_full"), ("combined", "full_fidelity"))
 
 
 def _value_arg(v) -> str:
@@ -145,33 +233,57 @@ def _value_arg(v) -> str:
     return repr(v) if isinstance(v, float) else str(v)
 
 
+@dataclass(frozen=True)
+class RunOptions:
+    """How the sweeps run (not what they compute, except stop_time: dry runs only)."""
+    isolation: str = "worker"     # cosim sweep --isolation
+    stop_time: float | None = None
+    timeout: float | None = None
+    report_only: bool = False
+    retry_failed: bool = False
+
+
 def sweep_argv(f: Factor, seeds: int, outdir: Path, sets: dict, fmu_dir: Path,
-               workers: int) -> list[str]:
-    argv = ["sweep", str(f.scenario), "--fmu-dir", str(fmu_dir), "--seeds", str(seeds),
-            "--metrics", METRICS, "-o", str(outdir), "--workers", str(workers), "-q"]
-    for p in SEED_PARAMS:
+               workers: int, controller: str = "paper", opts: RunOptions | None = None
+               ) -> list[str]:
+    c = CONTROLLERS[controller]
+    opts = opts or RunOptions()
+    argv = ["sweep", str(c.scenario or f.scenario), "--fmu-dir", str(fmu_dir),
+            "--seeds", str(seeds), "--metrics", c.metrics, "-o", str(outdir),
+            "--workers", str(workers), "--isolation", opts.isolation, "-q"]
+    for p in c.seed_params:
         argv += ["--seed-param", p]
-    for c in SUCCESS:
-        argv += ["--success", c]
+    for cond in SUCCESS:
+        argv += ["--success", cond]
     if f.param is not None:
         argv += ["--vary", f"{f.param}=" + ",".join(_value_arg(v) for _, v in f.points)]
     for k, v in sets.items():
         argv += ["--set", f"{k}={_value_arg(v)}"]
+    if opts.stop_time is not None:
+        argv += ["--stop-time", repr(opts.stop_time)]
+    if opts.timeout is not None:
+        argv += ["--timeout", repr(opts.timeout)]
+    if opts.report_only:
+        argv.append("--report-only")
+    if opts.retry_failed:
+        argv.append("--retry-failed")
     return argv
 
 
 def run_factor(f: Factor, seeds: int, outdir: Path, fmu_dir: Path, workers: int,
-               report_only: bool = False, retry_failed: bool = False) -> int:
+               report_only: bool = False, retry_failed: bool = False,
+               controller: str = "paper", opts: RunOptions | None = None) -> int:
+    """Every sweep of one factor for one controller; prints each sweep's wall time."""
     from cosim.cli import main
 
-    for folder, _, sets in f.sweeps(outdir):
-        argv = sweep_argv(f, seeds, folder, sets, fmu_dir, workers)
-        if report_only:
-            argv.append("--report-only")
-        if retry_failed:
-            argv.append("--retry-failed")
-        print(f"robustness: {f.name}: cosim {' '.join(argv)}", flush=True)
+    opts = opts or RunOptions(report_only=report_only, retry_failed=retry_failed)
+    for folder, _, sets in f.sweeps(outdir, controller):
+        argv = sweep_argv(f, seeds, folder, sets, fmu_dir, workers, controller, opts)
+        print(f"robustness: {f.name} [{controller}]: cosim {' '.join(argv)}", flush=True)
+        t0 = time.perf_counter()
         rc = main(argv)
+        print(f"robustness: {f.name} [{controller}] {folder.name}: {time.perf_counter() - t0:.1f} "
+              "s wall", flush=True)
         if rc:
             return rc
     return 0
@@ -201,6 +313,7 @@ class Point:
     hover_zero_power: float       # fraction of the hover switches made by zero power
     landing_zero_power: float
     first_error: str = ""
+    wall_time: np.ndarray = field(default_factory=lambda: np.array([]))   # [s] per case
 
     @property
     def rate(self) -> float:
@@ -215,9 +328,17 @@ def _stats(a: np.ndarray, scale: float) -> str:
             f"{np.max(a) * scale:.2f}")
 
 
-def points_of(f: Factor, outdir: Path) -> list[Point]:
+def _pct(v: float) -> str:
+    return "-" if math.isnan(v) else f"{v:.0%}"
+
+
+def stored(f: Factor, outdir: Path, controller: str = "paper") -> bool:
+    return all((d / "results.csv").exists() for d, _, _ in f.sweeps(outdir, controller))
+
+
+def points_of(f: Factor, outdir: Path, controller: str = "paper") -> list[Point]:
     groups: dict[float, list[dict]] = {}
-    for folder, x, _ in f.sweeps(outdir):
+    for folder, x, _ in f.sweeps(outdir, controller):
         with open(folder / "results.csv", newline="") as fh:
             for r in csv.DictReader(fh):
                 groups.setdefault(f.x_of(r[f.param]) if x is None else x, []).append(r)
@@ -239,7 +360,8 @@ def points_of(f: Factor, outdir: Path) -> list[Point]:
                          sum(r["success"] == "true" for r in rs),
                          int(np.nansum(col("landed"))), col("touchdown_speed"),
                          col("hover_mean"), col("ripple"), frac("hover_by_zero_power"),
-                         frac("landing_by_zero_power"), errors[0] if errors else ""))
+                         frac("landing_by_zero_power"), errors[0] if errors else "",
+                         col("wall_time_s", rs)))
     return out
 
 
@@ -254,25 +376,31 @@ def tolerated(points: list[Point], side: int, rate: float = 0.95) -> float:
     return best
 
 
+def _cost(p: Point) -> str:
+    w = p.wall_time[np.isfinite(p.wall_time)]
+    return f"{np.median(w):.2f} / {w.sum():.0f}" if len(w) else "-"
+
+
 def table(f: Factor, pts: list[Point]) -> str:
     head = (f"| {f.axis} | cases | failed | success (95 % CI) | landed | touchdown median / p95 / "
             "max [mm/s] | hover mean - z_ce median / p95 / max [µm] | hover max abs(z - z_ce): "
-            "median / p95 / max [µm] | hover / landing switch by zero power |")
-    lines = [head, "|" + "---|" * 9]
+            "median / p95 / max [µm] | hover / landing switch by zero power | case wall time "
+            "median / sum [s] |")
+    lines = [head, "|" + "---|" * 10]
     for p in pts:
         lo, hi = wilson(p.successes, p.n)
         lines.append(
             f"| {p.x:g} | {p.n} | {p.failed} | {p.successes}/{p.n} = {p.rate:.0%} "
             f"({lo:.0%}-{hi:.0%}) | {p.landed} | {_stats(p.touchdown, 1e3)} | "
             f"{_stats(p.hover_mean, 1e6)} | {_stats(p.ripple, 1e6)} | "
-            f"{p.hover_zero_power:.0%} / {p.landing_zero_power:.0%} |")
+            f"{_pct(p.hover_zero_power)} / {_pct(p.landing_zero_power)} | {_cost(p)} |")
     errs = sorted({(p.x, p.first_error) for p in pts if p.first_error})
     for x, e in errs:
         lines.append(f"\n- {f.axis} = {x:g}: failed cases, first message: `{e[:300]}`")
     return "\n".join(lines)
 
 
-def figure(f: Factor, pts: list[Point], path: Path) -> None:
+def figure(f: Factor, pts: list[Point], path: Path, title: str | None = None) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -292,63 +420,116 @@ def figure(f: Factor, pts: list[Point], path: Path) -> None:
         ax.axhline(limit * scale_to, color="grey", ls=":")
         ax.set_ylabel(label)
         ax.legend()
-    scale = "symlog" if len(xs) > 2 and np.ptp(np.abs(xs[xs != 0])) > 30 * np.min(
-        np.abs(xs[xs != 0])) else "linear"
+    nonzero = np.abs(xs[xs != 0])
+    scale = "symlog" if len(xs) > 2 and np.ptp(nonzero) > 30 * np.min(nonzero) else "linear"
     for a in (a1, a2, a3):
         a.set_xlabel(f.axis)
         if scale == "symlog":
-            a.set_xscale("symlog", linthresh=float(np.min(np.abs(xs[xs != 0]))))
+            a.set_xscale("symlog", linthresh=float(np.min(nonzero)))
         a.grid(alpha=0.3)
-    fig.suptitle(f.title, fontsize=10)
+    fig.suptitle(title or f.title, fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def headline(done: list[tuple[Factor, list[Point]]], seeds: int) -> str:
+def _line(f: Factor, pts: list[Point]) -> str:
+    counts = ", ".join(f"{p.x:g}: {p.successes}/{p.n}" for p in pts)
+    if any(p.x < 0 for p in pts) and any(p.x > 0 for p in pts):
+        lo, hi = tolerated(pts, -1), tolerated(pts, +1)
+        return (f"- {f.axis}: ≥ 95 % success from -{lo:g} to +{hi:g} (a real machine sees "
+                f"about ±{f.realistic:g}); per point {counts}")
+    return f"- {f.axis}: {counts}"
+
+
+def headline(done: list[tuple[Factor, list[Point]]], seeds: int,
+             observer: list[tuple[Factor, list[Point]]] = ()) -> str:
     """One line per factor: the tolerated range of the two-sided ones, every point's success
-    count for the others."""
+    count for the others; then ObserverController's lines."""
     lines = [f"Seeds per point: {seeds}; success = {' and '.join(SUCCESS)}."]
-    for f, pts in done:
-        counts = ", ".join(f"{p.x:g}: {p.successes}/{p.n}" for p in pts)
-        if any(p.x < 0 for p in pts) and any(p.x > 0 for p in pts):
-            lo, hi = tolerated(pts, -1), tolerated(pts, +1)
-            lines.append(f"- {f.axis}: ≥ 95 % success from -{lo:g} to +{hi:g} (a real "
-                         f"machine sees about ±{f.realistic:g}); per point {counts}")
-        else:
-            lines.append(f"- {f.axis}: {counts}")
+    lines += [_line(f, pts) for f, pts in done]
+    if observer:
+        lines.append(f"{OBSERVER.label} (the same plant options and seeds):")
+        lines += [_line(f, pts) for f, pts in observer]
     return "\n".join(lines)
+
+
+def _summary(p: Point) -> str:
+    return (f"{p.successes}/{p.n}; touchdown p95 {_stats(p.touchdown, 1e3).split(' / ')[1]} "
+            f"mm/s; hover max abs(z - z_ce) p95 {_stats(p.ripple, 1e6).split(' / ')[1]} µm"
+            if p.n else "-")
+
+
+def comparison(done: dict[tuple[str, str], list[Point]]) -> str:
+    """Earlier (order 16, short scenario, first-harmonic combined) against full fidelity, the
+    paper strategy: the last point of each factor (the option on)."""
+    rows = ["| earlier | its figures | full fidelity | its figures (paper strategy) | "
+            "ObserverController there |", "|---|---|---|---|---|"]
+    for old, new in COMPARISONS:
+        if (old, "paper") not in done or (new, "paper") not in done:
+            continue
+        obs = done.get((new, "observer"))
+        rows.append(f"| {BY_NAME[old].title} | {_summary(done[(old, 'paper')][-1])} | "
+                    f"{BY_NAME[new].title} | {_summary(done[(new, 'paper')][-1])} | "
+                    f"{_summary(obs[-1]) if obs else 'not run'} |")
+    return "\n".join(rows) if len(rows) > 2 else ""
 
 
 def report(factors, outdir: Path, report_path: Path, seeds: int) -> tuple[str, str]:
     """(headline, the whole measured part of the report) from the stored sweeps; figures
-    into the report's img/ folder."""
+    into the report's img/ folder. Superseded factors go to a section of their own."""
     img = report_path.parent / "img"
-    parts, done = [], []
+    current, earlier, done = [], [], {}
+    heads: dict[str, list] = {"paper": [], "observer": []}
     for f in factors:
-        if not all((d / "results.csv").exists() for d, _, _ in f.sweeps(outdir)):
-            continue
-        pts = points_of(f, outdir)
-        done.append((f, pts))
-        fig_path = img / f"robustness_{f.name}.png"
-        figure(f, pts, fig_path)
-        note = f"{f.note[0].upper()}{f.note[1:]}.\n\n" if f.note else ""
-        parts.append(f"### {f.title}\n\n{note}![{f.name}](img/{fig_path.name})\n\n"
-                     f"{table(f, pts)}\n")
-    head = headline(done, seeds)
-    return head, head + "\n\n" + "\n".join(parts)
+        for c in f.controllers:
+            if not stored(f, outdir, c):
+                continue
+            pts = points_of(f, outdir, c)
+            done[(f.name, c)] = pts
+            if not f.superseded_by:
+                heads[c].append((f, pts))
+            label = "" if c == "paper" else f"{CONTROLLERS[c].label}: "
+            stem = f.name if c == "paper" else f"{c}_{f.name}"
+            fig_path = img / f"robustness_{stem}.png"
+            figure(f, pts, fig_path, label + f.title)
+            note = f"{f.note[0].upper()}{f.note[1:]}.\n\n" if f.note else ""
+            (earlier if f.superseded_by else current).append(
+                f"### {label}{f.title}\n\n{note}![{stem}](img/{fig_path.name})\n\n"
+                f"{table(f, pts)}\n")
+    head = headline(heads["paper"], seeds, heads["observer"])
+    parts = [head, ""]
+    comp = comparison(done)
+    if comp:
+        parts += ["### Earlier figures against full fidelity", "", comp, ""]
+    parts += current
+    if earlier:
+        parts += ["### Superseded by the full-fidelity runs (kept for the comparison)", ""]
+        parts += [e.replace("### ", "#### ", 1) for e in earlier]
+    return head, "\n".join(parts)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.robustness", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=100, help="seeds per point (default 100)")
-    ap.add_argument("--only", nargs="+", choices=sorted(BY_NAME), help="these factors only")
+    ap.add_argument("--only", nargs="+", choices=sorted(BY_NAME),
+                    help="these factors only, in this order (default: every factor that is "
+                         "not superseded)")
+    ap.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS),
+                    default=sorted(CONTROLLERS),
+                    help="run these controllers' sweeps of each factor that has them")
     ap.add_argument("--report-only", action="store_true", help="run nothing, write the report")
     ap.add_argument("--retry-failed", action="store_true",
                     help="run the failed cases of the stored sweeps again")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--isolation", choices=("worker", "process"), default="worker",
+                    help="cosim sweep --isolation (default worker: long-lived workers)")
+    ap.add_argument("--stop-time", type=float, default=None,
+                    help="cut every run at this time (dry runs; the report is then not the "
+                         "study's: use another -o and --report)")
+    ap.add_argument("--timeout", type=float, default=None, help="cosim sweep --timeout [s]")
     ap.add_argument("--fmu-dir", type=Path, default=ROOT / "fmus" / "study",
                     help="the FMUs the sweeps load (default fmus/study: a copy of fmus/native "
                          "made for the study, so that rebuilding fmus/native cannot change a "
@@ -361,13 +542,20 @@ def main(argv=None) -> int:
                     help="also write the headline between the robustness-headline markers "
                          "of this file (README.md)")
     a = ap.parse_args(argv)
-    factors = [BY_NAME[n] for n in a.only] if a.only else list(FACTORS)
+    factors = ([BY_NAME[n] for n in a.only] if a.only
+               else [f for f in FACTORS if not f.superseded_by])
+    opts = RunOptions(a.isolation, a.stop_time, a.timeout, a.report_only, a.retry_failed)
+    t0 = time.perf_counter()
     for f in factors:
-        rc = run_factor(f, a.seeds, a.outdir, a.fmu_dir, a.workers, a.report_only,
-                        a.retry_failed)
-        if rc:
-            print(f"robustness: factor {f.name}: cosim sweep exited with {rc}", file=sys.stderr)
-            return rc
+        for c in (c for c in f.controllers if c in a.controllers):
+            rc = run_factor(f, a.seeds, a.outdir, a.fmu_dir, a.workers, controller=c,
+                            opts=opts)
+            if rc:
+                print(f"robustness: factor {f.name} [{c}]: cosim sweep exited with {rc}",
+                      file=sys.stderr)
+                return rc
+    if not a.report_only:
+        print(f"robustness: study wall time {time.perf_counter() - t0:.0f} s", flush=True)
     head, text = report(FACTORS, a.outdir, a.report, a.seeds)
     write_between_markers(a.report, text)
     if a.readme is not None:
