@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from interop_ecos import ecos_binary, ecos_env, run_ecos_python  # noqa: E402
 
 from cosim.api import check, run_scenario  # noqa: E402
-from cosim.ssp import PARAMETER_SET, export_ssp  # noqa: E402
+from cosim.ssp.export import PARAMETER_SET, export_ssp  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -95,7 +95,7 @@ from interop_ecos import build_fmus, ecos_binary, ecos_env  # noqa: E402
 from native_host import NativePlan  # noqa: E402
 
 from cosim.api import check  # noqa: E402
-from cosim.ssp import PARAMETER_SET, export_ssp  # noqa: E402
+from cosim.ssp.export import PARAMETER_SET, export_ssp  # noqa: E402
 from cosim.stepping import Master  # noqa: E402
 
 PAPER = ROOT / "scenarios" / "paper_takeoff_hover_landing.json"

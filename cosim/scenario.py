@@ -160,7 +160,7 @@ def _read(source, base_dir, step=None, stop=None) -> tuple[dict, str, Path, str]
     path = Path(source)
     label = str(path)
     if path.suffix.lower() == ".ssp":             # an SSP package: the same document
-        from .ssp_import import scenario_from_ssp
+        from .ssp.read import scenario_from_ssp
 
         doc, folder, sha = scenario_from_ssp(path, step=step, stop=stop)
         return doc, label, Path(base_dir) if base_dir is not None else folder, sha

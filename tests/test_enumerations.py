@@ -19,8 +19,8 @@ from fmpy import read_model_description
 from cosim.api import check, run_scenario
 from cosim.fmu import read_model_info
 from cosim.porttable import render_table
-from cosim.ssp import export_ssp
-from cosim.ssp_format import NS
+from cosim.ssp.export import export_ssp
+from cosim.ssp.format import NS
 from maglev.noise import DISTRIBUTIONS
 from maglev.params import PAPER
 from maglev.power import ERROR_MODELS, PowerMeter

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from cosim.api import check, run_scenario
-from cosim.ssp import NS, PARAMETER_SET, export_ssp
+from cosim.ssp.export import NS, PARAMETER_SET, export_ssp
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent

@@ -45,7 +45,7 @@ from test_fmi3_fmus import ball_impacts  # noqa: E402
 preload_tbb()  # PyPI's libtbb.so.12 (the test extra's tbb wheel), before ecospy loads
 
 from cosim.api import check, run_scenario  # noqa: E402
-from cosim.ssp import export_ssp  # noqa: E402
+from cosim.ssp.export import export_ssp  # noqa: E402
 
 H = 1e-5
 STOP = 0.2

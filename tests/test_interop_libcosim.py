@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from cosim.api import check, run_scenario
-from cosim.ssp import export_ssp
+from cosim.ssp.export import export_ssp
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))

@@ -19,7 +19,7 @@ import pytest
 
 from cosim.api import check
 from cosim.cli import main
-from cosim.ssp import export_ssp
+from cosim.ssp.export import export_ssp
 
 INPUTS = {"k": 2.0, "u": 0.5, "v": 0.0, "w": 0.0, "n": 0, "b": False, "enable": True}
 GAIN_DOC = {"format": "1.0",
@@ -310,7 +310,7 @@ def test_bad_input_is_a_clear_exit_2(case, env, tmp_path, capsys):
 def test_an_ssp_parameter_in_an_si_prefix_is_converted_to_the_fmus_unit(env, tmp_path):
     """<ssv:Real value="0.5" unit="mm"/> for a variable in m is 0.0005 m (on 2db306e: 0.5 m,
     the unit ignored)."""
-    from cosim.ssp_import import scenario_from_ssp
+    from cosim.ssp.read import scenario_from_ssp
 
     path = tmp_path / "mm.ssp"
     path.write_bytes(ssp((r'(<ssv:Real value="0.5") unit="m"', r'\1 unit="mm"'))(env))

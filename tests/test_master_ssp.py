@@ -14,7 +14,7 @@ import pytest
 
 from cosim.api import check, run_scenario
 from cosim.cli import main
-from cosim.ssp import export_ssp
+from cosim.ssp.export import export_ssp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import paper_docs  # noqa: E402

@@ -24,7 +24,7 @@ import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 
 from cosim.api import check, run_scenario
-from cosim.ssp import export_ssp
+from cosim.ssp.export import export_ssp
 from models.build_native import fmi_headers
 from models.interface import INTERFACES
 

@@ -14,8 +14,8 @@ import pytest
 from lxml import etree
 
 from cosim.api import check
-from cosim.ssp import export_ssp
-from cosim.ssp_format import NS, OMS_NS
+from cosim.ssp.export import export_ssp
+from cosim.ssp.format import NS, OMS_NS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import paper_docs  # noqa: E402

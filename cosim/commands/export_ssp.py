@@ -47,7 +47,7 @@ def run(args) -> int:
     from ..checks import check_scenario
     from ..errors import EXIT_OK, BadInput, Issue
     from ..scenario import load_scenario
-    from ..ssp import export_ssp
+    from ..ssp.export import export_ssp
 
     out = Path(args.output)
     if out.suffix.lower() != ".ssp":

@@ -27,10 +27,10 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .checks import Checked
-from .enums import name_of
-from .fmi import SSC_TYPE, SSC_TYPE3
-from .ssp_format import (
+from ..checks import Checked
+from ..enums import name_of
+from ..fmi import SSC_TYPE, SSC_TYPE3
+from .format import (
     ANNOTATION_TYPE,
     COSIM_NS,
     FMU_MIME,

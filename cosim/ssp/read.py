@@ -35,9 +35,9 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .errors import BadInput, Issue, shown
-from .ssp_format import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS
-from .units import PREFIXES
+from ..errors import BadInput, Issue, shown
+from ..units import PREFIXES
+from .format import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS
 
 SSD = "SystemStructure.ssd"
 VALUE_TAGS = ("Real", "Integer", "Boolean", "String", "Enumeration")

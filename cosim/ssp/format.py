@@ -1,5 +1,5 @@
-"""What an SSP 1.0 package is made of, for cosim's export (ssp.py) and import
-(ssp_import.py): the XML namespaces, the FMU component type, and cosim's own annotation."""
+"""What an SSP 1.0 package is made of, for cosim's export (export.py) and import
+(read.py): the XML namespaces, the FMU component type, and cosim's own annotation."""
 
 from __future__ import annotations
 
