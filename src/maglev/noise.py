@@ -1,5 +1,5 @@
 """Seeded random errors drawn every sample, the same bit for bit in Python and in portable C
-(models/native/src/rng.c).
+(models/native/src/noise.c).
 
 Generator: SFC64 (Doty-Humphrey's small fast chaotic generator; numpy.random.SFC64 runs the
 same recurrence, so blocks are drawn by numpy). State (a, b, c, w), one output:

@@ -9,6 +9,12 @@
 #include "core.h"
 #include "fmi2Functions.h"
 
+#if defined(FMI2_FUNCTION_PREFIX)
+/* a copy of fmi2Functions.h that drops the standard's prefix (fmpy's): put it back */
+#undef fmi2FullName
+#define fmi2FullName(name) MGL_NAME(name)
+#endif
+
 /* the core's unsigned value references and int Integers are FMI 2's */
 typedef char fmi2_vr_is_unsigned[sizeof(fmi2ValueReference) == sizeof(unsigned) ? 1 : -1];
 
@@ -100,19 +106,10 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
     return (fmi2Status)glue_start_time(inst, "fmi2SetupExperiment", startTime);
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    return (fmi2Status)glue_enter_initialization(c, "fmi2EnterInitializationMode");
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return (fmi2Status)glue_exit_initialization(c, "fmi2ExitInitializationMode");
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    return (fmi2Status)glue_terminate(c, "fmi2Terminate");
-}
-
-fmi2Status fmi2Reset(fmi2Component c) { return (fmi2Status)glue_reset(c, "fmi2Reset"); }
+GLUE_FORWARD(fmi2Status, fmi2EnterInitializationMode, fmi2Component, glue_enter_initialization)
+GLUE_FORWARD(fmi2Status, fmi2ExitInitializationMode, fmi2Component, glue_exit_initialization)
+GLUE_FORWARD(fmi2Status, fmi2Terminate, fmi2Component, glue_terminate)
+GLUE_FORWARD(fmi2Status, fmi2Reset, fmi2Component, glue_reset)
 
 /* ---- getting and setting values ---- */
 
@@ -158,17 +155,9 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 /* ---- FMU states ---- */
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    return (fmi2Status)glue_get_state(c, "fmi2GetFMUstate", FMUstate);
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    return (fmi2Status)glue_set_state(c, "fmi2SetFMUstate", FMUstate);
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    return (fmi2Status)glue_free_state(c, "fmi2FreeFMUstate", FMUstate);
-}
+GLUE_FORWARD1(fmi2Status, fmi2GetFMUstate, fmi2Component, fmi2FMUstate *, glue_get_state)
+GLUE_FORWARD1(fmi2Status, fmi2SetFMUstate, fmi2Component, fmi2FMUstate, glue_set_state)
+GLUE_FORWARD1(fmi2Status, fmi2FreeFMUstate, fmi2Component, fmi2FMUstate *, glue_free_state)
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     return (fmi2Status)glue_serialized_size(c, "fmi2SerializedFMUstateSize", FMUstate, size);

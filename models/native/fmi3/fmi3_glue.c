@@ -162,17 +162,9 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     return (fmi3Status)glue_enter_initialization(inst, fn);
 }
 
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    return (fmi3Status)glue_exit_initialization(instance, "fmi3ExitInitializationMode");
-}
-
-fmi3Status fmi3Terminate(fmi3Instance instance) {
-    return (fmi3Status)glue_terminate(instance, "fmi3Terminate");
-}
-
-fmi3Status fmi3Reset(fmi3Instance instance) {
-    return (fmi3Status)glue_reset(instance, "fmi3Reset");
-}
+GLUE_FORWARD(fmi3Status, fmi3ExitInitializationMode, fmi3Instance, glue_exit_initialization)
+GLUE_FORWARD(fmi3Status, fmi3Terminate, fmi3Instance, glue_terminate)
+GLUE_FORWARD(fmi3Status, fmi3Reset, fmi3Instance, glue_reset)
 
 /* ---- getting and setting the supported types ---- */
 
@@ -336,17 +328,9 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueRef
 
 /* ---- FMU states ---- */
 
-fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    return (fmi3Status)glue_get_state(instance, "fmi3GetFMUState", FMUState);
-}
-
-fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    return (fmi3Status)glue_set_state(instance, "fmi3SetFMUState", FMUState);
-}
-
-fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    return (fmi3Status)glue_free_state(instance, "fmi3FreeFMUState", FMUState);
-}
+GLUE_FORWARD1(fmi3Status, fmi3GetFMUState, fmi3Instance, fmi3FMUState *, glue_get_state)
+GLUE_FORWARD1(fmi3Status, fmi3SetFMUState, fmi3Instance, fmi3FMUState, glue_set_state)
+GLUE_FORWARD1(fmi3Status, fmi3FreeFMUState, fmi3Instance, fmi3FMUState *, glue_free_state)
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState,
                                       size_t *size) {

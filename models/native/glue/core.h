@@ -7,7 +7,7 @@
  * into these calls and their GlueStatus into the version's status (the same numbers).
  *
  * Compiled with one model file and its variables.h, so its external names carry the FMU's
- * prefix when the build gives one (model.h: MODEL_NAME).
+ * prefix when the build gives one (src/names.h: MGL_NAME).
  */
 #ifndef GLUE_CORE_H
 #define GLUE_CORE_H
@@ -91,32 +91,32 @@ typedef struct {
     unsigned char state[];      /* MODEL_STATE_SIZE bytes */
 } FmuState;
 
-#define glue_log_early MODEL_NAME(glue_log_early)
-#define glue_log MODEL_NAME(glue_log)
-#define glue_enter MODEL_NAME(glue_enter)
-#define glue_instantiate MODEL_NAME(glue_instantiate)
-#define glue_free MODEL_NAME(glue_free)
-#define glue_set_debug_logging MODEL_NAME(glue_set_debug_logging)
-#define glue_start_time MODEL_NAME(glue_start_time)
-#define glue_enter_initialization MODEL_NAME(glue_enter_initialization)
-#define glue_exit_initialization MODEL_NAME(glue_exit_initialization)
-#define glue_terminate MODEL_NAME(glue_terminate)
-#define glue_reset MODEL_NAME(glue_reset)
-#define glue_check_refs MODEL_NAME(glue_check_refs)
-#define glue_get_reals MODEL_NAME(glue_get_reals)
-#define glue_get_ints MODEL_NAME(glue_get_ints)
-#define glue_get_strings MODEL_NAME(glue_get_strings)
-#define glue_set_reals MODEL_NAME(glue_set_reals)
-#define glue_set_ints MODEL_NAME(glue_set_ints)
-#define glue_set_strings MODEL_NAME(glue_set_strings)
-#define glue_do_step MODEL_NAME(glue_do_step)
-#define glue_unsupported MODEL_NAME(glue_unsupported)
-#define glue_get_state MODEL_NAME(glue_get_state)
-#define glue_set_state MODEL_NAME(glue_set_state)
-#define glue_free_state MODEL_NAME(glue_free_state)
-#define glue_serialized_size MODEL_NAME(glue_serialized_size)
-#define glue_serialize MODEL_NAME(glue_serialize)
-#define glue_deserialize MODEL_NAME(glue_deserialize)
+#define glue_log_early MGL_NAME(glue_log_early)
+#define glue_log MGL_NAME(glue_log)
+#define glue_enter MGL_NAME(glue_enter)
+#define glue_instantiate MGL_NAME(glue_instantiate)
+#define glue_free MGL_NAME(glue_free)
+#define glue_set_debug_logging MGL_NAME(glue_set_debug_logging)
+#define glue_start_time MGL_NAME(glue_start_time)
+#define glue_enter_initialization MGL_NAME(glue_enter_initialization)
+#define glue_exit_initialization MGL_NAME(glue_exit_initialization)
+#define glue_terminate MGL_NAME(glue_terminate)
+#define glue_reset MGL_NAME(glue_reset)
+#define glue_check_refs MGL_NAME(glue_check_refs)
+#define glue_get_reals MGL_NAME(glue_get_reals)
+#define glue_get_ints MGL_NAME(glue_get_ints)
+#define glue_get_strings MGL_NAME(glue_get_strings)
+#define glue_set_reals MGL_NAME(glue_set_reals)
+#define glue_set_ints MGL_NAME(glue_set_ints)
+#define glue_set_strings MGL_NAME(glue_set_strings)
+#define glue_do_step MGL_NAME(glue_do_step)
+#define glue_unsupported MGL_NAME(glue_unsupported)
+#define glue_get_state MGL_NAME(glue_get_state)
+#define glue_set_state MGL_NAME(glue_set_state)
+#define glue_free_state MGL_NAME(glue_free_state)
+#define glue_serialized_size MGL_NAME(glue_serialized_size)
+#define glue_serialize MGL_NAME(glue_serialize)
+#define glue_deserialize MGL_NAME(glue_deserialize)
 
 /* ---- logging: errors and warnings always reach the host, logAll only with debug on ---- */
 
@@ -182,6 +182,13 @@ GlueStatus glue_set_strings(void *c, const char *fn, const unsigned vr[], size_t
 
 /* One communication step from t of length h (checked: finite, h > 0, t where the FMU is) */
 GlueStatus glue_do_step(void *c, const char *fn, double t, double h);
+
+/* A version's function that only forwards to the core (fmi2Terminate, fmi3Reset, ...; with
+ * one more argument: fmi2GetFMUstate, ...), defined in one line by its glue file */
+#define GLUE_FORWARD(status, fn, instance, core_fn) \
+    status fn(instance c) { return (status)core_fn(c, #fn); }
+#define GLUE_FORWARD1(status, fn, instance, arg, core_fn) \
+    status fn(instance c, arg a) { return (status)core_fn(c, #fn, a); }
 
 /* fmiError with "<fn> is not supported: <why>" */
 GlueStatus glue_unsupported(void *c, const char *fn, const char *why);

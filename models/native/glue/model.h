@@ -20,24 +20,12 @@
 #include <stddef.h>
 
 #include "message.h"   /* MESSAGE_MAX */
+#include "names.h"     /* MGL_NAME: the FMU's prefix, or mgl_ */
 
-/* The external names that belong to one FMU (the model file's, the glue's, ranges.c's)
- * carry the FMU's prefix when the build gives one: -DFMI2_FUNCTION_PREFIX=<Model>_ (or
- * FMI3_FUNCTION_PREFIX), which the FMI headers also put before every fmi2/fmi3 function.
- * Two FMUs' sources then link into one binary (tests/test_native_prefix.py). */
-#if defined(FMI2_FUNCTION_PREFIX)
-#define MODEL_NAME(name) MODEL_PASTE(FMI2_FUNCTION_PREFIX, name)
-#elif defined(FMI3_FUNCTION_PREFIX)
-#define MODEL_NAME(name) MODEL_PASTE(FMI3_FUNCTION_PREFIX, name)
-#else
-#define MODEL_NAME(name) name
-#endif
-#define MODEL_PASTE(a, b) MODEL_PASTE2(a, b)
-#define MODEL_PASTE2(a, b) a##b
-
-#define MODEL_STATE_SIZE MODEL_NAME(MODEL_STATE_SIZE)
-#define model_initialize MODEL_NAME(model_initialize)
-#define model_do_step MODEL_NAME(model_do_step)
+/* The model file's names, prefixed as every external name of models/native */
+#define MODEL_STATE_SIZE MGL_NAME(MODEL_STATE_SIZE)
+#define model_initialize MGL_NAME(model_initialize)
+#define model_do_step MGL_NAME(model_do_step)
 
 enum { TYPE_REAL, TYPE_INTEGER, TYPE_BOOLEAN, TYPE_STRING };
 enum { CAUSALITY_PARAMETER, CAUSALITY_INPUT, CAUSALITY_OUTPUT };

@@ -4,6 +4,8 @@
 #ifndef COMMUTATION_H
 #define COMMUTATION_H
 
+#include "names.h"
+
 typedef struct {
     double tau, K_f0, K2, K3, x_hat, y_hat;
 } Commutation;

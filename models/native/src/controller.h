@@ -3,6 +3,8 @@
 #ifndef CONTROLLER_H
 #define CONTROLLER_H
 
+#include "names.h"
+
 #include "commutation.h"
 #include "strategy.h"
 

@@ -3,9 +3,11 @@
 #ifndef DOMAIN_H
 #define DOMAIN_H
 
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
+
 #include "params.h"
 
-#define FIELD_EXCESS 0.01     /* the field extrapolated below the surface: at most 1 % too large */
 #define N_OUTLINE 16          /* four corners per unit */
 
 double domain_below_tolerance(const MotorParams *p);   /* ln(1.01) / k [m] */

@@ -7,10 +7,6 @@
 #include "message.h"
 #include "params.h"
 
-#define SINGULAR 1e-10    /* a pivot below this times the matrix's largest entry: singular */
-#define TOUCH_GAP 1e-12   /* [m] corners this close to the lowest one touch with it */
-#define LCP_TOL 1e-12     /* relative tolerance of the complementarity tests */
-#define MAX_EVENTS 200    /* impacts per substep at most (a guard: then the rest is flown) */
 enum { FREE, STICK, SLIP };  /* friction mode of a pass: none (airborne, frictionless), ... */
 
 static double dot(const double *a, const double *b, int n) {

@@ -3,9 +3,10 @@
 #ifndef DYNAMICS_H
 #define DYNAMICS_H
 
-#include "wrench.h"
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
 
-#define REST_SPEED 1e-6   /* [m/s] a bounce slower than this comes to rest */
+#include "wrench.h"
 
 typedef struct {
     double m, g, inertia[3];   /* principal moments, mover frame [kg m^2] */

@@ -206,8 +206,6 @@ void current_loop_coil_step(CurrentLoop *cl, const double u[N_COILS],
 }
 
 /* --- coupling between units (option M_units): the loops of electrics.unit_coupling --------- */
-#define MU0 (4e-7 * PI)
-
 static double G0(double u, double d) {
     if (d == 0.0) {            /* collinear filaments of two units: the finite limit */
         double a = fabs(u);

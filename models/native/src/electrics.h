@@ -4,9 +4,12 @@
 #ifndef ELECTRICS_H
 #define ELECTRICS_H
 
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
+
 #include <stdint.h>
 
-#include "rng.h"
+#include "noise.h"
 #include "wrench.h"
 
 typedef struct {
@@ -48,8 +51,6 @@ void current_loop_coil_step(CurrentLoop *cl, const double u[N_COILS],
                             const double emf[N_COILS], double dt, const double R[N_COILS],
                             double i_m[N_COILS]);
 
-#define COUPLING_NR 6      /* cells of a bundle for the coupling between units */
-#define COUPLING_NZ 5
 /* mutual inductances between coils of different units [H] (0 within a unit) */
 void unit_coupling(const MotorParams *p, int nr, int nz, double M[N_COILS][N_COILS]);
 /* the unit blocks [[L, M1, M2], ...] plus the coupling (NULL: none) */

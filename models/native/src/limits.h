@@ -3,6 +3,8 @@
 #ifndef LIMITS_H
 #define LIMITS_H
 
+#include "names.h"
+
 /* 0 ok, else 1 with "parameter i_max = ... must be a finite number > 0" */
 int check_limit(double i_max, char *msg);
 /* limits currents[12] and *F_z in place; returns 1 when the command saturated */

@@ -3,10 +3,12 @@
 #ifndef OBSERVER_H
 #define OBSERVER_H
 
+#include "names.h"
+
 #include <stdint.h>
 
 #include "commutation.h"
-#include "rng.h"
+#include "noise.h"
 
 #define OBS_STREAM_MEAS 30       /* the controller's own measurement error */
 #define OBS_STREAM_ADC_U 31      /* its ADC's input noise */

@@ -2,6 +2,8 @@
 #ifndef PARAMS_H
 #define PARAMS_H
 
+#include "names.h"
+
 #define PI 3.141592653589793
 
 enum { FIELD_FIRST_HARMONIC = 0, FIELD_HALBACH = 1 };   /* MotorParams.field_model */

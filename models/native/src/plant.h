@@ -7,11 +7,14 @@
 #ifndef PLANT_H
 #define PLANT_H
 
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
+
 #include <stdint.h>
 
 #include "dynamics.h"
 #include "electrics.h"
-#include "rng.h"
+#include "noise.h"
 #include "thermal.h"
 
 typedef struct {
@@ -52,12 +55,8 @@ void plant_options_default(PlantOptions *o);
 int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q0[6],
                const PlantOptions *opt, char *msg);
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h);
-/* a sample within this fraction above k h_max still takes k internal steps (plant.py) */
-#define H_MAX_SLACK 1e-9
 /* the equal internal steps of at most h_max that integrate a sample h (at least one) */
 long plant_internal_steps(double h, double h_max);
-/* more internal steps (or loop periods) than this in one communication step are refused */
-#define MAX_INTERNAL_STEPS 1e9
 /* 0, or 1 with the reason in msg (MESSAGE_MAX) when a communication step h is refused */
 int plant_step_error(const Plant *pl, double h, char *msg);
 double plant_T_magnet(const Plant *pl);

@@ -6,6 +6,8 @@
 #ifndef PLANT_ME_H
 #define PLANT_ME_H
 
+#include "names.h"
+
 #include "plant.h"
 
 #define ME_N_STATES 24

@@ -3,14 +3,15 @@
 #ifndef POWER_H
 #define POWER_H
 
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
+
 #include <stdint.h>
 
-#include "rng.h"
+#include "noise.h"
 
 #define N_LIFT 6          /* coils A1..A3, C1..C3 */
 #define WINDOW_MAX 4096   /* longest moving average */
-#define ADC_BITS_MAX 32
-#define ADC_SAMPLES_MAX 1024
 
 enum { METER_NONE, METER_PAPER, METER_SENSOR, METER_ADC };
 

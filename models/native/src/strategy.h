@@ -3,7 +3,8 @@
 #ifndef STRATEGY_H
 #define STRATEGY_H
 
-#define MUCH_SMALLER 0.1   /* "Delta T << t_run" read as Delta T <= 0.1 t_run */
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
 
 typedef struct { double z_cf, t_run, dT, P_zmax; } Plan;
 

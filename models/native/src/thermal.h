@@ -3,7 +3,8 @@
 #ifndef THERMAL_H
 #define THERMAL_H
 
-#define T_REF 293.15      /* [K] 20 degC, where R = R20 */
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
 
 typedef struct {
     int enabled;          /* the coils' thermal model runs */

@@ -9,13 +9,15 @@
 #ifndef WRENCH_H
 #define WRENCH_H
 
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
+
 #include "cplx.h"
 #include "halbach_modes.h"
 #include "params.h"
 
 #define N_COILS 12
 #define N_BARS 48
-#define TURN_NODES 32                           /* Gauss-Legendre nodes across a bundle */
 #define MAX_SEGS (N_COILS * 4 * TURN_NODES)
 #define MAX_WAVES (4 * HALBACH_N_MODES)         /* a mode is at most 4 plane waves */
 #define MAX_HARM (HALBACH_ORDER + 1)            /* |a|, |b| of a wave (i a k, i b k, -k_ab) */

@@ -1,13 +1,12 @@
 /* Seeded random errors, the same bit for bit as src/maglev/noise.py (see there for the
  * generator, its seeding and the transforms). */
-#ifndef RNG_H
-#define RNG_H
+#ifndef NOISE_H
+#define NOISE_H
+
+#include "names.h"
+#include "constants.h"   /* the values shared with src/maglev */
 
 #include <stdint.h>
-
-enum { STREAM_AMPLIFIER = 0, STREAM_POWER = 1, STREAM_NOISE_U = 2, STREAM_NOISE_I = 3,
-       STREAM_ADC_U = 20, STREAM_ADC_I = 21,
-       STREAM_AMP_GAIN = 10, STREAM_AMP_OFFSET = 11, STREAM_AMP_NOISE = 12 };
 
 typedef struct { uint64_t a, b, c, w; } Sfc64;
 

@@ -1,4 +1,4 @@
-#include "rng.h"
+#include "noise.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -6,8 +6,6 @@
 
 #include "message.h"
 #include "params.h"
-
-#define TWO_PI 6.283185307179586   /* 2 math.pi, rounded as Python rounds it */
 
 static uint64_t splitmix64(uint64_t *x) {
     uint64_t z = (*x += UINT64_C(0x9E3779B97F4A7C15));
