@@ -239,7 +239,6 @@ class RunOptions:
     isolation: str = "worker"     # cosim sweep --isolation
     stop_time: float | None = None
     timeout: float | None = None
-    report_only: bool = False
     retry_failed: bool = False
 
 
@@ -263,20 +262,18 @@ def sweep_argv(f: Factor, seeds: int, outdir: Path, sets: dict, fmu_dir: Path,
         argv += ["--stop-time", repr(opts.stop_time)]
     if opts.timeout is not None:
         argv += ["--timeout", repr(opts.timeout)]
-    if opts.report_only:
-        argv.append("--report-only")
     if opts.retry_failed:
         argv.append("--retry-failed")
     return argv
 
 
 def run_factor(f: Factor, seeds: int, outdir: Path, fmu_dir: Path, workers: int,
-               report_only: bool = False, retry_failed: bool = False,
-               controller: str = "paper", opts: RunOptions | None = None) -> int:
+               retry_failed: bool = False, controller: str = "paper",
+               opts: RunOptions | None = None) -> int:
     """Every sweep of one factor for one controller; prints each sweep's wall time."""
     from cosim.cli import main
 
-    opts = opts or RunOptions(report_only=report_only, retry_failed=retry_failed)
+    opts = opts or RunOptions(retry_failed=retry_failed)
     for folder, _, sets in f.sweeps(outdir, controller):
         argv = sweep_argv(f, seeds, folder, sets, fmu_dir, workers, controller, opts)
         print(f"robustness: {f.name} [{controller}]: cosim {' '.join(argv)}", flush=True)
@@ -520,7 +517,9 @@ def main(argv=None) -> int:
     ap.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS),
                     default=sorted(CONTROLLERS),
                     help="run these controllers' sweeps of each factor that has them")
-    ap.add_argument("--report-only", action="store_true", help="run nothing, write the report")
+    ap.add_argument("--report-only", action="store_true",
+                    help="run nothing, write the report from the stored results.csv tables "
+                         "(`cosim sweep --report-only` rewrites a sweep's own tables)")
     ap.add_argument("--retry-failed", action="store_true",
                     help="run the failed cases of the stored sweeps again")
     ap.add_argument("--workers", type=int, default=2)
@@ -544,9 +543,9 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     factors = ([BY_NAME[n] for n in a.only] if a.only
                else [f for f in FACTORS if not f.superseded_by])
-    opts = RunOptions(a.isolation, a.stop_time, a.timeout, a.report_only, a.retry_failed)
+    opts = RunOptions(a.isolation, a.stop_time, a.timeout, a.retry_failed)
     t0 = time.perf_counter()
-    for f in factors:
+    for f in factors if not a.report_only else ():
         for c in (c for c in f.controllers if c in a.controllers):
             rc = run_factor(f, a.seeds, a.outdir, a.fmu_dir, a.workers, controller=c,
                             opts=opts)
