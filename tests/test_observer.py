@@ -215,7 +215,7 @@ def test_off_nominal_run_meets_the_targets(off_nominal_run):
     assert rec["phase"][int(round((t_up + 0.01) / 1e-5))] == RISE
 
 
-@pytest.mark.parametrize("option", ["none", "attitude", "stage"])
+@pytest.mark.parametrize("option", ["none", "attitude", "stage", "position"])
 def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     """Both logics fed the same recorded voltages and currents (a closed loop of the Python
     flavour through a whole takeoff; reading errors and a 16-bit ADC with 1 LSB rms noise
@@ -225,12 +225,15 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     opposite ones on B and D, which the height's sum over B and D does not see) on top of
     the held plant's, so that the attitude currents are not only noise. The stage's set
     (attitude, mass identified, per-channel offsets calibrated at rest) reaches the
-    calibration, the solve, the corrective rise and the hover refinement."""
+    calibration, the solve, the corrective rise and the hover refinement. With the position
+    as an input, the sensors' (x, y) moves by +-1 mm every sample (weights, patterns and the
+    commutation recomputed)."""
     attitude = option != "none"
     extra = {"attitude": {"attitude": True, "t_still": 2e-3},
              "stage": {"attitude": True, "t_still": 5e-3, "identify_mass": True,
                        "ramp_start": 0.8, "ramp_rate": 3.0, "ramp_end": 1.25,
-                       "offset_u": 2e-3, "offset_i": 1e-3, "T_cal": 5e-3}}.get(option, {})
+                       "offset_u": 2e-3, "offset_i": 1e-3, "T_cal": 5e-3},
+             "position": {"attitude": True, "position_input": True}}.get(option, {})
     s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0, **extra)
     plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
     logic = ObserverLogic(s)
@@ -239,9 +242,15 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     i = np.zeros((n, 12))
     lev = np.zeros(n, dtype=np.int32)
     py = np.zeros((n, 20))
+    xy = np.zeros((n, 2))
+    if option == "position":
+        xy[:, 0] = 1e-3 * np.sin(np.arange(n) * (2 * math.pi * h * 3.0))
+        xy[:, 1] = 0.5e-3 * np.cos(np.arange(n) * (2 * math.pi * h * 2.0))
     wave = [2 * math.pi * (5.0 + j) for j in range(9)]
     for k in range(n):
         u[k], i[k], lev[k] = plant.u, plant.i, k >= k_up
+        if option == "position":
+            logic.set_position(float(xy[k, 0]), float(xy[k, 1]))
         if attitude:
             e = [2e-3 * math.sin(wave[j] * k * h + j) for j in range(9)]
             u[k] += e[0:3] + e[6:9] + e[3:6] + [-v for v in e[6:9]]
@@ -261,6 +270,7 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     msg = ctypes.create_string_buffer(1024)
     assert physics_lib.t_observer_run(ptr(settings_vector(s)), n, ptr(t), ptr(u), ptr(i),
                                       lev.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+                                      ptr(xy) if option == "position" else None,
                                       ctypes.c_double(h), ptr(out), msg) == 0
     # exact: the logic's state and commands run on Python floats and libm in both
     assert np.array_equal(out[:, :8], py[:, :8])

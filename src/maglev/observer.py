@@ -118,11 +118,12 @@ class ObserverSettings(NamedTuple):
     Izz: float = PAPER.Izz
     t_still: float = 0.0                    # [s] stillness before leaving idle (0: none)
     identify_mass: bool = False             # K_f0 and the mass from two windows in flight
-    T_mass: float = 0.01                    # [s] the second window, at the hover's start
+    T_mass: float = 0.03                    # [s] the second window, in the settled hover
     T_correct: float = 0.02                 # [s] the quintic to z_ce after that solve
     offset_u: float = 0.0                   # [V] half-width of each u channel's offset
     offset_i: float = 0.0                   # [A] half-width of each i channel's offset
     T_cal: float = 0.0                      # [s] offsets calibrated at rest (0: none)
+    position_input: bool = False            # x_hat, y_hat from the inputs every sample
 
 
 def _finite(name, v, positive):
@@ -325,6 +326,7 @@ class ObserverLogic:
         self.k = math.pi / s.tau
         w = 2.0 * math.pi * s.f_bw
         self.kp, self.kd, self.ki = 3.0 * w * w, 3.0 * w, w * w * w
+        self.x_pos, self.y_pos = s.x_hat, s.y_hat     # the commutation's (x, y)
         self.c, self.w = coil_weights(s.x_hat, s.y_hat, s.tau)
         self.meas = ErrorStream(s.meas_err, "uniform", s.seed, width=24, stream=STREAM_MEAS)
         self.bits = int(s.adc_bits)
@@ -395,7 +397,7 @@ class ObserverLogic:
     # --- helpers ------------------------------------------------------------------------
     def _currents_for(self, F: float, z_hat: float, K: float) -> list[float]:
         s = self.s
-        return coil_currents(F, z_hat, s.x_hat, s.y_hat, s.tau, K, s.K2, s.K3).tolist()
+        return coil_currents(F, z_hat, self.x_pos, self.y_pos, s.tau, K, s.K2, s.K3).tolist()
 
     def _ramp_force(self, t: float) -> float:
         s = self.s
@@ -577,6 +579,21 @@ class ObserverLogic:
         M = (3.0 * K * A3 - self.k * B3) / X3
         ob.K_hat += (h / s.T_K) * (K - ob.K_hat)
         self.m_hat += (h / s.T_K) * (M - self.m_hat)
+
+    def set_position(self, x: float, y: float) -> None:
+        """The planar sensors' (x, y) for this sample on: the coil weights, the attitude
+        patterns and the commutation follow it (position_input)."""
+        if x == self.x_pos and y == self.y_pos:
+            return
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return                    # keep the last good position
+        self.x_pos, self.y_pos = x, y
+        c, w = coil_weights(x, y, self.s.tau)
+        self.c[:] = c
+        self.w[:] = w                 # the flux observer's weights (the same list)
+        P = attitude_patterns(x, y, self.s.tau)
+        for a in range(3):
+            self.P[a][:] = P[a]       # the attitude observer's patterns (the same lists)
 
     # --- one sample -----------------------------------------------------------------------
     def update(self, t: float, u, i, levitate: bool, h: float) -> int:

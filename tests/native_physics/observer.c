@@ -20,7 +20,7 @@ static ObserverSettings settings_of(const double *p) {
     s.adc_noise = p[32]; s.seed = (int64_t)p[33]; s.i_max = p[34];
     s.attitude = p[35] != 0; s.f_att = p[36]; s.Ixx = p[37]; s.Iyy = p[38]; s.Izz = p[39];
     s.t_still = p[40]; s.identify_mass = p[41] != 0; s.T_mass = p[42]; s.T_correct = p[43];
-    s.offset_u = p[44]; s.offset_i = p[45]; s.T_cal = p[46];
+    s.offset_u = p[44]; s.offset_i = p[45]; s.T_cal = p[46]; s.position_input = p[47] != 0;
     return s;
 }
 
@@ -30,16 +30,18 @@ API int t_observer_check(const double *p, char *msg) {
     return observer_check(&s, msg);
 }
 
-/* n samples: times t, inputs u, i (n x 12), levitate; out (n x 20): mode, phase, z_hat,
- * v_hat, F, K_hat, R_hat, z_ref, the 12 currents */
+/* n samples: times t, inputs u, i (n x 12), levitate, the sensors' (x, y) (n x 2, or NULL:
+ * none); out (n x 20): mode, phase, z_hat, v_hat, F, K_hat, R_hat, z_ref, the 12 currents */
 API int t_observer_run(const double *p, int n, const double *t, const double *u,
-                       const double *i, const int *lev, double h, double *out, char *msg) {
+                       const double *i, const int *lev, const double *xy, double h,
+                       double *out, char *msg) {
     static ObserverLogic lg;
     ObserverSettings s = settings_of(p);
     int k, j;
     if (observer_init(&lg, &s, msg)) return 1;
     for (k = 0; k < n; k++) {
         double *o = out + 20 * k;
+        if (xy) observer_set_position(&lg, xy[2 * k], xy[2 * k + 1]);
         o[0] = observer_update(&lg, t[k], u + 12 * k, i + 12 * k, lev[k], h);
         o[1] = lg.phase; o[2] = lg.z; o[3] = lg.v; o[4] = lg.F; o[5] = lg.obs.K_hat;
         o[6] = lg.obs.R_hat; o[7] = lg.z_ref;

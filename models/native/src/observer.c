@@ -218,6 +218,8 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
     lg->kp = 3.0 * w * w;
     lg->kd = 3.0 * w;
     lg->ki = w * w * w;
+    lg->x_pos = s->x_hat;
+    lg->y_pos = s->y_hat;
     coil_weights(s->x_hat, s->y_hat, s->tau, lg->c, lg->w);
     if (error_stream_init(&lg->meas, s->meas_err, "uniform", s->seed, 24, OBS_STREAM_MEAS, msg))
         return 1;
@@ -318,9 +320,20 @@ static void currents_for(const ObserverLogic *lg, double F, double z_hat, double
     com.K_f0 = K;
     com.K2 = lg->s.K2;
     com.K3 = lg->s.K3;
-    com.x_hat = lg->s.x_hat;
-    com.y_hat = lg->s.y_hat;
+    com.x_hat = lg->x_pos;
+    com.y_hat = lg->y_pos;
     coil_currents(&com, F, z_hat, out);
+}
+
+void observer_set_position(ObserverLogic *lg, double x, double y) {
+    if (x == lg->x_pos && y == lg->y_pos) return;
+    if (!(isfinite(x) && isfinite(y))) return;   /* keep the last good position */
+    lg->x_pos = x;
+    lg->y_pos = y;
+    coil_weights(x, y, lg->s.tau, lg->c, lg->w);
+    memcpy(lg->obs.w, lg->w, sizeof lg->obs.w);
+    attitude_patterns(x, y, lg->s.tau, lg->P);
+    memcpy(lg->att.P, lg->P, sizeof lg->att.P);
 }
 
 static double ramp_force(const ObserverLogic *lg, double t) {

@@ -42,6 +42,7 @@ typedef struct {
     int identify_mass;         /* K_f0 and the mass from two windows in flight */
     double T_mass, T_correct;
     double offset_u, offset_i, T_cal;   /* per-channel offsets' half-widths; calibration */
+    int position_input;        /* x_hat, y_hat from the inputs every sample */
 } ObserverSettings;
 
 /* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw) */
@@ -89,6 +90,7 @@ typedef struct {
     double off_u[12], off_i[12]; /* each reading's constant offset */
     double cal[24], cal_sum[24]; /* the offsets calibrated at rest (u, i) */
     int n_cal, n_cal_sum, calibrated;
+    double x_pos, y_pos;         /* the commutation's (x, y) */
     double theta[3], omega[3];   /* estimated roll, pitch, yaw [rad] and rates [rad/s] */
 } ObserverLogic;
 
@@ -111,6 +113,8 @@ void quintic_at(const Quintic *q, double s, double out[3]);   /* z, v, a */
 double quintic_jerk(const Quintic *q, double s);
 
 int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg);
+/* the planar sensors' (x, y) from this sample on (position_input) */
+void observer_set_position(ObserverLogic *lg, double x, double y);
 void observer_reset(ObserverLogic *lg);
 /* sample the inputs at t; returns the mode (0..3) that holds over the next sample */
 int observer_update(ObserverLogic *lg, double t, const double u[12], const double i[12],
