@@ -88,6 +88,7 @@
 #define observer_check MGL_NAME(observer_check)
 #define observer_init MGL_NAME(observer_init)
 #define observer_reset MGL_NAME(observer_reset)
+#define observer_set_position MGL_NAME(observer_set_position)
 #define observer_update MGL_NAME(observer_update)
 #define quintic_at MGL_NAME(quintic_at)
 #define quintic_init MGL_NAME(quintic_init)
