@@ -10,9 +10,13 @@ static const char *const RATES[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
 static const char *const COILS[12] = {"A1", "A2", "A3", "B1", "B2", "B3",
                                       "C1", "C2", "C3", "D1", "D2", "D3"};
 
-double domain_below_tolerance(const MotorParams *p) { return log1p(FIELD_EXCESS) / motor_k(p); }
+/* ln(1.01) / k [m] */
+static double domain_below_tolerance(const MotorParams *p) {
+    return log1p(FIELD_EXCESS) / motor_k(p);
+}
 
-double domain_z_max(const MotorParams *p) { return p->tau; }
+/* one pole pitch [m] */
+static double domain_z_max(const MotorParams *p) { return p->tau; }
 
 void domain_coil_outline(const MotorParams *p, double out[N_OUTLINE][2]) {
     double along = p->L_side / 2 + p->c_bundle / 2;
@@ -29,7 +33,8 @@ void domain_coil_outline(const MotorParams *p, double out[N_OUTLINE][2]) {
     }
 }
 
-double domain_drop(double roll, double pitch, int n, const double pts[][2]) {
+/* how far the lowest of n bottom-face points sits below the origin [m] */
+static double domain_drop(double roll, double pitch, int n, const double pts[][2]) {
     double a = cos(pitch) * sin(roll), b = sin(pitch), d = -INFINITY;
     int j;
     for (j = 0; j < n; j++) {

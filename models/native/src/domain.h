@@ -10,12 +10,8 @@
 
 #define N_OUTLINE 16          /* four corners per unit */
 
-double domain_below_tolerance(const MotorParams *p);   /* ln(1.01) / k [m] */
-double domain_z_max(const MotorParams *p);             /* one pole pitch [m] */
 /* corners (x, y) of each unit's bounding rectangle, units A, B, C, D */
 void domain_coil_outline(const MotorParams *p, double out[N_OUTLINE][2]);
-/* how far the lowest of n bottom-face points sits below the origin [m] */
-double domain_drop(double roll, double pitch, int n, const double pts[][2]);
 /* 0, or 1 with "input i_A1 = nan is not finite" in msg */
 int domain_current_error(const double i_cmd[12], char *msg);
 /* 0, or 1 with the reason in msg: pose q, twist, the footprint's n_foot contact points and

@@ -440,7 +440,8 @@ static void mat_vec3(double A[3][3], const double v[3], double out[3]) {
     for (r = 0; r < 3; r++) out[r] = A[r][0] * v[0] + A[r][1] * v[1] + A[r][2] * v[2];
 }
 
-int solve_checked(int n, double A[6][6], const double b_in[6], double x[6]) {
+/* 0 and x with A x = b (n <= 6), or 1 if A is singular */
+static int solve_checked(int n, double A[6][6], const double b_in[6], double x[6]) {
     double b[6], scale = 0.0;
     int c, r, j;
     for (r = 0; r < n; r++) {

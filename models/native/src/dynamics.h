@@ -61,8 +61,6 @@ void mass_terms(const Body *b, const double com[3], const double q[6], const dou
 double corner_gap(const double q[6], const double corner[2]);
 void corner_row(const double q[6], const double qd[6], const double corner[2], double row[6],
                 double *kappa);
-/* 0 and x with A x = b (n <= 6), or 1 if A is singular */
-int solve_checked(int n, double A[6][6], const double b[6], double x[6]);
 /* w = A lam + b >= 0, lam >= 0, lam.w = 0 (n <= 4) by enumeration; the active set in T */
 void lcp(int n, double A[MAX_CORNERS][MAX_CORNERS], const double b[MAX_CORNERS], double tol_lam,
          double tol_w, int T[MAX_CORNERS], int *nT, double lam[MAX_CORNERS],

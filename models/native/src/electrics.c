@@ -7,7 +7,8 @@
 #include "message.h"
 #include "params.h"
 
-void loop_gains(double L_hat, double R_hat, double bandwidth, double *Kp, double *Ki) {
+/* Kp = 2 pi f L_hat, Ki = 2 pi f R_hat */
+static void loop_gains(double L_hat, double R_hat, double bandwidth, double *Kp, double *Ki) {
     double w = 2 * PI * bandwidth;
     *Kp = w * L_hat;
     *Ki = w * R_hat;
@@ -292,7 +293,7 @@ void inductance_matrix(double L, double M_adjacent, double M_outer,
         }
 }
 
-int positive_definite(int n, const double A[N_COILS][N_COILS]) {
+static int positive_definite(int n, const double A[N_COILS][N_COILS]) {
     double low[N_COILS][N_COILS];
     int i, j, k;
     for (j = 0; j < n; j++) {

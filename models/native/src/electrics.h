@@ -31,8 +31,6 @@ typedef struct {
     double loop_rate, bandwidth, U_max, gain_err, offset_err, noise_rms, noise_bandwidth;
 } LoopOptions;
 
-/* Kp = 2 pi f L_hat, Ki = 2 pi f R_hat */
-void loop_gains(double L_hat, double R_hat, double bandwidth, double *Kp, double *Ki);
 /* 0 ok, else non-zero with "parameter X = v must be ..." (the order of check_loop_options) */
 int check_loop_options(double L, double M_adjacent, double M_outer, const LoopOptions *o,
                        char *msg);
@@ -56,7 +54,6 @@ void unit_coupling(const MotorParams *p, int nr, int nz, double M[N_COILS][N_COI
 /* the unit blocks [[L, M1, M2], ...] plus the coupling (NULL: none) */
 void inductance_matrix(double L, double M_adjacent, double M_outer,
                        const double coupling[N_COILS][N_COILS], double out[N_COILS][N_COILS]);
-int positive_definite(int n, const double A[N_COILS][N_COILS]);
 /* A^-1 by Gauss-Jordan with partial pivoting (n <= 12) */
 void invert(int n, const double A[N_COILS][N_COILS], double inv[N_COILS][N_COILS]);
 /* 0, or 1 with "parameter M_units = true: ... not positive definite" */

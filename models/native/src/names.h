@@ -32,12 +32,9 @@
 #define logic_update MGL_NAME(logic_update)
 
 /* domain.c */
-#define domain_below_tolerance MGL_NAME(domain_below_tolerance)
 #define domain_coil_outline MGL_NAME(domain_coil_outline)
 #define domain_current_error MGL_NAME(domain_current_error)
-#define domain_drop MGL_NAME(domain_drop)
 #define domain_state_error MGL_NAME(domain_state_error)
-#define domain_z_max MGL_NAME(domain_z_max)
 
 /* dynamics.c */
 #define corner_gap MGL_NAME(corner_gap)
@@ -55,7 +52,6 @@
 #define mover_set_mass MGL_NAME(mover_set_mass)
 #define mover_step MGL_NAME(mover_step)
 #define mover_twist MGL_NAME(mover_twist)
-#define solve_checked MGL_NAME(solve_checked)
 
 /* electrics.c */
 #define check_loop_options MGL_NAME(check_loop_options)
@@ -67,8 +63,6 @@
 #define current_loop_substeps MGL_NAME(current_loop_substeps)
 #define inductance_matrix MGL_NAME(inductance_matrix)
 #define invert MGL_NAME(invert)
-#define loop_gains MGL_NAME(loop_gains)
-#define positive_definite MGL_NAME(positive_definite)
 #define unit_coupling MGL_NAME(unit_coupling)
 
 /* limits.c */
@@ -100,7 +94,6 @@
 #define check_non_zero MGL_NAME(check_non_zero)
 #define check_positive MGL_NAME(check_positive)
 #define motor_B0 MGL_NAME(motor_B0)
-#define motor_bundle_factor MGL_NAME(motor_bundle_factor)
 #define motor_k MGL_NAME(motor_k)
 #define motor_params_check MGL_NAME(motor_params_check)
 #define motor_params_set_models MGL_NAME(motor_params_set_models)
@@ -111,7 +104,6 @@
 #define plant_contact MGL_NAME(plant_contact)
 #define plant_domain_error MGL_NAME(plant_domain_error)
 #define plant_init MGL_NAME(plant_init)
-#define plant_internal_steps MGL_NAME(plant_internal_steps)
 #define plant_options_default MGL_NAME(plant_options_default)
 #define plant_step MGL_NAME(plant_step)
 #define plant_step_error MGL_NAME(plant_step_error)
@@ -145,17 +137,13 @@
 #define error_stream_init MGL_NAME(error_stream_init)
 #define sfc64_next MGL_NAME(sfc64_next)
 #define sfc64_seed MGL_NAME(sfc64_seed)
-#define sfc64_uniform MGL_NAME(sfc64_uniform)
 
 /* strategy.c */
 #define check_conditions MGL_NAME(check_conditions)
-#define false_gap MGL_NAME(false_gap)
 #define max_power MGL_NAME(max_power)
 #define plan MGL_NAME(plan)
 #define power_accuracy MGL_NAME(power_accuracy)
 #define rise_power MGL_NAME(rise_power)
-#define rise_speed MGL_NAME(rise_speed)
-#define run_time MGL_NAME(run_time)
 
 /* thermal.c */
 #define check_thermal_options MGL_NAME(check_thermal_options)

@@ -32,7 +32,10 @@ uint64_t sfc64_next(Sfc64 *g) {
     return t;
 }
 
-double sfc64_uniform(Sfc64 *g) { return (double)(sfc64_next(g) >> 11) * (1.0 / 9007199254740992.0); }
+/* [0, 1) from the top 53 bits */
+static double sfc64_uniform(Sfc64 *g) {
+    return (double)(sfc64_next(g) >> 11) * (1.0 / 9007199254740992.0);
+}
 
 int error_stream_init(ErrorStream *s, double size, const char *distribution, int64_t seed,
                       int width, uint32_t stream, char *msg) {

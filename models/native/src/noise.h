@@ -12,7 +12,6 @@ typedef struct { uint64_t a, b, c, w; } Sfc64;
 
 void sfc64_seed(Sfc64 *g, int64_t seed, uint32_t stream);   /* includes the 12 discards */
 uint64_t sfc64_next(Sfc64 *g);
-double sfc64_uniform(Sfc64 *g);                                /* [0, 1) from the top 53 bits */
 
 typedef struct {
     double size;      /* 0: zeros, nothing drawn */

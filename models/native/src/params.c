@@ -126,7 +126,8 @@ int motor_params_set_models(MotorParams *p, const char *field_model, const char 
 
 double motor_k(const MotorParams *p) { return PI / p->tau; }
 
-double motor_bundle_factor(const MotorParams *p) {
+/* sinc(kc/2) (1 - e^{-kh})/(kh) */
+static double motor_bundle_factor(const MotorParams *p) {
     double x = motor_k(p) * p->c_bundle / 2, kh = motor_k(p) * p->h_coil;
     return sin(x) / x * (-expm1(-kh)) / kh;
 }

@@ -25,7 +25,6 @@ int motor_params_set_models(MotorParams *p, const char *field_model, const char 
 /* 0 if valid, else non-zero with a message naming the parameter (msg: MESSAGE_MAX bytes). */
 int motor_params_check(const MotorParams *p, char *msg);
 double motor_k(const MotorParams *p);               /* pi / tau [1/m] */
-double motor_bundle_factor(const MotorParams *p);   /* sinc(kc/2) (1 - e^{-kh})/(kh) */
 double motor_B0(const MotorParams *p);              /* field amplitude giving K(0) = K_f0 [T] */
 
 /* v as Python's repr() writes it (shortest round trip), so that both flavours' messages

@@ -32,7 +32,8 @@ double plant_T_magnet(const Plant *pl) {
 
 static double coil_R(const Plant *pl, int j) { return pl->R_of_T ? pl->R[j] : pl->params.R; }
 
-long plant_internal_steps(double h, double h_max) {
+/* the equal internal steps of at most h_max that integrate a sample h (at least one) */
+static long plant_internal_steps(double h, double h_max) {
     double n = ceil(h / h_max * (1.0 - H_MAX_SLACK));
     return n < 1 ? 1 : (long)n;
 }

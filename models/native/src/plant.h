@@ -55,8 +55,6 @@ void plant_options_default(PlantOptions *o);
 int plant_init(Plant *pl, const MotorParams *p, const Body *body, const double q0[6],
                const PlantOptions *opt, char *msg);
 void plant_step(Plant *pl, const double i_cmd[N_COILS], double h);
-/* the equal internal steps of at most h_max that integrate a sample h (at least one) */
-long plant_internal_steps(double h, double h_max);
 /* 0, or 1 with the reason in msg (MESSAGE_MAX) when a communication step h is refused */
 int plant_step_error(const Plant *pl, double h, char *msg);
 double plant_T_magnet(const Plant *pl);

@@ -7,7 +7,7 @@
 #include "message.h"
 #include "params.h"
 
-double false_gap(double z_ce, double tau) {
+static double false_gap(double z_ce, double tau) {
     double kz = PI * z_ce / tau;
     return (tau / PI) * log(kz / -expm1(-kz));
 }
@@ -47,7 +47,7 @@ static double gauss_legendre(const RunArgs *a, int n) {
     return sum;
 }
 
-double run_time(double z_ce, double tau, double g) {
+static double run_time(double z_ce, double tau, double g) {
     RunArgs a;
     double prev, cur;
     int n;
@@ -61,7 +61,7 @@ double run_time(double z_ce, double tau, double g) {
     return cur;
 }
 
-double rise_speed(double z, double z_ce, double tau, double g) {
+static double rise_speed(double z, double z_ce, double tau, double g) {
     return sqrt(2 * g * fmax(energy(z, z_ce, tau), 0.0));
 }
 

@@ -8,9 +8,6 @@
 
 typedef struct { double z_cf, t_run, dT, P_zmax; } Plan;
 
-double false_gap(double z_ce, double tau);
-double run_time(double z_ce, double tau, double g);
-double rise_speed(double z, double z_ce, double tau, double g);
 double rise_power(double z, double z_ce, double tau, double m, double g);
 double max_power(double z_ce, double tau, double m, double g);
 /* z_cf derived once, t_run, Delta T = dT_frac t_run, P_zmax */
