@@ -269,12 +269,16 @@ def sweep_argv(f: Factor, seeds: int, outdir: Path, sets: dict, fmu_dir: Path,
 
 def run_factor(f: Factor, seeds: int, outdir: Path, fmu_dir: Path, workers: int,
                retry_failed: bool = False, controller: str = "paper",
-               opts: RunOptions | None = None) -> int:
-    """Every sweep of one factor for one controller; prints each sweep's wall time."""
+               opts: RunOptions | None = None, points: list[int] | None = None) -> int:
+    """Every sweep of one factor for one controller (or those of the point indices
+    `points`, for a factor of per-point sweeps); prints each sweep's wall time."""
     from cosim.cli import main
 
     opts = opts or RunOptions(retry_failed=retry_failed)
-    for folder, _, sets in f.sweeps(outdir, controller):
+    sweeps = f.sweeps(outdir, controller)
+    if points is not None and f.param is None:
+        sweeps = [sweeps[k] for k in points if k < len(sweeps)]
+    for folder, _, sets in sweeps:
         argv = sweep_argv(f, seeds, folder, sets, fmu_dir, workers, controller, opts)
         print(f"robustness: {f.name} [{controller}]: cosim {' '.join(argv)}", flush=True)
         t0 = time.perf_counter()
@@ -330,12 +334,15 @@ def _pct(v: float) -> str:
 
 
 def stored(f: Factor, outdir: Path, controller: str = "paper") -> bool:
-    return all((d / "results.csv").exists() for d, _, _ in f.sweeps(outdir, controller))
+    """Whether any sweep of the factor has a table (a point not run is listed as such)."""
+    return any((d / "results.csv").exists() for d, _, _ in f.sweeps(outdir, controller))
 
 
 def points_of(f: Factor, outdir: Path, controller: str = "paper") -> list[Point]:
     groups: dict[float, list[dict]] = {}
     for folder, x, _ in f.sweeps(outdir, controller):
+        if not (folder / "results.csv").exists():
+            continue
         with open(folder / "results.csv", newline="") as fh:
             for r in csv.DictReader(fh):
                 groups.setdefault(f.x_of(r[f.param]) if x is None else x, []).append(r)
@@ -379,6 +386,7 @@ def _cost(p: Point) -> str:
 
 
 def table(f: Factor, pts: list[Point]) -> str:
+    """The factor's points; a point without a stored sweep as 'not run'."""
     head = (f"| {f.axis} | cases | failed | success (95 % CI) | landed | touchdown median / p95 / "
             "max [mm/s] | hover mean - z_ce median / p95 / max [µm] | hover max abs(z - z_ce): "
             "median / p95 / max [µm] | hover / landing switch by zero power | case wall time "
@@ -391,6 +399,8 @@ def table(f: Factor, pts: list[Point]) -> str:
             f"({lo:.0%}-{hi:.0%}) | {p.landed} | {_stats(p.touchdown, 1e3)} | "
             f"{_stats(p.hover_mean, 1e6)} | {_stats(p.ripple, 1e6)} | "
             f"{_pct(p.hover_zero_power)} / {_pct(p.landing_zero_power)} | {_cost(p)} |")
+    have = {p.x for p in pts}
+    lines += [f"| {x:g} | not run |" + " |" * 8 for x, _ in f.points if x not in have]
     errs = sorted({(p.x, p.first_error) for p in pts if p.first_error})
     for x, e in errs:
         lines.append(f"\n- {f.axis} = {x:g}: failed cases, first message: `{e[:300]}`")
@@ -459,17 +469,19 @@ def _summary(p: Point) -> str:
 
 
 def comparison(done: dict[tuple[str, str], list[Point]]) -> str:
-    """Earlier (order 16, short scenario, first-harmonic combined) against full fidelity, the
-    paper strategy: the last point of each factor (the option on)."""
+    """Earlier (order 16, short scenario, first-harmonic combined) against full fidelity: the
+    point with the option on (the factor's largest x) of each."""
+    def on(name, controller):
+        x = max(x for x, _ in BY_NAME[name].points)
+        p = [p for p in done.get((name, controller), ()) if p.x == x]
+        return _summary(p[0]) if p else "not run"
+
     rows = ["| earlier | its figures | full fidelity | its figures (paper strategy) | "
             "ObserverController there |", "|---|---|---|---|---|"]
     for old, new in COMPARISONS:
-        if (old, "paper") not in done or (new, "paper") not in done:
-            continue
-        obs = done.get((new, "observer"))
-        rows.append(f"| {BY_NAME[old].title} | {_summary(done[(old, 'paper')][-1])} | "
-                    f"{BY_NAME[new].title} | {_summary(done[(new, 'paper')][-1])} | "
-                    f"{_summary(obs[-1]) if obs else 'not run'} |")
+        if (old, "paper") in done:
+            rows.append(f"| `{old}` | {on(old, 'paper')} | `{new}` | {on(new, 'paper')} | "
+                        f"{on(new, 'observer')} |")
     return "\n".join(rows) if len(rows) > 2 else ""
 
 
@@ -517,6 +529,9 @@ def main(argv=None) -> int:
     ap.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS),
                     default=sorted(CONTROLLERS),
                     help="run these controllers' sweeps of each factor that has them")
+    ap.add_argument("--points", nargs="+", type=int, default=None,
+                    help="only these point indices (p0, p1, ...) of factors made of per-point "
+                         "sweeps")
     ap.add_argument("--report-only", action="store_true",
                     help="run nothing, write the report from the stored results.csv tables "
                          "(`cosim sweep --report-only` rewrites a sweep's own tables)")
@@ -548,7 +563,7 @@ def main(argv=None) -> int:
     for f in factors if not a.report_only else ():
         for c in (c for c in f.controllers if c in a.controllers):
             rc = run_factor(f, a.seeds, a.outdir, a.fmu_dir, a.workers, controller=c,
-                            opts=opts)
+                            opts=opts, points=a.points)
             if rc:
                 print(f"robustness: factor {f.name} [{c}]: cosim sweep exited with {rc}",
                       file=sys.stderr)
