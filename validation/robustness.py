@@ -485,6 +485,21 @@ def comparison(done: dict[tuple[str, str], list[Point]]) -> str:
     return "\n".join(rows) if len(rows) > 2 else ""
 
 
+def observer_summary(factors, outdir: Path) -> str:
+    """ObserverController's figures of the study, one row per stored point (for
+    docs/observer.md; the full tables are in the robustness report)."""
+    rows = ["| factor | point | success | touchdown median / p95 / max [mm/s] | hover max "
+            "abs(z - z_ce) median / p95 / max [µm] | case wall time median / sum [s] |",
+            "|---|---|---|---|---|---|"]
+    for f in factors:
+        if "observer" not in f.controllers or not stored(f, outdir, "observer"):
+            continue
+        for p in points_of(f, outdir, "observer"):
+            rows.append(f"| {f.title} | {f.axis} = {p.x:g} | {p.successes}/{p.n} | "
+                        f"{_stats(p.touchdown, 1e3)} | {_stats(p.ripple, 1e6)} | {_cost(p)} |")
+    return "\n".join(rows) if len(rows) > 2 else "Not run yet."
+
+
 def report(factors, outdir: Path, report_path: Path, seeds: int) -> tuple[str, str]:
     """(headline, the whole measured part of the report) from the stored sweeps; figures
     into the report's img/ folder. Superseded factors go to a section of their own."""
@@ -552,6 +567,9 @@ def main(argv=None) -> int:
     ap.add_argument("--report", type=Path, default=ROOT / "docs" / "robustness.md",
                     help="the Markdown report: its measured part between the markers is "
                          "rewritten")
+    ap.add_argument("--observer-doc", type=Path, default=None,
+                    help="also write ObserverController's rows between the "
+                         "robustness-observer markers of this file (docs/observer.md)")
     ap.add_argument("--readme", type=Path, default=None,
                     help="also write the headline between the robustness-headline markers "
                          "of this file (README.md)")
@@ -572,6 +590,9 @@ def main(argv=None) -> int:
         print(f"robustness: study wall time {time.perf_counter() - t0:.0f} s", flush=True)
     head, text = report(FACTORS, a.outdir, a.report, a.seeds)
     write_between_markers(a.report, text)
+    if a.observer_doc is not None:
+        write_between_markers(a.observer_doc, observer_summary(FACTORS, a.outdir),
+                              OBSERVER_BEGIN, OBSERVER_END)
     if a.readme is not None:
         write_between_markers(a.readme, head, README_BEGIN, README_END)
     print(head)
@@ -580,6 +601,8 @@ def main(argv=None) -> int:
 
 BEGIN, END = "<!-- robustness:begin -->", "<!-- robustness:end -->"
 README_BEGIN, README_END = "<!-- robustness-headline:begin -->", "<!-- robustness-headline:end -->"
+OBSERVER_BEGIN, OBSERVER_END = ("<!-- robustness-observer:begin -->",
+                                "<!-- robustness-observer:end -->")
 
 
 def write_between_markers(path: Path, text: str, begin: str = BEGIN, end: str = END) -> None:
