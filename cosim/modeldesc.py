@@ -95,9 +95,28 @@ def unsafe_entry(name: str) -> bool:
     return False
 
 
+# one reading per FMU file and process: a sweep worker's next case, or a run after its check,
+# does not parse the model description again (FMPy's validation: ~10 ms per FMU)
+_READ: dict[tuple, ModelInfo] = {}
+
+
 def read_model_info(path: str | os.PathLike, cosimulation: bool = True) -> ModelInfo:
     """Read an FMU's interface; raise FmuReadError with a readable message on any problem.
-    cosimulation=False (cosim info) also reads a Model Exchange-only FMU."""
+    cosimulation=False (cosim info) also reads a Model Exchange-only FMU. A file read before
+    in this process, unchanged (the path as given, the working folder, the file's inode, size
+    and modification time), gives the ModelInfo read then (the master never changes one)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return _read_model_info(path, cosimulation)      # raises, saying why
+    key = (os.fspath(path), os.getcwd(), st.st_ino, st.st_size, st.st_mtime_ns, cosimulation)
+    info = _READ.get(key)
+    if info is None:
+        info = _READ[key] = _read_model_info(path, cosimulation)
+    return info
+
+
+def _read_model_info(path: str | os.PathLike, cosimulation: bool) -> ModelInfo:
     path = Path(path)
     try:
         os.stat(path)
