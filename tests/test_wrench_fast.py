@@ -1,12 +1,14 @@
 """The wrench's fast paths (maglev.wrench.WrenchModel, models/native/src/wrench.c) against the
 closed form as it stood (wrench_matrix_reference), and C against Python.
 
-The fast paths reorder the closed form's sums (by decay group), take exp(-kappa z) from a
-series near a reference height, the phases from per-axis tables and keep the basis over
-rotations below its bound: each is held to 1e-12 of the magnitude its sum rounds against
-(tolerances.wave_scale: the sum of |terms|), the issue's requirement, and the two error
-sources of their own (tables, series) to their stated bounds. C and Python do the same
-operations in the same order: equal bit for bit (calls and whole plant runs).
+The fast paths reorder the closed form's sums (by decay group), take Gamma's z dependence
+from the plane's z moments (x, y held) or exp(-kappa z) from a series (x, y free) near a
+reference height, the phases from per-axis tables and keep the basis over rotations below
+its bound (the sequences below cross the moments' reach, and leave it): each is held to
+1e-12 of the magnitude its sum rounds against (tolerances.wave_scale: the sum of |terms|),
+the issue's requirement, and the two error sources of their own (tables, series) to their
+stated bounds. C and Python do the same operations in the same order: equal bit for bit
+(calls and whole plant runs).
 """
 
 from __future__ import annotations

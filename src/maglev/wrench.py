@@ -279,6 +279,7 @@ def wrench_matrix_reference(pose, params: MotorParams) -> np.ndarray:
 # (1 + that) of G_m(R)'s, relative. Below BASIS_KEEP the basis is kept.
 BASIS_KEEP = 2.0 ** -46
 DECAY_SERIES = 0.125   # kappa_max |z - z_ref| up to which exp is a series from z_ref
+MOMENTS = 10           # degree of Gamma's z series: (1/8)^11 / 11! <= 2^-56
 _MAX_DEGREE = 16
 _INV = [0.0] + [1.0 / r for r in range(1, _MAX_DEGREE + 1)]
 
@@ -398,7 +399,9 @@ class WrenchModel:
         self._A = None                # (n_groups, 72): Re sum_{m in g} e^{i phi_m} G_m
         self._z_ref = None
         self._ez_ref = None
-        self._C = None                # held currents, x, y held: (n_groups, 6)
+        self._B = None                # x, y held: the plane's z moments at z_ref (11, 72)
+        self._D = None                # held currents, x, y held: B_n i (11, 6)
+        self._i_held = np.zeros(12)
         self._Gi = None               # held currents, x, y free: (re, im) of (M, 6)
 
     def basis(self, attitude) -> np.ndarray:
@@ -428,7 +431,7 @@ class WrenchModel:
         A = np.zeros((len(self._wv.kappa), 72))
         for idx, grp in self._wv.ranks:      # each group's waves in order, as wrench.c
             A[grp] += terms[idx]
-        self._A, self._plane = A, (x, y)
+        self._A, self._plane, self._B = A, (x, y), None
 
     def _on_plane(self, q) -> bool:
         return self._plane is not None and float(q[0]) == self._plane[0] \
@@ -458,25 +461,63 @@ class WrenchModel:
         self._ez_ref = libm(math.exp, -self._wv.kappa * z)
         self._z_ref = z
 
+    # x, y held: Gamma(z_ref + d) = sum_n d^n / n! B_n, B_n the plane's z moments
+    def _moments_build(self, z: float) -> None:
+        """B_n = sum_g e^{-kappa_g z} (-kappa_g)^n A_g for n <= MOMENTS, z_ref = z."""
+        kappa = self._wv.kappa
+        c = self._ez_ref = libm(math.exp, -kappa * z)
+        self._z_ref = z
+        B = np.empty((MOMENTS + 1, 72))
+        for n in range(MOMENTS + 1):
+            B[n] = vec_mat(c, self._A)
+            c = c * -kappa
+        self._B = B
+
+    def _moments_near(self, z: float) -> bool:
+        return self._B is not None and self._wv.kappa_max * abs(z - self._z_ref) \
+            <= DECAY_SERIES
+
+    def _moments_eval(self, M: np.ndarray, z: float) -> np.ndarray:
+        """sum_n d^n / n! M[n] by Horner, d = z - z_ref, to the series' degree at d."""
+        d = z - self._z_ref
+        n = 0 if d == 0.0 else min(series_degree(self._wv.kappa_max * abs(d)), MOMENTS)
+        out = M[n]
+        for r in range(n - 1, -1, -1):
+            out = M[r] + (d * _INV[r + 1]) * out
+        return out
+
+    def _plane_direct(self, z: float, i=None) -> np.ndarray:
+        """Far from z_ref: Gamma = sum_g e^{-kappa_g z} A_g by libm (then Gamma i)."""
+        G = vec_mat(libm(math.exp, -self._wv.kappa * z), self._A)
+        return G if i is None else mat_vec(G.reshape(6, 12), i)
+
     def currents(self, q, i) -> None:
         """Halbach, attitude held: hold the currents i from pose q on, for `held`."""
         self.basis(q[3:6])
-        self._decay_ref(float(q[2]), False)     # the step's stages are near: short series
+        self._i_held = np.asarray(i, float)
         if self.xy_held:
             if not self._on_plane(q):
                 self._plane_build(float(q[0]), float(q[1]))
-            self._C = mat_vec(self._A.reshape(-1, 6, 12), i)
+            if not self._moments_near(float(q[2])):
+                self._moments_build(float(q[2]))
+            self._D = mat_vec(self._B.reshape(-1, 6, 12), self._i_held)
             return
+        self._decay_ref(float(q[2]), False)     # the step's stages are near: short series
         self._Gi = mat_vec(self.G_ri, i)                           # (2, M, 6)
 
     def held(self, p, n: int = 6) -> np.ndarray:
         """The wrench of the held currents (its first n entries) at p = (x, y, z): with
         xy_held at the x, y of `currents`' pose, else anywhere."""
-        if self._C is None and self._Gi is None:      # no currents yet: wrench.c's zeros
+        if self.xy_held:
+            if self._plane is None:                   # no currents yet: wrench.c's zeros
+                return np.zeros(n)
+            z = float(p[2])
+            if self._moments_near(z):
+                return self._moments_eval(self._D[:, :n], z)
+            return self._plane_direct(z, self._i_held)[:n]
+        if self._Gi is None:
             return np.zeros(n)
         ez = self._decays(float(p[2]))
-        if self.xy_held:
-            return vec_mat(ez, self._C[:, :n])
         er, ei = _plane_phases(self._wv, self._k, float(p[0]), float(p[1]))
         ez = ez[self._wv.group]
         er, ei = ez * er, ez * ei
@@ -487,10 +528,13 @@ class WrenchModel:
     def _matrix_halbach(self, q) -> np.ndarray:
         if self.xy_held and not self._on_plane(q):
             self._plane_build(float(q[0]), float(q[1]))
+        if self._on_plane(q):
+            z = float(q[2])
+            if not self._moments_near(z):
+                self._moments_build(z)
+            return self._moments_eval(self._B, z).reshape(6, 12)
         self._decay_ref(float(q[2]), True)
         ez = self._decays(float(q[2]))
-        if self._on_plane(q):
-            return vec_mat(ez, self._A).reshape(6, 12)
         er, ei = _plane_phases(self._wv, self._k, float(q[0]), float(q[1]))
         ez = ez[self._wv.group]
         er, ei = ez * er, ez * ei

@@ -362,12 +362,8 @@ static void plane_build(WrenchModel *wm, double x, double y) {
         double *A = wm->A[geo->group[m]];
         for (j = 0; j < 6 * N_COILS; j++) A[j] += e.re * G[j].re - e.im * G[j].im;
     }
-    for (j = 0; j < N_COILS; j++) {       /* coil j's column of every group, in one row */
-        for (g = 0; g < geo->n_groups; g++)
-            for (m = 0; m < 6; m++) wm->At[j][6 * g + m] = wm->A[g][m * N_COILS + j];
-        for (g = 6 * geo->n_groups; g < 6 * MAX_WAVES; g++) wm->At[j][g] = 0.0;
-    }
     wm->plane = 1;
+    wm->has_moments = 0;
     wm->plane_xy[0] = x;
     wm->plane_xy[1] = y;
 }
@@ -447,19 +443,82 @@ static void decay_ref(WrenchModel *wm, double z, int near) {
     wm->has_z = 1;
 }
 
-void wrench_model_currents(WrenchModel *wm, const double q[6], const double i[N_COILS]) {
-    int m, k, j, g;
-    wrench_model_basis(wm, q + 3);
-    decay_ref(wm, q[2], 0);          /* the step's stages are near: short series */
-    if (wm->xy_held) {
-        if (!on_plane(wm, q)) plane_build(wm, q[0], q[1]);
-        int n = (6 * wm->geo.n_groups + 7) / 8 * 8;     /* At's rows are zero beyond */
-        double *C = &wm->C[0][0];
-        for (g = 0; g < n; g++) C[g] = 0.0;
-        for (j = 0; j < N_COILS; j++)         /* C[g][k] = sum_j A[g][k][j] i_j, j in order */
-            axpy8(C, wm->At[j], i[j], n);
+/* the plane's z moments at z_ref = z: B_n = sum_g e^{-kappa_g z} (-kappa_g)^n A_g, so that
+ * Gamma(z_ref + d) = sum_n d^n / n! B_n (the decays' series, summed over the groups first) */
+static void moments_build(WrenchModel *wm, double z) {
+    const Geometry *geo = &wm->geo;
+    double c[MAX_WAVES];
+    int g, j, n;
+    for (g = 0; g < geo->n_groups; g++) c[g] = wm->ez_ref[g] = exp(-geo->kappa[g] * z);
+    wm->z_ref = z;
+    wm->has_z = 1;
+    for (n = 0; n <= MOMENTS; n++) {
+        for (j = 0; j < 6 * N_COILS; j++) wm->B[n][j] = 0.0;
+        for (g = 0; g < geo->n_groups; g++) axpy8(wm->B[n], wm->A[g], c[g], 6 * N_COILS);
+        for (g = 0; g < geo->n_groups; g++) c[g] = c[g] * -geo->kappa[g];
+    }
+    wm->has_moments = 1;
+}
+
+/* the moments' reach: kappa_max |z - z_ref| <= DECAY_SERIES */
+static int moments_near(const WrenchModel *wm, double z) {
+    return wm->has_moments && wm->geo.kappa_max * fabs(z - wm->z_ref) <= DECAY_SERIES;
+}
+
+/* the series degree at z (0 at z_ref) */
+static int moments_degree(const WrenchModel *wm, double z) {
+    double d = z - wm->z_ref;
+    int n = d == 0.0 ? 0 : series_degree(wm->geo.kappa_max * fabs(d));
+    return n < MOMENTS ? n : MOMENTS;
+}
+
+/* out[k] = sum_n d^n / n! M[n][k] for k < w by Horner, d = z - z_ref */
+static void moments_eval(const WrenchModel *wm, const double (*M)[6 * N_COILS], int w, double z,
+                         double *out) {
+    double d = z - wm->z_ref;
+    int n = moments_degree(wm, z), k;
+    for (k = 0; k < w; k++) out[k] = M[n][k];
+    for (n = n - 1; n >= 0; n--) {
+        double f = d * INV[n + 1];
+        for (k = 0; k < w; k++) out[k] = M[n][k] + f * out[k];
+    }
+}
+
+/* x, y held, far from z_ref: Gamma = sum_g e^{-kappa_g z} A_g by libm, then Gamma i */
+static void plane_direct(const WrenchModel *wm, double z, const double *i, double *gamma) {
+    const Geometry *geo = &wm->geo;
+    double acc[6 * N_COILS];
+    int g, j;
+    for (j = 0; j < 6 * N_COILS; j++) acc[j] = 0.0;
+    for (g = 0; g < geo->n_groups; g++)
+        axpy8(acc, wm->A[g], exp(-geo->kappa[g] * z), 6 * N_COILS);
+    if (!i) {
+        for (j = 0; j < 6 * N_COILS; j++) gamma[j] = acc[j];
         return;
     }
+    for (g = 0; g < 6; g++) {
+        double s = 0.0;
+        for (j = 0; j < N_COILS; j++) s += acc[g * N_COILS + j] * i[j];
+        gamma[g] = s;
+    }
+}
+
+void wrench_model_currents(WrenchModel *wm, const double q[6], const double i[N_COILS]) {
+    int m, k, j, n;
+    wrench_model_basis(wm, q + 3);
+    for (j = 0; j < N_COILS; j++) wm->i[j] = i[j];
+    if (wm->xy_held) {
+        if (!on_plane(wm, q)) plane_build(wm, q[0], q[1]);
+        if (!moments_near(wm, q[2])) moments_build(wm, q[2]);
+        for (n = 0; n <= MOMENTS; n++)        /* D_n = B_n i, each row from 0, j in order */
+            for (k = 0; k < 6; k++) {
+                double s = 0.0;
+                for (j = 0; j < N_COILS; j++) s += wm->B[n][k * N_COILS + j] * i[j];
+                wm->D[n][k] = s;
+            }
+        return;
+    }
+    decay_ref(wm, q[2], 0);          /* the step's stages are near: short series */
     for (m = 0; m < wm->geo.n_waves; m++)
         for (k = 0; k < 6; k++) {
             cplx s = c_make(0, 0);
@@ -471,12 +530,21 @@ void wrench_model_currents(WrenchModel *wm, const double q[6], const double i[N_
 void wrench_model_held(const WrenchModel *wm, const double p[3], int n, double *out) {
     const Geometry *geo = &wm->geo;
     double ez[MAX_WAVES], s[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    int g, k, m;
-    decays(wm, p[2], ez);
+    int k, m;
     if (wm->xy_held) {
-        for (g = 0; g < geo->n_groups; g++)
-            for (k = 0; k < n; k++) s[k] += ez[g] * wm->C[g][k];
-    } else {
+        double w[6 * N_COILS];
+        if (!wm->plane) {                     /* no currents held yet */
+            for (k = 0; k < n; k++) out[k] = 0.0;
+            return;
+        }
+        if (moments_near(wm, p[2])) moments_eval(wm, (const double (*)[6 * N_COILS])wm->D, n,
+                                                 p[2], w);
+        else plane_direct(wm, p[2], wm->i, w);
+        for (k = 0; k < n; k++) out[k] = w[k];
+        return;
+    }
+    decays(wm, p[2], ez);
+    {
         cplx X[MAX_HARM], Y[MAX_HARM];
         axis_table(geo->k, p[0], geo->n_harm, X);
         axis_table(geo->k, p[1], geo->n_harm, Y);
@@ -491,17 +559,18 @@ void wrench_model_held(const WrenchModel *wm, const double p[3], int n, double *
 /* Halbach: Gamma from the plane's groups (x, y held there) or from every wave */
 static void matrix_halbach(WrenchModel *wm, const double q[6], double *gamma) {
     const Geometry *geo = &wm->geo;
-    double ez[MAX_WAVES], acc[6 * N_COILS];
-    int g, j, m;
+    double ez[MAX_WAVES];
+    int j, m;
     if (wm->xy_held && !on_plane(wm, q)) plane_build(wm, q[0], q[1]);
+    if (on_plane(wm, q)) {
+        if (!moments_near(wm, q[2])) moments_build(wm, q[2]);
+        moments_eval(wm, (const double (*)[6 * N_COILS])wm->B, 6 * N_COILS, q[2], gamma);
+        return;
+    }
     decay_ref(wm, q[2], 1);
     decays(wm, q[2], ez);
     for (j = 0; j < 6 * N_COILS; j++) gamma[j] = 0.0;
-    if (on_plane(wm, q)) {
-        for (j = 0; j < 6 * N_COILS; j++) acc[j] = 0.0;
-        for (g = 0; g < geo->n_groups; g++) axpy8(acc, wm->A[g], ez[g], 6 * N_COILS);
-        for (j = 0; j < 6 * N_COILS; j++) gamma[j] = acc[j];
-    } else {
+    {
         cplx X[MAX_HARM], Y[MAX_HARM];
         axis_table(geo->k, q[0], geo->n_harm, X);
         axis_table(geo->k, q[1], geo->n_harm, Y);

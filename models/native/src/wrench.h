@@ -21,6 +21,7 @@
 #define MAX_SEGS (N_COILS * 4 * TURN_NODES)
 #define MAX_WAVES (4 * HALBACH_N_MODES)         /* a mode is at most 4 plane waves */
 #define MAX_HARM (HALBACH_ORDER + 1)            /* |a|, |b| of a wave (i a k, i b k, -k_ab) */
+#define MOMENTS 10      /* degree of Gamma's z series: (1/8)^11 / 11! <= 2^-56 */
 
 typedef struct {
     int n_seg, per_coil;                /* bars (4 per coil) or turn segments */
@@ -50,10 +51,12 @@ typedef struct {
     int plane;                          /* A holds the plane (x, y) = plane_xy of G */
     double plane_xy[2];
     double A[MAX_WAVES][6 * N_COILS];   /* group g: Re sum_{m in g} e^{i (a k x + b k y)} G_m */
-    double At[N_COILS][6 * MAX_WAVES];  /* the same by coil: At[j][6 g + k] = A[g][12 k + j] */
     int has_z;                          /* ez_ref[g] = exp(-kappa_g z_ref) */
     double z_ref, ez_ref[MAX_WAVES];
-    double C[MAX_WAVES + 2][6];         /* held currents, x, y held: sum_j A[g][k][j] i_j */
+    int has_moments;                    /* B: the plane's z moments at z_ref */
+    double B[MOMENTS + 1][6 * N_COILS]; /* sum_g e^{-kappa_g z_ref} (-kappa_g)^n A_g */
+    double D[MOMENTS + 1][6 * N_COILS]; /* held currents, x, y held: B_n i (first 6) */
+    double i[N_COILS];                  /* the held currents */
     cplx Gi[MAX_WAVES][6];              /* held currents, x, y free: (G_m i)[k] */
 } WrenchModel;
 
