@@ -32,8 +32,6 @@ class ObserverController(Fmi2Slave):
         self.saturated = lg.saturated
 
     def do_step(self, current_time, step_size):
-        if self.logic.s.position_input:
-            self.logic.set_position(self.x_sensor, self.y_sensor)
         self.logic.update(current_time, self._u, self._i_meas, self.levitate, step_size)
         self._outputs()
         return True

@@ -511,9 +511,6 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
                  "channel from the seed, uniform on +-offset_i (0: none)"),
     "T_cal": ("s", "the readings' offsets calibrated at rest with no current, averaged over "
               "T_cal after t_still before the first ramp, and subtracted (0: none)"),
-    "position_input": (None, "true: the commutation, the coil weights and the attitude "
-                       "patterns follow the inputs x_sensor, y_sensor every sample (a planar "
-                       "stage's position sensors); false: the parameters x_hat, y_hat"),
 }
 
 
@@ -521,7 +518,7 @@ def _observer() -> Interface:
     from maglev.observer import ObserverSettings
 
     d = ObserverSettings()
-    kept = ("identify", "adc_bits", "attitude", "identify_mass", "position_input")  # bool, int
+    kept = ("identify", "adc_bits", "attitude", "identify_mass")      # bool and int parameters
     v = [_param(n, getattr(d, n) if n in kept else float(getattr(d, n)), u, desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))
@@ -530,8 +527,6 @@ def _observer() -> Interface:
     v += _coil_group("i_meas", "input", "i_meas_", COILS, "measured current of coil")
     v.append(Variable("levitate", "input", False, None, "true: go up and hover; false: go "
                       "down"))
-    v += [Variable(f"{a}_sensor", "input", 0.0, "m", f"in-plane position {a} from the planar "
-                   "position sensors (read when position_input)") for a in ("x", "y")]
     v += _coil_group("currents", "output", "i_", COILS, "commanded current of coil")
     v += [Variable("mode", "output", 0, None, "0 landed (also while identifying on the "
                    "surface), 1 rising, 2 hovering, 3 descending"),

@@ -22,12 +22,16 @@ from maglev.dynamics import Body
 from maglev.observer import (
     AC,
     BD,
+    G_PITCH,
+    G_ROLL,
+    G_YAW,
     HOVER,
     RISE,
     FluxObserver,
     ObserverLogic,
     ObserverSettings,
     Quintic,
+    attitude_patterns,
     coil_weights,
     d_current,
     flight_metrics,
@@ -67,6 +71,28 @@ def test_search_coils_carry_no_current_and_see_only_the_vertical_motion():
             others = [0, 1, 4, 5] if yy else [0, 1, 3, 4, 5]
             assert_close_rel(row[others], np.zeros(len(others)), sum_ulps(12), terms[others],
                              "the other twist components")
+
+
+def test_attitude_patterns_are_pure_torques_at_any_position():
+    """Roll, pitch and yaw patterns (issue 25): each gives G e^{-kz} of its own torque per
+    ampere and nothing else at random (x, y, z), so (by reciprocity) the same weights read
+    that rate alone; G_ROLL, G_PITCH, G_YAW are the paper geometry's."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        x, y, z = rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(0, 2e-3)
+        G = wrench_matrix([x, y, z, 0, 0, 0], PAPER)
+        f = math.exp(-PAPER.k * z)
+        for axis, (P, g) in enumerate(zip(attitude_patterns(x, y, PAPER.tau),
+                                          (G_ROLL, G_PITCH, G_YAW), strict=True)):
+            w = G @ np.array(P)
+            terms = np.abs(G) @ np.abs(np.array(P))
+            expect = np.zeros(6)
+            expect[3 + axis] = g * f
+            # 12-term sums (+4 ulp: e^{-kz} and products) of their |terms|; the constants
+            # are printed to 8 digits (1e-7 of G)
+            assert_close_rel(np.delete(w, 3 + axis), np.zeros(5), sum_ulps(12),
+                             np.delete(terms, 3 + axis), "the other wrench components")
+            assert abs(w[3 + axis] - g * f) <= 1e-7 * abs(g)
 
 
 def test_lift_weights_give_the_lift_of_any_currents():
@@ -233,7 +259,7 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
              "stage": {"attitude": True, "t_still": 5e-3, "identify_mass": True,
                        "ramp_start": 0.8, "ramp_rate": 3.0, "ramp_end": 1.25,
                        "offset_u": 2e-3, "offset_i": 1e-3, "T_cal": 5e-3},
-             "position": {"attitude": True, "position_input": True}}.get(option, {})
+             "position": {"attitude": True}}.get(option, {})
     s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0, **extra)
     plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
     logic = ObserverLogic(s)

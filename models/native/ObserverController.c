@@ -76,7 +76,6 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.offset_u = v->r[VR_offset_u];
     s.offset_i = v->r[VR_offset_i];
     s.T_cal = v->r[VR_T_cal];
-    s.position_input = v->i[VR_position_input];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;
@@ -88,8 +87,6 @@ int model_initialize(Values *v, void *state, char *msg) {
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {
     State *st = state;
     (void)msg;
-    if (st->logic.s.position_input)
-        observer_set_position(&st->logic, v->r[VR_x_sensor], v->r[VR_y_sensor]);
     observer_update(&st->logic, t, &v->r[GROUP_u], &v->r[GROUP_i_meas], v->i[VR_levitate], h);
     outputs(v, &st->logic);
     return 0;

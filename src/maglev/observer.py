@@ -123,7 +123,6 @@ class ObserverSettings(NamedTuple):
     offset_u: float = 0.0                   # [V] half-width of each u channel's offset
     offset_i: float = 0.0                   # [A] half-width of each i channel's offset
     T_cal: float = 0.0                      # [s] offsets calibrated at rest (0: none)
-    position_input: bool = False            # x_hat, y_hat from the inputs every sample
 
 
 def _finite(name, v, positive):
@@ -582,7 +581,7 @@ class ObserverLogic:
 
     def set_position(self, x: float, y: float) -> None:
         """The planar sensors' (x, y) for this sample on: the coil weights, the attitude
-        patterns and the commutation follow it (position_input)."""
+        patterns and the commutation follow it (x_hat, y_hat are the start values)."""
         if x == self.x_pos and y == self.y_pos:
             return
         if not (math.isfinite(x) and math.isfinite(y)):

@@ -42,7 +42,6 @@ typedef struct {
     int identify_mass;         /* K_f0 and the mass from two windows in flight */
     double T_mass, T_correct;
     double offset_u, offset_i, T_cal;   /* per-channel offsets' half-widths; calibration */
-    int position_input;        /* x_hat, y_hat from the inputs every sample */
 } ObserverSettings;
 
 /* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw) */
@@ -113,7 +112,7 @@ void quintic_at(const Quintic *q, double s, double out[3]);   /* z, v, a */
 double quintic_jerk(const Quintic *q, double s);
 
 int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg);
-/* the planar sensors' (x, y) from this sample on (position_input) */
+/* the planar sensors' (x, y) from this sample on (x_hat, y_hat are the start values) */
 void observer_set_position(ObserverLogic *lg, double x, double y);
 void observer_reset(ObserverLogic *lg);
 /* sample the inputs at t; returns the mode (0..3) that holds over the next sample */
