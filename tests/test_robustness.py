@@ -65,7 +65,10 @@ def test_each_controller_gets_its_own_scenario_seeds_and_settings(tmp_path):
         assert sets["plant.thermal"] and sets["plant.M_units"]
     assert paper["estimator.error_model"] == "adc" and paper["estimator.adc_bits_u"] == 16
     assert not any(k.startswith("estimator.") for k in obs)
-    assert obs["controller.adc_bits"] == 16 and obs["controller.attitude"] is True
+    # its attitude loops do not hold the current-loop plant (docs/observer.md): off there
+    assert obs["controller.adc_bits"] == 16 and obs["controller.attitude"] is False
+    (_, _, com), _ = rb.BY_NAME["com_full"].sweeps(tmp_path, "observer")
+    assert com["controller.attitude"] is True and com["plant.free_pitch"]
     argv = rb.sweep_argv(f, 2, obs_dir, obs, tmp_path, 2, "observer")
     assert argv[1] == str(rb.OBSERVER.scenario)
     assert argv[argv.index("--metrics") + 1] == rb.OBSERVER.metrics

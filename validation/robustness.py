@@ -147,6 +147,9 @@ ESTIMATOR_ADC = {"estimator.error_model": "adc", "estimator.adc_bits_u": 16,
                  "estimator.adc_noise_i": 1.0}
 OBSERVER_ADC = {"controller.adc_bits": 16, "controller.adc_noise": 1.0}
 OBSERVER_ATTITUDE = {"controller.attitude": True}   # it observes and holds the rotations
+# ... but its attitude loops do not hold the current-loop plant yet (docs/observer.md, "Limits"):
+# there it runs without them, roll and pitch being stiff (validation/observer_stage.REALISTIC)
+OBSERVER_NO_ATTITUDE = {"controller.attitude": False}
 BOTH = ("paper", "observer")
 
 FACTORS = (
@@ -201,11 +204,12 @@ FACTORS = (
                  "plant.coil_model": "turns", **ROTATIONS_FREE, "plant.com_z": COM_Z},
            controllers=BOTH,
            per_controller={"paper": ESTIMATOR_ADC, "observer": {**OBSERVER_ADC,
-                                                                **OBSERVER_ATTITUDE}},
+                                                                **OBSERVER_NO_ATTITUDE}},
            note="the current loop replaces the amplifier's 0.5 % error (its sensing gains, "
            "offsets and noise per coil instead); the paper strategy's estimator reads u and i "
            "through the ADC (no L̂ term), ObserverController every u and i (its meas_err "
-           "0.1 % as well) and holds the attitude (attitude = true)"),
+           "0.1 % as well), without its attitude loops (they do not hold the current-loop plant "
+           "yet)"),
     # -- superseded: the first study's cheaper versions, kept for the comparison
     Factor("halbach", "Field harmonics of a real 2D Halbach array (order "
            f"{HALBACH_ORDER_OLD})", "field harmonics on", None,
