@@ -76,6 +76,17 @@ long run_plan(const op_t *ops, long n_ops, long k0, long k1, double start, doubl
     return k1;
 }
 
+/* What one clock pair adds to a call's measured time: the mean of n empty pairs [ns]. The
+   time inside the FMUs' functions is the per-call sum less this per call. */
+double clock_pair_ns(long n) {
+    double sum = 0.0;
+    for (long i = 0; i < n; i++) {
+        double a = now_ns();
+        sum += now_ns() - a;
+    }
+    return sum / (double)n;
+}
+
 /* The same calls without the clocks: a bare native host (no timing, no recording). */
 long run_plan_bare(const op_t *ops, long n_ops, long k0, long k1, double start, double h,
                    int *status) {
@@ -122,6 +133,8 @@ def library(dest: Path | None = None):
     lib.run_plan.argtypes = [ctypes.POINTER(Op), ctypes.c_long, ctypes.c_long, ctypes.c_long,
                              ctypes.c_double, ctypes.c_double, ctypes.c_void_p,
                              ctypes.c_void_p, ctypes.c_long, ctypes.POINTER(ctypes.c_int)]
+    lib.clock_pair_ns.restype = ctypes.c_double
+    lib.clock_pair_ns.argtypes = [ctypes.c_long]
     lib.run_plan_bare.restype = ctypes.c_long
     lib.run_plan_bare.argtypes = [ctypes.POINTER(Op), ctypes.c_long, ctypes.c_long,
                                   ctypes.c_long, ctypes.c_double, ctypes.c_double,
@@ -182,6 +195,7 @@ class NativePlan:
         self.ops = ops
         self.c_ops = (Op * len(descr))(*descr)
         self.op_ns = np.zeros(len(descr))
+        self.calls = 0                      # timed calls made (for clock_s)
         n = master.ck.n_steps
         self.samples = np.full((n, len(order)), np.nan) if samples else None
 
@@ -209,6 +223,8 @@ class NativePlan:
                 k = lib.run_plan_bare(self.c_ops, len(self.ops), a, b, m.sc.start,
                                       m.sc.step, ctypes.byref(st))
             wall += time.perf_counter() - t0
+            if self.timed:
+                self.calls += (k - a) * len(self.ops)
             if k != b:
                 raise RuntimeError(f"{self.ops[0][2]}..: a call returned status {st.value} "
                                    f"at step {k}")
@@ -217,6 +233,13 @@ class NativePlan:
     def inside_s(self) -> float:
         """Seconds spent inside the FMUs' functions so far."""
         return float(self.op_ns.sum()) * 1e-9
+
+    def clock_s(self, pairs: int = 1_000_000) -> float:
+        """Seconds the clock pairs themselves added to inside_s() so far (calibrated now:
+        the mean empty pair times the calls made; ~20-90 ns per pair on these machines,
+        11 calls per paper step, i.e. up to ~0.1 s per simulated second)."""
+        calls = self.calls
+        return library().clock_pair_ns(pairs) * 1e-9 * calls
 
     def per_fmu_inside_s(self) -> dict[str, float]:
         out = dict.fromkeys(self.names, 0.0)
