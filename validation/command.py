@@ -9,7 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import cases, observer_cases, observer_stage, report, runs
+from . import cases, observer_cases, observer_stage, report, runs, tables
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -91,8 +91,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"[{name}: {time.perf_counter() - t0:.1f} s]", file=sys.stderr)
     paper_rows = [r for r in rows if not observer_cases.owns(r)]
     obs_rows = [r for r in rows if observer_cases.owns(r)]
-    print("\n\n".join(t for t in (paper_rows and report.text_table(paper_rows),
-                                   obs_rows and report.text_table(obs_rows,
+    print("\n\n".join(t for t in (paper_rows and tables.text_table(paper_rows),
+                                   obs_rows and tables.text_table(obs_rows,
                                                                   observer_cases.HEAD)) if t))
     ok = all(r.passed for r in rows)
     print(f"\n{sum(r.passed for r in rows)}/{len(rows)} pass" + ("" if ok else ": FAILURES"))

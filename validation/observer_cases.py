@@ -226,7 +226,7 @@ def figures(traces: dict, outdir: Path, save, plt) -> None:
 
 def markdown(rows: list[Row], files: list[str], outdir: Path, n_seeds: int, fmu_dir) -> str:
     """The case set's own page (outdir/observer.md)."""
-    from .report import markdown_table
+    from .tables import markdown_table
 
     ok = all(r.passed for r in rows)
     md = ["# ObserverController against the issue 14 targets", "",

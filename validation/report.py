@@ -13,27 +13,7 @@ from maglev.strategy import rise_power, run_time, top_height
 
 from . import observer_cases
 from .cases import GAPS, Row
-
-HEAD = ("case", "quantity", "paper", "equations", "simulated", "tolerance", "pass")
-
-
-def _cells(r: Row):
-    return (r.case, r.quantity, r.paper, r.equations, r.simulated, r.tolerance,
-            "PASS" if r.passed else "FAIL")
-
-
-def text_table(rows: list[Row], head=HEAD) -> str:
-    cells = [head] + [_cells(r) for r in rows]
-    widths = [max(len(c[i]) for c in cells) for i in range(len(head))]
-    lines = ["  ".join(c[i].ljust(widths[i]) for i in range(len(head))) for c in cells]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
-
-
-def markdown_table(rows: list[Row], head=HEAD) -> str:
-    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    out += ["| " + " | ".join(_cells(r)) + " |" for r in rows]
-    return "\n".join(out)
+from .tables import markdown_table
 
 
 def _plt():
