@@ -35,7 +35,8 @@ TAU = PAPER.tau
 TOUCHDOWN, HOVER = 0.5e-3, 1e-6          # the targets [m/s, m]
 # the observer's stage configuration (docs/observer.md, "A real stage")
 STAGE = {"attitude": True, "t_still": 0.025, "T_cal": 0.01, "identify_mass": True,
-         "T_mass": 0.03, "ramp_start": 0.8, "ramp_rate": 4.0, "ramp_end": 1.25, "z_lift": 3e-6}
+         "T_mass": 0.03, "ramp_start": 0.8, "ramp_rate": 4.0, "ramp_end": 1.25, "z_lift": 3e-6,
+         "f_bw": 14.0, "T_K": 0.15}
 # the attitude loops do not yet hold the current-loop plant (docs/observer.md): there the
 # observer runs without them, and the yaw is held
 REALISTIC = {"attitude": False}
