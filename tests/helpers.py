@@ -99,6 +99,19 @@ def pvec(params=PAPER) -> np.ndarray:
                       else getattr(params, n)) for n in PARAM_ORDER])
 
 
+def plant_rows(pl, currents, h: float) -> np.ndarray:
+    """A Python Plant stepped with currents[k] for each row, each row in the order the C
+    plant test runner (t_plant_run) writes it: q, qd, u, i, wrench, contact, v_impact,
+    touchdowns."""
+    rows = np.zeros((len(currents), 45))
+    for k in range(len(currents)):
+        pl.step(currents[k], h)
+        mv = pl.mover
+        rows[k] = [*mv.q, *mv.qd, *pl.u, *pl.i, *pl.wrench, mv.contact, mv.v_impact,
+                   mv.touchdowns]
+    return rows
+
+
 def msgbuf():
     return ctypes.create_string_buffer(1024)
 

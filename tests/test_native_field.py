@@ -13,7 +13,7 @@ import ctypes
 
 import numpy as np
 import pytest
-from helpers import arr, msgbuf, ptr, pvec
+from helpers import arr, msgbuf, plant_rows, ptr, pvec
 from test_native_physics import assert_close, random_params
 from tolerances import assert_close_rel, sum_ulps, wave_scale
 
@@ -135,12 +135,7 @@ def test_plant_run_with_options_equals_python(lib, options):
                            ptr(arr([0.0, 0.005, 0, 3, 1])), b"uniform", ptr(arr(cur)), n,
                            ctypes.c_double(h), ptr(out), m) == 0, m.value
     pl = Plant(params, Body.from_params(params, free=free), arr([0] * 6), amp_err=0.005, seed=3)
-    py = np.zeros((n, 45))
-    for k in range(n):
-        pl.step(cur[k], h)
-        mv = pl.mover
-        py[k] = [*mv.q, *mv.qd, *pl.u, *pl.i, *pl.wrench, mv.contact, mv.v_impact,
-                 mv.touchdowns]
+    py = plant_rows(pl, cur[:n], h)
     assert py[-1, 42] == 1 and py[:, 2].max() > 2e-5     # it rose and landed again
     assert_close(out, py)
 

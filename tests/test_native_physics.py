@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import PARAM_ORDER, arr, msgbuf, ptr, pvec
+from helpers import PARAM_ORDER, arr, msgbuf, plant_rows, ptr, pvec
 from tolerances import STATE_ULPS, STEP_ULPS
 
 from maglev import noise, strategy, wrench
@@ -202,12 +202,7 @@ def run_both(lib, free, currents, q0=(0, 0, 0, 0, 0, 0), amp_err=0.0, per_coil=F
     body = Body.from_params(PAPER, free=free, restitution=restitution)
     pl = Plant(PAPER, body, arr(q0), n_sub=n_sub, inductance=inductance, amp_err=amp_err,
                amp_dist=dist, amp_per_coil=per_coil, seed=seed)
-    py = np.zeros((n, 45))
-    for k in range(n):
-        pl.step(currents[k], h)
-        mv = pl.mover
-        py[k] = [*mv.q, *mv.qd, *pl.u, *pl.i, *pl.wrench, mv.contact, mv.v_impact,
-                 mv.touchdowns]
+    py = plant_rows(pl, currents[:n], h)
     return out, py
 
 

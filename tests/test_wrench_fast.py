@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import arr, msgbuf, ptr, pvec
+from helpers import arr, msgbuf, plant_rows, ptr, pvec
 from tolerances import EPS, wave_scale
 
 from maglev import wrench
@@ -185,12 +185,7 @@ def plant_run_both(lib, params, free, cur, q0=(0.0,) * 6):
                            ctypes.c_double(h), ptr(out), m) == 0, m.value
     pl = Plant(params, Body.from_params(params, free=free), arr(q0), amp_err=0.005,
                amp_per_coil=True, seed=3)
-    py = np.zeros((n, 45))
-    for k in range(n):
-        pl.step(cur[k], h)
-        mv = pl.mover
-        py[k] = [*mv.q, *mv.qd, *pl.u, *pl.i, *pl.wrench, mv.contact, mv.v_impact,
-                 mv.touchdowns]
+    py = plant_rows(pl, cur[:n], h)
     return out, py
 
 
