@@ -187,9 +187,10 @@ def test_the_paper_scenario_by_name_equals_by_value_and_records_values(native_fm
 
 # --- SSP ---------------------------------------------------------------------------------------
 def test_ssp_export_and_import_round_trip(native_fmus, tmp_path):
-    """Export (connectors of the SSD's enumeration types, values as ssv:Integer), run the
-    package: every output of the JSON run to the bit; an SSP 1.0 ssv:Enumeration by item
-    name too."""
+    """Export (an Enumeration's connector ssc:Integer, the FMUs' enumeration types in
+    ssd:Enumerations, values as ssv:Integer), run the package: every output of the JSON run to
+    the bit; with --enumeration-connectors (ssc:Enumeration of those types) and an SSP 1.0
+    ssv:Enumeration by item name too."""
     doc = paper_docs.short_paper(native_fmus, stop=0.02, land=0.01, outputs={})
     doc["fmus"]["estimator"]["parameters"]["error_model"] = "adc"
     doc["fmus"]["plant"]["parameters"].update(amplifier="current_loop", L_coil=1.5e-3)
@@ -203,14 +204,26 @@ def test_ssp_export_and_import_round_trip(native_fmus, tmp_path):
     assert enums["Amplifier"] == [("ideal", 1), ("current_loop", 2)]
     assert enums["ErrorModel"][3] == ("adc", 4)
     connector = root.find(f".//{{{NS['ssd']}}}Connector[@name='amplifier']")
-    assert connector[0].tag == f"{{{NS['ssc']}}}Enumeration"
-    assert connector[0].get("name") == "Amplifier"
+    assert connector[0].tag == f"{{{NS['ssc']}}}Integer" and not connector[0].attrib
     assert re.search(r'<ssv:Parameter name="amplifier">\s*<ssv:Integer value="2" />', ssd)
     reference = run_scenario(doc, plots=False)
     assert _same(run_scenario(ssp, plots=False), reference)
+    # SSP's own typing of the connector, asked for
+    typed = tmp_path / "typed.ssp"
+    scenario = tmp_path / "p.json"
+    scenario.write_text(json.dumps(doc))
+    r = subprocess.run([sys.executable, "-m", "cosim.cli", "export-ssp", str(scenario), "-o",
+                        str(typed), "--enumeration-connectors"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with zipfile.ZipFile(typed) as z:
+        typed_root = ET.fromstring(z.read("SystemStructure.ssd"))
+    connector = typed_root.find(f".//{{{NS['ssd']}}}Connector[@name='amplifier']")
+    assert connector[0].tag == f"{{{NS['ssc']}}}Enumeration"
+    assert connector[0].get("name") == "Amplifier"
+    assert _same(run_scenario(typed, plots=False), reference)
     # SSP 1.0's own form: the value as the item's name
     named = tmp_path / "named.ssp"
-    with zipfile.ZipFile(ssp) as zin, zipfile.ZipFile(named, "w") as zout:
+    with zipfile.ZipFile(typed) as zin, zipfile.ZipFile(named, "w") as zout:
         for item in zin.infolist():
             data = zin.read(item.filename)
             if item.filename == "SystemStructure.ssd":

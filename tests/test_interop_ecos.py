@@ -122,8 +122,8 @@ def test_export_ssp_writes_a_complete_system_structure(fmus, tmp_path):
         for v in info.variables.values():
             if v.causality in ("input", "output", "parameter"):
                 assert conns[v.name].get("kind") == v.causality
-                t = conns[v.name][0]
-                assert t.tag == f"{{{NS['ssc']}}}{v.type}"
+                t = conns[v.name][0]     # an Enumeration's: ssc:Integer (FMI sets it so)
+                assert t.tag == f"{{{NS['ssc']}}}{'Integer' if v.items else v.type}"
                 assert t.get("unit") == v.unit
     # every connection, patterns expanded
     got = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"),
@@ -140,10 +140,8 @@ def test_export_ssp_writes_a_complete_system_structure(fmus, tmp_path):
     assert ps[("plant", "amp_err")] == ("Real", {"value": "0.0", "unit": "1"})
     assert ps[("plant", "seed")] == ("Integer", {"value": "1"})
     # an Enumeration's value as an ssv:Integer (ecos knows no ssv:Enumeration); its
-    # connector is of the SSD's enumeration type, with the items (ssd:Enumerations)
+    # type, with the items, in ssd:Enumerations
     assert ps[("estimator", "error_model")] == ("Integer", {"value": "1"})
-    assert comps["estimator"].find(f".//{{{NS['ssd']}}}Connector[@name='error_model']")[0].get(
-        "name") == "ErrorModel"
     enum = {e.get("name"): [(i.get("name"), i.get("value")) for i in e]
             for e in root.find(f"{{{NS['ssd']}}}Enumerations")}
     assert enum["ErrorModel"] == [("none", "1"), ("paper", "2"), ("sensor", "3"), ("adc", "4")]

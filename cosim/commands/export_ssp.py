@@ -16,9 +16,15 @@ DESCRIPTION = """Write a scenario as an SSP 1.0 package for other FMI importers 
 
 The package holds SystemStructure.ssd (one component per FMU instance with its inputs,
 outputs and parameters as connectors with units, the connections with patterns expanded,
-the scenario's parameter values as the parameter set "scenario", the unit definitions, and
+the scenario's parameter values as the parameter set "scenario", the FMUs' enumeration
+types, the unit definitions, and
 a DefaultExperiment with start and stop; step size, algorithm, order and events go in an
 annotation, as SSP 1.0 has no place for them) and the FMUs under resources/.
+
+An FMI Enumeration's connector is ssc:Integer and its value ssv:Integer (FMI sets it through
+the Integer functions), which every tested host loads; --enumeration-connectors writes the
+connector as ssc:Enumeration of the SSD's enumeration types instead (SSP's own typing; cosim
+and ecos read it, libcosim aborts on it).
 
 SSP has no events: when the scenario has some, they are also written beside the package as
 <name>.events.xml in the scenario format of ecos (for `ecos simulate --scenarioConfig`) and
@@ -40,6 +46,9 @@ def add_arguments(p) -> None:
                    help="the package to write (its directory is created if needed)")
     p.add_argument("--name", metavar="NAME",
                    help="system name in the SSD (default: the scenario file's stem)")
+    p.add_argument("--enumeration-connectors", action="store_true",
+                   help="connectors of Enumeration variables as ssc:Enumeration (default "
+                        "ssc:Integer; libcosim aborts on ssc:Enumeration)")
     add_override_arguments(p)
 
 
@@ -65,7 +74,7 @@ def run(args) -> int:
             print(f"warning: {what} {n!r} is not an identifier (letters, digits, _): "
                   f"OMSimulator refuses it", file=sys.stderr)
     try:
-        written = export_ssp(ck, out, name=name)
+        written = export_ssp(ck, out, name=name, enumerations=args.enumeration_connectors)
     except OSError as e:
         raise BadInput(Issue(f"cannot write {str(out)!r}: {e.strerror or e}",
                              json_path="--output")) from None

@@ -2,9 +2,11 @@
 
 The package is a zip holding
   SystemStructure.ssd   one ssd:System with a ssd:Component per FMU instance (its inputs,
-                        outputs and parameters as connectors, with units), one ssd:Connection
+                        outputs and parameters as connectors, with units; an Enumeration's
+                        as ssc:Integer, see ssc_type), one ssd:Connection
                         per resolved connection (patterns expanded), the scenario's parameter
-                        values as one inline parameter set (PARAMETER_SET), the unit
+                        values as one inline parameter set (PARAMETER_SET), the FMUs'
+                        enumeration types with their items (ssd:Enumerations), the unit
                         definitions (ssd:Units, from the FMUs' UnitDefinitions) and a
                         ssd:DefaultExperiment (start, stop; step size, algorithm, stepping
                         order and events as an annotation, since SSP 1.0 has no place for them);
@@ -46,13 +48,23 @@ ECOS_NS = "http://github.com/Ecos-platform/ecos"
 CONNECTOR_CAUSALITIES = ("input", "output", "parameter", "calculatedParameter")
 
 
-def ssc_type(v) -> str | None:
-    """The SSP connector type of an FMI 2 or FMI 3 variable (None: not a connector)."""
+def ssc_type(v, enumerations: bool = False) -> str | None:
+    """The SSP connector type of an FMI 2 or FMI 3 variable (None: not a connector).
+
+    An Enumeration's is ssc:Integer, as FMI sets it through its Integer (FMI 3: Int64)
+    functions: libcosim aborts on an ssc:Enumeration connector ("Don't know how to handle
+    Enumeration type"). enumerations=True gives SSP's own ssc:Enumeration of the SSD's
+    enumeration types instead (cosim and ecos read either)."""
     if getattr(v, "shape", ()):
         return None
-    if getattr(v, "items", ()):         # an FMI Enumeration with its items: SSP's own type
+    if enumerations and _is_enumeration(v):
         return "Enumeration"
     return (SSC_TYPE3 if getattr(v, "fmi", 2) == 3 else SSC_TYPE).get(v.type)
+
+
+def _is_enumeration(v) -> bool:
+    """An FMI Enumeration with its items (a scalar one: a connector)."""
+    return bool(getattr(v, "items", ())) and not getattr(v, "shape", ())
 
 for _p, _u in NS.items():
     ET.register_namespace(_p, _u)
@@ -123,12 +135,12 @@ def _fmu_names(ck: Checked) -> dict[str, str]:
 
 def _enumeration_names(ck: Checked) -> dict[tuple, str]:
     """(declared type, items) -> its name in the SSD's ssd:Enumerations, one per distinct
-    enumeration of the FMUs' connectors (a name two different ones share gets _2, _3)."""
+    enumeration of the FMUs' variables (a name two different ones share gets _2, _3)."""
     out: dict[tuple, str] = {}
     for info in ck.infos.values():
         for v in info.variables.values():
             key = (v.declared_type, v.items)
-            if ssc_type(v) != "Enumeration" or key in out:
+            if not _is_enumeration(v) or key in out:
                 continue
             base = v.declared_type or "Enumeration"
             name, n = base, 1
@@ -139,8 +151,10 @@ def _enumeration_names(ck: Checked) -> dict[tuple, str]:
     return out
 
 
-def system_structure(ck: Checked, name: str | None = None) -> bytes:
-    """The SystemStructure.ssd of a checked scenario."""
+def system_structure(ck: Checked, name: str | None = None,
+                     enumerations: bool = False) -> bytes:
+    """The SystemStructure.ssd of a checked scenario; enumerations: Enumeration connectors as
+    ssc:Enumeration (see ssc_type)."""
     sc = ck.scenario
     enums = _enumeration_names(ck)
     sys_name = name or (Path(sc.file).stem if sc.file != "<dict>" else "system")
@@ -160,7 +174,7 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
                              {"name": inst, "type": FMU_MIME, "source": sources[inst]})
         conns = ET.SubElement(comp, _q("ssd", "Connectors"))
         for v in info.variables.values():
-            vt = ssc_type(v)
+            vt = ssc_type(v, enumerations)
             if v.causality not in CONNECTOR_CAUSALITIES or vt is None:
                 continue
             c = ET.SubElement(conns, _q("ssd", "Connector"), {"name": v.name,
@@ -183,9 +197,7 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
             params = ET.SubElement(ps, _q("ssv", "Parameters"))
             for v, value in values:
                 p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": v.name})
-                vt = ssc_type(v)
-                # an Enumeration by value: ssv:Integer (ecos refuses ssv:Enumeration)
-                vt = "Integer" if vt == "Enumeration" else vt
+                vt = ssc_type(v)    # an Enumeration by value: ecos refuses ssv:Enumeration
                 el = ET.SubElement(p, _q("ssv", vt), {"value": _value_text(vt, value)})
                 if vt == "Real" and v.unit:
                     el.set("unit", v.unit)
@@ -220,11 +232,11 @@ def system_structure(ck: Checked, name: str | None = None) -> bytes:
     ex = ET.SubElement(ann, f"{{{COSIM_NS}}}Experiment",
                        {"stepSize": _num(sc.step), "algorithm": sc.algorithm,
                         "order": " ".join(ck.order), "parameterSet": PARAMETER_SET})
-    for e in ck.events:
+    for e in ck.events:                 # cosim's own: an Enumeration's by item name
+        et = ssc_type(e.var, enumerations=True)
         ET.SubElement(ex, f"{{{COSIM_NS}}}Event",
                       {"time": _num(e.time), "variable": f"{e.instance}.{e.var.name}",
-                       "type": ssc_type(e.var),
-                       "value": _value_text(ssc_type(e.var), e.value, e.var)})
+                       "type": et, "value": _value_text(et, e.value, e.var)})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -237,8 +249,7 @@ def ecos_scenario(ck: Checked) -> bytes | None:
     whatever rounding ecos's accumulated time has."""
     if not ck.events:
         return None
-    tags = {"Real": "real", "Integer": "integer", "Enumeration": "integer",
-            "Boolean": "boolean", "String": "string"}
+    tags = {"Real": "real", "Integer": "integer", "Boolean": "boolean", "String": "string"}
     ET.register_namespace("ecos", ECOS_NS)
     root = ET.Element(f"{{{ECOS_NS}}}Scenario")
     eps = _num(ck.scenario.step / 2)
@@ -246,20 +257,21 @@ def ecos_scenario(ck: Checked) -> bytes | None:
         a = ET.SubElement(root, f"{{{ECOS_NS}}}action", {"t": _num(e.time), "eps": eps})
         var = ET.SubElement(a, f"{{{ECOS_NS}}}variable", {"id": f"{e.instance}::{e.var.name}"})
         vt = ssc_type(e.var)            # ecos sets an Enumeration by its value
-        ET.SubElement(var, f"{{{ECOS_NS}}}{tags[vt]}",
-                      {"value": _value_text("Integer" if vt == "Enumeration" else vt, e.value)})
+        ET.SubElement(var, f"{{{ECOS_NS}}}{tags[vt]}", {"value": _value_text(vt, e.value)})
     ET.indent(root)
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def export_ssp(ck: Checked, out: str | os.PathLike, name: str | None = None) -> dict:
-    """Write the SSP package for a checked scenario to `out` (a .ssp file).
+def export_ssp(ck: Checked, out: str | os.PathLike, name: str | None = None,
+               enumerations: bool = False) -> dict:
+    """Write the SSP package for a checked scenario to `out` (a .ssp file); enumerations:
+    Enumeration connectors as ssc:Enumeration (see ssc_type).
 
     When the scenario has events, they are also written beside it as <stem>.events.xml
     (ecos's --scenarioConfig needs a file on disk). Returns the paths written."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    ssd = system_structure(ck, name)
+    ssd = system_structure(ck, name, enumerations)
     events = ecos_scenario(ck)
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:

@@ -76,6 +76,7 @@ class Var:
     vr: int
     type: str
     causality: str
+    items: dict[str, int] = field(default_factory=dict)   # an Enumeration's: name -> value
 
 
 @dataclass
@@ -101,10 +102,15 @@ def read_model_description(instance: str, fmu: Path, unzipdir: Path) -> FmuInfo:
     if root.get("fmiVersion") != "2.0" or cs is None:
         raise HostError(f"{fmu}: not an FMI 2.0 co-simulation FMU")
     info = FmuInfo(instance, fmu, unzipdir, root.get("guid"), cs.get("modelIdentifier"))
+    enumerations = {t.get("name"): {i.get("name"): int(i.get("value"))
+                                    for i in t.find("Enumeration")}
+                    for t in root.iterfind("TypeDefinitions/SimpleType")
+                    if t.find("Enumeration") is not None}
     for sv in root.find("ModelVariables"):
-        typ = next(c.tag for c in sv if c.tag in KIND)
-        info.variables[sv.get("name")] = Var(sv.get("name"), int(sv.get("valueReference")), typ,
-                                             sv.get("causality", "local"))
+        el = next(c for c in sv if c.tag in KIND)
+        info.variables[sv.get("name")] = Var(
+            sv.get("name"), int(sv.get("valueReference")), el.tag,
+            sv.get("causality", "local"), enumerations.get(el.get("declaredType"), {}))
     return info
 
 
@@ -134,6 +140,11 @@ def value_text(var: Var, value) -> str:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise HostError(f"{var.name}: Real value expected, got {value!r}")
         return real_text(value)
+    if var.type == "Enumeration" and isinstance(value, str):    # by item name
+        if value not in var.items:
+            raise HostError(f"{var.name}: {value!r} is not an item of its enumeration "
+                            f"({', '.join(var.items)})")
+        return str(var.items[value])
     if var.type in ("Integer", "Enumeration"):
         if isinstance(value, bool) or not isinstance(value, int):
             raise HostError(f"{var.name}: Integer value expected, got {value!r}")
