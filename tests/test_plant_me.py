@@ -364,7 +364,12 @@ def test_fmpy_amplifier_error_at_time_events(me_fmu):
     the k-th draw the CS plant's k-th doStep's (10 us steps, internal steps of 1 us): 10 ms of
     the takeoff. CVode restarts at each of the N = 1000 events, so its error grows ~ N atol:
     bounds 20 N atol (atol = rtol x nominal) on z and on v_z (measured 5.0 N atol on z, 10
-    N atol on v_z at rtol 1e-10). The errors matter: without them z differs by 56 times more."""
+    N atol on v_z at rtol 1e-10; the same bits in every run and since the ME FMU's first
+    commit). On z that is ~5 atol per restart, linear in the events: CVode's error test bounds
+    the WRMS norm over the 24 states, which lets one state reach sqrt(24) = 4.9 times its
+    tolerance. v_z's grows ~ t^2: the z error acting through the force's z dependence,
+    kappa g T / 2 = 17 /s times the z error (measured 20 /s). The errors matter: without them
+    z differs by 56 times more."""
     rtol, n = 1e-10, 1000
     times = [k * 1e-3 for k in range(1, 11)]
     r = run_fmpy(me_fmu, "takeoff", rtol, stop=0.01, amp_err=0.005)
