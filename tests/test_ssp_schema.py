@@ -29,12 +29,14 @@ def ssd_schema():
     return etree.XMLSchema(file=str(SCHEMA_DIR / "SystemStructureDescription.xsd"))
 
 
-@pytest.fixture(scope="module")
-def exported(native_fmus, tmp_path_factory) -> bytes:
-    """The SSD of the short paper scenario (three FMUs, parameters, units, two events)."""
+@pytest.fixture(scope="module", params=[False, True],
+                ids=["integer-connectors", "enumeration-connectors"])
+def exported(native_fmus, tmp_path_factory, request) -> bytes:
+    """The SSD of the short paper scenario (three FMUs, parameters, units, two events), its
+    Enumeration connectors as ssc:Integer (the default) and as ssc:Enumeration."""
     doc = paper_docs.short_paper(native_fmus, stop=0.12, algorithm="jacobi")
     out = tmp_path_factory.mktemp("ssp") / "paper.ssp"
-    export_ssp(check(doc), out)
+    export_ssp(check(doc), out, enumerations=request.param)
     with zipfile.ZipFile(out) as z:
         return z.read("SystemStructure.ssd")
 
