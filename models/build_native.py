@@ -475,7 +475,9 @@ SHARED = [("dynamics", ["REST_SPEED", "SINGULAR", "TOUCH_GAP", "LCP_TOL", "MAX_E
           ("plant", ["H_MAX_SLACK", "MAX_INTERNAL_STEPS"]),
           ("geometry", ["TURN_NODES"]),
           ("electrics", ["MU0", "COUPLING_CELLS"]),
-          ("noise", ["TWO_PI", "STREAMS"])]
+          ("noise", ["TWO_PI", "STREAMS"]),
+          ("wrench", ["SERIES", "BASIS_KEEP", "DECAY_SERIES", "MAX_DEGREE"]),
+          ("plant_me", ["N_STATES", "UNARMED", "SAMPLE_SLACK"])]
 SHARED_SPREAD = {"COUPLING_CELLS": ["COUPLING_NR", "COUPLING_NZ"],     # radial x axial cells
                  "STREAMS": lambda key: f"STREAM_{key.upper()}"}
 

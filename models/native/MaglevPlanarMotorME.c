@@ -31,7 +31,7 @@ typedef struct {
 } MeState;
 const size_t MODEL_STATE_SIZE = sizeof(MeState);
 
-typedef char me_sizes_agree[ME_STATES == ME_N_STATES && ME_INDICATORS == ME_N_INDICATORS
+typedef char me_sizes_agree[ME_STATES == N_STATES && ME_INDICATORS == ME_N_INDICATORS
                             ? 1 : -1];
 
 /* "MaglevPlanarMotorME: at t = <t> s: <why>" */
@@ -44,7 +44,7 @@ static int me_failed(char *msg, double t, const char *why) {
 
 /* the outputs (and the ME locals) at (time, x) with the inputs in v */
 static void publish_me(Values *v, PlantME *me) {
-    double dx[ME_N_STATES];
+    double dx[N_STATES];
     memcpy(me->i_cmd, &v->r[GROUP_i_cmd], sizeof me->i_cmd);
     plant_me_outputs(me, &v->r[GROUP_pose], &v->r[GROUP_rates], &v->r[GROUP_u],
                      &v->r[GROUP_i], &v->r[GROUP_wrench]);

@@ -31,7 +31,7 @@ from .fixedla import libm, mat_vec, vec_mat
 from .geometry import TURN_NODES, mover_bars, mover_turns
 from .params import MotorParams
 
-_SERIES = 0.1  # |x| below which sinhc and its derivative use their Taylor series
+SERIES = 0.1  # |x| below which sinhc and its derivative use their Taylor series
 _CHUNK = 2 ** 15   # waves x segments per chunk of wrench_basis: bounded memory
 
 
@@ -89,7 +89,7 @@ def _box_moments(u, c, d):
     derivative, which do not cancel (the C flavour's expressions, in its order).
     """
     x = _scale(d, u)
-    small = libm(math.hypot, *x) < _SERIES
+    small = libm(math.hypot, *x) < SERIES
     if not small.any():
         return _moments_exact(u, c, d)
     j0 = [np.empty(c.shape), np.empty(c.shape)]
@@ -280,8 +280,8 @@ def wrench_matrix_reference(pose, params: MotorParams) -> np.ndarray:
 BASIS_KEEP = 2.0 ** -46
 DECAY_SERIES = 0.125   # kappa_max |z - z_ref| up to which exp is a series from z_ref
 MOMENTS = 10           # degree of Gamma's z series: (1/8)^11 / 11! <= 2^-56
-_MAX_DEGREE = 16
-_INV = [0.0] + [1.0 / r for r in range(1, _MAX_DEGREE + 1)]
+MAX_DEGREE = 16
+_INV = [0.0] + [1.0 / r for r in range(1, MAX_DEGREE + 1)]
 
 
 class _Waves(NamedTuple):
@@ -367,7 +367,7 @@ def _plane_phases(wv: _Waves, k: float, x: float, y: float):
 def series_degree(t: float) -> int:
     """The degree N of exp's series for |x| <= t: the first with t^(N+1)/(N+1)! <= 2^-56."""
     n, term = 1, t * t * _INV[2]
-    while term > 2.0 ** -56 and n < _MAX_DEGREE - 1:
+    while term > 2.0 ** -56 and n < MAX_DEGREE - 1:
         n += 1
         term *= t * _INV[n + 1]
     return n

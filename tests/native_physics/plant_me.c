@@ -29,18 +29,18 @@ API int t_plant_me_run(const double *p, const int *free_, double restitution, co
     memcpy(me.i_cmd, currents, sizeof me.i_cmd);
     plant_me_event_update(&me);
     for (k = 0; k < n; k++) {
-        double *r = out + k * 58, x0[ME_N_STATES], kk[4][ME_N_STATES], t0 = me.time, pose[6],
+        double *r = out + k * 58, x0[N_STATES], kk[4][N_STATES], t0 = me.time, pose[6],
                twist[6];
         static const double c[3] = {0.5, 0.5, 1.0};
         memcpy(me.i_cmd, currents + 12 * k, sizeof me.i_cmd);
         memcpy(x0, me.x, sizeof x0);
         plant_me_derivatives(&me, kk[0]);
         for (s = 1; s < 4; s++) {
-            for (j = 0; j < ME_N_STATES; j++) me.x[j] = x0[j] + (c[s - 1] * h) * kk[s - 1][j];
+            for (j = 0; j < N_STATES; j++) me.x[j] = x0[j] + (c[s - 1] * h) * kk[s - 1][j];
             me.time = t0 + c[s - 1] * h;
             plant_me_derivatives(&me, kk[s]);
         }
-        for (j = 0; j < ME_N_STATES; j++)
+        for (j = 0; j < N_STATES; j++)
             me.x[j] = x0[j] + (h / 6) * (kk[0][j] + 2 * kk[1][j] + 2 * kk[2][j] + kk[3][j]);
         me.time = (k + 1) * h;
         plant_me_event_update(&me);

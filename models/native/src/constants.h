@@ -63,4 +63,22 @@
 #define STREAM_AMP_OFFSET 11
 #define STREAM_AMP_NOISE 12
 
+/* wrench.py */
+#define SERIES 0.1   /* |x| below which sinhc and its derivative use their Taylor series */
+/* |R' - R| <= 3 eps (eps: the largest entry of R' - R) moves u = R^T w by <= 3 eps |w| and R
+ * d, R^T b by <= 3 eps |d|, |b|: every term of G_m(R') is within 3 eps (|w| |s|max + 2) (1 +
+ * that) of G_m(R)'s, relative. Below BASIS_KEEP the basis is kept.
+ */
+#define BASIS_KEEP 1.4210854715202004e-14
+#define DECAY_SERIES 0.125   /* kappa_max |z - z_ref| up to which exp is a series from z_ref */
+#define MAX_DEGREE 16
+
+/* plant_me.py */
+#define N_STATES 24
+#define UNARMED 1.0   /* the indicator of the mode the mover is not in */
+/* a host at an event within this fraction of the period before the draw's time is at it (its
+ * time is a sum of steps, the draw's k sample)
+ */
+#define SAMPLE_SLACK 1e-06
+
 #endif

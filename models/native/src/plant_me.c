@@ -83,7 +83,7 @@ static void resistances(const PlantME *me, double R[N_COILS]) {
                           : pl->params.R;
 }
 
-void plant_me_derivatives(PlantME *me, double dx[ME_N_STATES]) {
+void plant_me_derivatives(PlantME *me, double dx[N_STATES]) {
     Plant *pl = &me->plant;
     Mover *mv = &pl->mover;
     int j;
@@ -105,7 +105,7 @@ void plant_me_derivatives(PlantME *me, double dx[ME_N_STATES]) {
 
 void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]) {
     Mover *mv = &me->plant.mover;
-    z[0] = z[1] = ME_UNARMED;
+    z[0] = z[1] = UNARMED;
     if (!mv->z_free) return;
     if (me->resting) {
         hold(me);
@@ -123,10 +123,10 @@ int plant_me_next_sample(const PlantME *me, double *t) {
 
 int plant_me_event_update(PlantME *me) {
     Mover *mv = &me->plant.mover;
-    double t_next, x0[ME_N_STATES];
+    double t_next, x0[N_STATES];
     memcpy(x0, me->x, sizeof x0);
     while (plant_me_next_sample(me, &t_next)
-           && t_next <= me->time + ME_SAMPLE_SLACK * me->sample) {
+           && t_next <= me->time + SAMPLE_SLACK * me->sample) {
         error_stream_draw(&me->plant.amp, me->eps);
         me->k_sample++;
     }

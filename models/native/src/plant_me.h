@@ -8,17 +8,15 @@
 
 #include "names.h"
 
+#include "constants.h"   /* N_STATES, UNARMED, SAMPLE_SLACK */
 #include "plant.h"
 
-#define ME_N_STATES 24
 #define ME_N_INDICATORS 2
-#define ME_UNARMED 1.0      /* the indicator of the mode the mover is not in */
-#define ME_SAMPLE_SLACK 1e-6   /* plant_me.py SAMPLE_SLACK */
 
 typedef struct {
     Plant plant;               /* built as the CS plant's (plant_init, mover_set_*) */
     double sample;             /* [s] the amplifier error's period */
-    double time, x[ME_N_STATES];
+    double time, x[N_STATES];
     double i_cmd[N_COILS], eps[N_COILS];
     long k_sample;             /* draws so far */
     int resting, touchdowns;
@@ -33,7 +31,7 @@ int plant_me_support_error(const Plant *pl, char *msg);
  * in msg */
 int plant_me_init(PlantME *me, double sample, char *msg);
 void plant_me_currents(const PlantME *me, double i[N_COILS]);   /* i_cmd (1 + eps) */
-void plant_me_derivatives(PlantME *me, double dx[ME_N_STATES]);
+void plant_me_derivatives(PlantME *me, double dx[N_STATES]);
 void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]);
 /* 1 and the next time event (the amplifier's next draw) in *t, or 0 without errors */
 int plant_me_next_sample(const PlantME *me, double *t);

@@ -3,7 +3,7 @@
 #include <math.h>
 #include <stdlib.h>
 
-#define SERIES 0.1   /* |u d| below which sinh(x)/x and its derivative use their series */
+#include "constants.h"   /* SERIES, BASIS_KEEP, DECAY_SERIES, MAX_DEGREE */
 
 void rotation(double roll, double pitch, double yaw, double R[3][3]) {
     double cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch);
@@ -292,8 +292,7 @@ void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
 
 /* |R' - R| <= 3 eps (eps: the largest entry of R' - R) moves u = R^T w by <= 3 eps |w| and
  * R d, R^T b by <= 3 eps |d|, |b|: every term of G_m(R') is within
- * 3 eps (|w| |s|max + 2) (1 + that) of G_m(R)'s, relative */
-#define BASIS_KEEP 0x1p-46
+ * 3 eps (|w| |s|max + 2) (1 + that) of G_m(R)'s, relative: BASIS_KEEP */
 
 void wrench_model_basis(WrenchModel *wm, const double attitude[3]) {
     double R[3][3], eps = 0.0;
@@ -380,8 +379,6 @@ static int on_plane(const WrenchModel *wm, const double *q) {
     return wm->plane && q[0] == wm->plane_xy[0] && q[1] == wm->plane_xy[1];
 }
 
-#define DECAY_SERIES 0.125   /* kappa_max |z - z_ref| up to which exp is a series from z_ref */
-#define MAX_DEGREE 16
 static const double INV[MAX_DEGREE + 1] = {0.0, 1.0 / 1, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5,
     1.0 / 6, 1.0 / 7, 1.0 / 8, 1.0 / 9, 1.0 / 10, 1.0 / 11, 1.0 / 12, 1.0 / 13, 1.0 / 14,
     1.0 / 15, 1.0 / 16};
