@@ -25,7 +25,9 @@ import numpy as np
 DISTRIBUTIONS = ("uniform", "gaussian")
 STREAMS = {"amplifier": 0, "power": 1, "noise_u": 2, "noise_i": 3,
            "adc_u": 20, "adc_i": 21,
-           "amp_gain": 10, "amp_offset": 11, "amp_noise": 12}   # the current loop's errors
+           "amp_gain": 10, "amp_offset": 11, "amp_noise": 12,   # the current loop's errors
+           "observer_meas": 30, "observer_adc_u": 31, "observer_adc_i": 32,
+           "observer_offset": 33}                                # ObserverController's
 MASK = (1 << 64) - 1
 TWO_PI = 2 * math.pi
 

@@ -46,8 +46,9 @@ from typing import NamedTuple
 from .commutation import coil_currents
 from .controller import DESCENDING, HOVERING, LANDED, RISING
 from .limits import I_MAX, check_limit, limit_command
-from .noise import ErrorStream
+from .noise import STREAMS, ErrorStream
 from .params import PAPER, PAPER_SCENARIO
+from .power import ADC_BITS_MAX
 
 PHASES = (-4 * math.pi / 3, 0.0, 4 * math.pi / 3)
 AC = (0, 1, 2, 6, 7, 8)        # lift coils (units A and C)
@@ -58,14 +59,17 @@ MASS_ITERATIONS = 5            # fixed-point passes of the mass window (each ~1e
 MASS_EDGE = 5e-3               # [s] the flux differences giving the mass window's speeds
 MASS_START_EDGE = 2e-3         # [s] ... at its start (short: the rise's jerk is there)
 RELEASE_START = 0.95           # the release ramp starts at most at this fraction of m g
-STREAM_MEAS = 30               # the controller's own measurement error (noise.py streams)
-STREAM_ADC_U, STREAM_ADC_I = 31, 32   # its ADC's input noise
-STREAM_OFFSET = 33             # its channels' constant offsets (drawn once)
-ADC_BITS_MAX = 32
+# the controller's random streams (noise.STREAMS): its own measurement error, its ADC's
+# input noise, its channels' constant offsets (drawn once)
+STREAM_MEAS = STREAMS["observer_meas"]
+STREAM_ADC_U, STREAM_ADC_I = STREAMS["observer_adc_u"], STREAMS["observer_adc_i"]
+STREAM_OFFSET = STREAMS["observer_offset"]
 # torque per ampere at z = 0 of the attitude patterns (the wrench matrix of the paper's
 # geometry, maglev.wrench; the same at every (x, y) for the first harmonic): roll (c on A,
 # -c on C), pitch (w on B, -w on D), yaw (q on A, -q on C), q_j = sin(k x_hat + phi_j)
-G_ROLL, G_PITCH, G_YAW = -0.9950304, 1.1194092, 0.9950304     # [N m / A]
+G_ROLL = -0.9950304            # [N m / A] roll pattern
+G_PITCH = 1.1194092            # [N m / A] pitch pattern
+G_YAW = 0.9950304              # [N m / A] yaw pattern
 
 # phases of the controller (output `phase`)
 IDLE, RAMP, RISE, HOVER, DESCENT, APPROACH, RELEASE = range(7)

@@ -62,6 +62,10 @@
 #define STREAM_AMP_GAIN 10
 #define STREAM_AMP_OFFSET 11
 #define STREAM_AMP_NOISE 12
+#define STREAM_OBSERVER_MEAS 30
+#define STREAM_OBSERVER_ADC_U 31
+#define STREAM_OBSERVER_ADC_I 32
+#define STREAM_OBSERVER_OFFSET 33
 
 /* wrench.py */
 #define SERIES 0.1   /* |x| below which sinhc and its derivative use their Taylor series */
@@ -80,5 +84,16 @@
  * time is a sum of steps, the draw's k sample)
  */
 #define SAMPLE_SLACK 1e-06
+
+/* observer.py */
+#define G_ROLL (-0.9950304)   /* [N m / A] roll pattern */
+#define G_PITCH 1.1194092   /* [N m / A] pitch pattern */
+#define G_YAW 0.9950304   /* [N m / A] yaw pattern */
+#define RELEASE_START 0.95   /* the release ramp starts at most at this fraction of m g */
+#define WINDOW_ITERATIONS 3   /* fixed-point passes of the in-flight K_hat (each ~1e-3 x) */
+#define MASS_ITERATIONS 5   /* fixed-point passes of the mass window (each ~1e-2 x) */
+#define MASS_START_EDGE 0.002   /* [s] ... at its start (short: the rise's jerk is there) */
+#define MASS_EDGE 0.005   /* [s] the flux differences giving the mass window's speeds */
+#define WINDOW_EDGE 0.001   /* [s] the flux differences giving the window's end speeds */
 
 #endif

@@ -64,9 +64,9 @@ int observer_check(const ObserverSettings *s, char *msg) {
                  repr_double(s->meas_err, r));
         return 1;
     }
-    if (!(s->adc_bits >= 0 && s->adc_bits <= OBS_ADC_BITS_MAX)) {
+    if (!(s->adc_bits >= 0 && s->adc_bits <= ADC_BITS_MAX)) {
         snprintf(msg, MESSAGE_MAX, "parameter adc_bits = %d must be an integer in [0, %d]",
-                 s->adc_bits, OBS_ADC_BITS_MAX);
+                 s->adc_bits, ADC_BITS_MAX);
         return 1;
     }
     return check_positive("adc_fs_u", s->adc_fs_u, msg) ||
@@ -221,7 +221,7 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
     lg->x_pos = s->x_hat;
     lg->y_pos = s->y_hat;
     coil_weights(s->x_hat, s->y_hat, s->tau, lg->c, lg->w);
-    if (error_stream_init(&lg->meas, s->meas_err, "uniform", s->seed, 24, OBS_STREAM_MEAS, msg))
+    if (error_stream_init(&lg->meas, s->meas_err, "uniform", s->seed, 24, STREAM_OBSERVER_MEAS, msg))
         return 1;
     lg->bits = s->adc_bits;
     lg->lsb_u = lg->bits ? 2.0 * s->adc_fs_u / pow(2.0, lg->bits) : 0.0;
@@ -236,9 +236,9 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
         }
     }
     if (error_stream_init(&lg->adc_u, lg->bits && s->adc_noise > 0 ? 1.0 : 0.0, "gaussian",
-                          s->seed, 12, OBS_STREAM_ADC_U, msg) ||
+                          s->seed, 12, STREAM_OBSERVER_ADC_U, msg) ||
         error_stream_init(&lg->adc_i, lg->bits ? s->adc_noise * lg->lsb_i : 0.0, "gaussian",
-                          s->seed, 12, OBS_STREAM_ADC_I, msg))
+                          s->seed, 12, STREAM_OBSERVER_ADC_I, msg))
         return 1;
     {   /* each reading's constant offset (uniform on +-offset_u, +-offset_i, per channel) */
         double o[24];
@@ -246,7 +246,7 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
         for (j = 0; j < 24; j++) o[j] = 0.0;
         if (s->offset_u > 0.0 || s->offset_i > 0.0) {
             ErrorStream st;
-            if (error_stream_init(&st, 1.0, "uniform", s->seed, 24, OBS_STREAM_OFFSET, msg))
+            if (error_stream_init(&st, 1.0, "uniform", s->seed, 24, STREAM_OBSERVER_OFFSET, msg))
                 return 1;
             error_stream_draw(&st, o);
         }
@@ -272,9 +272,9 @@ void observer_reset(ObserverLogic *lg) {
     flux_init(&lg->obs, s->tau, s->K_f0, s->R_nom, lg->w);
     {
         double G[3];
-        G[0] = OBS_G_ROLL;
-        G[1] = OBS_G_PITCH;
-        G[2] = OBS_G_YAW;
+        G[0] = G_ROLL;
+        G[1] = G_PITCH;
+        G[2] = G_YAW;
         att_init(&lg->att, (const double (*)[12])lg->P, G);
     }
     for (j = 0; j < 3; j++) lg->theta[j] = lg->omega[j] = 0.0;
@@ -382,7 +382,7 @@ static void flight_window(ObserverLogic *lg, double t, const double i[12], doubl
     int n, d, N;
     if (!lg->win_on) {
         int N_id = (int)rint(s->T_id / h);
-        int d1 = (int)rint(OBS_WINDOW_EDGE / (2.0 * h));
+        int d1 = (int)rint(WINDOW_EDGE / (2.0 * h));
         lg->win_on = 1;
         lg->win_n = 0;
         lg->win_d = 2 * (d1 >= 1 ? d1 : 1);
@@ -410,7 +410,7 @@ static void flight_window(ObserverLogic *lg, double t, const double i[12], doubl
                      quintic_jerk(&lg->traj, lg->win_s + 0.5 * d * h));
         double K = ob->K_hat;
         int p;
-        for (p = 0; p < OBS_WINDOW_ITERATIONS; p++) {
+        for (p = 0; p < WINDOW_ITERATIONS; p++) {
             double z0 = flux_height(lg->win[0], K, lg->k), z1 = flux_height(lg->win[1], K, lg->k);
             double z2 = flux_height(lg->win[2], K, lg->k), z3 = flux_height(ob->Lambda, K, lg->k);
             double dv = (z3 - z2) / (d * h) - (z1 - z0) / (d * h) - dj;
@@ -456,8 +456,8 @@ static void mass_window(ObserverLogic *lg, double t, const double i[12], double 
     int n, d, nb, ne, j;
     double i_d, Lm;
     if (!lg->mw_on) {
-        int d1 = (int)rint(OBS_MASS_EDGE / (2.0 * h));
-        int da1 = (int)rint(OBS_MASS_START_EDGE / (2.0 * h));
+        int d1 = (int)rint(MASS_EDGE / (2.0 * h));
+        int da1 = (int)rint(MASS_START_EDGE / (2.0 * h));
         lg->mw_on = 1;
         lg->mw_n = 0;
         lg->mw_d = 2 * (d1 >= 1 ? d1 : 1);
@@ -490,7 +490,7 @@ static void mass_window(ObserverLogic *lg, double t, const double i[12], double 
         double T2 = (ne - nb) * h, dh = d * h;
         double K = ob->K_hat, M = lg->m_hat;
         int p;
-        for (p = 0; p < OBS_MASS_ITERATIONS; p++) {
+        for (p = 0; p < MASS_ITERATIONS; p++) {
             double vb = (flux_height(lg->mw[3], K, lg->k) - flux_height(lg->mw[2], K, lg->k)) / dh;
             double ve = (flux_height(lg->mw[5], K, lg->k) - flux_height(lg->mw[4], K, lg->k)) / dh;
             double X1 = rise_excess(lg, K, h);
@@ -588,9 +588,9 @@ static void attitude_currents(ObserverLogic *lg) {
     double f = exp(-lg->k * (lg->z >= 0.0 ? lg->z : 0.0));
     double G[3];
     int a, j;
-    G[0] = OBS_G_ROLL;
-    G[1] = OBS_G_PITCH;
-    G[2] = OBS_G_YAW;
+    G[0] = G_ROLL;
+    G[1] = G_PITCH;
+    G[2] = G_YAW;
     for (a = 0; a < 3; a++) {
         double T = -lg->J[a] * (lg->kp_a * lg->theta[a] + lg->kd_a * lg->omega[a]);
         double I_a = T / (G[a] * f);
@@ -759,7 +759,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             lg->armed = 1;
         }
         if (lg->armed && lg->n_still * h >= s->t_contact) {
-            double F_max = OBS_RELEASE_START * lg->m_hat * s->g;
+            double F_max = RELEASE_START * lg->m_hat * s->g;
             lg->phase = OBS_RELEASE;
             lg->t0 = t;
             lg->F_rel = lg->F <= F_max ? lg->F : F_max;

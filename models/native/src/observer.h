@@ -10,21 +10,7 @@
 #include "commutation.h"
 #include "noise.h"
 
-#define OBS_STREAM_MEAS 30       /* the controller's own measurement error */
-#define OBS_STREAM_ADC_U 31      /* its ADC's input noise */
-#define OBS_STREAM_ADC_I 32
-#define OBS_STREAM_OFFSET 33     /* its channels' constant offsets (drawn once) */
-#define OBS_ADC_BITS_MAX 32
-/* torque per ampere at z = 0 of the roll, pitch and yaw patterns (observer.py G_ROLL..) */
-#define OBS_G_ROLL (-0.9950304)
-#define OBS_G_PITCH 1.1194092
-#define OBS_G_YAW 0.9950304
-#define OBS_RELEASE_START 0.95
-#define OBS_WINDOW_ITERATIONS 3  /* fixed-point passes of the in-flight K_hat */
-#define OBS_MASS_ITERATIONS 5    /* fixed-point passes of the mass window */
-#define OBS_MASS_START_EDGE 2e-3 /* [s] ... at its start (short: the rise's jerk is there) */
-#define OBS_MASS_EDGE 5e-3       /* [s] the flux differences giving the mass window's speeds */
-#define OBS_WINDOW_EDGE 1e-3     /* [s] the flux differences giving the window's end speeds */   /* the release ramp starts at most at this fraction of m g */
+#include "constants.h"   /* the streams, ADC_BITS_MAX, G_ROLL.., the windows' constants */
 
 enum { OBS_IDLE, OBS_RAMP, OBS_RISE, OBS_HOVER, OBS_DESCENT, OBS_APPROACH, OBS_RELEASE };
 
