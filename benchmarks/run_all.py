@@ -1155,6 +1155,11 @@ def main(argv=None) -> int:
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
     parts = (set(a.only) or set(PARTS)) - set(a.skip)
+    if a.only and a.json and "native" in parts and "paper" not in parts:
+        # items 1-5 share one "paper" entry measured in the same rounds: merging item 5 alone
+        # into --json would drop items 1, 3, 4
+        ap.error("--only native with --json needs --only paper too (one entry, the same "
+                 "rounds)")
     res["config"]["parts"] = sorted(parts)
     with tempfile.TemporaryDirectory(prefix="bench-all-") as tmp:
         tmp = Path(tmp)
