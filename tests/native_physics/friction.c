@@ -5,8 +5,6 @@
 #include "dynamics.h"
 #include "testapi.h"
 
-#define N_OUT 16
-
 /* A mover run: com (3), foot (2), mu = (mu_static, mu_kinetic), q0, qd0 (6 each), currents
  * (n, 12); out per step: q (6) qd (6) contact v_impact touchdowns contact_force. */
 API int t_friction_run(const double *p, const int *free_, const double *com, const double *foot,
@@ -14,22 +12,12 @@ API int t_friction_run(const double *p, const int *free_, const double *com, con
                        const double *currents, int n, double h, double *out, char *msg) {
     MotorParams m = params_of(p);
     static Mover mv;
-    Body b;
-    int j, k;
-    memset(&b, 0, sizeof b);
-    b.m = m.m; b.g = m.g; b.inertia[0] = m.Ixx; b.inertia[1] = m.Iyy; b.inertia[2] = m.Izz;
-    for (j = 0; j < 6; j++) b.free[j] = free_[j];
+    Body b = body_of(&m, free_, 0.0);
+    int j;
     if (mover_init(&mv, &m, &b, q0, n_sub, msg)) return 1;
     for (j = 0; j < 6; j++) mv.qd[j] = b.free[j] ? qd0[j] : 0.0;
     if (mover_set_mass(&mv, com, foot, msg) || mover_set_friction(&mv, mu[0], mu[1], msg))
         return 1;
-    for (k = 0; k < n; k++) {
-        double *r = out + k * N_OUT;
-        mover_step(&mv, currents + k * 12, h);
-        memcpy(r, mv.q, 6 * sizeof(double));
-        memcpy(r + 6, mv.qd, 6 * sizeof(double));
-        r[12] = mv.contact; r[13] = mv.v_impact; r[14] = mv.touchdowns;
-        r[15] = mover_contact_force(&mv);
-    }
+    mover_rows(&mv, currents, n, h, out);
     return 0;
 }

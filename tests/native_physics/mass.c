@@ -7,18 +7,7 @@
 #include "plant.h"
 #include "testapi.h"
 
-#define N_MOVER 16
 #define N_PLANT 46
-
-static Body body_of(const MotorParams *m, const int *free_, double restitution) {
-    Body b;
-    int j;
-    memset(&b, 0, sizeof b);
-    b.m = m->m; b.g = m->g; b.inertia[0] = m->Ixx; b.inertia[1] = m->Iyy; b.inertia[2] = m->Izz;
-    for (j = 0; j < 6; j++) b.free[j] = free_[j];
-    b.restitution = restitution;
-    return b;
-}
 
 /* body = (m, g, I0, I1, I2); M (6 x 6) and rhs (6) of M qdd = rhs */
 API void t_mass_terms(const double *body, const double *com, const double *q, const double *qd,
@@ -54,25 +43,18 @@ API void t_lcp(int n, const double *A, const double *b, double tol_lam, double t
 }
 
 /* A mover run: com (3), foot (2), q0, qd0 (6 each), currents (n, 12); out per step: q (6)
- * qd (6) contact v_impact touchdowns contact_force = N_MOVER values. */
+ * qd (6) contact v_impact touchdowns contact_force = MOVER_ROW values. */
 API int t_mass_run(const double *p, const int *free_, double restitution, const double *com,
                    const double *foot, const double *q0, const double *qd0, int n_sub,
                    const double *currents, int n, double h, double *out, char *msg) {
     MotorParams m = params_of(p);
     static Mover mv;
     Body b = body_of(&m, free_, restitution);
-    int j, k;
+    int j;
     if (mover_init(&mv, &m, &b, q0, n_sub, msg)) return 1;
     for (j = 0; j < 6; j++) mv.qd[j] = b.free[j] ? qd0[j] : 0.0;
     if (mover_set_mass(&mv, com, foot, msg)) return 1;
-    for (k = 0; k < n; k++) {
-        double *r = out + k * N_MOVER;
-        mover_step(&mv, currents + k * 12, h);
-        memcpy(r, mv.q, 6 * sizeof(double));
-        memcpy(r + 6, mv.qd, 6 * sizeof(double));
-        r[12] = mv.contact; r[13] = mv.v_impact; r[14] = mv.touchdowns;
-        r[15] = mover_contact_force(&mv);
-    }
+    mover_rows(&mv, currents, n, h, out);
     return 0;
 }
 

@@ -135,3 +135,25 @@ API int t_meter_run(const double *opt, const char *model, const double *u, const
     for (k = 0; k < n; k++) power_meter_measure(&pm, u + 6 * k, i + 6 * k, out + 3 * k);
     return 0;
 }
+
+Body body_of(const MotorParams *m, const int *free_, double restitution) {
+    Body b;
+    int j;
+    memset(&b, 0, sizeof b);
+    b.m = m->m; b.g = m->g; b.inertia[0] = m->Ixx; b.inertia[1] = m->Iyy; b.inertia[2] = m->Izz;
+    for (j = 0; j < 6; j++) b.free[j] = free_[j];
+    b.restitution = restitution;
+    return b;
+}
+
+void mover_rows(Mover *mv, const double *currents, int n, double h, double *out) {
+    int k;
+    for (k = 0; k < n; k++) {
+        double *r = out + k * MOVER_ROW;
+        mover_step(mv, currents + k * 12, h);
+        memcpy(r, mv->q, 6 * sizeof(double));
+        memcpy(r + 6, mv->qd, 6 * sizeof(double));
+        r[12] = mv->contact; r[13] = mv->v_impact; r[14] = mv->touchdowns;
+        r[15] = mover_contact_force(mv);
+    }
+}

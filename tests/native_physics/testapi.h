@@ -3,6 +3,7 @@
 #ifndef TESTAPI_H
 #define TESTAPI_H
 
+#include "dynamics.h"
 #include "params.h"
 
 #if defined(_WIN32)
@@ -15,5 +16,13 @@
  * field_model halbach_order coil_model (the options as their C enum values), the order of
  * PARAM_ORDER in tests/test_native_physics.py */
 MotorParams params_of(const double *p);
+
+/* The body of a mover with these parameters, free DOFs (6) and restitution. */
+Body body_of(const MotorParams *m, const int *free_, double restitution);
+
+/* Steps mv n times with currents (n, 12) and step h; out per step (MOVER_ROW values): q (6)
+ * qd (6) contact v_impact touchdowns contact_force. */
+#define MOVER_ROW 16
+void mover_rows(Mover *mv, const double *currents, int n, double h, double *out);
 
 #endif
