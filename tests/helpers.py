@@ -145,3 +145,18 @@ def chain(algorithm="gauss-seidel", order=None, events=(), decimation=1, **exp):
     if order:
         doc["experiment"]["order"] = order
     return doc
+
+
+def build_exit_check(out):
+    """tests/native_host/exit_check.c compiled to `out` (a C host that loads an FMU, runs it
+    and exits; its exit status says how the FMU's start or end went)."""
+    import subprocess
+    from pathlib import Path
+
+    from models.build_native import fmi_headers
+
+    src = Path(__file__).resolve().parent / "native_host" / "exit_check.c"
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
+                    f"-I{fmi_headers()}", str(src), "-o", str(out), "-ldl"], check=True,
+                   capture_output=True, text=True)
+    return out

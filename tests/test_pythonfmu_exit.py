@@ -12,19 +12,12 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import pytest
-
-from models.build_native import fmi_headers
-
-HERE = Path(__file__).resolve().parent
+from helpers import build_exit_check
 
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("exit_host") / "exit_check"
-    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
-                    f"-I{fmi_headers()}", str(HERE / "native_host" / "exit_check.c"), "-o",
-                    str(out), "-ldl"], check=True, capture_output=True, text=True)
-    return out
+    return build_exit_check(tmp_path_factory.mktemp("exit_host") / "exit_check")
 
 
 def unpack(fmu: Path, dest: Path) -> tuple[Path, str, str]:

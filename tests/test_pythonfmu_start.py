@@ -15,21 +15,16 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import pytest
+from helpers import build_exit_check
 
 from models.build import OVERRIDE_ENV
-from models.build_native import fmi_headers
 
-HERE = Path(__file__).resolve().parent
 INSTANTIATE_NULL = 4        # exit_check's exit status when fmi2Instantiate returns NULL
 
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("start_host") / "exit_check"
-    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
-                    f"-I{fmi_headers()}", str(HERE / "native_host" / "exit_check.c"), "-o",
-                    str(out), "-ldl"], check=True, capture_output=True, text=True)
-    return out
+    return build_exit_check(tmp_path_factory.mktemp("start_host") / "exit_check")
 
 
 @pytest.fixture
