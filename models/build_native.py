@@ -479,9 +479,11 @@ SHARED = [("dynamics", ["REST_SPEED", "SINGULAR", "TOUCH_GAP", "LCP_TOL", "MAX_E
           ("wrench", ["SERIES", "BASIS_KEEP", "DECAY_SERIES", "MAX_DEGREE"]),
           ("plant_me", ["N_STATES", "UNARMED", "SAMPLE_SLACK"]),
           ("observer", ["G_ROLL", "G_PITCH", "G_YAW", "RELEASE_START", "WINDOW_ITERATIONS",
-                        "MASS_ITERATIONS", "MASS_START_EDGE", "MASS_EDGE", "WINDOW_EDGE"])]
+                        "MASS_ITERATIONS", "MASS_START_EDGE", "MASS_EDGE", "WINDOW_EDGE",
+                        "PHASE"])]
 SHARED_SPREAD = {"COUPLING_CELLS": ["COUPLING_NR", "COUPLING_NZ"],     # radial x axial cells
-                 "STREAMS": lambda key: f"STREAM_{key.upper()}"}
+                 "STREAMS": lambda key: f"STREAM_{key.upper()}",
+                 "PHASE": lambda key: f"OBS_{key}"}
 
 
 def _declared_comment(source: str, name: str) -> str:

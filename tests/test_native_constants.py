@@ -26,7 +26,8 @@ def test_header_is_what_the_generator_writes():
 
 def test_no_other_c_file_defines_a_shared_constant():
     names = set(shared()) - {"CONSTANTS_H"}
-    assert {"REST_SPEED", "LCP_TOL", "T_REF", "ADC_BITS_MAX", "STREAM_AMPLIFIER"} <= names
+    assert {"REST_SPEED", "LCP_TOL", "T_REF", "ADC_BITS_MAX", "STREAM_AMPLIFIER",
+            "OBS_IDLE", "OBS_RELEASE"} <= names
     for f in sorted(NATIVE.rglob("*.[ch]")):
         if f == CONSTANTS_HEADER:
             continue

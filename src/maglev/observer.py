@@ -71,8 +71,9 @@ G_ROLL = -0.9950304            # [N m / A] roll pattern
 G_PITCH = 1.1194092            # [N m / A] pitch pattern
 G_YAW = 0.9950304              # [N m / A] yaw pattern
 
-# phases of the controller (output `phase`)
-IDLE, RAMP, RISE, HOVER, DESCENT, APPROACH, RELEASE = range(7)
+# phases of the controller (output `phase`); C: OBS_<name> in constants.h
+PHASE = {"IDLE": 0, "RAMP": 1, "RISE": 2, "HOVER": 3, "DESCENT": 4, "APPROACH": 5, "RELEASE": 6}
+IDLE, RAMP, RISE, HOVER, DESCENT, APPROACH, RELEASE = PHASE.values()
 PHASE_NAMES = {IDLE: "idle", RAMP: "lift-off ramp", RISE: "rise", HOVER: "hover",
                DESCENT: "descent", APPROACH: "approach", RELEASE: "release"}
 

@@ -95,5 +95,13 @@
 #define MASS_START_EDGE 0.002   /* [s] ... at its start (short: the rise's jerk is there) */
 #define MASS_EDGE 0.005   /* [s] the flux differences giving the mass window's speeds */
 #define WINDOW_EDGE 0.001   /* [s] the flux differences giving the window's end speeds */
+/* PHASE: phases of the controller (output `phase`); C: OBS_<name> in constants.h */
+#define OBS_IDLE 0
+#define OBS_RAMP 1
+#define OBS_RISE 2
+#define OBS_HOVER 3
+#define OBS_DESCENT 4
+#define OBS_APPROACH 5
+#define OBS_RELEASE 6
 
 #endif

@@ -12,8 +12,6 @@
 
 #include "constants.h"   /* the streams, ADC_BITS_MAX, G_ROLL.., the windows' constants */
 
-enum { OBS_IDLE, OBS_RAMP, OBS_RISE, OBS_HOVER, OBS_DESCENT, OBS_APPROACH, OBS_RELEASE };
-
 typedef struct {
     double z_ce, m, g, tau, K_f0, K2, K3, x_hat, y_hat, R_nom;
     int identify;
