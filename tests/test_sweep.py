@@ -294,3 +294,76 @@ def test_report_only_rewrites_the_table_with_a_new_threshold(master_scenario, tm
     assert main([*args, "--success", "noise.r<-1", "--report-only"]) == 0
     assert {r["success"] for r in read_table(out / "results.csv")} == {"false"}
     assert (out / "cases.jsonl").read_text() == lines      # nothing was run
+
+
+# --- case ids: the scenario's results form (cosim/sweep/fingerprint.py) ---------------------
+def _ids(out: Path) -> list[str]:
+    return [json.loads(x)["id"] for x in (out / "cases.jsonl").read_text().splitlines()]
+
+
+def test_an_edited_plot_section_reuses_every_case_an_edited_parameter_reruns(
+        master_scenario, tmp_path):
+    doc = noise_doc()
+    doc["outputs"]["plots"] = [{"file": "r.png", "variables": ["noise.r"], "title": "r"}]
+    sc = master_scenario(doc)
+    out = tmp_path / "out"
+    args = ["sweep", str(sc), "--seeds", "3", "--seed-param", "noise.seed", "-o", str(out),
+            "-q", "--workers", "1", "--no-plots"]
+    assert main(args) == 0
+    first = _ids(out)
+    assert len(first) == 3
+    # presentation only: a title, a zoom, a reference line, a description, other spacing
+    doc["description"] = "the noise FMU's draws"
+    doc["outputs"]["plots"][0].update(title="draws", lines=[{"value": 0.5}],
+                                      zoom=[{"start": 0.0, "stop": 0.005}])
+    master_scenario(doc)
+    sc.write_text(json.dumps(json.loads(sc.read_text()), indent=4, sort_keys=True))
+    assert main(args) == 0
+    assert _ids(out) == first                       # nothing ran again
+    # a plot that records another variable changes what a case records: its ids change
+    doc["outputs"]["plots"].append({"file": "s.png", "variables": ["noise.seed"]})
+    master_scenario(doc)
+    assert sweep.SweepSpec(sc, sc.parent, [], 3, ["noise.seed"]).cases()[0].id not in first
+    del doc["outputs"]["plots"][1]
+    doc["experiment"]["stop"] = 0.02                # a result-changing edit
+    master_scenario(doc)
+    assert main(args) == 0
+    again = _ids(out)
+    assert len(again) == 6 and not set(again[3:]) & set(first)
+
+
+def test_a_sweep_of_the_legacy_ids_resumes_and_is_migrated_once(master_scenario, tmp_path):
+    """Sweeps before the results form hashed the scenario file's bytes: their cases.jsonl
+    resumes without running anything, each record appended once under its new id."""
+    from cosim.sweep.cases import case_id
+    from cosim.sweep.fingerprint import legacy_fingerprint
+
+    doc = noise_doc()
+    doc["outputs"]["plots"] = [{"file": "r.png", "variables": ["noise.r"]}]
+    sc = master_scenario(doc)
+    out = tmp_path / "out"
+    args = ["sweep", str(sc), "--seeds", "3", "--seed-param", "noise.seed", "-o", str(out),
+            "-q", "--workers", "1", "--no-plots"]
+    assert main(args) == 0
+    spec = sweep.SweepSpec(sc, sc.parent, [], 3, ["noise.seed"])
+    legacy = legacy_fingerprint(sc, spec._overrides())
+    old = []                     # the file as the cosim of before wrote it
+    for rec in map(json.loads, (out / "cases.jsonl").read_text().splitlines()):
+        rec["id"] = case_id(legacy, {}, rec["seeds"], rec["seed_index"])
+        rec["metrics"]["noise.r"] += 1000.0      # a marker: these records must be the ones kept
+        old.append(rec)
+    (out / "cases.jsonl").write_text("".join(json.dumps(r) + "\n" for r in old))
+    assert [c.legacy_id for c in spec.cases()] == [r["id"] for r in old]
+    assert main(args) == 0
+    recs = [json.loads(x) for x in (out / "cases.jsonl").read_text().splitlines()]
+    assert recs[:3] == old and len(recs) == 6           # the three migrated, none run
+    assert [r["legacy_id"] for r in recs[3:]] == [r["id"] for r in old]
+    assert [r["id"] for r in recs[3:]] == [c.id for c in spec.cases()]
+    assert [r["metrics"] for r in recs[3:]] == [r["metrics"] for r in old]
+    rows = read_table(out / "results.csv")
+    assert [float(r["noise.r"]) for r in rows] == [r["metrics"]["noise.r"] for r in old]
+    # after the migration an edit of the plots (new raw bytes, new legacy ids) still resumes
+    doc["outputs"]["plots"][0]["title"] = "draws"
+    master_scenario(doc)
+    assert main(args) == 0
+    assert len((out / "cases.jsonl").read_text().splitlines()) == 6

@@ -10,8 +10,9 @@ Generic (knows nothing of what the scenario models):
   (`python -m cosim.sweep`, --isolation process), from a thread pool (local) or from Dask
   distributed tasks (--scheduler ADDRESS); a crash or a timeout kills only its process;
 - each finished case is appended to OUTDIR/cases.jsonl at once (flushed); a rerun skips the
-  case ids already there (a case id hashes the scenario file, the fixed overrides, the case's
-  parameter values and its seeds);
+  case ids already there (a case id hashes the scenario's results form: the scenario without
+  its description and plot presentation, sweep/fingerprint.py; the fixed overrides, the
+  case's parameter values and its seeds; an older sweep's ids are still found);
 - a failing case (FMU error, non-finite value, crash, timeout, metrics error) is recorded with
   its message and the sweep goes on;
 - the table (results.csv), per-point aggregates (points.csv) and figures (histograms;
@@ -25,10 +26,11 @@ the options may come from a sidecar file next to the scenario, SCENARIO_STEM.swe
 Modules (this package re-exports their public names):
 - spec: --vary and --success parsing, SweepSpec, the sidecar defaults, check_spec;
 - cases: grid points, seed values, case ids, expansion into cases;
+- fingerprint: what a case id hashes of the scenario (its results form; the legacy form);
 - execute: the local pool and Dask, one case in its own process, timeouts, signals;
 - workers: the long-lived worker processes (one pool per process);
 - procs: starting case processes, killing the live ones, crash and timeout records;
-- store: cases.jsonl (append, read back on resume, torn lines);
+- store: cases.jsonl (append, read back on resume, torn lines, legacy ids);
 - tables: results.csv, points.csv;
 - figures: the matplotlib figures (matplotlib imported when drawing);
 - run: run_sweep (resume, progress, execution, outputs).
@@ -55,7 +57,7 @@ from .spec import (
     sidecar,
     success_of,
 )
-from .store import CASES_FILE, Appender, read_records
+from .store import CASES_FILE, Appender, match_records, read_records
 from .tables import (
     POINTS_FILE,
     TABLE_FILE,
@@ -71,8 +73,8 @@ __all__ = [
     "CASES_FILE", "COND_RE", "DEFAULT_METRICS", "ISOLATIONS", "NAME_RE", "OPS", "POINTS_FILE",
     "SWEEP_FILE", "TABLE_FILE", "Appender", "Case", "Condition", "SweepOutcome",
     "SweepSpec", "Vary", "base_values", "case_id", "check_spec", "close_workers", "expand",
-    "grid_points", "kill_live", "metric_names", "parse_condition", "parse_vary", "point_key",
-    "point_rows", "read_records", "run_in_subprocess", "run_in_worker", "run_sweep",
-    "seed_value", "sidecar", "success_of", "table_rows", "write_csv_rows", "write_outputs",
-    "write_plots",
+    "grid_points", "kill_live", "match_records", "metric_names", "parse_condition",
+    "parse_vary", "point_key", "point_rows", "read_records", "run_in_subprocess",
+    "run_in_worker", "run_sweep", "seed_value", "sidecar", "success_of", "table_rows",
+    "write_csv_rows", "write_outputs", "write_plots",
 ]

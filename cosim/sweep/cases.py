@@ -32,6 +32,7 @@ class Case:
     group: str                      # varied parameter (one at a time), "base", or "grid"
     params: dict = field(hash=False)   # varied parameters: instance.variable -> value
     seeds: dict = field(hash=False)    # seed parameters: instance.variable -> value
+    legacy_id: str | None = None       # its id in a sweep before the results form
 
     def sets(self) -> dict:
         return {**self.params, **self.seeds}
@@ -71,14 +72,17 @@ def grid_points(varies: list[Vary], one_at_a_time: bool, base: dict) -> list[tup
 
 
 def expand(varies: list[Vary], n_seeds: int, seed_params: list[str], fingerprint: dict,
-           one_at_a_time: bool = False, base: dict | None = None) -> list[Case]:
+           one_at_a_time: bool = False, base: dict | None = None,
+           legacy: dict | None = None) -> list[Case]:
     """All cases: seed index outer, grid point inner (an interrupted sweep then holds every
-    point with about the same number of seeds)."""
+    point with about the same number of seeds). legacy: the fingerprint of older sweeps,
+    whose case ids a resume still finds (Case.legacy_id)."""
     points = grid_points(varies, one_at_a_time, base or {})
     cases = []
     for s in range(n_seeds):
         seeds = {p: seed_value(p, s) for p in seed_params}
         for group, params in points:
             cid = case_id(fingerprint, params, seeds, s)
-            cases.append(Case(cid, len(cases), s, group, dict(params), seeds))
+            old = case_id(legacy, params, seeds, s) if legacy is not None else None
+            cases.append(Case(cid, len(cases), s, group, dict(params), seeds, old))
     return cases

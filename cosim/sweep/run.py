@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 from .execute import kill_live, run_dask, run_local, sigterm_as_interrupt
 from .figures import write_plots
-from .store import CASES_FILE, Appender, read_records
+from .store import CASES_FILE, Appender, match_records, read_records
 from .tables import (
     POINTS_FILE,
     TABLE_FILE,
@@ -64,9 +64,8 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
     tmp = outdir / f"{SWEEP_FILE}.{os.getpid()}.tmp"
     tmp.write_text(json.dumps(spec.describe(), indent=2) + "\n")
     os.replace(tmp, outdir / SWEEP_FILE)
-    if report_only:
-        done = read_records(outdir / CASES_FILE)
-        records = {c.id: done[c.id] for c in cases if c.id in done}
+    if report_only:         # reads only: another invocation may be appending
+        records, _ = match_records(cases, read_records(outdir / CASES_FILE))
         out = SweepOutcome(cases, records, 0, len(records), False, time.perf_counter() - t0)
         out.files = write_outputs(spec, out, outdir, plots=plots)
         return out
@@ -74,11 +73,13 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
     done = read_records(path)
     if retry_failed:
         done = {k: v for k, v in done.items() if v.get("status") == "ok"}
-    todo = [c for c in cases if c.id not in done]
+    records, migrated = match_records(cases, done)
+    todo = [c for c in cases if c.id not in records]
     skipped = len(cases) - len(todo)
-    records = {c.id: done[c.id] for c in cases if c.id in done}
     interrupted = False
     app = Appender(path)
+    for rec in migrated:        # once: the next resume finds them by their new ids
+        app.write(rec)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -115,8 +116,7 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
             signal.signal(signal.SIGTERM, old_term)
     # the counts are cases.jsonl's: an interrupt may have landed between a record's append
     # and its bookkeeping here
-    on_disk = read_records(path)
-    records = {c.id: on_disk[c.id] for c in cases if c.id in on_disk}
+    records, _ = match_records(cases, read_records(path))
     out = SweepOutcome(cases, records, len(records) - skipped, skipped, interrupted,
                        time.perf_counter() - t0)
     out.files = write_outputs(spec, out, outdir, plots=plots)

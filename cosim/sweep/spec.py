@@ -4,7 +4,6 @@ of a one-at-a-time sweep, and the checks made before any case runs."""
 
 from __future__ import annotations
 
-import hashlib
 import math
 import operator
 import os
@@ -18,6 +17,7 @@ from ..errors import BadInput, Issue
 from ..plugins import load_function
 from ..scenario import parse_json, parse_value
 from .cases import Case, Vary, expand
+from .fingerprint import fingerprint, legacy_fingerprint
 
 DEFAULT_METRICS = "cosim.sweep.case:final_values"
 NAME_RE = re.compile(r"^[A-Za-z_][\w-]*\.[^\s=]+$")
@@ -142,14 +142,19 @@ class SweepSpec:
     success: list[Condition] = field(default_factory=list)
     timeout: float | None = None
 
+    def _overrides(self) -> dict:
+        return {"sets": self.sets, "fmus": self.fmus, "stop_time": self.stop_time,
+                "step": self.step, "algorithm": self.algorithm}
+
     def fingerprint(self) -> dict:
-        sha = hashlib.sha256(self.scenario.read_bytes()).hexdigest()
-        return {"scenario_sha256": sha, "sets": self.sets, "fmus": self.fmus,
-                "stop_time": self.stop_time, "step": self.step, "algorithm": self.algorithm}
+        """What the case ids hash besides each case's values (sweep/fingerprint.py)."""
+        return fingerprint(self.scenario, self._overrides())
 
     def cases(self) -> list[Case]:
+        """The cases, each with its id and the id a sweep before the results form gave it."""
         return expand(self.varies, self.n_seeds, self.seed_params, self.fingerprint(),
-                      self.one_at_a_time, self.base)
+                      self.one_at_a_time, self.base,
+                      legacy_fingerprint(self.scenario, self._overrides()))
 
     def case_spec(self, case: Case) -> dict:
         return {"scenario": str(self.scenario), "base_dir": str(self.base_dir),

@@ -1,5 +1,6 @@
 """The results file OUTDIR/cases.jsonl: one JSON record per finished case, appended, flushed
-and fsynced at once; read back on resume, a torn last line (killed writer) dropped and cut."""
+and fsynced at once; read back on resume, a torn last line (killed writer) dropped and cut;
+records of an older sweep found by their legacy case ids (match_records)."""
 
 from __future__ import annotations
 
@@ -28,6 +29,22 @@ def read_records(path: Path) -> dict[str, dict]:
             if isinstance(rec, dict) and "id" in rec:
                 done[rec["id"]] = rec
     return done
+
+
+def match_records(cases, done: dict[str, dict]) -> tuple[dict[str, dict], list[dict]]:
+    """The records of `cases` in `done` (read_records) by case id, and those found only
+    under a case's legacy id (an older sweep's, sweep/fingerprint.py), each re-keyed to the
+    new id with "legacy_id" beside it: the records to append once (migrate)."""
+    records: dict[str, dict] = {}
+    migrated: list[dict] = []
+    for c in cases:
+        rec = done.get(c.id)
+        if rec is None and c.legacy_id is not None and c.legacy_id in done:
+            rec = {**done[c.legacy_id], "id": c.id, "legacy_id": c.legacy_id}
+            migrated.append(rec)
+        if rec is not None:
+            records[c.id] = rec
+    return records, migrated
 
 
 def _repair_tail(path: Path) -> None:
