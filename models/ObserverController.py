@@ -18,7 +18,13 @@ class ObserverController(Fmi2Slave):
             self.logic = ObserverLogic(settings)
         except ValueError as e:
             fail("ObserverController", str(e))
+        self._read_position()
         self._outputs()
+
+    def _read_position(self):
+        """The planar sensors' reading (inputs x_sensor, y_sensor) from where they read 0
+        (x_hat, y_hat); set_position changes nothing while the position stays."""
+        self.logic.set_position(self.x_hat + self.x_sensor, self.y_hat + self.y_sensor)
 
     def _outputs(self):
         lg = self.logic
@@ -32,6 +38,7 @@ class ObserverController(Fmi2Slave):
         self.saturated = lg.saturated
 
     def do_step(self, current_time, step_size):
+        self._read_position()
         self.logic.update(current_time, self._u, self._i_meas, self.levitate, step_size)
         self._outputs()
         return True

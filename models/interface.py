@@ -458,8 +458,10 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
     "K_f0": ("N/A", "nominal force constant at zero gap (before identification)"),
     "K2": ("1", "torque coefficient K2 / K_t (Eq 4)"),
     "K3": ("1", "torque coefficient K3 / K_t (Eq 4)"),
-    "x_hat": ("m", "in-plane position x from the planar position sensors"),
-    "y_hat": ("m", "in-plane position y from the planar position sensors"),
+    "x_hat": ("m", "in-plane position x where the planar position sensor reads 0 (input "
+                   "x_sensor); the shipped scenarios hold x_sensor at 0"),
+    "y_hat": ("m", "in-plane position y where the planar position sensor reads 0 (input "
+                   "y_sensor); the shipped scenarios hold y_sensor at 0"),
     "R_nom": ("Ohm", "nominal coil resistance (before identification)"),
     "identify": (None, "true: identify R and K_f0 by a lift-off ramp before the first takeoff, "
                  "refine K_f0 in flight and in hover; false: nominal values throughout"),
@@ -527,6 +529,10 @@ def _observer() -> Interface:
     v += _coil_group("i_meas", "input", "i_meas_", COILS, "measured current of coil")
     v.append(Variable("levitate", "input", False, None, "true: go up and hover; false: go "
                       "down"))
+    v += [Variable(f"{a}_sensor", "input", 0.0, "m", f"planar position sensor's reading "
+                   f"{a}, from {a}_hat (where it reads 0): the commutation and the coil "
+                   f"weights use {a}_hat + {a}_sensor, every sample (a non-finite reading "
+                   "keeps the last position)") for a in "xy"]
     v += _coil_group("currents", "output", "i_", COILS, "commanded current of coil")
     v += [Variable("mode", "output", 0, None, "0 landed (also while identifying on the "
                    "surface), 1 rising, 2 hovering, 3 descending"),

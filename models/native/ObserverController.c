@@ -25,6 +25,12 @@ static void outputs(Values *v, const ObserverLogic *lg) {
     v->i[VR_saturated] = lg->saturated;
 }
 
+/* the planar sensors' reading (inputs x_sensor, y_sensor) from where they read 0 (x_hat,
+ * y_hat); observer_set_position changes nothing while the position stays */
+static void read_position(const Values *v, ObserverLogic *lg) {
+    observer_set_position(lg, lg->s.x_hat + v->r[VR_x_sensor], lg->s.y_hat + v->r[VR_y_sensor]);
+}
+
 int model_initialize(Values *v, void *state, char *msg) {
     State *st = state;
     ObserverSettings s;
@@ -80,6 +86,7 @@ int model_initialize(Values *v, void *state, char *msg) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;
     }
+    read_position(v, &st->logic);
     outputs(v, &st->logic);
     return check_ranges(v, msg);
 }
@@ -87,6 +94,7 @@ int model_initialize(Values *v, void *state, char *msg) {
 int model_do_step(Values *v, void *state, double t, double h, char *msg) {
     State *st = state;
     (void)msg;
+    read_position(v, &st->logic);
     observer_update(&st->logic, t, &v->r[GROUP_u], &v->r[GROUP_i_meas], v->i[VR_levitate], h);
     outputs(v, &st->logic);
     return 0;
