@@ -47,6 +47,11 @@ SCENARIO = ROOT / "scenarios" / "observer_takeoff_hover_landing.json"
 T_RUN = run_time(1e-3, PAPER.tau, PAPER.g)
 
 
+# the attitude loops' inductive option with the coils of the realistic plant, 5 % off
+INDUCTIVE = {"L_nom": 1.575e-3, "M_adjacent_nom": -2.95e-4, "M_outer_nom": -3.98e-5,
+             "T_rate": 2e-3}
+
+
 def settings_vector(s: ObserverSettings) -> np.ndarray:
     return np.array([float(v) for v in s], dtype=float)
 
@@ -241,7 +246,7 @@ def test_off_nominal_run_meets_the_targets(off_nominal_run):
     assert rec["phase"][int(round((t_up + 0.01) / 1e-5))] == RISE
 
 
-@pytest.mark.parametrize("option", ["none", "attitude", "stage", "position"])
+@pytest.mark.parametrize("option", ["none", "attitude", "stage", "position", "inductive"])
 def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     """Both logics fed the same recorded voltages and currents (a closed loop of the Python
     flavour through a whole takeoff; reading errors and a 16-bit ADC with 1 LSB rms noise
@@ -253,15 +258,19 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     (attitude, mass identified, per-channel offsets calibrated at rest) reaches the
     calibration, the solve, the corrective rise and the hover refinement. With the position
     as an input, the sensors' (x, y) moves by +-1 mm every sample (weights, patterns and the
-    commutation recomputed)."""
+    commutation recomputed). With the inductive option the plant's coils have L and M (the
+    ideal amplifier's L di/dt) and the attitude rates are low-passed."""
     attitude = option != "none"
     extra = {"attitude": {"attitude": True, "t_still": 2e-3},
              "stage": {"attitude": True, "t_still": 5e-3, "identify_mass": True,
                        "ramp_start": 0.8, "ramp_rate": 3.0, "ramp_end": 1.25,
                        "offset_u": 2e-3, "offset_i": 1e-3, "T_cal": 5e-3},
-             "position": {"attitude": True}}.get(option, {})
+             "position": {"attitude": True},
+             "inductive": {"attitude": True, "t_still": 2e-3, **INDUCTIVE}}.get(option, {})
     s = ObserverSettings(seed=3, adc_bits=16, adc_noise=1.0, **extra)
-    plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4)
+    coils = {"inductance": 1.5e-3, "M_adjacent": -2.81e-4, "M_outer": -3.79e-5}
+    plant = Plant(PAPER, Body.from_params(PAPER), np.zeros(6), amp_err=0.005, seed=4,
+                  **(coils if option == "inductive" else {}))
     logic = ObserverLogic(s)
     n, h, k_up = (38000 if option == "stage" else 35000), 1e-5, 17000
     u = np.zeros((n, 12))

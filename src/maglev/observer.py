@@ -128,6 +128,10 @@ class ObserverSettings(NamedTuple):
     offset_u: float = 0.0                   # [V] half-width of each u channel's offset
     offset_i: float = 0.0                   # [A] half-width of each i channel's offset
     T_cal: float = 0.0                      # [s] offsets calibrated at rest (0: none)
+    L_nom: float = 0.0                      # [H] assumed coil self-inductance (0: none)
+    M_adjacent_nom: float = 0.0             # [H] assumed mutual inductances within a unit
+    M_outer_nom: float = 0.0
+    T_rate: float = 0.0                     # [s] low-pass of the attitude rates (0: none)
 
 
 def _finite(name, v, positive):
@@ -143,7 +147,8 @@ def check_settings(s: ObserverSettings) -> None:
                  "v_approach", "f_bw", "T_id", "T_K", "T_hold", "ramp_start", "ramp_rate", "z_lift",
                  "t_contact", "T_v", "T_off"):
         _finite(name, getattr(s, name), True)
-    for name in ("T_settle", "meas_err", "t_still", "offset_u", "offset_i", "T_cal"):
+    for name in ("T_settle", "meas_err", "t_still", "offset_u", "offset_i", "T_cal", "L_nom",
+                 "T_rate"):
         _finite(name, getattr(s, name), False)
     for name in ("f_att", "Ixx", "Iyy", "Izz", "T_mass", "T_correct"):
         _finite(name, getattr(s, name), True)
@@ -152,7 +157,7 @@ def check_settings(s: ObserverSettings) -> None:
         v = getattr(s, name)
         if not (math.isfinite(v) and v != 0):
             raise ValueError(f"parameter {name} = {v!r} must be finite and non-zero")
-    for name in ("K2", "x_hat", "y_hat"):
+    for name in ("K2", "x_hat", "y_hat", "M_adjacent_nom", "M_outer_nom"):
         if not math.isfinite(getattr(s, name)):
             raise ValueError(f"parameter {name} = {getattr(s, name)!r} is not a finite number")
     if not s.z_approach < s.z_ce:
@@ -220,6 +225,21 @@ def attitude_patterns(x_hat: float, y_hat: float, tau: float) -> list[list[float
     return [roll, pitch, yaw]
 
 
+def pattern_inductance(P, L: float, M1: float, M2: float) -> list[float]:
+    """L P for a pattern P (12) and the mover's inductance matrix of units with
+    [[L, M1, M2], [M1, L, M1], [M2, M1, L]] blocks: sum_j (L P)_j di_j/dt is the pattern's
+    share of the coils' inductive voltage, sum_j P_j L_jk di_k/dt."""
+    block = ((L, M1, M2), (M1, L, M1), (M2, M1, L))
+    out = [0.0] * 12
+    for unit in range(4):
+        for r in range(3):
+            v = 0.0
+            for m in range(3):
+                v += block[r][m] * P[3 * unit + m]
+            out[3 * unit + r] = v
+    return out
+
+
 def d_current(i, c) -> float:
     """i_d = sum_{A,C} c_j i_j / 3 [A]: F_z = 3 K_f0 e^{-kz} i_d."""
     s = 0.0
@@ -272,27 +292,51 @@ class AttitudeObserver:
     """Roll, pitch and yaw and their rates from the coils' EMF through the attitude patterns:
     e_a = sum_j P_aj (u_j - R_hat i_j) = G_a e^{-kz} omega_a, and its trapezoidal integral
     psi_a = G_a e^{-kz} theta_a (the flux linkage of the pattern, zero at the start's
-    attitude). The lift current cancels in each (A against C, B against D)."""
+    attitude). The lift current cancels in each (A against C, B against D).
 
-    def __init__(self, patterns, G):
-        self.P, self.G = patterns, G
+    With the coils' inductances (LP: the patterns' L P, pattern_inductance) the pattern's
+    inductive voltage sum_j (L P)_j (i_j - i_prev_j) / h is taken off e first: the attitude
+    currents' own L di/dt, which the loop's rate term would otherwise feed back at the
+    sample rate (docs/observer.md). T_rate > 0: the rates from e low-passed over T_rate."""
+
+    def __init__(self, patterns, G, LP=None, T_rate: float = 0.0):
+        self.P, self.G, self.LP, self.T_rate = patterns, G, LP, T_rate
         self.psi = [0.0, 0.0, 0.0]
         self.e = [0.0, 0.0, 0.0]
+        self.e_f = [0.0, 0.0, 0.0]        # e low-passed over T_rate
+        self.i_prev = [0.0] * 12          # the currents read at the sample before
 
-    def update(self, u, i, R_hat: float, h: float) -> None:
+    def update(self, u, i, R_hat: float, h: float, clipped=None) -> None:
+        """clipped (12, or None): the channels whose u or i reading sat at its ADC's rail;
+        a pattern reading one of them keeps its last EMF over the sample (the clipped part
+        of a transient's L di/dt would otherwise stay in psi)."""
         for a in range(3):
             P = self.P[a]
             e = 0.0
             for j in range(12):
                 e += P[j] * (u[j] - R_hat * i[j])
+            if self.LP is not None:
+                LP, eL = self.LP[a], 0.0
+                for j in range(12):
+                    eL += LP[j] * (i[j] - self.i_prev[j])
+                e -= eL / h
+            if clipped is not None:
+                for j in range(12):
+                    if clipped[j] and P[j] != 0.0:
+                        e = self.e[a]
             self.psi[a] += 0.5 * h * (e + self.e[a])
             self.e[a] = e
+            if self.T_rate > 0.0:
+                self.e_f[a] += (h / self.T_rate) * (e - self.e_f[a])
+        if self.LP is not None:
+            self.i_prev = list(i)
 
     def angles_rates(self, z_hat: float, k: float) -> tuple[list[float], list[float]]:
         """(theta, omega) [rad, rad/s] at the estimated height."""
         f = math.exp(-k * z_hat)
+        e = self.e_f if self.T_rate > 0.0 else self.e
         th = [self.psi[a] / (self.G[a] * f) for a in range(3)]
-        om = [self.e[a] / (self.G[a] * f) for a in range(3)]
+        om = [e[a] / (self.G[a] * f) for a in range(3)]
         return th, om
 
 
@@ -350,6 +394,9 @@ class ObserverLogic:
         self.off_u = [s.offset_u * o[j] for j in range(12)]
         self.off_i = [s.offset_i * o[12 + j] for j in range(12)]
         self.P = attitude_patterns(s.x_hat, s.y_hat, s.tau)
+        self.inductive = s.L_nom > 0.0
+        self.LP = [pattern_inductance(self.P[a], s.L_nom, s.M_adjacent_nom, s.M_outer_nom)
+                   for a in range(3)] if self.inductive else None
         wa = 2.0 * math.pi * s.f_att
         self.kp_a, self.kd_a = wa * wa, 2.0 * wa
         self.J = [s.Ixx, s.Iyy, s.Izz]
@@ -358,7 +405,7 @@ class ObserverLogic:
     def reset(self):
         s = self.s
         self.obs = FluxObserver(s.tau, s.K_f0, s.R_nom, self.w)
-        self.att = AttitudeObserver(self.P, [G_ROLL, G_PITCH, G_YAW])
+        self.att = AttitudeObserver(self.P, [G_ROLL, G_PITCH, G_YAW], self.LP, s.T_rate)
         self.theta = [0.0, 0.0, 0.0]      # estimated roll, pitch, yaw [rad]
         self.omega = [0.0, 0.0, 0.0]      # and their rates [rad/s]
         self.phase, self.hop, self.identified = IDLE, False, not s.identify
@@ -598,6 +645,10 @@ class ObserverLogic:
         P = attitude_patterns(x, y, self.s.tau)
         for a in range(3):
             self.P[a][:] = P[a]       # the attitude observer's patterns (the same lists)
+            if self.inductive:
+                s = self.s
+                self.LP[a][:] = pattern_inductance(P[a], s.L_nom, s.M_adjacent_nom,
+                                                   s.M_outer_nom)
 
     # --- one sample -----------------------------------------------------------------------
     def update(self, t: float, u, i, levitate: bool, h: float) -> int:
@@ -609,11 +660,17 @@ class ObserverLogic:
             e = self.meas.draw().tolist()
             u = [u[j] * (1.0 + e[j]) for j in range(12)]
             i = [i[j] * (1.0 + e[12 + j]) for j in range(12)]
+        clipped = None
         if self.bits:
             nu, ni = self.adc_u.draw().tolist(), self.adc_i.draw().tolist()
             u = [adc_read(u[j], self.noise_u[j] * nu[j], self.lsb[j], self.bits)
                  for j in range(12)]
             i = [adc_read(i[j], ni[j], self.lsb_i, self.bits) for j in range(12)]
+            if self.inductive:
+                top = 2.0 ** (self.bits - 1)
+                clipped = [u[j] == -top * self.lsb[j] or u[j] == (top - 1.0) * self.lsb[j]
+                           or i[j] == -top * self.lsb_i or i[j] == (top - 1.0) * self.lsb_i
+                           for j in range(12)]
         if s.T_cal > 0.0:
             if not self.calibrated and self.phase == IDLE:
                 self._calibrate(u, i, h)
@@ -621,7 +678,7 @@ class ObserverLogic:
             i = [i[j] - self.cal[12 + j] for j in range(12)]
         ob.update(u, i, h)
         if s.attitude:
-            self.att.update(u, i, ob.R_hat, h)
+            self.att.update(u, i, ob.R_hat, h, clipped)
         i_prev = self._i
         ph = self.phase
         if ph == RAMP and 0.5 * s.T_hold <= t - self.t0 < s.T_hold:   # steady current

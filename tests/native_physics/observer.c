@@ -21,6 +21,7 @@ static ObserverSettings settings_of(const double *p) {
     s.attitude = p[35] != 0; s.f_att = p[36]; s.Ixx = p[37]; s.Iyy = p[38]; s.Izz = p[39];
     s.t_still = p[40]; s.identify_mass = p[41] != 0; s.T_mass = p[42]; s.T_correct = p[43];
     s.offset_u = p[44]; s.offset_i = p[45]; s.T_cal = p[46];
+    s.L_nom = p[47]; s.M_adjacent_nom = p[48]; s.M_outer_nom = p[49]; s.T_rate = p[50];
     return s;
 }
 

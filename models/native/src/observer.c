@@ -44,7 +44,11 @@ int observer_check(const ObserverSettings *s, char *msg) {
         check_positive("T_mass", s->T_mass, msg) || check_positive("T_correct", s->T_correct, msg) ||
         check_non_negative("offset_u", s->offset_u, msg) ||
         check_non_negative("offset_i", s->offset_i, msg) ||
-        check_non_negative("T_cal", s->T_cal, msg))
+        check_non_negative("T_cal", s->T_cal, msg) ||
+        check_non_negative("L_nom", s->L_nom, msg) ||
+        check_non_negative("T_rate", s->T_rate, msg) ||
+        check_finite("M_adjacent_nom", s->M_adjacent_nom, msg) ||
+        check_finite("M_outer_nom", s->M_outer_nom, msg))
         return 1;
     if (!(s->z_approach < s->z_ce))
         return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_approach",
@@ -115,31 +119,63 @@ void attitude_patterns(double x_hat, double y_hat, double tau, double P[3][12]) 
     }
 }
 
-static void att_init(AttitudeObserver *o, const double P[3][12], const double G[3]) {
+/* L P of a pattern for units of [[L, M1, M2], [M1, L, M1], [M2, M1, L]] blocks */
+static void pattern_inductance(const double P[12], double L, double M1, double M2,
+                               double out[12]) {
+    const double block[3][3] = {{L, M1, M2}, {M1, L, M1}, {M2, M1, L}};
+    int unit, r, m;
+    for (unit = 0; unit < 4; unit++)
+        for (r = 0; r < 3; r++) {
+            double v = 0.0;
+            for (m = 0; m < 3; m++) v += block[r][m] * P[3 * unit + m];
+            out[3 * unit + r] = v;
+        }
+}
+
+static void att_init(AttitudeObserver *o, const double P[3][12], const double G[3],
+                     int inductive, const double LP[3][12], double T_rate) {
     memcpy(o->P, P, sizeof o->P);
     memcpy(o->G, G, sizeof o->G);
     memset(o->psi, 0, sizeof o->psi);
     memset(o->e, 0, sizeof o->e);
+    o->inductive = inductive;
+    memcpy(o->LP, LP, sizeof o->LP);
+    o->T_rate = T_rate;
+    memset(o->e_f, 0, sizeof o->e_f);
+    memset(o->i_prev, 0, sizeof o->i_prev);
 }
 
+/* clipped (or NULL): the channels whose u or i reading sat at its ADC's rail; a pattern
+ * reading one of them keeps its last EMF over the sample */
 static void att_update(AttitudeObserver *o, const double u[12], const double i[12],
-                       double R_hat, double h) {
+                       double R_hat, double h, const int *clipped) {
     int a, j;
     for (a = 0; a < 3; a++) {
         double e = 0.0;
         for (j = 0; j < 12; j++) e += o->P[a][j] * (u[j] - R_hat * i[j]);
+        if (o->inductive) {     /* the pattern's own L di/dt off (the measured currents) */
+            double eL = 0.0;
+            for (j = 0; j < 12; j++) eL += o->LP[a][j] * (i[j] - o->i_prev[j]);
+            e -= eL / h;
+        }
+        if (clipped)
+            for (j = 0; j < 12; j++)
+                if (clipped[j] && o->P[a][j] != 0.0) e = o->e[a];
         o->psi[a] += 0.5 * h * (e + o->e[a]);
         o->e[a] = e;
+        if (o->T_rate > 0.0) o->e_f[a] += (h / o->T_rate) * (e - o->e_f[a]);
     }
+    if (o->inductive) memcpy(o->i_prev, i, sizeof o->i_prev);
 }
 
 static void att_angles_rates(const AttitudeObserver *o, double z_hat, double k, double th[3],
                              double om[3]) {
     double f = exp(-k * z_hat);
+    const double *e = o->T_rate > 0.0 ? o->e_f : o->e;
     int a;
     for (a = 0; a < 3; a++) {
         th[a] = o->psi[a] / (o->G[a] * f);
-        om[a] = o->e[a] / (o->G[a] * f);
+        om[a] = e[a] / (o->G[a] * f);
     }
 }
 
@@ -256,6 +292,13 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
         }
     }
     attitude_patterns(s->x_hat, s->y_hat, s->tau, lg->P);
+    {
+        int a;
+        for (a = 0; a < 3; a++)
+            if (s->L_nom > 0.0)
+                pattern_inductance(lg->P[a], s->L_nom, s->M_adjacent_nom, s->M_outer_nom,
+                                   lg->LP[a]);
+    }
     w = 2.0 * PI * s->f_att;
     lg->kp_a = w * w;
     lg->kd_a = 2.0 * w;
@@ -275,7 +318,8 @@ void observer_reset(ObserverLogic *lg) {
         G[0] = G_ROLL;
         G[1] = G_PITCH;
         G[2] = G_YAW;
-        att_init(&lg->att, (const double (*)[12])lg->P, G);
+        att_init(&lg->att, (const double (*)[12])lg->P, G, s->L_nom > 0.0,
+                 (const double (*)[12])lg->LP, s->T_rate);
     }
     for (j = 0; j < 3; j++) lg->theta[j] = lg->omega[j] = 0.0;
     lg->phase = OBS_IDLE;
@@ -334,6 +378,13 @@ void observer_set_position(ObserverLogic *lg, double x, double y) {
     memcpy(lg->obs.w, lg->w, sizeof lg->obs.w);
     attitude_patterns(x, y, lg->s.tau, lg->P);
     memcpy(lg->att.P, lg->P, sizeof lg->att.P);
+    if (lg->s.L_nom > 0.0) {
+        int a;
+        for (a = 0; a < 3; a++)
+            pattern_inductance(lg->P[a], lg->s.L_nom, lg->s.M_adjacent_nom, lg->s.M_outer_nom,
+                               lg->LP[a]);
+        memcpy(lg->att.LP, lg->LP, sizeof lg->att.LP);
+    }
 }
 
 static double ramp_force(const ObserverLogic *lg, double t) {
@@ -620,7 +671,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
     const ObserverSettings *s = &lg->s;
     FluxObserver *ob = &lg->obs;
     double u[12], i[12], i_prev[12];
-    int j, ph;
+    int j, ph, clipped[12], any_clip = 0;
     memcpy(u, u_in, sizeof u);
     memcpy(i, i_in, sizeof i);
     if (s->offset_u > 0.0 || s->offset_i > 0.0) {
@@ -645,6 +696,13 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             u[j] = obs_adc_read(u[j], lg->noise_u[j] * nu[j], lg->lsb[j], lg->bits);
             i[j] = obs_adc_read(i[j], ni[j], lg->lsb_i, lg->bits);
         }
+        if (s->L_nom > 0.0) {   /* the readings at a rail (the attitude patterns hold e) */
+            double top = pow(2.0, lg->bits - 1);
+            any_clip = 1;
+            for (j = 0; j < 12; j++)
+                clipped[j] = u[j] == -top * lg->lsb[j] || u[j] == (top - 1.0) * lg->lsb[j] ||
+                             i[j] == -top * lg->lsb_i || i[j] == (top - 1.0) * lg->lsb_i;
+        }
     }
     if (s->T_cal > 0.0) {
         if (!lg->calibrated && lg->phase == OBS_IDLE) calibrate(lg, u, i, h);
@@ -654,7 +712,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
         }
     }
     flux_update(ob, u, i, h);
-    if (s->attitude) att_update(&lg->att, u, i, ob->R_hat, h);
+    if (s->attitude) att_update(&lg->att, u, i, ob->R_hat, h, any_clip ? clipped : NULL);
     memcpy(i_prev, lg->i, sizeof i_prev);
     ph = lg->phase;
     if (ph == OBS_RAMP && 0.5 * s->T_hold <= t - lg->t0 && t - lg->t0 < s->T_hold) {

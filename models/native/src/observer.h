@@ -26,11 +26,16 @@ typedef struct {
     int identify_mass;         /* K_f0 and the mass from two windows in flight */
     double T_mass, T_correct;
     double offset_u, offset_i, T_cal;   /* per-channel offsets' half-widths; calibration */
+    double L_nom, M_adjacent_nom, M_outer_nom;  /* assumed inductances (0: no L di/dt term) */
+    double T_rate;             /* low-pass of the attitude rates (0: none) */
 } ObserverSettings;
 
-/* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw) */
+/* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw); LP: the patterns' L P
+ * (inductive: their L di/dt taken off), e_f: e low-passed over T_rate */
 typedef struct {
     double P[3][12], G[3], psi[3], e[3];
+    int inductive;
+    double LP[3][12], T_rate, e_f[3], i_prev[12];
 } AttitudeObserver;
 
 typedef struct {
@@ -62,6 +67,7 @@ typedef struct {
     double t_q;       /* when z_hat first reached z_lift / 8 in the ramp (-1: not yet) */
     double i[12];
     double P[3][12], kp_a, kd_a, J[3];   /* attitude patterns and loop gains */
+    double LP[3][12];            /* the patterns' L P (L_nom > 0) */
     AttitudeObserver att;
     double v_still;              /* the speed low-passed over T_v while idle */
     double m_hat, T_cur;         /* the mass the force assumes; the current rise's length */
