@@ -6,11 +6,17 @@ Master. run_checked (stepping.py) calls each, in its list's order, at these poin
 * stepped(m): every step taken (not reached when the run stopped early);
 * stopping(m): in every case, before the FMUs are freed (must not raise);
 * rows_final(m, ended): the FMUs freed; the rows as the run keeps them (ended: an FMU ended
-  the run early, cleanly).
+  the run early, cleanly);
+* finished(run): called by the writer (cosim/writing.py, from api.run_checked_scenario) once
+  the results file is finished and before any of the run's files takes its final name; run
+  is its RunOutput (the recording, complete, the output directory, signalled(), failed(),
+  staged_plot(), warn(), result()). The plots and the metrics are such observers
+  (cosim/finishing.py).
 
 Raising in started, tick or stepped stops the run there: a RunFailure becomes the run's
 failure, Interrupted its interruption. A RunFailure raised in rows_final becomes the run's
-failure when it has none yet; the later observers are still called.
+failure when it has none yet; the later observers are still called. A finished observer
+handles its own errors through run (failed: the results are not written; warn: they are).
 """
 
 from __future__ import annotations
@@ -40,6 +46,9 @@ class Observer:
         pass
 
     def rows_final(self, m, ended) -> None:
+        pass
+
+    def finished(self, run) -> None:
         pass
 
 

@@ -241,8 +241,9 @@ def test_a_stale_lock_of_a_dead_run_is_taken_over_with_a_note(sleeper, tmp_path)
 # wrapper in the child process, which says when it got there; the test signals then.
 SLOWED = """
 import sys, time
-import cosim.api as api
+import cosim.finishing as finishing
 import cosim.results as results
+import cosim.writing as writing
 where, ready = sys.argv[1], sys.argv[2]
 
 def slowed(fn):
@@ -255,9 +256,9 @@ def slowed(fn):
 if where == "csv":
     results.CsvStream.finish = slowed(results.CsvStream.finish)
 elif where == "plots":
-    api.write_plots = slowed(api.write_plots)
+    finishing.write_plots = slowed(finishing.write_plots)
 else:
-    api._write_staged = slowed(api._write_staged)
+    writing._write_staged = slowed(writing._write_staged)
 from cosim.cli import main
 sys.exit(main(sys.argv[3:]))
 """

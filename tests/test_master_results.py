@@ -83,3 +83,68 @@ def test_a_metrics_function_that_cannot_be_found_is_bad_input(master_scenario, t
     err = capsys.readouterr().err
     assert "$.metrics: metrics 'no_such_module_here:results': cannot import" in err
     assert not (tmp_path / "o" / "results.incomplete.csv").exists()     # nothing stepped
+
+
+# --- plots and metrics are observers of the finished run (cosim/finishing.py) ---------------
+def test_plots_and_metrics_are_finishing_observers_before_any_final_name(
+        master_scenario, tmp_path, monkeypatch):
+    """The plots and the metrics are plug-ins of the `finished` stage; a further observer
+    passed to run_checked_scenario sees the same run: the results file finished under its
+    staged name, nothing of the run under a final name yet, and may add to the summary."""
+    from cosim import api, finishing
+    from cosim.observers import Observer
+
+    mod = types.ModuleType("my_metrics2")
+    mod.results = lambda res: {"rows": len(res.time)}
+    monkeypatch.setitem(sys.modules, "my_metrics2", mod)
+    doc = with_plots(chain(), [{"file": "y.png", "variables": ["src.y"]}])
+    doc["metrics"] = "my_metrics2:results"
+    ck = api.check(str(master_scenario(doc)))
+    obs = finishing.observers_of(ck.scenario, tmp_path, True, False, mod.results)
+    assert [type(o) for o in obs] == [finishing.Plots, finishing.Metrics]
+    out = tmp_path / "o"
+    seen = {}
+
+    class Look(Observer):
+        def finished(self, run):
+            seen["files"] = sorted(p.name for p in out.iterdir())
+            seen["metrics"] = dict(run.extra["metrics"])        # Metrics ran before
+            run.extra["looked"] = True
+
+    res = api.run_checked_scenario(ck, outdir=out, observers=[Look()])
+    assert res.complete
+    assert seen["files"] == [".cosim.lock", "results.incomplete.csv",
+                             "results.incomplete.units.csv", "y.png.cosim-tmp"]
+    assert seen["metrics"] == {"rows": 11} == res.summary["metrics"]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["looked"] is True and s["metrics"] == {"rows": 11}
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "results.units.csv",
+                                                     "summary.json", "y.png"]
+
+
+def test_a_plot_that_cannot_be_drawn_is_a_warning_and_loses_no_result(
+        master_scenario, tmp_path, monkeypatch, capsys):
+    """A plot raising (not a write failure: that is a full disk, exit 1) leaves that plot out
+    with a warning naming it; the results, the other plots and the exit code are those of a
+    good run."""
+    from cosim import finishing
+
+    real = finishing.write_plots
+
+    def broken(outdir, plots, *args):
+        if plots[0].file == "bad.png":
+            raise ValueError("no such style")
+        return real(outdir, plots, *args)
+
+    monkeypatch.setattr(finishing, "write_plots", broken)
+    doc = with_plots(chain(), [{"file": "bad.png", "variables": ["src.y"]},
+                               {"file": "y.png", "variables": ["src.y"]}])
+    out = tmp_path / "o"
+    assert main(["run", str(master_scenario(doc)), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "plot bad.png not drawn: ValueError: no such style" in err
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv", "results.units.csv",
+                                                     "summary.json", "y.png"]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["complete"] and s["files"]["plots"] == ["y.png"]
+    assert "plot bad.png not drawn: ValueError: no such style" in s["warnings"]

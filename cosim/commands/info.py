@@ -6,6 +6,10 @@ import json
 
 NAME = "info"
 HELP = "show an FMU's ports, units and parameters"
+DESCRIPTION = """Show an FMU's kinds, default experiment, inputs, outputs and parameters with
+their types, units, start values and descriptions. A scenario connects each input or gives
+it a value in fmus.<inst>.parameters (or --set), as FMI lets a master do (see `cosim ports
+--help`)."""
 
 
 def add_arguments(p) -> None:

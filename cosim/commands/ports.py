@@ -10,7 +10,13 @@ causality, type, unit, description) from its modelDescription.xml.
   cosim ports FMU...                      print the tables
   cosim ports FMU... --update DOC.md      replace the text between <!-- ports:begin -->
                                           and <!-- ports:end --> in DOC.md
-  cosim ports FMU... --check DOC.md       exit 1 when DOC.md differs from the FMUs"""
+  cosim ports FMU... --check DOC.md       exit 1 when DOC.md differs from the FMUs
+
+An input is fed by a connection in a scenario or given a value by the master, as FMI lets a
+master do (set before initialization, held for the run, changed by an event): in
+fmus.<inst>.parameters or with --set inst.input=value, like a parameter. An input that is
+neither is an error unless experiment.unconnected_inputs is "use-start" (then the FMU's
+start value, which `cosim info FMU` shows, is used)."""
 
 
 def add_arguments(p) -> None:

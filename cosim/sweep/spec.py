@@ -210,7 +210,8 @@ def base_values(doc: dict, varies: list[Vary], sets: dict, file: str) -> dict:
 
 def check_spec(spec: SweepSpec) -> None:
     """Bad input before anything runs: the scenario, the variables, the metrics function."""
-    from ..api import check, load_metrics
+    from ..api import check
+    from ..finishing import load_metrics
     from ..fmi import INT_TYPES
 
     issues = []
