@@ -513,6 +513,15 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
                  "channel from the seed, uniform on +-offset_i (0: none)"),
     "T_cal": ("s", "the readings' offsets calibrated at rest with no current, averaged over "
               "T_cal after t_still before the first ramp, and subtracted (0: none)"),
+    "L_nom": ("H", "attitude loops: the coil self-inductance the controller assumes; the "
+              "attitude patterns' inductive voltage L P di/dt (measured currents) is taken off "
+              "their EMF (0: none)"),
+    "M_adjacent_nom": ("H", "attitude loops: the assumed mutual inductance of adjacent coils "
+                       "of a unit"),
+    "M_outer_nom": ("H", "attitude loops: the assumed mutual inductance of a unit's outer "
+                    "coils"),
+    "T_rate": ("s", "attitude loops: the rates from the patterns' EMF low-passed over T_rate "
+               "(0: none)"),
 }
 
 

@@ -82,6 +82,10 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.offset_u = v->r[VR_offset_u];
     s.offset_i = v->r[VR_offset_i];
     s.T_cal = v->r[VR_T_cal];
+    s.L_nom = v->r[VR_L_nom];
+    s.M_adjacent_nom = v->r[VR_M_adjacent_nom];
+    s.M_outer_nom = v->r[VR_M_outer_nom];
+    s.T_rate = v->r[VR_T_rate];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;
