@@ -21,6 +21,7 @@ import posixpath
 import re
 from dataclasses import dataclass, field
 
+from .arrays import array_size, elements, recordable_array
 from .connections import Connection, ConnectionChecks
 from .enums import resolve as resolve_enum
 from .errors import BadInput, Issue, shown
@@ -161,7 +162,8 @@ class _Checker(ConnectionChecks):
                     continue
                 if v.shape:
                     self.err(f"cannot be given a value: it is an array {list(v.shape)} "
-                             f"(FMI 3 arrays are not supported)", origin, inst, var)
+                             f"(cosim records FMI 3 arrays but sets no array values)",
+                             origin, inst, var)
                     continue
                 if v.causality not in ("parameter", "input"):
                     self.err(f"cannot be given a start value: it is {a_or_an(v.causality)} "
@@ -261,18 +263,22 @@ class _Checker(ConnectionChecks):
                 seen.add((inst, v.name))
                 rec.append((inst, v))
 
+        def add_array(inst, v, origin) -> None:
+            """An FMI 3 array: each element a column (cosim/arrays.py)."""
+            dims = array_size(self.infos[inst], v)
+            if isinstance(dims, str):
+                self.err(f"array {v.name} cannot be recorded: {dims}", origin, inst, v.name)
+                return
+            for e in elements(v, dims):
+                add(inst, e)
+
         if not self.sc.record:
             for inst, info in self.infos.items():
-                arrays = []
                 for v in info.by_causality("output"):
                     if connectable(v):
                         add(inst, v)
-                    elif v.shape:
-                        arrays.append(f"{v.name}[{', '.join(map(str, v.shape))}]")
-                if arrays:          # the loop moves scalars only (one value per reference)
-                    self.err(f"array outputs left out of the recording (cosim records scalar "
-                             f"variables only): {', '.join(arrays)}", "$.outputs.variables",
-                             inst, severity="warning")
+                    elif recordable_array(v):
+                        add_array(inst, v, "$.outputs.variables")
         for pat, origin in self.sc.record:
             inst, var = split_name(pat)
             if is_pattern(inst):
@@ -283,15 +289,23 @@ class _Checker(ConnectionChecks):
                 if info is None:
                     continue
                 hits = expand_pattern(var, list(info.variables))
-                hits = {c: n for c, n in hits.items() if connectable(info.variables[n])}
+                hits = {c: n for c, n in hits.items()
+                        if connectable(info.variables[n])
+                        or recordable_array(info.variables[n])}
                 if not hits:
                     self.err(f"pattern {var!r} matches no numeric variable of FMU "
                              f"{info.path.name}", origin, inst)
                 for n in hits.values():
-                    add(inst, info.variables[n])
+                    if info.variables[n].shape:
+                        add_array(inst, info.variables[n], origin)
+                    else:
+                        add(inst, info.variables[n])
                 continue
             v = self.variable(inst, var, origin)
             if v is None:
+                continue
+            if recordable_array(v):
+                add_array(inst, v, origin)
                 continue
             if not connectable(v):
                 self.err(f"{type_words(v)} variables cannot be recorded", origin, inst, var)

@@ -33,13 +33,15 @@ class Variable:
     description: str | None = None
     declared_type: str | None = None
     fmi: int = 2           # the FMI major version of the FMU that declares it
-    shape: tuple = ()      # FMI 3 array dimensions (arrays are not supported by the master)
+    shape: tuple = ()      # FMI 3 array dimensions: sizes or structural parameters' names
     items: tuple = ()      # an Enumeration's (name, value) items (cosim/enums.py)
+    element: tuple = ()    # an array's element (cosim/arrays.py): (array name, flat index,
+    #                        number of values); its vr is the array's
 
     @property
     def kind(self) -> str | None:
         """The value store a connection or recording of this variable uses; None for types
-        the loop does not move (String, Binary, Clock, arrays)."""
+        the loop does not move (String, Binary, Clock, arrays: their elements move)."""
         if self.shape:
             return None
         return (KIND_OF_TYPE3 if self.fmi == 3 else KIND_OF_TYPE).get(self.type)

@@ -43,7 +43,7 @@ FLAGGED, FLAG_TERMINATE, FLAG_EARLY_RETURN = 16, 1, 2
 class Op(ctypes.Structure):
     _fields_ = [("kind", ctypes.c_int), ("fn", ctypes.c_void_p), ("component", ctypes.c_void_p),
                 ("vr", ctypes.c_void_p), ("n", ctypes.c_size_t), ("ptr", ctypes.c_void_p),
-                ("src", ctypes.c_void_p), ("bytes", ctypes.c_size_t)]
+                ("src", ctypes.c_void_p), ("bytes", ctypes.c_size_t), ("n_vr", ctypes.c_size_t)]
 
 
 class RecordCopy(ctypes.Structure):
@@ -169,7 +169,7 @@ def c_executor(m, lib):
             o.kind = OP_STEP3 if op.fmi3 else OP_STEP
         elif op.fmi3:
             o.kind = OP_SET3 if op.is_set else OP_GET3
-            o.vr, o.n = ctypes.addressof(op.vrs), op.n
+            o.vr, o.n, o.n_vr = ctypes.addressof(op.vrs), op.n, op.n_vr
             o.ptr = ctypes.cast(op.ptr, ctypes.c_void_p).value
         else:
             o.kind = OP_SET if op.is_set else OP_GET

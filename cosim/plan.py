@@ -17,7 +17,9 @@ instances (Jacobi): its input Transfers (each after the Moves that gather the va
 one buffer), its DoStep, its output Transfers.
 
 FMI 3 calls are the same ops with fmi3 function names (`Transfer.fmi3`, `DoStep.fmi3`): the
-executors pass nValues = n to fmi3Get/Set<Type> and the out-flags to fmi3DoStep. An FMI 3
+executors pass nValues = n to fmi3Get/Set<Type> (n_vr value references: fewer when an array's
+elements are recorded, one reference for all its values, row-major) and the out-flags to
+fmi3DoStep. An FMI 3
 Boolean transfer goes through a one-byte bool buffer of its own, with a `Convert` between it
 and the Boolean store (int, as FMI 2): before the set (store -> bool), after the get
 (bool -> store).
@@ -64,10 +66,15 @@ class Transfer:
     fn: object               # the ctypes function
     component: int           # fmi2Component / fmi3Instance
     vrs: object              # ctypes array of value references
-    n: int
+    n: int                   # values (nValues of FMI 3)
     ptr: object              # ctypes pointer into the store (or an FMI 3 bool buffer)
     moves: tuple[Move | Convert, ...] = ()     # before the call (sets)
     after: tuple[Convert, ...] = ()            # after the call (gets of FMI 3 Booleans)
+    nvr: int | None = None   # value references, when fewer than n (FMI 3 array elements)
+
+    @property
+    def n_vr(self) -> int:
+        return self.n if self.nvr is None else self.nvr
 
     @property
     def is_set(self) -> bool:
@@ -225,8 +232,10 @@ class Layout:
                 gl = get_lists[f]
                 if gl:
                     start = index[(f, gl[0].name)]
+                    # an array's elements (consecutive, checks.py) share its one reference
+                    vrs = [v.vr for v in gl if not v.element or v.element[1] == 0]
                     plan.gets[f].append(self._transfer(
-                        self.instances[f], K, False, [v.vr for v in gl], base + start * esz))
+                        self.instances[f], K, False, vrs, base + start * esz, n=len(gl)))
             for d, (cs, runs, buf_off) in in_plan.items():
                 vrs = [c.dst_var.vr for c in cs]
                 if buf_off is None:
@@ -244,10 +253,12 @@ class Layout:
         self.plan = plan
 
     def _transfer(self, inst, K: str, is_set: bool, vrs: list[int], addr: int,
-                  moves: tuple = ()) -> Transfer:
-        """The set or get call of n values of kind K at store address addr: fmi2Set/Get<Kind>,
-        or fmi3Set/Get<Type> (an FMI 3 Boolean through a bool buffer and a Convert)."""
-        n = len(vrs)
+                  moves: tuple = (), n: int | None = None) -> Transfer:
+        """The set or get call of n values (default: one per reference) of kind K at store
+        address addr: fmi2Set/Get<Kind>, or fmi3Set/Get<Type> (an FMI 3 Boolean through a
+        bool buffer and a Convert)."""
+        nvr = len(vrs)
+        n = nvr if n is None else n
         after: tuple = ()
         if inst.fmi == 3:
             fname = f"fmi3{'Set' if is_set else 'Get'}{FMI3_TYPE[K]}"
@@ -265,7 +276,7 @@ class Layout:
         else:
             ptr = ctypes.cast(addr, ctypes.POINTER(C_TYPE[K]))
         return Transfer(inst.name, fname, inst.raw(fname), inst.component, vr_array(vrs), n,
-                        ptr, moves, after)
+                        ptr, moves, after, nvr if nvr != n else None)
 
 
 __all__ = ["Move", "Convert", "Transfer", "DoStep", "RecordRow", "Plan", "Layout", "C_TYPE",

@@ -36,7 +36,7 @@ def pre(cache: dict, op) -> None:
 def call(tr: Transfer) -> int:
     """Make a Transfer's set or get call; its status."""
     if tr.fmi3:
-        return tr.fn(tr.component, tr.vrs, tr.n, tr.ptr, tr.n)
+        return tr.fn(tr.component, tr.vrs, tr.n_vr, tr.ptr, tr.n)
     return tr.fn(tr.component, tr.vrs, tr.n, tr.ptr)
 
 
@@ -80,7 +80,7 @@ def compile_loop(m):
         if isinstance(op, DoStep):
             args = [comps[op.instance], "t", "h", "1"]
         else:
-            args = [comps[op.instance], bind(op.vrs), str(op.n), bind(op.ptr)]
+            args = [comps[op.instance], bind(op.vrs), str(op.n_vr), bind(op.ptr)]
             if op.fmi3:
                 args.append(str(op.n))
         lines.append(f"{ind}st = {bind(op.fn)}({', '.join(args)})")

@@ -485,27 +485,68 @@ def test_an_fmi3_enumeration_is_not_an_int64(flags3, feedthrough):
     assert "ft.Int64_output -> a.e_in: FMI 3 Int64 -> FMI 3 Enumeration" in text
 
 
-def test_arrays_and_structural_parameters_are_refused(flags3):
+def test_array_connections_and_structural_parameters_are_refused(flags3):
     doc = flags_doc(flags3, 0, n_arr=4)
     doc["fmus"]["b"] = {"path": flags3, "parameters": {"b_in": False, "e_in": 1}}
     doc["connections"] = [{"from": "a.arr", "to": "b.k_in"}]
-    doc["outputs"] = {"variables": ["a.x", "a.arr"]}
     with pytest.raises(BadInput) as e:
         check(doc)
     text = e.value.report()
     assert ("a.n_arr: cannot be given a value: it is a structural parameter (FMI 3), which "
             "needs configuration mode; cosim does not support it") in text
     assert "a.arr -> b.k_in: FMI 3 Float64[] connections are not supported" in text
-    assert "a.arr: FMI 3 Float64[] variables cannot be recorded" in text
-    # recording every output leaves the array out, with a warning naming it
+
+
+ARRAY_COLUMNS = ["a.arr[1]", "a.arr[2]", "a.arr[3]",
+                 "a.mat[1,1]", "a.mat[1,2]", "a.mat[2,1]", "a.mat[2,2]"]
+
+
+@pytest.mark.parametrize("loop", ["c", "python"])
+def test_array_outputs_are_recorded_element_wise_as_fmpy_gives_them(flags3, loop):
+    """Recording every output, or naming an array (a pattern too), records each element as
+    a column y[1], y[2], ... (A[1,1], A[1,2], ... row-major), the values fmpy's own
+    simulation of the FMU gives, bit for bit: the same fmi3GetFloat64/Int32 values, read
+    with one value reference per array (nValues = its size)."""
+    import fmpy
+
     doc = flags_doc(flags3, 0)
     ck = check(doc)
-    assert [w.format() for w in ck.warnings] == [
-        "warning: <dict>: $.outputs.variables: a: array outputs left out of the recording "
-        "(cosim records scalar variables only): arr[n_arr]"]
-    out = run_checked(ck)
-    assert out.complete and "a.arr" not in out.recording.columns
-    assert out.recording.columns == ["a.x", "a.steps", "a.b_out", "a.k_out", "a.e_out"]
+    assert not ck.warnings
+    out = run_checked(ck, loop=loop)
+    assert out.complete and out.loop == loop
+    assert out.recording.columns == ["a.x", "a.steps", "a.b_out", "a.k_out", "a.e_out",
+                                     *ARRAY_COLUMNS]
+    assert out.recording.types[-7:] == ["Float64"] * 3 + ["Int32"] * 4
+    ref = fmpy.simulate_fmu(flags3, stop_time=1.0, output_interval=0.1,
+                            output=["arr", "mat"], fmi_type="CoSimulation")
+    col = {c: out.recording.values[:, j] for j, c in enumerate(out.recording.columns)}
+    assert len(ref) == out.recording.n_rows == 11
+    # exact: the FMU's values (of its step count, not of the time, which fmpy accumulates
+    # and cosim takes from the grid), copied, never computed by the master
+    for i in range(3):
+        assert np.array_equal(col[f"a.arr[{i + 1}]"], ref["arr"][:, i])
+    for r in range(2):
+        for c in range(2):
+            assert np.array_equal(col[f"a.mat[{r + 1},{c + 1}]"], ref["mat"][:, r, c])
+    # naming the array, or a pattern matching it, records the same columns
+    for names in (["a.x", "a.arr", "a.mat"], ["a.x", "a.arr", "a.m*"]):
+        doc["outputs"] = {"variables": names}
+        named = run_checked(check(doc), loop=loop)
+        assert named.recording.columns == ["a.x", *ARRAY_COLUMNS]
+        assert np.array_equal(named.recording.values[:, 1:], out.recording.values[:, -7:])
+
+
+def test_array_elements_in_the_results_file(flags3, tmp_path):
+    """The CSV header names the elements; the units file and the summary list them."""
+    from cosim import run_scenario
+
+    doc = flags_doc(flags3, 0)
+    doc["outputs"] = {"variables": ["a.arr", "a.mat"]}
+    res = run_scenario(doc, outdir=tmp_path / "o", plots=False)
+    lines = (tmp_path / "o" / "results.csv").read_text().splitlines()
+    assert lines[0] == "time," + ",".join(ARRAY_COLUMNS)
+    assert lines[2] == "0.1,1.25,2.25,3.25,10,11,12,13"
+    assert [c["name"] for c in res.summary["columns"]][1:] == ARRAY_COLUMNS
 
 
 @pytest.mark.parametrize("env, loop", [("python", "python"), ("c", "c")])

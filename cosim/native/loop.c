@@ -44,6 +44,8 @@ typedef struct {
     void *ptr;                /* values (set/get); destination (move, conversion) */
     const void *src;          /* move, conversion: source */
     size_t bytes;             /* move: length */
+    size_t n_vr;              /* FMI 3 set/get: value references (n values: an array's
+                                 elements share one reference) */
 } Op;
 
 typedef struct {              /* one value kind's row of the recording */
@@ -86,7 +88,7 @@ static int fmi3_op(const Op *o, double t, double h, LoopState *s, int i) {
     switch (o->kind) {
     case OP_SET3:
     case OP_GET3:
-        return ((Transfer3Fn)o->fn)(o->component, o->vr, o->n, o->ptr, o->n);
+        return ((Transfer3Fn)o->fn)(o->component, o->vr, o->n_vr, o->ptr, o->n);
     case OP_STEP3: {
         bool event = false, terminate = false, early = false;
         double last = t;

@@ -59,9 +59,14 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
     <Int32 name="n_arr" valueReference="11" causality="structuralParameter" variability="fixed"
       start="3" description="length of arr (a structural parameter, never changed)"/>
     <Float64 name="arr" valueReference="12" causality="output" variability="discrete"
-      description="an array output (cosim refuses arrays)">
+      description="an array output, its size a structural parameter: i + 1 + steps / 4">
       <Dimension valueReference="11"/>
     </Float64>
+    <Int32 name="mat" valueReference="13" causality="output" variability="discrete"
+      description="a 2 x 2 array output (row-major): 10 steps + 2 row + column">
+      <Dimension start="2"/>
+      <Dimension start="2"/>
+    </Int32>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="3"/>
@@ -70,12 +75,14 @@ MODEL_DESCRIPTION = f"""<?xml version="1.0" encoding="UTF-8"?>
     <Output valueReference="8"/>
     <Output valueReference="10"/>
     <Output valueReference="12"/>
+    <Output valueReference="13"/>
     <InitialUnknown valueReference="3"/>
     <InitialUnknown valueReference="4"/>
     <InitialUnknown valueReference="6"/>
     <InitialUnknown valueReference="8"/>
     <InitialUnknown valueReference="10"/>
     <InitialUnknown valueReference="12"/>
+    <InitialUnknown valueReference="13"/>
   </ModelStructure>
 </fmiModelDescription>
 """
