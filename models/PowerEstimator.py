@@ -20,7 +20,9 @@ class PowerEstimator(Fmi2Slave):
                 self.lsb_u, self.lsb_i, self.window, self.seed, L_hat=self.L_hat,
                 adc_bits_u=self.adc_bits_u, adc_bits_i=self.adc_bits_i,
                 adc_fs_u=self.adc_fs_u, adc_fs_i=self.adc_fs_i, adc_noise_u=self.adc_noise_u,
-                adc_noise_i=self.adc_noise_i, adc_samples=self.adc_samples)
+                adc_noise_i=self.adc_noise_i, adc_samples=self.adc_samples,
+                offset_u=self.offset_u, offset_i=self.offset_i,
+                offset_u_common=self.offset_u_common)
         except ValueError as e:
             fail("PowerEstimator", str(e))
 

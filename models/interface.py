@@ -15,7 +15,7 @@ from maglev.limits import I_MAX
 from maglev.noise import DISTRIBUTIONS
 from maglev.params import COIL_MODELS, FIELD_MODELS, PAPER, PAPER_SCENARIO
 from maglev.plant import LoopOptions, ThermalOptions
-from maglev.power import ERROR_MODELS, SENSING
+from maglev.power import ERROR_MODELS, OFFSETS, SENSING
 
 COILS = tuple(f"{u}{j}" for u in "ABCD" for j in (1, 2, 3))   # the port contract's order
 LIFT_COILS = COILS[0:3] + COILS[6:9]                           # units A and C
@@ -343,6 +343,19 @@ def _plant() -> Interface:
         "relative error", 1.1, tuple(v))
 
 
+def _reading_offsets(readings: str) -> list[Variable]:
+    """Constant offsets of the readings, each channel's drawn once from the seed
+    (maglev.power.reading_offsets); zeros: none."""
+    return [_param("offset_u", OFFSETS["offset_u"], "V", f"{readings}: each u channel's "
+                   "constant offset, uniform on +-offset_u, drawn once per channel from the "
+                   "seed (0: none)"),
+            _param("offset_i", OFFSETS["offset_i"], "A", f"{readings}: each i channel's "
+                   "constant offset, uniform on +-offset_i, drawn once per channel from the "
+                   "seed (0: none)"),
+            _param("offset_u_common", OFFSETS["offset_u_common"], "V", f"{readings}: one "
+                   "constant offset on every u channel, added to the drawn ones (0: none)")]
+
+
 # --- estimator -----------------------------------------------------------------------------
 def _estimator() -> Interface:
     v = [_param("R_hat", PAPER.R, "Ohm", "coil resistance the estimator assumes"),
@@ -375,6 +388,7 @@ def _estimator() -> Interface:
                 "noise of the i ADC in LSB rms"),
          _param("adc_samples", SENSING["adc_samples"], None, "adc model: conversions per "
                 "sample, averaged (oversampling N = f_adc dt of the held u and i)")]
+    v += _reading_offsets("the u and i inputs as read (before the error model)")
     v += _coil_group("u", "input", "u_", LIFT_COILS, "terminal voltage of coil")
     v += _coil_group("i", "input", "i_", LIFT_COILS, "current of coil")
     v += [Variable("P_z", "output", 0.0, "W",

@@ -22,11 +22,20 @@ from tolerances import METER_ULPS, assert_close_rel, column_scale
 
 from maglev import noise
 from maglev.params import PAPER, PAPER_SCENARIO
-from maglev.power import SENSING, Adc, PowerMeter, adc_convert, adc_lsb, inductive_power
+from maglev.power import (
+    OFFSETS,
+    SENSING,
+    Adc,
+    PowerMeter,
+    adc_convert,
+    adc_lsb,
+    inductive_power,
+    reading_offsets,
+)
 
 LIFT = [f"{u}{j}" for u in "AC" for j in (1, 2, 3)]
 SENSING_ORDER = ("L_hat", "adc_bits_u", "adc_bits_i", "adc_fs_u", "adc_fs_i", "adc_noise_u",
-                 "adc_noise_i", "adc_samples", "dt")
+                 "adc_noise_i", "adc_samples", "dt", "offset_u", "offset_i", "offset_u_common")
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +46,7 @@ def lib(physics_lib):
 
 
 def svec(**over) -> np.ndarray:
-    s = {**SENSING, "dt": PAPER_SCENARIO.dt, **over}
+    s = {**SENSING, **OFFSETS, "dt": PAPER_SCENARIO.dt, **over}
     return arr([float(s[n]) for n in SENSING_ORDER])
 
 
@@ -113,6 +122,11 @@ def meter_pair(lib, model, opt, sens, u, i, h):
     ("none", [2.65, 0.0, 0, 0, 0, 0, 1, 0], dict(L_hat=1.5e-3)),
     ("paper", [2.65, 0.001, 0, 0, 0, 0, 3, 2], dict(L_hat=1e-3)),
     ("sensor", [2.65, 0.0, 0.01, 0.002, 1e-3, 1e-4, 1, 6], dict(L_hat=2e-3)),
+    # the reading offsets before each error model
+    ("none", [2.65, 0.0, 0, 0, 0, 0, 1, 5], dict(offset_u=2e-3, offset_i=1e-3)),
+    ("adc", [2.65, 0.0, 0, 0, 0, 0, 2, 7], dict(offset_u=2e-3, offset_i=1e-3,
+                                               offset_u_common=-1.5e-3, adc_noise_u=0.5)),
+    ("paper", [2.65, 0.001, 0, 0, 0, 0, 1, 8], dict(offset_u_common=3e-3)),
 ])
 def test_meter_with_sensing_equals_python(lib, model, opt, sens):
     rng = np.random.default_rng(21)
@@ -131,7 +145,8 @@ def test_refusals_are_the_same_messages(lib):
     cases = [("L_hat", -1e-3), ("L_hat", float("nan")), ("adc_noise_u", -0.5),
              ("adc_noise_i", float("inf")), ("adc_fs_u", 0.0), ("adc_fs_i", -5.0),
              ("dt", 0.0), ("adc_bits_u", 0), ("adc_bits_i", 33), ("adc_samples", 0),
-             ("adc_samples", 1025)]
+             ("adc_samples", 1025), ("offset_u", -1e-3), ("offset_i", float("nan")),
+             ("offset_u_common", float("inf"))]
     one = np.zeros(6)
     for name, v in cases:
         assert lib.t_sensing_meter_run(ptr(opt), ptr(svec(**{name: v})), b"adc", ptr(one),
@@ -149,7 +164,8 @@ def test_refusals_are_the_same_messages(lib):
 # --- both estimator FMUs with the options on -------------------------------------------------
 OPTIONS = {"error_model": "adc", "adc_bits_u": 12, "adc_bits_i": 12, "adc_fs_u": 20.0,
            "adc_fs_i": 4.0, "adc_noise_u": 0.7, "adc_noise_i": 1.2, "adc_samples": 4,
-           "L_hat": 1.5e-3, "window": 3, "seed": 5}
+           "L_hat": 1.5e-3, "window": 3, "seed": 5, "offset_u": 2e-3, "offset_i": 1e-3,
+           "offset_u_common": 5e-4}
 
 
 def fmu_run(path, u, i, h):
@@ -185,10 +201,44 @@ def test_both_estimator_fmus_with_the_options_on_are_equal(python_fmus, native_f
     # and the FMUs compute what maglev.power computes
     pm = PowerMeter(PAPER.R, "adc", PAPER_SCENARIO.power_err, window=3, seed=5,
                     **{k: v for k, v in OPTIONS.items()
-                       if k.startswith("adc_") or k == "L_hat"})
+                       if k.startswith(("adc_", "offset_")) or k == "L_hat"})
     ref = np.array([pm.measure(u[k], i[k], h[k]) for k in range(n)])
     assert np.array_equal(py, ref)
     assert_close_rel(nat, ref, METER_ULPS, column_scale(ref), "native vs maglev.power")
     # the options are on: the L_hat term is large against the exact power u.i - R i^2
     exact = (u * i).sum(1) - PAPER.R * (i * i).sum(1)
     assert np.max(np.abs(py[:, 0] - exact)) > 1.0
+
+
+# --- the reading offsets -----------------------------------------------------------------------
+def test_reading_offsets_are_the_streams_uniforms_in_both_flavours(lib):
+    """Each channel's offset from its own stream, computed here from the generator itself:
+    offset (2 r - 1) (+ the common one on u), r the top 53 bits of the raw outputs; C draws
+    the same (exact by design: the same integer recurrence and the same two roundings)."""
+    n, seed, ou, oi, oc = 6, 11, 2e-3, 1e-3, -4e-4
+    r = noise.uniforms(noise.generator(seed, noise.STREAMS["power_offset"]).random_raw(2 * n))
+    want = np.concatenate([ou * (2.0 * r[:n] - 1.0) + oc, oi * (2.0 * r[n:] - 1.0)])
+    off_u, off_i = reading_offsets(n, ou, oi, oc, seed, noise.STREAMS["power_offset"])
+    assert np.array_equal(np.array(off_u + off_i), want)
+    out, m = np.zeros(2 * n), ctypes.create_string_buffer(1024)
+    assert lib.t_reading_offsets(n, ctypes.c_double(ou), ctypes.c_double(oi),
+                                 ctypes.c_double(oc), ctypes.c_longlong(seed),
+                                 ctypes.c_uint(noise.STREAMS["power_offset"]), ptr(out), m) == 0
+    assert np.array_equal(out, want)
+    assert np.all(np.abs(want[:n] - oc) <= ou) and np.all(np.abs(want[n:]) <= oi)
+    assert reading_offsets(n, 0.0, 0.0, 0.0, seed, 4) is None       # off: readings untouched
+
+
+def test_the_estimators_power_error_is_the_offsets_by_hand():
+    """A common 2 mV on every u and +1 mA on every i (offset_i's draws replaced by hand),
+    six lift coils at 1.5 A and 4 V: P_elec gains 6 (2e-3 * 1.5 + 4 * 1e-3 + 2e-6) =
+    0.042012 W, P_R gains R 6 (2 * 1.5 * 1e-3 + 1e-6) = 0.018006 R W (model none, window 1)."""
+    u, i = np.full(6, 4.0), np.full(6, 1.5)
+    pm = PowerMeter(PAPER.R, "none", offset_u_common=2e-3)
+    pm.offsets = (pm.offsets[0], [1e-3] * 6)
+    P_z, P_elec, P_R = pm.measure(u, i)
+    exact = PowerMeter(PAPER.R, "none").measure(u, i)
+    # a rounding comparison: six terms of ~6 W each side (a few ulp of 40 W)
+    assert P_elec - exact[1] == pytest.approx(0.042012, abs=64 * 2.2e-16 * 40)
+    assert P_R - exact[2] == pytest.approx(0.018006 * PAPER.R, abs=64 * 2.2e-16 * 40)
+    assert P_z == pytest.approx(P_elec - P_R, abs=0)

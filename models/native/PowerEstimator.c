@@ -32,6 +32,9 @@ int model_initialize(Values *v, void *state, char *msg) {
     so.adc_noise_u = v->r[VR_adc_noise_u];
     so.adc_noise_i = v->r[VR_adc_noise_i];
     so.adc_samples = v->i[VR_adc_samples];
+    so.offset_u = v->r[VR_offset_u];
+    so.offset_i = v->r[VR_offset_i];
+    so.offset_u_common = v->r[VR_offset_u_common];
     if (power_meter_init_sensing(&s->meter, &o, &so, why)) {
         snprintf(msg, MESSAGE_MAX, "PowerEstimator: %s", why);
         return 1;

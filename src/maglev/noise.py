@@ -27,7 +27,8 @@ STREAMS = {"amplifier": 0, "power": 1, "noise_u": 2, "noise_i": 3,
            "adc_u": 20, "adc_i": 21,
            "amp_gain": 10, "amp_offset": 11, "amp_noise": 12,   # the current loop's errors
            "observer_meas": 30, "observer_adc_u": 31, "observer_adc_i": 32,
-           "observer_offset": 33}                                # ObserverController's
+           "observer_offset": 33,                                # ObserverController's
+           "power_offset": 4, "plant_offset": 13}   # reading offsets (power.reading_offsets)
 MASK = (1 << 64) - 1
 TWO_PI = 2 * math.pi
 

@@ -27,6 +27,30 @@ SENSING = {"L_hat": 0.0, "adc_bits_u": 16, "adc_bits_i": 16, "adc_fs_u": 25.0,
            "adc_fs_i": 5.0, "adc_noise_u": 0.0, "adc_noise_i": 0.0, "adc_samples": 1}
 
 
+# The reading offsets' defaults (none): each u and i channel's constant offset, uniform on
+# +-offset_u, +-offset_i, drawn once per channel from the seed, and offset_u_common on every
+# u channel (the estimator's, and the plant's u and i_meas outputs: reading_offsets).
+OFFSETS = {"offset_u": 0.0, "offset_i": 0.0, "offset_u_common": 0.0}
+
+
+def reading_offsets(n: int, offset_u: float, offset_i: float, offset_u_common: float,
+                    seed: int, stream: int) -> tuple[list[float], list[float]] | None:
+    """Constant offsets of n u and n i readings: offset_u (2 r_j - 1) + offset_u_common on
+    u_j and offset_i (2 r_{n+j} - 1) on i_j, the r one draw of 2 n uniforms of the stream
+    (u channels first); None when all three are 0 (the readings stay untouched)."""
+    for name, v in (("offset_u", offset_u), ("offset_i", offset_i)):
+        if not (np.isfinite(v) and v >= 0):
+            raise ValueError(f"parameter {name} = {v!r} must be a finite number >= 0")
+    if not np.isfinite(offset_u_common):
+        raise ValueError(f"parameter offset_u_common = {offset_u_common!r} is not a finite "
+                         "number")
+    if offset_u == 0.0 and offset_i == 0.0 and offset_u_common == 0.0:
+        return None
+    r = ErrorStream(1.0, "uniform", seed, width=2 * n, stream=stream).draw().tolist()
+    return ([offset_u * r[j] + offset_u_common for j in range(n)],
+            [offset_i * r[n + j] for j in range(n)])
+
+
 def lift_power(u: np.ndarray, i: np.ndarray, R_hat: float) -> tuple[float, float, float]:
     """(P_z, P_elec, P_R) [W] for voltages u and currents i of the A and C coils."""
     u, i = np.asarray(u, float).tolist(), np.asarray(i, float).tolist()
@@ -104,6 +128,8 @@ class PowerMeter:
     """The estimator's measurement chain: error model, optional inductive term, then an
     optional moving average.
 
+    offset_u, offset_i, offset_u_common: constant reading offsets added to u and i first
+            (reading_offsets; 0: none);
     paper:  P_z (1 + eps), eps uniform on +-power_err, drawn every sample;
     sensor: u + N(0, sigma_u), i + N(0, sigma_i) per channel, then ADC quantisation;
     adc:    u and i as read by an ADC each (bits, full scale, noise in LSB rms, adc_samples
@@ -122,7 +148,9 @@ class PowerMeter:
                  adc_fs_i: float = SENSING["adc_fs_i"],
                  adc_noise_u: float = SENSING["adc_noise_u"],
                  adc_noise_i: float = SENSING["adc_noise_i"],
-                 adc_samples: int = SENSING["adc_samples"], dt: float = PAPER_SCENARIO.dt):
+                 adc_samples: int = SENSING["adc_samples"], dt: float = PAPER_SCENARIO.dt,
+                 offset_u: float = OFFSETS["offset_u"], offset_i: float = OFFSETS["offset_i"],
+                 offset_u_common: float = OFFSETS["offset_u_common"]):
         if model not in ERROR_MODELS:
             raise ValueError(f"error model {model!r} is not one of {', '.join(ERROR_MODELS)}")
         for name, v in (("R_hat", R_hat), ("power_err", power_err), ("sigma_u", sigma_u),
@@ -136,6 +164,8 @@ class PowerMeter:
                               "adc_fs_i": adc_fs_i, "adc_noise_u": adc_noise_u,
                               "adc_noise_i": adc_noise_i, "adc_samples": adc_samples,
                               "dt": dt})
+        self.offsets = reading_offsets(channels, offset_u, offset_i, offset_u_common, seed,
+                                       STREAMS["power_offset"])
         self.R_hat, self.model, self.window = R_hat, model, int(window)
         self.lsb_u, self.lsb_i = lsb_u, lsb_i
         self.L_hat, self.dt = float(L_hat), float(dt)
@@ -155,6 +185,9 @@ class PowerMeter:
 
     def measure(self, u: np.ndarray, i: np.ndarray,
                 h: float | None = None) -> tuple[float, float, float]:
+        if self.offsets is not None:
+            u = np.asarray(u, dtype=float) + self.offsets[0]
+            i = np.asarray(i, dtype=float) + self.offsets[1]
         if self.model == "sensor":
             u = quantise(u + self.noise_u.draw(), self.lsb_u)
             i = quantise(i + self.noise_i.draw(), self.lsb_i)

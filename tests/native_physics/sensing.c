@@ -7,12 +7,12 @@
 #include "testapi.h"
 
 /* s = (L_hat, adc_bits_u, adc_bits_i, adc_fs_u, adc_fs_i, adc_noise_u, adc_noise_i,
- * adc_samples, dt) */
+ * adc_samples, dt, offset_u, offset_i, offset_u_common) */
 static SensingOptions sensing_of(const double *s) {
     SensingOptions o;
     o.L_hat = s[0]; o.adc_bits_u = (int)s[1]; o.adc_bits_i = (int)s[2]; o.adc_fs_u = s[3];
     o.adc_fs_i = s[4]; o.adc_noise_u = s[5]; o.adc_noise_i = s[6]; o.adc_samples = (int)s[7];
-    o.dt = s[8];
+    o.dt = s[8]; o.offset_u = s[9]; o.offset_i = s[10]; o.offset_u_common = s[11];
     return o;
 }
 
@@ -20,7 +20,23 @@ API void t_sensing_defaults(double *s) {
     const SensingOptions *d = &SENSING_DEFAULTS;
     s[0] = d->L_hat; s[1] = d->adc_bits_u; s[2] = d->adc_bits_i; s[3] = d->adc_fs_u;
     s[4] = d->adc_fs_i; s[5] = d->adc_noise_u; s[6] = d->adc_noise_i; s[7] = d->adc_samples;
-    s[8] = d->dt;
+    s[8] = d->dt; s[9] = d->offset_u; s[10] = d->offset_i; s[11] = d->offset_u_common;
+}
+
+/* the offsets of n channels (u then i: out 2 n); 0 ok, else 1 with the refusal in msg */
+API int t_reading_offsets(int n, double offset_u, double offset_i, double offset_u_common,
+                          long long seed, unsigned stream, double *out, char *msg) {
+    ReadingOffsets ro;
+    double u[12] = {0}, i[12] = {0};
+    int j;
+    if (reading_offsets_init(&ro, n, offset_u, offset_i, offset_u_common, seed, stream, msg))
+        return 1;
+    reading_offsets_apply(&ro, n, u, i);
+    for (j = 0; j < n; j++) {
+        out[j] = u[j];
+        out[n + j] = i[j];
+    }
+    return 0;
 }
 
 API void t_adc_convert(const double *x, int n, double lsb, int bits, double *out) {

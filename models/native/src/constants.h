@@ -66,6 +66,8 @@
 #define STREAM_OBSERVER_ADC_U 31
 #define STREAM_OBSERVER_ADC_I 32
 #define STREAM_OBSERVER_OFFSET 33
+#define STREAM_POWER_OFFSET 4
+#define STREAM_PLANT_OFFSET 13
 
 /* wrench.py */
 #define SERIES 0.1   /* |x| below which sinhc and its derivative use their Taylor series */

@@ -63,9 +63,40 @@ void adc_read(Adc *a, const double x[N_LIFT], double out[N_LIFT]) {
     for (j = 0; j < N_LIFT; j++) out[j] = out[j] / a->samples;
 }
 
-/* power.py: SENSING, and dt = PAPER_SCENARIO.dt (tests/test_native_sensing.py holds them
- * equal) */
-const SensingOptions SENSING_DEFAULTS = {0.0, 16, 16, 25.0, 5.0, 0.0, 0.0, 1, 1e-5};
+int reading_offsets_init(ReadingOffsets *ro, int n, double offset_u, double offset_i,
+                         double offset_u_common, int64_t seed, uint32_t stream, char *msg) {
+    ErrorStream st;
+    double r[24];
+    int j;
+    if (check_non_negative("offset_u", offset_u, msg) ||
+        check_non_negative("offset_i", offset_i, msg) ||
+        check_finite("offset_u_common", offset_u_common, msg))
+        return 1;
+    memset(ro, 0, sizeof *ro);
+    if (offset_u == 0.0 && offset_i == 0.0 && offset_u_common == 0.0) return 0;
+    if (error_stream_init(&st, 1.0, "uniform", seed, 2 * n, stream, msg)) return 1;
+    error_stream_draw(&st, r);
+    for (j = 0; j < n; j++) {
+        ro->u[j] = offset_u * r[j] + offset_u_common;
+        ro->i[j] = offset_i * r[n + j];
+    }
+    ro->on = 1;
+    return 0;
+}
+
+void reading_offsets_apply(const ReadingOffsets *ro, int n, double *u, double *i) {
+    int j;
+    if (!ro->on) return;
+    for (j = 0; j < n; j++) {
+        u[j] += ro->u[j];
+        i[j] += ro->i[j];
+    }
+}
+
+/* power.py: SENSING, OFFSETS, and dt = PAPER_SCENARIO.dt (tests/test_native_sensing.py
+ * holds them equal) */
+const SensingOptions SENSING_DEFAULTS = {0.0, 16, 16, 25.0, 5.0, 0.0, 0.0, 1, 1e-5,
+                                         0.0, 0.0, 0.0};
 
 static int check_int_range(const char *name, int v, int hi, char *msg) {
     if (v >= 1 && v <= hi) return 0;
@@ -120,6 +151,9 @@ int power_meter_init_sensing(PowerMeter *pm, const MeterOptions *o, const Sensin
     }
     if (check_sensing(so, msg)) return 1;
     memset(pm, 0, sizeof *pm);
+    if (reading_offsets_init(&pm->offsets, N_LIFT, so->offset_u, so->offset_i,
+                             so->offset_u_common, o->seed, STREAM_POWER_OFFSET, msg))
+        return 1;
     pm->R_hat = o->R_hat;
     pm->model = model;
     pm->window = o->window;
@@ -153,6 +187,7 @@ void power_meter_measure_h(PowerMeter *pm, const double u_in[N_LIFT],
     int j, k;
     memcpy(u, u_in, sizeof u);
     memcpy(i, i_in, sizeof i);
+    reading_offsets_apply(&pm->offsets, N_LIFT, u, i);
     if (pm->model == METER_SENSOR) {
         double nu[N_LIFT], ni[N_LIFT];
         error_stream_draw(&pm->noise_u, nu);
@@ -162,8 +197,11 @@ void power_meter_measure_h(PowerMeter *pm, const double u_in[N_LIFT],
             i[j] = quantise(i[j] + ni[j], pm->lsb_i);
         }
     } else if (pm->model == METER_ADC) {
-        adc_read(&pm->adc_u, u_in, u);
-        adc_read(&pm->adc_i, i_in, i);
+        double x[N_LIFT], y[N_LIFT];
+        memcpy(x, u, sizeof x);
+        memcpy(y, i, sizeof y);
+        adc_read(&pm->adc_u, x, u);
+        adc_read(&pm->adc_i, y, i);
     }
     lift_power(u, i, pm->R_hat, out);
     if (pm->L_hat != 0) {

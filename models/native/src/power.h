@@ -22,8 +22,22 @@ typedef struct {
     ErrorStream noise;   /* N_LIFT channels per draw, standard deviation noise_lsb lsb */
 } Adc;
 
+/* constant offsets of n <= 12 u and i readings (power.py: reading_offsets) */
+typedef struct {
+    int on;                        /* 0: all offsets 0, the readings untouched */
+    double u[12], i[12];
+} ReadingOffsets;
+
+/* offset_u (2 r_j - 1) + offset_u_common on u_j, offset_i (2 r_{n+j} - 1) on i_j, the r one
+ * draw of 2 n uniforms of the stream; 0 ok, else 1 with the message naming the parameter */
+int reading_offsets_init(ReadingOffsets *ro, int n, double offset_u, double offset_i,
+                         double offset_u_common, int64_t seed, uint32_t stream, char *msg);
+/* u_j += ro->u[j], i_j += ro->i[j] (nothing when off) */
+void reading_offsets_apply(const ReadingOffsets *ro, int n, double *u, double *i);
+
 typedef struct {
     double R_hat, lsb_u, lsb_i, L_hat, dt;
+    ReadingOffsets offsets;
     int model, window, count, head, have_prev;
     ErrorStream rel, noise_u, noise_i;
     Adc adc_u, adc_i;
@@ -57,6 +71,7 @@ typedef struct {
     double adc_fs_u, adc_fs_i, adc_noise_u, adc_noise_i;
     int adc_samples;
     double dt;
+    double offset_u, offset_i, offset_u_common;   /* reading offsets (power.py: OFFSETS) */
 } SensingOptions;
 
 extern const SensingOptions SENSING_DEFAULTS;
