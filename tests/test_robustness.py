@@ -95,3 +95,25 @@ def test_a_factor_runs_and_reports(native_fmus, tmp_path):
     assert f"- R̂ error [K of copper]: 0: {pts[0].successes}/2, 1: {pts[1].successes}/2" in head
     assert (tmp_path / "docs" / "img" / "robustness_r_hat_mini.png").stat().st_size > 0
     assert text.count("| 2 | 0 |") == 2          # cases and failed of both rows
+
+
+def test_checks_compare_one_setting_and_stay_out_of_the_headline(tmp_path):
+    """The per-coil checks vary only plant.amp_err_per_coil: with rotations free on
+    com_full's plant at 0 mm, and on the paper's plant. They are not run by default and their
+    stored points make a report section but no headline line."""
+    com0 = rb.BY_NAME["com_full"].sweeps(tmp_path)[0][2]
+    free, held = rb.BY_NAME["per_coil"], rb.BY_NAME["per_coil_held"]
+    assert {**free.sets, "plant.amp_err_per_coil": True} == com0
+    assert held.sets == {} and free.param == held.param == "plant.amp_err_per_coil"
+    assert [x for x, _ in free.points] == [0.0, 1.0] and free.x_of("true") == 1.0
+    folder = free.folder(tmp_path)
+    folder.mkdir(parents=True)
+    cols = ("status,success,plant.amp_err_per_coil,landed,touchdown_speed,hover_mean,ripple,"
+            "hover_by_zero_power,landing_by_zero_power,error,wall_time_s")
+    rows = [f"ok,true,{v},true,0.004,1e-7,2e-6,true,false,,1.5" for v in ("false", "true")]
+    (folder / "results.csv").write_text("\n".join([cols, *rows]) + "\n")
+    head, text = rb.report([free], tmp_path, tmp_path / "docs" / "robustness.md", 1)
+    assert free.axis not in head
+    assert "A check, not a factor of the study" in text and text.count("| 1 | 0 | 1/1") == 2
+    assert free not in rb.DEFAULT and held not in rb.DEFAULT
+    assert rb.BY_NAME["com_full"] in rb.DEFAULT

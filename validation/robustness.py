@@ -14,7 +14,8 @@ with --set, seeds 0..N-1 (the same noise at every point). Success, as the issue 
 landed, touchdown below 10 mm/s, hover within +-5 um of z_ce (`ripple`, the largest
 |z - z_ce| while hovering). The physical axis of each factor (K of copper, K of magnet, ...)
 is converted to the FMU parameter here, once. Factors that a later one supersedes (order 16,
-the short scenario) keep their stored sweeps for the comparison and run only with --only.
+the short scenario) keep their stored sweeps for the comparison and run only with --only, as
+do the checks (controlled comparisons that test a reading of the study, fewer seeds).
 """
 
 from __future__ import annotations
@@ -56,10 +57,13 @@ class Controller:
 
 PAPER_STRATEGY = Controller("paper", "paper strategy", METRICS, SEED_PARAMS)
 # the observer's scenario: the paper's plant and errors, identification from t = 0, takeoff
-# command at 0.2 s, the same 0.8 s hover after t_run (docs/observer.md)
+# command at 0.2 s, the same 0.8 s hover after t_run (docs/observer.md). The study runs a
+# frozen copy of scenarios/observer_takeoff_hover_landing.json (its bytes at 384cd17): a case
+# id hashes the scenario, so an edit of the shipped one (new controller inputs) would rerun
+# every stored case, and its new ports would not load into the study's frozen FMUs
+OBSERVER_SCENARIO = ROOT / "sweeps" / "realism" / "observer" / "observer_takeoff_hover_landing.json"
 OBSERVER = Controller("observer", "ObserverController", "validation.robustness:observer_realism",
-                      ("plant.seed", "controller.seed"),
-                      ROOT / "scenarios" / "observer_takeoff_hover_landing.json")
+                      ("plant.seed", "controller.seed"), OBSERVER_SCENARIO)
 CONTROLLERS = {c.name: c for c in (PAPER_STRATEGY, OBSERVER)}
 
 
@@ -77,6 +81,8 @@ class Factor:
     controllers: tuple[str, ...] = ("paper",)
     per_controller: dict = field(default_factory=dict)   # controller -> its own fixed --sets
     superseded_by: str = ""       # the factor that redoes this one at full fidelity
+    checks: str = ""              # a claim this controlled comparison tests: not a factor of
+    #                               the study (run with --only, left out of the headline)
 
     def folder(self, outdir: Path, controller: str = "paper") -> Path:
         return outdir / self.name if controller == "paper" else outdir / controller / self.name
@@ -190,6 +196,18 @@ FACTORS = (
            per_controller={"observer": OBSERVER_ATTITUDE},
            note="yaw stays held (the planar stage's position loop); ObserverController runs "
            "with its attitude loops on (attitude = true)"),
+    # -- checks: is com_full softer than the attitude-held baseline because the per-coil
+    # amplifier errors average the lift error over the six lift coils? (20 seeds)
+    Factor("per_coil", "One amplifier error per coil against one for all coils, roll and "
+           "pitch free, centre of mass in the coil plane (com_full at 0 mm)",
+           "one amplifier error per coil", "plant.amp_err_per_coil", ((0.0, False), (1.0, True)),
+           sets={**ROTATIONS_FREE, "plant.com_z": 0.0},
+           checks="com_full lands softer than the attitude-held baseline through the per-coil "
+           "errors"),
+    Factor("per_coil_held", "One amplifier error per coil against one for all coils, "
+           "attitude held (the paper's plant)", "one amplifier error per coil",
+           "plant.amp_err_per_coil", ((0.0, False), (1.0, True)),
+           checks="the same with the rotations held: the per-coil errors alone"),
     Factor("combined", "All at once: current loop (L, M, 2 kHz, 0.5 % gain, 1 mA offset, "
            "1 mA noise), self-heating, magnet 1 K warm, 16-bit ADC with 1 LSB noise, nested "
            "turns", "combined", None, ((1.0, {}),),
@@ -227,6 +245,7 @@ FACTORS = (
            "switch, stop at 0.2 s)", superseded_by="com_full"),
 )
 BY_NAME = {f.name: f for f in FACTORS}
+DEFAULT = tuple(f for f in FACTORS if not (f.superseded_by or f.checks))   # run without --only
 # (earlier, full fidelity): the pairs the report compares
 COMPARISONS = (("halbach", "halbach32"), ("com", "com_full"), ("combined", "full_fidelity"))
 
@@ -516,13 +535,15 @@ def report(factors, outdir: Path, report_path: Path, seeds: int) -> tuple[str, s
                 continue
             pts = points_of(f, outdir, c)
             done[(f.name, c)] = pts
-            if not f.superseded_by:
+            if not (f.superseded_by or f.checks):
                 heads[c].append((f, pts))
             label = "" if c == "paper" else f"{CONTROLLERS[c].label}: "
             stem = f.name if c == "paper" else f"{c}_{f.name}"
             fig_path = img / f"robustness_{stem}.png"
             figure(f, pts, fig_path, label + f.title)
             note = f"{f.note[0].upper()}{f.note[1:]}.\n\n" if f.note else ""
+            if f.checks:
+                note = f"A check, not a factor of the study: {f.checks}.\n\n" + note
             (earlier if f.superseded_by else current).append(
                 f"### {label}{f.title}\n\n{note}![{stem}](img/{fig_path.name})\n\n"
                 f"{table(f, pts)}\n")
@@ -544,7 +565,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=100, help="seeds per point (default 100)")
     ap.add_argument("--only", nargs="+", choices=sorted(BY_NAME),
                     help="these factors only, in this order (default: every factor that is "
-                         "not superseded)")
+                         "not superseded and not a check)")
     ap.add_argument("--controllers", nargs="+", choices=sorted(CONTROLLERS),
                     default=sorted(CONTROLLERS),
                     help="run these controllers' sweeps of each factor that has them")
@@ -578,8 +599,7 @@ def main(argv=None) -> int:
                     help="also write the headline between the robustness-headline markers "
                          "of this file (README.md)")
     a = ap.parse_args(argv)
-    factors = ([BY_NAME[n] for n in a.only] if a.only
-               else [f for f in FACTORS if not f.superseded_by])
+    factors = [BY_NAME[n] for n in a.only] if a.only else list(DEFAULT)
     opts = RunOptions(a.isolation, a.stop_time, a.timeout, a.retry_failed)
     t0 = time.perf_counter()
     for f in factors if not a.report_only else ():
