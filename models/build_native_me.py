@@ -7,7 +7,7 @@ Its variables are the co-simulation plant's (models/interface.py, same names and
 references) followed by the ME ones: the parameter amp_sample, the generalised velocities
 qd_* (states; the derivatives of the pose), der(qd_*), der(T_*) and the two event
 indicators. The continuous states, in the order of the derivatives' listing: x..yaw,
-qd_x..qd_yaw, T_A1..T_D3 (maglev.plant_me).
+qd_x..qd_yaw, T_A1..T_D3, i_coil_A1..i_coil_D3 (maglev.plant_me).
 
 The sources are models/native/MaglevPlanarMotorME.c (which compiles the co-simulation model
 file in, as MaglevPlanarMotor_cs.inc), models/native/me/ (the ME entry points: me_core.c
@@ -44,7 +44,8 @@ ME_DIR = nb.NATIVE / "me"
 DEST = {2: nb.ROOT / "fmus" / "native_me", 3: nb.ROOT / "fmus" / "native3_me"}
 GENERATION_TOOL = "maglev-cosim native build (C99, FMI {v} Model Exchange of models/native/me)"
 INCLUDED_MODEL = "MaglevPlanarMotor_cs.inc"      # the CS model file, compiled into ours
-UNITS.setdefault("rad/s2", {"rad": 1, "s": -2})  # der(qd_roll) ...: only ME has it
+UNITS.setdefault("rad/s2", {"rad": 1, "s": -2})  # der(qd_roll) ...: only ME has these
+UNITS.setdefault("A/s", {"A": 1, "s": -1})        # der(i_coil_A1) ...
 
 
 def _der(name: str) -> str:
@@ -66,6 +67,11 @@ def me_variables() -> list[Variable]:
                    f"d2{d}/dt2", "der_qd") for j, d in enumerate(DOFS)]
     v += [Variable(_c_name(_der(f"T_{c}")), "output", 0.0, "K/s",
                    f"dT/dt of coil {c}", "der_T") for c in COILS]
+    v += [Variable(f"i_coil_{c}", "output", 0.0, "A", f"current of coil {c} (state with "
+                   f"amplifier = current_loop, = i_meas_{c}; 0 with the ideal amplifier, whose "
+                   "currents are imposed)", "i_coil") for c in COILS]
+    v += [Variable(_c_name(_der(f"i_coil_{c}")), "output", 0.0, "A/s",
+                   f"di/dt of coil {c}", "der_i_coil") for c in COILS]
     v += [Variable("touchdown_indicator", "output", 0.0, "m", "event indicator: the gap "
                    "z - z_floor while flying (1 while resting)", "indicators"),
           Variable("liftoff_indicator", "output", 0.0, "N", "event indicator: m g - F_z while "
@@ -82,7 +88,8 @@ def me_interface():
 def state_names() -> list[tuple[str, str]]:
     """(state, its derivative) in the order of the state vector."""
     return ([(d, f"qd_{d}") for d in DOFS] + [(f"qd_{d}", _der(f"qd_{d}")) for d in DOFS]
-            + [(f"T_{c}", _der(f"T_{c}")) for c in COILS])
+            + [(f"T_{c}", _der(f"T_{c}")) for c in COILS]
+            + [(f"i_coil_{c}", _der(f"i_coil_{c}")) for c in COILS])
 
 
 def variables_header(iface, guid: str) -> str:

@@ -22,9 +22,10 @@ from scipy.integrate import solve_ivp
 from maglev import strategy
 from maglev.commutation import coil_currents
 from maglev.dynamics import Body
+from maglev.electrics import AMPLIFIERS, current_rate
 from maglev.params import PAPER, PAPER_SCENARIO
-from maglev.plant import Plant, ThermalOptions
-from maglev.plant_me import PlantME
+from maglev.plant import LoopOptions, Plant, ThermalOptions
+from maglev.plant_me import N_STATES, PlantME
 
 Z_CE = PAPER_SCENARIO.z_ce
 Z_CF = strategy.false_gap(Z_CE, PAPER.tau)
@@ -66,7 +67,7 @@ def run_cs(case: str, h: float, times, **options) -> dict:
     pl = plant(case, **options)
     n = round(stop / h)
     want = {round(t / h) for t in times}
-    z, vz, impacts, T = {}, {}, [], {}
+    z, vz, impacts, T, i = {}, {}, [], {}, {}
     for k in range(n):
         t0 = pl.mover.touchdowns
         pl.step(profile((k + 0.5) * h), h)       # the step's currents (k h: round-off)
@@ -74,8 +75,10 @@ def run_cs(case: str, h: float, times, **options) -> dict:
             impacts.append(pl.mover.v_impact)
         if k + 1 in want:
             z[k + 1], vz[k + 1], T[k + 1] = pl.mover.q[2], pl.mover.qd[2], pl.T.copy()
+            i[k + 1] = pl.i.copy()
     return {"z": [z[round(t / h)] for t in times], "vz": [vz[round(t / h)] for t in times],
-            "impacts": impacts, "T": [T[round(t / h)] for t in times]}
+            "impacts": impacts, "T": [T[round(t / h)] for t in times],
+            "i": [i[round(t / h)] for t in times]}
 
 
 def run_me(case: str, rtol: float, times, **options) -> dict:
@@ -86,7 +89,7 @@ def run_me(case: str, rtol: float, times, **options) -> dict:
     me.i_cmd = profile(0.0).tolist()
     me.event_update()
     t, out, impacts = 0.0, {}, []
-    nominal = np.array([1e-3] * 6 + [1e-2] * 6 + [300.0] * 12)
+    nominal = np.array([1e-3] * 6 + [1e-2] * 6 + [300.0] * 12 + [1.0] * 12)
 
     def f(tt, x):
         me.time, me.x = tt, list(x)
@@ -117,7 +120,7 @@ def run_me(case: str, rtol: float, times, **options) -> dict:
             impacts.append(me.v_impact)
         t = t_stop
     return {"z": [out[tt][2] for tt in times], "vz": [out[tt][8] for tt in times],
-            "impacts": impacts, "T": [out[tt][12:] for tt in times], "me": me}
+            "impacts": impacts, "T": [out[tt][12:24] for tt in times], "me": me}
 
 
 def test_derivative_is_the_rk4_right_hand_side():
@@ -187,29 +190,113 @@ def test_python_me_heats_as_the_cs_plant():
     assert np.abs(np.subtract(me["T"], cs["T"])).max() <= 1e-6 * rise
 
 
+# --- the current loop: coil currents as states, the PI at time events ---------------------
+L_COIL = 1.5e-3       # [H] the current loop's coil (tests/test_enumerations.py's)
+LOOP = {"amplifier": "current_loop", "inductance": L_COIL}
+EPS = np.finfo(float).eps
+
+
+def test_loop_period_pieces_equal_the_cs_plant():
+    """The CS plant's loop period (plant.Plant._step_loop), piece by piece, against the ME
+    plant given the same state at the period's start (sensing gain, offset and noise on; the
+    mover flying, z free):
+    - the PI at the time event: the same voltage, integrator and next noise, bit for bit (the
+      same CurrentLoop.control on the same sensed current, the draws in the same order);
+    - where the two coincide, the mover with the period's mean current i_m held: one RK4 step
+      over the ME right-hand side's mover rows (coil currents i_m) is the CS mover's step, bit
+      for bit;
+    - the coils: the CS step is the trapezoidal rule on the ME's di/dt (e and u held), to
+      rounding: the residual within 16 eps of the magnitudes it is a difference of (A =
+      Lm/dt + R/2 is diagonally dominant: condition number ~1)."""
+    opts = dict(LOOP, h_max=1e-5, loop=LoopOptions(gain_err=0.02, offset_err=0.01,
+                                                    noise_rms=0.005))
+    body, q0 = Body.from_params(PAPER), [0, 0, 0.8e-3, 0, 0, 0]
+    cs, me = Plant(PAPER, body, q0, **opts), PlantME(Plant(PAPER, body, q0, **opts), 1e-5)
+    cur, P = lift_currents(0.8e-3) * 1.01, 1e-5
+    assert me.period == P
+    for k in range(200):
+        q, qd, i0 = cs.mover.q.copy(), cs.mover.qd.copy(), cs.loop.i.copy()
+        me.x = [*q, *qd, *cs.T, *i0]
+        me.time, me.i_cmd = k * P, cur.tolist()
+        _, emf = me._coil_outputs()
+        me.event_update()
+        cs.step(cur, P)
+        assert me.u == cs.loop.u.tolist() and np.array_equal(me.loop.x, cs.loop.x), k
+        assert np.array_equal(me.loop.noise, cs.loop.noise)
+        i1 = cs.loop.i
+        # the mover with i_m held: RK4 on the ME rows
+        me.x[24:] = (0.5 * (i0 + i1)).tolist()
+        y0, ks = [*q, *qd], []
+        for c in (0.0, 0.5, 0.5, 1.0):
+            me.x[:12] = [y0[j] + (c * P) * ks[-1][j] for j in range(12)] if ks else y0
+            ks.append(me.derivatives()[:12])
+        y = [y0[j] + (P / 6) * (ks[0][j] + 2 * ks[1][j] + 2 * ks[2][j] + ks[3][j])
+             for j in range(12)]
+        assert y == [*cs.mover.q, *cs.mover.qd], k
+        # the coils: i1 - i0 = dt/2 (f(i0) + f(i1))
+        R, u, Linv = [PAPER.R] * 12, cs.loop.u.tolist(), me._Linv
+        f0, f1 = (np.array(current_rate(Linv, i, u, emf, R)) for i in (i0, i1))
+        residual = (i1 - i0) - P / 2 * (f0 + f1)
+        scale = np.abs(i0) + np.abs(i1) + P / 2 * (np.abs(f0) + np.abs(f1))
+        assert np.all(np.abs(residual) <= 16 * EPS * scale), k
+    assert 0 < cs.mover.q[2] < 0.8e-3 and np.abs(cs.loop.i).max() > 1.0   # flying, driven
+
+
+def test_refusals_say_why():
+    """Model Exchange takes what has a right-hand side; the rest is refused with the reason
+    (the FMU's message is plant_me.c's, the same text)."""
+    body = Body.from_params(PAPER)
+    with pytest.raises(ValueError, match="with amplifier = 'ideal' in Model Exchange"):
+        PlantME(Plant(PAPER, body, [0] * 6, inductance=L_COIL), 1e-5)
+    mass = Body.from_params(PAPER, free=(True,) * 6, com=(0.0, 0.0, 0.01))
+    with pytest.raises(ValueError, match="no plain right-hand side"):
+        PlantME(Plant(PAPER, mass, [0] * 6, **LOOP), 1e-5)
+    PlantME(Plant(PAPER, body, [0] * 6, **LOOP, M_adjacent=-2.8e-4, M_units=True), 1e-5)
+
+
 # --- the C mirror (models/native/src/plant_me.c): bit for bit -------------------------------
+ROW = N_STATES + 34     # the fixed-step driver's columns
+
+
+def fixed_options(amp_err=0.0, per_coil=0, seed=0, thermal=0, C_th=21.43, sample=1e-5,
+                  T_magnet0=293.15, drift=0.0, loop=0, L=0.0, gain_err=0.0, offset_err=0.0,
+                  noise_rms=0.0, M_adjacent=0.0, M_units=0, loop_rate=100e3) -> tuple:
+    """The driver's opt vector (tests/native_physics/plant_me.c)."""
+    return (amp_err, per_coil, seed, thermal, C_th, sample, T_magnet0, drift, loop, L,
+            gain_err, offset_err, noise_rms, M_adjacent, M_units, loop_rate)
+
+
+def fixed_plant(free, restitution, q0, opt) -> Plant:
+    amp_err, per_coil, seed, therm, C_th, _, T_m0, drift, loop, L, g, o, n, M1, Mu, f = opt
+    return Plant(PAPER, Body.from_params(PAPER, free=free, restitution=restitution), q0,
+                 amp_err=amp_err, amp_per_coil=bool(per_coil), seed=int(seed),
+                 temps=ThermalOptions(enabled=bool(therm), C_th=C_th, T_magnet0=T_m0,
+                                      T_magnet_drift=drift),
+                 amplifier="current_loop" if loop else "ideal", inductance=L, M_adjacent=M1,
+                 M_units=bool(Mu), loop=LoopOptions(loop_rate=f, gain_err=g, offset_err=o,
+                                                    noise_rms=n))
+
+
 def run_fixed_python(free, restitution, q0, opt, currents, h) -> np.ndarray:
     """tests/native_physics/plant_me.c's driver: RK4 on the ME derivatives, an event update
-    after every step (58 columns: x, resting, v_impact, indicators, u, i, wrench)."""
-    amp_err, per_coil, seed, therm, C_th, sample, T_m0, drift = opt
-    pl = Plant(PAPER, Body.from_params(PAPER, free=free, restitution=restitution), q0,
-               amp_err=amp_err, amp_per_coil=bool(per_coil), seed=int(seed),
-               temps=ThermalOptions(enabled=bool(therm), C_th=C_th, T_magnet0=T_m0,
-                                    T_magnet_drift=drift))
-    me = PlantME(pl, sample)
+    after every step (ROW columns: x, resting, v_impact, indicators, u, i, wrench)."""
+    me = PlantME(fixed_plant(free, restitution, q0, opt), opt[5])
     me.i_cmd = currents[0].tolist()
     me.event_update()
-    out = np.zeros((len(currents), 58))
+    out = np.zeros((len(currents), ROW))
     for k, cur in enumerate(currents):
         me.i_cmd = cur.tolist()
         x0, t0, ks = list(me.x), me.time, [me.derivatives()]
         for c in (0.5, 0.5, 1.0):
-            me.x = [x0[j] + (c * h) * ks[-1][j] for j in range(24)]
+            me.x = [x0[j] + (c * h) * ks[-1][j] for j in range(N_STATES)]
             me.time = t0 + c * h
             ks.append(me.derivatives())
         k1, k2, k3, k4 = ks
-        me.x = [x0[j] + (h / 6) * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j]) for j in range(24)]
+        me.x = [x0[j] + (h / 6) * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
+                for j in range(N_STATES)]
         me.time = (k + 1) * h
+        if k + 1 < len(currents):
+            me.i_cmd = currents[k + 1].tolist()      # the inputs at the event's time
         me.event_update()
         o = me.outputs()
         out[k] = [*me.x, me.resting, me.v_impact, *me.indicators(), *o["u"], *o["i"],
@@ -217,19 +304,29 @@ def run_fixed_python(free, restitution, q0, opt, currents, h) -> np.ndarray:
     return out
 
 
-FIXED = {   # free, restitution, q0, opt (amp_err, per_coil, seed, thermal, C_th, sample,
-    # T_magnet0, T_magnet_drift), currents, h
+FIXED = {   # free, restitution, q0, opt (fixed_options), currents, h
     "takeoff": ((False, False, True, False, False, False), 0.0, [0, 0, 0, 0, 0, 0],
-                (0.005, 0, 3, 0, 21.43, 1e-5, 293.15, 0.0),
+                fixed_options(amp_err=0.005, seed=3),
                 np.vstack([np.tile(lift_currents(Z_CF), (7600, 1)),
                            np.tile(lift_currents(Z_CE), (400, 1))]), 1e-5),
     "drop_thermal": ((True, True, True, False, False, False), 0.5, [1e-3, -2e-3, 1e-3, 0, 0, 0],
-                     (0.005, 1, 5, 1, 0.05, 3e-5, 310.0, 50.0),
+                     fixed_options(0.005, 1, 5, 1, 0.05, 3e-5, 310.0, 50.0),
                      np.vstack([np.tile(lift_currents(0.5e-3), (300, 1)),
                                 np.zeros((2700, 12))]), 1e-5),
     "rotating": ((True,) * 6, 0.0, [1e-3, -2e-3, 3e-3, 0.01, -0.02, 0.03],
-                 (0.0, 0, 0, 0, 21.43, 1e-5, 293.15, 0.0),
-                 np.tile(lift_currents(0.8e-3) * 1.01, (60, 1)), 1e-5),
+                 fixed_options(), np.tile(lift_currents(0.8e-3) * 1.01, (60, 1)), 1e-5),
+    # the current loop: the paper's takeoff currents with sensing errors, thermal model on
+    "loop_takeoff": ((False, False, True, False, False, False), 0.0, [0, 0, 0, 0, 0, 0],
+                     fixed_options(seed=4, thermal=1, C_th=0.05, T_magnet0=310.0, drift=50.0,
+                                   loop=1, L=1.5e-3, gain_err=0.01, offset_err=0.01,
+                                   noise_rms=0.005),
+                     np.vstack([np.tile(lift_currents(Z_CF), (1500, 1)),
+                                np.tile(lift_currents(Z_CE), (500, 1))]), 1e-5),
+    # mutual inductances in and between units, every DOF free
+    "loop_coupled": ((True,) * 6, 0.0, [1e-3, -2e-3, 1e-3, 0.01, -0.02, 0.03],
+                     fixed_options(loop=1, L=1.5e-3, M_adjacent=-2.8e-4, M_units=1,
+                                   noise_rms=0.005),
+                     np.tile(lift_currents(0.8e-3) * 1.01, (100, 1)), 1e-5),
 }
 
 
@@ -241,7 +338,7 @@ def test_c_me_equals_python(physics_lib, case):
 
     from helpers import arr, msgbuf, ptr, pvec
     free, e, q0, opt, currents, h = FIXED[case]
-    out = np.zeros((len(currents), 58))
+    out = np.zeros((len(currents), ROW))
     m = msgbuf()
     rc = physics_lib.t_plant_me_run(ptr(pvec()), (ctypes.c_int * 6)(*free), ctypes.c_double(e),
                                     ptr(arr(q0)), ptr(arr(opt)), ptr(arr(currents)),
@@ -252,10 +349,12 @@ def test_c_me_equals_python(physics_lib, case):
     k, j = np.unravel_index(d.argmax(), d.shape)
     assert np.array_equal(out, py), f"step {k}, column {j}: {out[k, j]!r} vs {py[k, j]!r}"
     if case == "drop_thermal":
-        assert py[:, 25].max() > 0.1     # it bounced (at step ends: no rest, the chatter of
-        # an event found one step late; the event-located runs above come to rest)
+        assert py[:, N_STATES + 1].max() > 0.1   # it bounced (at step ends: no rest, the
+        # chatter of an event found one step late; the event-located runs above come to rest)
     if case == "takeoff":
         assert py[-1, 2] > 0.9 * Z_CE
+    if case.startswith("loop"):                  # the currents are states and move
+        assert np.abs(py[-1, 24:36]).max() > 1.0 and py[-1, 8] != 0.0
 
 
 # --- the FMU (models/build_native_me.py) through fmpy's Model Exchange simulation ----------
@@ -294,7 +393,7 @@ def input_signal(profile, switches, stop) -> np.ndarray:
     return np.array(rows, dtype=[("time", float)] + [(f"i_{c}", float) for c in COILS])
 
 
-def run_fmpy(fmu: str, case: str, rtol: float, stop=None, **start) -> np.ndarray:
+def run_fmpy(fmu: str, case: str, rtol: float, stop=None, outputs=(), **start) -> np.ndarray:
     from fmpy import simulate_fmu
     z0, e, profile, switches, stop_case = CASES[case]
     stop = stop or stop_case
@@ -302,7 +401,7 @@ def run_fmpy(fmu: str, case: str, rtol: float, stop=None, **start) -> np.ndarray
                         relative_tolerance=rtol, output_interval=1e-3,
                         start_values={"z0": z0, "restitution": e, "amp_err": 0.0, **start},
                         input=input_signal(profile, [s for s in switches if s < stop], stop),
-                        output=["z", "vz", "v_impact", "contact"])
+                        output=["z", "vz", "v_impact", "contact", *outputs])
 
 
 def at(result, times, name) -> np.ndarray:
@@ -318,10 +417,10 @@ def test_fmus_validate_and_declare_model_exchange(me_fmu, me3_fmu):
         assert validate_fmu(fmu) == []
         md = read_model_description(fmu)
         assert md.modelExchange is not None and md.coSimulation is None
-        assert md.numberOfContinuousStates == 24 and md.numberOfEventIndicators == 2
+        assert md.numberOfContinuousStates == N_STATES and md.numberOfEventIndicators == 2
         states = [d.variable.derivative.name for d in md.derivatives]
         assert states[:7] == ["x", "y", "z", "roll", "pitch", "yaw", "qd_x"] and \
-            states[-1] == "T_D3"
+            states[23:25] == ["T_D3", "i_coil_A1"] and states[-1] == "i_coil_D3"
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -385,6 +484,88 @@ def test_fmpy_amplifier_error_at_time_events(me_fmu):
     assert np.abs(at(r, times, "vz") - vz).max() <= 20 * n * rtol * NOMINAL_V
     # the errors' effect on z (2.8e-8 m) is 56 times that difference
     assert np.abs(np.array(run_cs("takeoff", 1e-6, times)["z"][:10]) - z).max() > 10 * dz
+
+
+def test_fmpy_cvode_current_loop_takeoff(me_fmu):
+    """amplifier = current_loop (L_coil 1.5 mH, loop_rate 100 kHz, bandwidth 2 kHz): the
+    paper's takeoff currents as the PI's commands, fmpy's CVode at rtol 1e-10 against the CS
+    plant (internal steps of 1 us), every 1 ms over 0.1 s. The ME FMU's PI acts at time
+    events every 10 us, N = 10 000 of them, at each of which CVode restarts: bounds 20 N atol
+    on z, v_z and the coil currents (atol = rtol x the nominals 1 mm, 10 mm/s, 1 A), as the
+    amplifier-error run's. Measured 2.2 N atol on z, 7 N on v_z. Inside that is the CS plant's
+    own error, its loop period integrated by the trapezoidal rule with e and i_m held (the
+    ME's di/dt is exact): 6.5e-10 m, 2.6e-8 m/s, 1.2e-6 A (= 0.07 N atol_i) against a
+    fixed-step RK4 of the ME right-hand side. The loop matters: without it (the ideal
+    amplifier) z differs by 440 times the bound."""
+    rtol, stop = 1e-10, 0.1
+    n = round(stop * LoopOptions().loop_rate)     # the time events
+    times = [k * 1e-3 for k in range(1, 101)]
+    cs = run_cs("takeoff", 1e-5, times, h_max=1e-6, **LOOP)
+    r = run_fmpy(me_fmu, "takeoff", rtol, stop, outputs=["i_meas_A2"], L_coil=L_COIL,
+                 amplifier=AMPLIFIERS.index("current_loop") + 1)    # FMI item values from 1
+    bound = 20 * n * rtol
+    assert np.abs(at(r, times, "z") - cs["z"]).max() <= bound * NOMINAL_Z
+    assert np.abs(at(r, times, "vz") - cs["vz"]).max() <= bound * NOMINAL_V
+    i_cs = np.array(cs["i"])[:, 1]
+    assert np.abs(at(r, times, "i_meas_A2") - i_cs).max() <= bound * 1.0
+    assert cs["z"][-1] == pytest.approx(Z_CE, rel=1e-2) and np.abs(i_cs).min() > 1.0
+    ideal = run_cs("takeoff", 1e-5, times, h_max=1e-6)
+    assert np.abs(np.subtract(ideal["z"], cs["z"])).max() > 100 * bound * NOMINAL_Z
+
+
+def test_outputs_follow_inputs_states_and_time(me_fmu):
+    """FMI ME: outputs are functions of the time, the states and the inputs, so a get after
+    fmi2SetReal (the coil currents), fmi2SetContinuousStates or fmi2SetTime returns the
+    outputs of what was set (each marks them stale; the get refreshes them): bit for bit
+    maglev.plant_me's outputs there (the C mirror). The magnet's K_f drifts with time
+    (T_magnet_drift), so that the force depends on t as well."""
+    import ctypes
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model
+    md = read_model_description(me_fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    params = {"z0": 0.5e-3, "amp_err": 0.0, "T_magnet0": 310.0, "T_magnet_drift": 50.0}
+    m = FMU2Model(guid=md.guid, unzipDirectory=extract(me_fmu), instanceName="me",
+                  modelIdentifier=md.modelExchange.modelIdentifier)
+    m.instantiate()
+    m.setupExperiment(startTime=0.0)
+    m.setReal([vr[k] for k in params], list(params.values()))
+    m.enterInitializationMode()
+    m.exitInitializationMode()
+    m.newDiscreteStates()
+    m.enterContinuousTimeMode()
+    py = PlantME(Plant(PAPER, Body.from_params(PAPER), [0, 0, 0.5e-3, 0, 0, 0],
+                       temps=ThermalOptions(T_magnet0=310.0, T_magnet_drift=50.0)), 1e-5)
+    from models.interface import COILS
+    names = ["z", "vz", "Fz", *(f"i_meas_{c}" for c in COILS), *(f"u_{c}" for c in COILS)]
+
+    def fmu_outputs():
+        return m.getReal([vr[n] for n in names])
+
+    def py_outputs():
+        o = py.outputs()
+        return [o["pose"][2], o["twist"][2], o["wrench"][2], *o["i"], *o["u"]]
+
+    before = fmu_outputs()
+    cur = (lift_currents(0.5e-3) * 1.01).tolist()
+    m.setReal([vr[f"i_{c}"] for c in COILS], cur)
+    py.i_cmd = cur
+    after_inputs = fmu_outputs()
+    assert after_inputs == py_outputs() and after_inputs[2] != before[2]
+    x = (ctypes.c_double * N_STATES)()
+    m.getContinuousStates(x, N_STATES)
+    x[2], x[8] = 0.7e-3, 0.01
+    m.setContinuousStates(x, N_STATES)
+    py.x = list(x)
+    after_states = fmu_outputs()
+    assert after_states == py_outputs() and after_states[:3] != after_inputs[:3]
+    m.setTime(0.02)
+    py.time = 0.02
+    after_time = fmu_outputs()
+    assert after_time == py_outputs() and after_time[2] != after_states[2]
+    m.terminate()
+    m.freeInstance()
 
 
 # --- cosim (a co-simulation master): shows both kinds, refuses Model Exchange-only ---------

@@ -50,11 +50,13 @@ static void publish_me(Values *v, PlantME *me) {
                      &v->r[GROUP_i], &v->r[GROUP_wrench]);
     v->i[VR_contact] = me->resting;
     v->r[VR_v_impact] = me->v_impact;
-    memcpy(&v->r[GROUP_temperatures], me->x + 12, N_COILS * sizeof(double));
+    memcpy(&v->r[GROUP_temperatures], me->x + 12, N_COILS * sizeof(double));   /* T */
     memcpy(&v->r[GROUP_qd], me->x + 6, 6 * sizeof(double));
     plant_me_derivatives(me, dx);
     memcpy(&v->r[GROUP_der_qd], dx + 6, 6 * sizeof(double));
     memcpy(&v->r[GROUP_der_T], dx + 12, N_COILS * sizeof(double));
+    memcpy(&v->r[GROUP_i_coil], me->x + 24, N_COILS * sizeof(double));
+    memcpy(&v->r[GROUP_der_i_coil], dx + 24, N_COILS * sizeof(double));
     plant_me_indicators(me, &v->r[GROUP_indicators]);
 }
 
@@ -80,30 +82,23 @@ int model_do_step(Values *v, void *state, double t, double h, char *msg) {
     return 1;
 }
 
-int model_me_set_time(Values *v, void *state, double t, char *msg) {
-    MeState *s = state;
-    (void)msg;
-    s->me.time = t;
-    publish_me(v, &s->me);
-    return 0;
-}
+void model_me_set_time(void *state, double t) { ((MeState *)state)->me.time = t; }
 
 void model_me_get_states(void *state, double x[ME_STATES]) {
     memcpy(x, ((MeState *)state)->me.x, ME_STATES * sizeof(double));
 }
 
-int model_me_set_states(Values *v, void *state, const double x[ME_STATES], char *msg) {
-    MeState *s = state;
-    (void)msg;
-    memcpy(s->me.x, x, ME_STATES * sizeof(double));
-    publish_me(v, &s->me);
-    return 0;
+void model_me_set_states(void *state, const double x[ME_STATES]) {
+    memcpy(((MeState *)state)->me.x, x, ME_STATES * sizeof(double));
 }
+
+void model_me_outputs(Values *v, void *state) { publish_me(v, &((MeState *)state)->me); }
 
 void model_me_nominals(double x[ME_STATES]) {
     int j;       /* the solver's absolute tolerance is rtol times these */
     for (j = 0; j < 6; j++) { x[j] = 1e-3; x[6 + j] = 1e-2; }   /* m, rad; m/s, rad/s */
-    for (j = 12; j < ME_STATES; j++) x[j] = 300.0;              /* K */
+    for (j = 12; j < 24; j++) x[j] = 300.0;                     /* K */
+    for (j = 24; j < ME_STATES; j++) x[j] = 1.0;                /* A */
 }
 
 int model_me_derivatives(Values *v, void *state, double dx[ME_STATES], char *msg) {
@@ -131,6 +126,7 @@ int model_me_event(Values *v, void *state, int *states_changed, int *next_define
     *states_changed = plant_me_event_update(&s->me);
     *next_defined = plant_me_next_sample(&s->me, next_time);
     publish_me(v, &s->me);
+    s->h.stale = 0;
     return 0;
 }
 
@@ -138,6 +134,7 @@ int model_me_step_done(Values *v, void *state, char *msg) {
     MeState *s = state;
     char why[MESSAGE_MAX];
     publish_me(v, &s->me);            /* also puts x into the mover, which the check reads */
+    s->h.stale = 0;
     if (plant_domain_error(&s->me.plant, why)) return me_failed(msg, s->me.time, why);
     return 0;
 }

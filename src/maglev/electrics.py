@@ -443,3 +443,16 @@ class CurrentLoop:
 
     def magnetic_energy(self) -> float:
         return 0.5 * dot(self.i.tolist(), mat_vec(self.Lm, self.i).tolist())
+
+    def inductance_inverse(self) -> list[list[float]]:
+        """Lm^-1 (12 x 12; Gauss-Jordan as `invert`: zero across the units unless they
+        are coupled), for `current_rate`."""
+        return invert(self.Lm.tolist())
+
+
+def current_rate(Linv, i, u, emf, R) -> list[float]:
+    """di/dt = Lm^-1 (u - e - R i) (12,): the coils' R-L equation that
+    CurrentLoop.coil_step integrates by the trapezoidal rule, as a right-hand side (the plant
+    as Model Exchange, plant_me.py); each row summed in column order."""
+    v = [float(u[j]) - float(emf[j]) - R[j] * i[j] for j in range(12)]
+    return [dot(Linv[j], v) for j in range(12)]

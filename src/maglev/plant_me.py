@@ -3,15 +3,23 @@
 The co-simulation plant (plant.py) integrates itself; here a host's ODE solver does, and
 this module gives it what the plant's own RK4 evaluates, nothing else:
 
-continuous states x (N_STATES = 24): q (6), qd (6) (generalised velocities, dq/dt), the
-    coil temperatures T (12). Held DOFs, and T while the thermal model is off, have zero
-    derivatives.
+continuous states x (N_STATES = 36): q (6), qd (6) (generalised velocities, dq/dt), the
+    coil temperatures T (12), the coil currents i (12; states with amplifier =
+    "current_loop", else held at 0: the ideal amplifier imposes i). Held DOFs, T while the
+    thermal model is off and the currents of the ideal amplifier have zero derivatives.
 derivatives: Mover.derivative (the accelerations of the RK4 stages) with the currents the
-    field sees, s(t) i; dT/dt = thermal_rate with P = R(T) i^2 (thermal.py).
-discrete states: the amplifier's error eps (i = i_cmd (1 + eps)), redrawn from the plant's
-    error stream at time events every `sample` seconds (t = k sample, the k-th draw as the
-    CS plant's k-th doStep of that length; no time events when amp_err = 0); `resting`
-    (the mover on the stator, z held); the last touchdown's speed v_impact.
+    field sees, s(t) i; dT/dt = thermal_rate with P = R(T) i^2 (thermal.py); with the current
+    loop di/dt = electrics.current_rate: Lm^-1 (u - s e - R(T) i), e = Gamma(q)^T twist, the
+    coils' R-L equation that the CS plant's CurrentLoop.coil_step integrates over a loop
+    period by the trapezoidal rule (with e held at the period's start).
+discrete states, changed at time events t = k period only:
+    ideal amplifier: its error eps (i = i_cmd (1 + eps)), redrawn from the plant's error
+        stream every period = `sample` seconds (the k-th draw as the CS plant's k-th doStep
+        of that length; no time events when amp_err = 0);
+    current loop: the PI's voltage u, held over a period of 1/loop_rate, its integrator and
+        the sensor noise: CurrentLoop.control at every event from the current sensed there
+        (the CS plant's calls, in its order: the k-th event is its k-th loop period);
+    and `resting` (the mover on the stator, z held), the last touchdown's speed v_impact.
 event indicators (N_INDICATORS = 2): the gap z - z_floor while flying (a touchdown is its
     crossing to <= 0), m g - F_z while resting (a lift-off is its crossing to < 0); the
     indicator of the other mode is held at 1.
@@ -21,9 +29,12 @@ events: at a touchdown the CS plant's impact law (dynamics.Mover._substep): v_im
     the CS plant's grazing touchdown does; a resting mover lifts off when F_z > m g, as the
     CS plant checks at each substep's start.
 
-What the CS plant has and this does not (refused by `support_error`): the current loop (a
-sampled PI with its own period), L_coil > 0 (imposed currents with an inductive voltage
-spread over a sample), the mass-properties and friction models (their contact passes).
+What the CS plant has and this does not (refused by `support_error`, which says why):
+L_coil / M_* > 0 with the ideal amplifier (its currents are imposed: the inductance only adds
+the sample average L (i - i_prev) / h to u, which has no sample here), the mass-properties
+and friction models (Mover.derivative has no right-hand side for them: their contact is a
+complementarity problem over the feet, and friction sticks and slips, modes that live in the
+mover's substep passes and would need an event indicator per foot and per slip direction).
 """
 
 from __future__ import annotations
@@ -34,35 +45,36 @@ import numpy as np
 
 from . import thermal
 from .dynamics import REST_SPEED
+from .electrics import current_rate
 from .plant import Plant
 
-N_STATES = 24
+N_STATES = 36
 N_INDICATORS = 2
 UNARMED = 1.0      # the indicator of the mode the mover is not in
 # a host at an event within this fraction of the period before the draw's time is at it (its
-# time is a sum of steps, the draw's k sample)
+# time is a sum of steps, the draw's k period)
 SAMPLE_SLACK = 1e-6
 
 
 def support_error(plant: Plant) -> str | None:
     """Why this plant cannot run as Model Exchange, or None."""
     mv = plant.mover
-    if plant.loop is not None:
-        return ("amplifier = 'current_loop' is a sampled PI: only the co-simulation plant "
-                "has it (Model Exchange: amplifier = 'ideal')")
-    if plant.L != 0.0 or plant.coupled:
-        return ("L_coil, M_adjacent, M_outer and M_units must be 0 in Model Exchange (the "
-                "ideal amplifier imposes the currents; their inductive voltage is a "
-                "co-simulation plant's sample average)")
+    if plant.loop is None and (plant.L != 0.0 or plant.coupled):
+        return ("L_coil, M_adjacent, M_outer and M_units must be 0 with amplifier = 'ideal' "
+                "in Model Exchange (the ideal amplifier imposes the currents: their inductive "
+                "voltage is the co-simulation plant's sample average); amplifier = "
+                "'current_loop' has the coil currents as states")
     if mv.mass or mv.friction:
         return ("the mass-properties (com, foot) and friction (mu_static) options are "
-                "co-simulation only")
+                "co-simulation only (their contact over the feet and stick-slip friction are "
+                "modes of the mover's substep, with no plain right-hand side)")
     return None
 
 
 class PlantME:
     """One plant's Model Exchange state. `plant` is built as for the CS plant (its checks,
-    its initial pose, its error stream); `sample` [s] is the amplifier error's period."""
+    its initial pose, its error streams); `sample` [s] is the ideal amplifier error's
+    period (the current loop's is 1/loop_rate)."""
 
     def __init__(self, plant: Plant, sample: float):
         why = support_error(plant)
@@ -72,11 +84,15 @@ class PlantME:
             raise ValueError(f"parameter amp_sample = {sample!r} must be a finite number > 0")
         self.plant, self.sample = plant, float(sample)
         mv = plant.mover
-        self.x = [*mv.q.tolist(), *mv.qd.tolist(), *plant.T.tolist()]
+        self.loop = plant.loop
+        self.period = 1.0 / self.loop.loop_rate if self.loop is not None else self.sample
+        self._Linv = self.loop.inductance_inverse() if self.loop is not None else None
+        self.u = [0.0] * 12          # the PI's voltage over the period (current loop)
+        self.x = [*mv.q.tolist(), *mv.qd.tolist(), *plant.T.tolist(), *([0.0] * 12)]
         self.time = 0.0
         self.i_cmd = [0.0] * 12
         self.eps = [0.0] * plant.amp.width
-        self.k_sample = 0            # draws so far
+        self.k_sample = 0            # time events so far
         self.resting = bool(mv.contact)
         self.v_impact = 0.0
         self.touchdowns = 0
@@ -84,7 +100,10 @@ class PlantME:
 
     # --- the continuous part --------------------------------------------------------------
     def currents(self) -> list[float]:
-        """i = i_cmd (1 + eps), the amplifier's output (the `i` outputs)."""
+        """The coil currents (the `i` outputs): the states with the current loop, else the
+        ideal amplifier's i = i_cmd (1 + eps)."""
+        if self.loop is not None:
+            return self.x[24:]
         e = self.eps
         return [c * (1.0 + e[j if len(e) > 1 else 0]) for j, c in enumerate(self.i_cmd)]
 
@@ -110,7 +129,7 @@ class PlantME:
         if not pl.R_of_T:
             return [pl.params.R] * 12
         t = pl.temps
-        return [thermal.resistance(pl.params.R, t.alpha_R, T) for T in self.x[12:]]
+        return [thermal.resistance(pl.params.R, t.alpha_R, T) for T in self.x[12:24]]
 
     def derivatives(self) -> list[float]:
         """dx/dt at (time, x) with the inputs and discrete states as they are."""
@@ -126,7 +145,19 @@ class PlantME:
                                         t.R_th) for j in range(12)]
         else:
             dx += [0.0] * 12
-        return dx
+        if self.loop is None:
+            return dx + [0.0] * 12
+        _, emf = self._coil_outputs()
+        return dx + current_rate(self._Linv, self.x[24:], self.u, emf, self._resistances())
+
+    def _coil_outputs(self) -> tuple[list[float], list[float]]:
+        """(wrench, s e) at x with the held currents (Mover.coil_outputs, as the CS plant)."""
+        pl, mv = self.plant, self.plant.mover
+        mv.q, mv.qd = np.array(self.x[:6]), np.array(self.x[6:12])
+        wrench, emf = mv.coil_outputs()
+        if pl.scaled:
+            emf = self._scale() * emf
+        return wrench.tolist(), emf.tolist()
 
     def lift(self) -> float:
         """F_z [N] of the held currents at the pose x."""
@@ -144,16 +175,23 @@ class PlantME:
 
     # --- events ---------------------------------------------------------------------------
     def next_sample(self) -> float | None:
-        """The next time event (the amplifier's next draw), or None without errors."""
-        return self.k_sample * self.sample if self.plant.amp.size > 0 else None
+        """The next time event (the current loop's next period, or the ideal amplifier's
+        next draw), or None (no errors to draw)."""
+        if self.loop is None and not self.plant.amp.size > 0:
+            return None
+        return self.k_sample * self.period
 
     def event_update(self) -> bool:
         """The discrete part at an event at `time`; True if x changed (the solver restarts
         from the new x)."""
         pl, mv = self.plant, self.plant.mover
         t_next = self.next_sample()
-        while t_next is not None and t_next <= self.time + SAMPLE_SLACK * self.sample:
-            self.eps = pl.amp.draw().tolist()
+        while t_next is not None and t_next <= self.time + SAMPLE_SLACK * self.period:
+            if self.loop is not None:      # the PI from the current sensed now
+                self.loop.i = np.array(self.x[24:])
+                self.u = self.loop.control(np.array(self.i_cmd), self.period).tolist()
+            else:
+                self.eps = pl.amp.draw().tolist()
             self.k_sample += 1
             t_next = self.next_sample()
         x0 = list(self.x)
@@ -176,13 +214,14 @@ class PlantME:
     # --- outputs --------------------------------------------------------------------------
     def outputs(self) -> dict:
         """pose, twist, u, i, wrench, contact, v_impact, temperatures at (time, x): the CS
-        plant's outputs, u = R i + s e (no inductive term: L = 0)."""
-        pl, mv = self.plant, self.plant.mover
+        plant's outputs; u = R i + s e with the ideal amplifier (no inductive term: L = 0),
+        the PI's voltage held now with the current loop."""
+        mv = self.plant.mover
         self._hold()
-        mv.q, mv.qd = np.array(self.x[:6]), np.array(self.x[6:12])
-        wrench, emf = mv.coil_outputs()
-        s, i, R = self._scale(), self.currents(), self._resistances()
-        u = [R[j] * i[j] + (s * emf[j] if pl.scaled else emf[j]) for j in range(12)]
-        return {"pose": list(self.x[:6]), "twist": mv.twist().tolist(), "u": u, "i": i,
-                "wrench": wrench.tolist(), "contact": self.resting, "v_impact": self.v_impact,
-                "temperatures": list(self.x[12:])}
+        wrench, emf = self._coil_outputs()
+        i, R = self.currents(), self._resistances()
+        u = list(self.u) if self.loop is not None else [R[j] * i[j] + emf[j]
+                                                         for j in range(12)]
+        return {"pose": list(self.x[:6]), "twist": mv.twist().tolist(), "u": u, "i": list(i),
+                "wrench": wrench, "contact": self.resting, "v_impact": self.v_impact,
+                "temperatures": list(self.x[12:24])}

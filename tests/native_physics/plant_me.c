@@ -6,9 +6,12 @@
 #include "plant_me.h"
 #include "testapi.h"
 
-/* opt = (amp_err, per_coil, seed, thermal, C_th, sample, T_magnet0, T_magnet_drift),
- * free[6], restitution, q0[6]; currents (n, 12), one row per step of h; out per step:
- * x (24), resting, v_impact, indicators (2), u (12), i (12), wrench (6) = 58 values. */
+/* opt = (amp_err, per_coil, seed, thermal, C_th, sample, T_magnet0, T_magnet_drift,
+ * current_loop, L_coil, gain_err, offset_err, noise_rms, M_adjacent, M_units, loop_rate),
+ * free[6],
+ * restitution, q0[6]; currents (n, 12), one row per step of h; out per step: x (36),
+ * resting, v_impact, indicators (2), u (12), i (12), wrench (6) = ME_ROW values. */
+#define ME_ROW (N_STATES + 34)
 API int t_plant_me_run(const double *p, const int *free_, double restitution, const double *q0,
                        const double *opt, const double *currents, int n, double h,
                        double *out, char *msg) {
@@ -24,12 +27,16 @@ API int t_plant_me_run(const double *p, const int *free_, double restitution, co
     o.amp_err = opt[0]; o.amp_per_coil = (int)opt[1]; o.seed = (long long)opt[2];
     o.temps.enabled = opt[3] != 0; o.temps.C_th = opt[4];
     o.temps.T_magnet0 = opt[6]; o.temps.T_magnet_drift = opt[7];
+    if (opt[8] != 0) o.amplifier = "current_loop";
+    o.inductance = opt[9]; o.loop.gain_err = opt[10]; o.loop.offset_err = opt[11];
+    o.loop.noise_rms = opt[12]; o.M_adjacent = opt[13]; o.M_units = opt[14] != 0;
+    o.loop.loop_rate = opt[15];
     if (plant_init(&me.plant, &m, &b, q0, &o, msg) || plant_me_init(&me, opt[5], msg))
         return 1;
     memcpy(me.i_cmd, currents, sizeof me.i_cmd);
     plant_me_event_update(&me);
     for (k = 0; k < n; k++) {
-        double *r = out + k * 58, x0[N_STATES], kk[4][N_STATES], t0 = me.time, pose[6],
+        double *r = out + k * ME_ROW, x0[N_STATES], kk[4][N_STATES], t0 = me.time, pose[6],
                twist[6];
         static const double c[3] = {0.5, 0.5, 1.0};
         memcpy(me.i_cmd, currents + 12 * k, sizeof me.i_cmd);
@@ -43,11 +50,13 @@ API int t_plant_me_run(const double *p, const int *free_, double restitution, co
         for (j = 0; j < N_STATES; j++)
             me.x[j] = x0[j] + (h / 6) * (kk[0][j] + 2 * kk[1][j] + 2 * kk[2][j] + kk[3][j]);
         me.time = (k + 1) * h;
-        plant_me_event_update(&me);
+        if (k + 1 < n) memcpy(me.i_cmd, currents + 12 * (k + 1), sizeof me.i_cmd);
+        plant_me_event_update(&me);     /* with the inputs at the event's time */
         memcpy(r, me.x, sizeof me.x);
-        r[24] = me.resting; r[25] = me.v_impact;
-        plant_me_indicators(&me, r + 26);
-        plant_me_outputs(&me, pose, twist, r + 28, r + 40, r + 52);
+        r[N_STATES] = me.resting; r[N_STATES + 1] = me.v_impact;
+        plant_me_indicators(&me, r + N_STATES + 2);
+        plant_me_outputs(&me, pose, twist, r + N_STATES + 4, r + N_STATES + 16,
+                         r + N_STATES + 28);
     }
     return 0;
 }

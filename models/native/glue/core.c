@@ -10,6 +10,15 @@
  */
 #include "core.h"
 
+#if defined(ME_STATES)      /* a Model Exchange FMU: outputs follow inputs set (me/me_core.c) */
+#include "me_core.h"
+#define ME_INPUTS_SET(inst) ((inst)->phase == PHASE_STEP ? me_outputs_stale(inst) : (void)0)
+#define ME_FRESH_OUTPUTS(inst) me_refresh_outputs(inst)
+#else
+#define ME_INPUTS_SET(inst) ((void)0)
+#define ME_FRESH_OUTPUTS(inst) ((void)0)
+#endif
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -345,7 +354,10 @@ static int refs_fit(Instance *inst, const char *fn, const unsigned vr[], size_t 
 
 int glue_check_refs(Instance *inst, const char *fn, const unsigned vr[], size_t nvr,
                     const void *values, int type, int setting) {
-    return refs_fit(inst, fn, vr, nvr, values, type, setting);
+    if (!refs_fit(inst, fn, vr, nvr, values, type, setting)) return 0;
+    if (setting) ME_INPUTS_SET(inst);     /* a version's own get/set (fmi3 Boolean, Int64) */
+    else ME_FRESH_OUTPUTS(inst);
+    return 1;
 }
 
 /* The instance if c is one and the call may read or write vr[] now, else NULL (logged) */
@@ -361,6 +373,7 @@ GlueStatus glue_get_reals(void *c, const char *fn, const unsigned vr[], size_t n
     Instance *inst = checked(c, fn, vr, nvr, out, TYPE_REAL, 0);
     size_t k;
     if (!inst) return GLUE_ERROR;
+    ME_FRESH_OUTPUTS(inst);
     for (k = 0; k < nvr; k++) out[k] = vr[k] == TIME_VR ? inst->time : inst->v.r[vr[k]];
     return GLUE_OK;
 }
@@ -370,6 +383,7 @@ GlueStatus glue_get_ints(void *c, const char *fn, const unsigned vr[], size_t nv
     Instance *inst = checked(c, fn, vr, nvr, out, type, 0);
     size_t k;
     if (!inst) return GLUE_ERROR;
+    ME_FRESH_OUTPUTS(inst);
     if (type == TYPE_BOOLEAN)
         for (k = 0; k < nvr; k++) out[k] = inst->v.i[vr[k]] != 0;
     else
@@ -392,6 +406,7 @@ GlueStatus glue_set_reals(void *c, const char *fn, const unsigned vr[], size_t n
     size_t k;
     if (!inst) return GLUE_ERROR;
     for (k = 0; k < nvr; k++) inst->v.r[vr[k]] = in[k];
+    ME_INPUTS_SET(inst);
     return GLUE_OK;
 }
 
@@ -404,6 +419,7 @@ GlueStatus glue_set_ints(void *c, const char *fn, const unsigned vr[], size_t nv
         for (k = 0; k < nvr; k++) inst->v.i[vr[k]] = in[k] != 0;
     else
         for (k = 0; k < nvr; k++) inst->v.i[vr[k]] = in[k];
+    ME_INPUTS_SET(inst);
     return GLUE_OK;
 }
 

@@ -75,25 +75,33 @@ GlueStatus me_completed_step(void *c, const char *fn) {
     return GLUE_OK;
 }
 
+void me_outputs_stale(Instance *inst) { header(inst)->stale = 1; }
+
+void me_refresh_outputs(Instance *inst) {
+    if (inst->phase != PHASE_STEP || !header(inst)->stale) return;
+    model_me_outputs(&inst->v, inst->state);
+    header(inst)->stale = 0;
+}
+
 GlueStatus me_set_time(void *c, const char *fn, double time) {
     Instance *inst = enter_me(c, fn, ANY_MODE);
-    char msg[MESSAGE_MAX] = "";
     if (!inst) return GLUE_ERROR;
     if (!isfinite(time)) {
         LOG_ERROR(inst, "%s: time %g is not a finite number", fn, time);
         return GLUE_ERROR;
     }
     inst->time = time;
-    if (model_me_set_time(&inst->v, inst->state, time, msg)) return failed(inst, fn, msg);
+    model_me_set_time(inst->state, time);
+    me_outputs_stale(inst);
     return GLUE_OK;
 }
 
 GlueStatus me_set_states(void *c, const char *fn, const double x[], size_t nx) {
     Instance *inst = enter_me(c, fn, ANY_MODE);
-    char msg[MESSAGE_MAX] = "";
     if (!inst) return GLUE_ERROR;
     if (!check_size(inst, fn, x, nx, ME_STATES, "states")) return GLUE_ERROR;
-    if (model_me_set_states(&inst->v, inst->state, x, msg)) return failed(inst, fn, msg);
+    model_me_set_states(inst->state, x);
+    me_outputs_stale(inst);
     return GLUE_OK;
 }
 

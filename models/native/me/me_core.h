@@ -19,4 +19,12 @@ GlueStatus me_get_indicators(void *c, const char *fn, double z[], size_t nz);
 GlueStatus me_get_states(void *c, const char *fn, double x[], size_t nx);
 GlueStatus me_get_nominals(void *c, const char *fn, double x[], size_t nx);
 
+/* FMI ME: outputs are functions of the time, states and inputs. The core marks them stale
+ * when an input is set after initialisation (as SetTime and SetContinuousStates do here),
+ * and refreshes them before a get returns values. */
+#define me_outputs_stale MGL_NAME(me_outputs_stale)
+#define me_refresh_outputs MGL_NAME(me_refresh_outputs)
+void me_outputs_stale(Instance *inst);
+void me_refresh_outputs(Instance *inst);
+
 #endif

@@ -17,14 +17,17 @@ typedef enum { ME_EVENT_MODE = 0, ME_CONTINUOUS_MODE = 1 } MeMode;
 
 typedef struct {
     MeMode mode;
+    int stale;          /* the outputs in Values predate the last SetTime / states / inputs */
 } MeHeader;
 
 /* Each returns 0, or non-zero with a message in msg[MESSAGE_MAX] that names the model (the
  * instance then goes to the error phase). The values in v are those the host has set; the
- * model writes its outputs there for the time and states it was given. */
-int model_me_set_time(Values *v, void *state, double t, char *msg);
+ * model writes its outputs there for the time, states and inputs it was given when
+ * model_me_outputs is called (at the next get after a change: me_core.c). */
+void model_me_set_time(void *state, double t);
 void model_me_get_states(void *state, double x[ME_STATES]);
-int model_me_set_states(Values *v, void *state, const double x[ME_STATES], char *msg);
+void model_me_set_states(void *state, const double x[ME_STATES]);
+void model_me_outputs(Values *v, void *state);
 void model_me_nominals(double x[ME_STATES]);
 int model_me_derivatives(Values *v, void *state, double dx[ME_STATES], char *msg);
 int model_me_indicators(Values *v, void *state, double z[ME_INDICATORS], char *msg);

@@ -80,10 +80,10 @@
 #define MAX_DEGREE 16
 
 /* plant_me.py */
-#define N_STATES 24
+#define N_STATES 36
 #define UNARMED 1.0   /* the indicator of the mode the mover is not in */
 /* a host at an event within this fraction of the period before the draw's time is at it (its
- * time is a sum of steps, the draw's k sample)
+ * time is a sum of steps, the draw's k period)
  */
 #define SAMPLE_SLACK 1e-06
 

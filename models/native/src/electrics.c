@@ -356,3 +356,23 @@ int current_loop_couple(CurrentLoop *cl, const double coupling[N_COILS][N_COILS]
     cl->full = 1;
     return 0;
 }
+
+void current_loop_inductance_inverse(const CurrentLoop *cl, double Linv[N_COILS][N_COILS]) {
+    double Lm[N_COILS][N_COILS];
+    if (cl->full) memcpy(Lm, cl->Lfull, sizeof Lm);
+    else inductance_matrix(cl->L, cl->M_adjacent, cl->M_outer, NULL, Lm);
+    invert(N_COILS, (const double (*)[N_COILS])Lm, Linv);
+}
+
+void current_rate(const double Linv[N_COILS][N_COILS], const double i[N_COILS],
+                  const double u[N_COILS], const double emf[N_COILS], const double R[N_COILS],
+                  double di[N_COILS]) {
+    double v[N_COILS];
+    int j, k;
+    for (j = 0; j < N_COILS; j++) v[j] = u[j] - emf[j] - R[j] * i[j];
+    for (j = 0; j < N_COILS; j++) {
+        double s = 0.0;
+        for (k = 0; k < N_COILS; k++) s += Linv[j][k] * v[k];
+        di[j] = s;
+    }
+}

@@ -49,6 +49,14 @@ void current_loop_coil_step(CurrentLoop *cl, const double u[N_COILS],
                             const double emf[N_COILS], double dt, const double R[N_COILS],
                             double i_m[N_COILS]);
 
+/* Lm^-1 of the loop's inductance matrix (Gauss-Jordan, `invert`), for current_rate */
+void current_loop_inductance_inverse(const CurrentLoop *cl, double Linv[N_COILS][N_COILS]);
+/* di/dt = Lm^-1 (u - e - R i): the coils' R-L equation current_loop_coil_step integrates by
+ * the trapezoidal rule, as a right-hand side (the plant as Model Exchange, plant_me.c) */
+void current_rate(const double Linv[N_COILS][N_COILS], const double i[N_COILS],
+                  const double u[N_COILS], const double emf[N_COILS], const double R[N_COILS],
+                  double di[N_COILS]);
+
 /* mutual inductances between coils of different units [H] (0 within a unit) */
 void unit_coupling(const MotorParams *p, int nr, int nz, double M[N_COILS][N_COILS]);
 /* the unit blocks [[L, M1, M2], ...] plus the coupling (NULL: none) */

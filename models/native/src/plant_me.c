@@ -8,20 +8,17 @@
 #include "params.h"
 
 int plant_me_support_error(const Plant *pl, char *msg) {
-    if (pl->loop_on) {
-        snprintf(msg, MESSAGE_MAX, "amplifier = 'current_loop' is a sampled PI: only the "
-                 "co-simulation plant has it (Model Exchange: amplifier = 'ideal')");
-        return 1;
-    }
-    if (pl->L != 0.0 || pl->coupled) {
-        snprintf(msg, MESSAGE_MAX, "L_coil, M_adjacent, M_outer and M_units must be 0 in Model "
-                 "Exchange (the ideal amplifier imposes the currents; their inductive voltage "
-                 "is a co-simulation plant's sample average)");
+    if (!pl->loop_on && (pl->L != 0.0 || pl->coupled)) {
+        snprintf(msg, MESSAGE_MAX, "L_coil, M_adjacent, M_outer and M_units must be 0 with "
+                 "amplifier = 'ideal' in Model Exchange (the ideal amplifier imposes the "
+                 "currents: their inductive voltage is the co-simulation plant's sample "
+                 "average); amplifier = 'current_loop' has the coil currents as states");
         return 1;
     }
     if (pl->mover.mass || pl->mover.friction) {
         snprintf(msg, MESSAGE_MAX, "the mass-properties (com, foot) and friction (mu_static) "
-                 "options are co-simulation only");
+                 "options are co-simulation only (their contact over the feet and stick-slip "
+                 "friction are modes of the mover's substep, with no plain right-hand side)");
         return 1;
     }
     return 0;
@@ -38,11 +35,14 @@ int plant_me_init(PlantME *me, double sample, char *msg) {
         return 1;
     }
     me->sample = sample;
+    me->period = pl->loop_on ? 1.0 / pl->loop.loop_rate : sample;
+    if (pl->loop_on) current_loop_inductance_inverse(&pl->loop, me->Linv);
     me->time = 0.0;
     for (j = 0; j < 6; j++) { me->x[j] = pl->mover.q[j]; me->x[6 + j] = pl->mover.qd[j]; }
     for (j = 0; j < N_COILS; j++) {
         me->x[12 + j] = pl->T[j];
-        me->i_cmd[j] = me->eps[j] = me->held[j] = 0.0;
+        me->x[24 + j] = 0.0;
+        me->i_cmd[j] = me->eps[j] = me->held[j] = me->u[j] = 0.0;
     }
     me->k_sample = 0;
     me->resting = pl->mover.contact;
@@ -54,6 +54,10 @@ int plant_me_init(PlantME *me, double sample, char *msg) {
 
 void plant_me_currents(const PlantME *me, double i[N_COILS]) {
     int j, w = me->plant.amp.width;
+    if (me->plant.loop_on) {
+        memcpy(i, me->x + 24, N_COILS * sizeof(double));
+        return;
+    }
     for (j = 0; j < N_COILS; j++) i[j] = me->i_cmd[j] * (1.0 + me->eps[w > 1 ? j : 0]);
 }
 
@@ -83,6 +87,18 @@ static void resistances(const PlantME *me, double R[N_COILS]) {
                           : pl->params.R;
 }
 
+/* wrench and s e at x with the held currents (mover_coil_outputs, as the CS plant) */
+static void coil_outputs(PlantME *me, double wrench[6], double emf[N_COILS]) {
+    Mover *mv = &me->plant.mover;
+    int j;
+    for (j = 0; j < 6; j++) { mv->q[j] = me->x[j]; mv->qd[j] = me->x[6 + j]; }
+    mover_coil_outputs(mv, wrench, emf);
+    if (me->plant.scaled) {
+        double s = scale(me);
+        for (j = 0; j < N_COILS; j++) emf[j] = s * emf[j];
+    }
+}
+
 void plant_me_derivatives(PlantME *me, double dx[N_STATES]) {
     Plant *pl = &me->plant;
     Mover *mv = &pl->mover;
@@ -101,6 +117,14 @@ void plant_me_derivatives(PlantME *me, double dx[N_STATES]) {
     } else {
         for (j = 0; j < N_COILS; j++) dx[12 + j] = 0.0;
     }
+    if (pl->loop_on) {
+        double wrench[6], emf[N_COILS], R[N_COILS];
+        coil_outputs(me, wrench, emf);
+        resistances(me, R);
+        current_rate((const double (*)[N_COILS])me->Linv, me->x + 24, me->u, emf, R, dx + 24);
+    } else {
+        for (j = 0; j < N_COILS; j++) dx[24 + j] = 0.0;
+    }
 }
 
 void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]) {
@@ -116,8 +140,8 @@ void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]) {
 }
 
 int plant_me_next_sample(const PlantME *me, double *t) {
-    if (!(me->plant.amp.size > 0)) return 0;
-    *t = (double)me->k_sample * me->sample;
+    if (!me->plant.loop_on && !(me->plant.amp.size > 0)) return 0;
+    *t = (double)me->k_sample * me->period;
     return 1;
 }
 
@@ -126,8 +150,13 @@ int plant_me_event_update(PlantME *me) {
     double t_next, x0[N_STATES];
     memcpy(x0, me->x, sizeof x0);
     while (plant_me_next_sample(me, &t_next)
-           && t_next <= me->time + SAMPLE_SLACK * me->sample) {
-        error_stream_draw(&me->plant.amp, me->eps);
+           && t_next <= me->time + SAMPLE_SLACK * me->period) {
+        if (me->plant.loop_on) {            /* the PI from the current sensed now */
+            memcpy(me->plant.loop.i, me->x + 24, sizeof me->plant.loop.i);
+            current_loop_control(&me->plant.loop, me->i_cmd, me->period, me->u);
+        } else {
+            error_stream_draw(&me->plant.amp, me->eps);
+        }
         me->k_sample++;
     }
     if (mv->z_free && !me->resting && me->x[2] - mv->z_floor <= 0.0) {
@@ -153,16 +182,13 @@ int plant_me_event_update(PlantME *me) {
 
 void plant_me_outputs(PlantME *me, double pose[6], double twist[6], double u[N_COILS],
                       double i[N_COILS], double wrench[6]) {
-    Plant *pl = &me->plant;
-    Mover *mv = &pl->mover;
-    double emf[N_COILS], R[N_COILS], s = scale(me);
+    double emf[N_COILS], R[N_COILS];
     int j;
     hold(me);
-    for (j = 0; j < 6; j++) { mv->q[j] = me->x[j]; mv->qd[j] = me->x[6 + j]; }
-    mover_coil_outputs(mv, wrench, emf);
-    mover_twist(mv, twist);
+    coil_outputs(me, wrench, emf);
+    mover_twist(&me->plant.mover, twist);
     plant_me_currents(me, i);
     resistances(me, R);
-    for (j = 0; j < N_COILS; j++) u[j] = R[j] * i[j] + (pl->scaled ? s * emf[j] : emf[j]);
+    for (j = 0; j < N_COILS; j++) u[j] = me->plant.loop_on ? me->u[j] : R[j] * i[j] + emf[j];
     for (j = 0; j < 6; j++) pose[j] = me->x[j];
 }
