@@ -49,7 +49,7 @@ T_RUN = run_time(1e-3, PAPER.tau, PAPER.g)
 
 # the attitude loops' inductive option with the coils of the realistic plant, 5 % off
 INDUCTIVE = {"L_nom": 1.575e-3, "M_adjacent_nom": -2.95e-4, "M_outer_nom": -3.98e-5,
-             "T_rate": 2e-3}
+             "T_rate": 2e-3, "coil_thermal": True}
 
 
 def settings_vector(s: ObserverSettings) -> np.ndarray:
@@ -259,7 +259,8 @@ def test_c_logic_equals_python_on_the_same_inputs(physics_lib, option):
     calibration, the solve, the corrective rise and the hover refinement. With the position
     as an input, the sensors' (x, y) moves by +-1 mm every sample (weights, patterns and the
     commutation recomputed). With the inductive option the plant's coils have L and M (the
-    ideal amplifier's L di/dt) and the attitude rates are low-passed."""
+    ideal amplifier's L di/dt), the attitude rates are low-passed and each coil's R comes
+    from the thermal model."""
     attitude = option != "none"
     extra = {"attitude": {"attitude": True, "t_still": 2e-3},
              "stage": {"attitude": True, "t_still": 5e-3, "identify_mass": True,

@@ -48,7 +48,9 @@ from .controller import DESCENDING, HOVERING, LANDED, RISING
 from .limits import I_MAX, check_limit, limit_command
 from .noise import STREAMS, ErrorStream
 from .params import PAPER, PAPER_SCENARIO
+from .plant import ThermalOptions
 from .power import ADC_BITS_MAX
+from .thermal import T_REF
 
 PHASES = (-4 * math.pi / 3, 0.0, 4 * math.pi / 3)
 AC = (0, 1, 2, 6, 7, 8)        # lift coils (units A and C)
@@ -132,6 +134,11 @@ class ObserverSettings(NamedTuple):
     M_adjacent_nom: float = 0.0             # [H] assumed mutual inductances within a unit
     M_outer_nom: float = 0.0
     T_rate: float = 0.0                     # [s] low-pass of the attitude rates (0: none)
+    coil_thermal: bool = False              # each coil's R from a thermal model (attitude)
+    alpha_R: float = ThermalOptions.alpha_R  # [1/K] the model's copper coefficient
+    C_th: float = ThermalOptions.C_th       # [J/K] its heat capacity per coil
+    R_th: float = ThermalOptions.R_th       # [K/W] its thermal resistance to the mover's body
+    T_mover: float = ThermalOptions.T_mover  # [K] the mover body's temperature it assumes
 
 
 def _finite(name, v, positive):
@@ -150,14 +157,15 @@ def check_settings(s: ObserverSettings) -> None:
     for name in ("T_settle", "meas_err", "t_still", "offset_u", "offset_i", "T_cal", "L_nom",
                  "T_rate"):
         _finite(name, getattr(s, name), False)
-    for name in ("f_att", "Ixx", "Iyy", "Izz", "T_mass", "T_correct"):
+    for name in ("f_att", "Ixx", "Iyy", "Izz", "T_mass", "T_correct", "C_th", "R_th",
+                 "T_mover"):
         _finite(name, getattr(s, name), True)
 
     for name in ("K_f0", "K3"):
         v = getattr(s, name)
         if not (math.isfinite(v) and v != 0):
             raise ValueError(f"parameter {name} = {v!r} must be finite and non-zero")
-    for name in ("K2", "x_hat", "y_hat", "M_adjacent_nom", "M_outer_nom"):
+    for name in ("K2", "x_hat", "y_hat", "M_adjacent_nom", "M_outer_nom", "alpha_R"):
         if not math.isfinite(getattr(s, name)):
             raise ValueError(f"parameter {name} = {getattr(s, name)!r} is not a finite number")
     if not s.z_approach < s.z_ce:
@@ -306,15 +314,16 @@ class AttitudeObserver:
         self.e_f = [0.0, 0.0, 0.0]        # e low-passed over T_rate
         self.i_prev = [0.0] * 12          # the currents read at the sample before
 
-    def update(self, u, i, R_hat: float, h: float, clipped=None) -> None:
-        """clipped (12, or None): the channels whose u or i reading sat at its ADC's rail;
+    def update(self, u, i, R, h: float, clipped=None) -> None:
+        """R (12): each coil's resistance. clipped (12, or None): the channels whose u or i
+        reading sat at its ADC's rail;
         a pattern reading one of them keeps its last EMF over the sample (the clipped part
         of a transient's L di/dt would otherwise stay in psi)."""
         for a in range(3):
             P = self.P[a]
             e = 0.0
             for j in range(12):
-                e += P[j] * (u[j] - R_hat * i[j])
+                e += P[j] * (u[j] - R[j] * i[j])
             if self.LP is not None:
                 LP, eL = self.LP[a], 0.0
                 for j in range(12):
@@ -444,6 +453,14 @@ class ObserverLogic:
         self.w3_on = False                # the hover window: A, B, T, start speed
         self.w3 = [0.0, 0.0, 0.0, 0.0]
         self._i = [0.0] * 12
+        # the coils' thermal model (coil_thermal): T_j = T_mover + T_dx E + D_j, D_j the
+        # heating's response, E = e^{-t/(R_th C_th)}, T_dx = T(0) - T_mover from R_hat
+        self.D = [0.0] * 12
+        self.E = 1.0
+        self.T_dx = 0.0
+        self.th_sums = [0.0, 0.0]         # the hold's sum D i^2, sum E i^2 (A, C)
+        self.R_coil = [s.R_nom] * 12      # each coil's R the attitude observer uses
+        self.th_known = False             # T_dx identified (at lift-off, with R_hat)
 
     # --- helpers ------------------------------------------------------------------------
     def _currents_for(self, F: float, z_hat: float, K: float) -> list[float]:
@@ -471,6 +488,13 @@ class ObserverLogic:
         Sui, Sii, Sic, Scc = self.sums
         if Sii > 0.0:
             ob.R_hat = Sui / Sii
+            if s.coil_thermal:
+                # the hold's i^2-weighted mean temperature from R_hat, less the model's
+                # heating then, over the decay then: the coils' common start temperature
+                T_mean = T_REF + (ob.R_hat / s.R_nom - 1.0) / s.alpha_R
+                self.T_dx = (T_mean - s.T_mover - self.th_sums[0] / Sii) / (self.th_sums[1]
+                                                                             / Sii)
+                self.th_known = True
         if Scc > 0.0:
             self.gain = Sic / Scc
         # z ~ (t - t0)^3 past lift-off: half the time to z_lift to reach z_lift / 8
@@ -595,6 +619,22 @@ class ObserverLogic:
             self.cal = [self.cal_sum[j] / self.n_cal_sum for j in range(24)]
             self.calibrated = True
 
+    def _coil_temperatures(self, i, h: float):
+        """One sample of the coils' thermal model (thermal.py's, with the Joule heat of the
+        currents read): D_j <- D_j + (R_j i_j^2 R_th - D_j)(1 - e^{-h/tau}), E decays; then
+        each coil's R for the next sample (R_hat until its temperature is known)."""
+        s = self.s
+        a = -math.expm1(-h / (s.R_th * s.C_th))
+        for j in range(12):
+            self.D[j] += (self.R_coil[j] * (i[j] * i[j]) * s.R_th - self.D[j]) * a
+        self.E -= self.E * a
+        for j in range(12):
+            if self.th_known:
+                T = s.T_mover + self.T_dx * self.E + self.D[j]
+                self.R_coil[j] = s.R_nom * (1.0 + s.alpha_R * (T - T_REF))
+            else:
+                self.R_coil[j] = self.obs.R_hat
+
     def _rise_excess(self, K: float, h: float) -> float:
         """g T1 + v_b - v_a of the rise's window for the force constant K; the start's
         mean speed is its midpoint's + (d h)^2 / 24 jerk (the planned one)."""
@@ -678,7 +718,12 @@ class ObserverLogic:
             i = [i[j] - self.cal[12 + j] for j in range(12)]
         ob.update(u, i, h)
         if s.attitude:
-            self.att.update(u, i, ob.R_hat, h, clipped)
+            if s.coil_thermal:
+                self._coil_temperatures(i, h)
+                R_att = self.R_coil
+            else:
+                R_att = [ob.R_hat] * 12
+            self.att.update(u, i, R_att, h, clipped)
         i_prev = self._i
         ph = self.phase
         if ph == RAMP and 0.5 * s.T_hold <= t - self.t0 < s.T_hold:   # steady current
@@ -689,6 +734,12 @@ class ObserverLogic:
                 Sic += i[j] * i_prev[j]
                 Scc += i_prev[j] * i_prev[j]
             self.sums = [Sui, Sii, Sic, Scc]
+            if s.coil_thermal:
+                SD, SE = self.th_sums
+                for j in AC:
+                    SD += self.D[j] * (i[j] * i[j])
+                    SE += self.E * (i[j] * i[j])
+                self.th_sums = [SD, SE]
         self.z, self.v = ob.z_hat(), ob.v_hat()
         if (ph == RISE and s.identify and not s.identify_mass and not self.win_done
                 and self.z >= s.z_lift):
@@ -721,6 +772,11 @@ class ObserverLogic:
             elif levitate:
                 self._start_rise(t, 0.0, 0.0)
         elif ph == RAMP:
+            if s.attitude:
+                # still on its face until lift-off: no roll, pitch (nor their torques), and
+                # no flux of the R_hat i error before R_hat is identified at lift-off
+                self.att.psi[0] = self.att.psi[1] = 0.0
+                self.theta[0] = self.theta[1] = self.omega[0] = self.omega[1] = 0.0
             if self.t_q < 0.0 and 8.0 * self.z >= s.z_lift:
                 self.t_q = t
             if self.z >= s.z_lift:

@@ -22,6 +22,8 @@ static ObserverSettings settings_of(const double *p) {
     s.t_still = p[40]; s.identify_mass = p[41] != 0; s.T_mass = p[42]; s.T_correct = p[43];
     s.offset_u = p[44]; s.offset_i = p[45]; s.T_cal = p[46];
     s.L_nom = p[47]; s.M_adjacent_nom = p[48]; s.M_outer_nom = p[49]; s.T_rate = p[50];
+    s.coil_thermal = p[51] != 0; s.alpha_R = p[52]; s.C_th = p[53]; s.R_th = p[54];
+    s.T_mover = p[55];
     return s;
 }
 

@@ -48,7 +48,9 @@ int observer_check(const ObserverSettings *s, char *msg) {
         check_non_negative("L_nom", s->L_nom, msg) ||
         check_non_negative("T_rate", s->T_rate, msg) ||
         check_finite("M_adjacent_nom", s->M_adjacent_nom, msg) ||
-        check_finite("M_outer_nom", s->M_outer_nom, msg))
+        check_finite("M_outer_nom", s->M_outer_nom, msg) ||
+        check_positive("C_th", s->C_th, msg) || check_positive("R_th", s->R_th, msg) ||
+        check_positive("T_mover", s->T_mover, msg) || check_finite("alpha_R", s->alpha_R, msg))
         return 1;
     if (!(s->z_approach < s->z_ce))
         return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_approach",
@@ -148,11 +150,11 @@ static void att_init(AttitudeObserver *o, const double P[3][12], const double G[
 /* clipped (or NULL): the channels whose u or i reading sat at its ADC's rail; a pattern
  * reading one of them keeps its last EMF over the sample */
 static void att_update(AttitudeObserver *o, const double u[12], const double i[12],
-                       double R_hat, double h, const int *clipped) {
+                       const double R[12], double h, const int *clipped) {
     int a, j;
     for (a = 0; a < 3; a++) {
         double e = 0.0;
-        for (j = 0; j < 12; j++) e += o->P[a][j] * (u[j] - R_hat * i[j]);
+        for (j = 0; j < 12; j++) e += o->P[a][j] * (u[j] - R[j] * i[j]);
         if (o->inductive) {     /* the pattern's own L di/dt off (the measured currents) */
             double eL = 0.0;
             for (j = 0; j < 12; j++) eL += o->LP[a][j] * (i[j] - o->i_prev[j]);
@@ -355,6 +357,14 @@ void observer_reset(ObserverLogic *lg) {
     lg->win_s = 0.0;
     lg->t_q = -1.0;
     for (j = 0; j < 12; j++) lg->i[j] = 0.0;
+    for (j = 0; j < 12; j++) {
+        lg->D[j] = 0.0;
+        lg->R_coil[j] = s->R_nom;
+    }
+    lg->E = 1.0;
+    lg->T_dx = 0.0;
+    lg->th_sums[0] = lg->th_sums[1] = 0.0;
+    lg->th_known = 0;
 }
 
 static void currents_for(const ObserverLogic *lg, double F, double z_hat, double K,
@@ -413,11 +423,36 @@ static void start_approach(ObserverLogic *lg, double t, double z0, int armed) {
     lg->armed = armed;
 }
 
+/* one sample of the coils' thermal model; then each coil's R for the next sample */
+static void coil_temperatures(ObserverLogic *lg, const double i[12], double h) {
+    const ObserverSettings *s = &lg->s;
+    double a = -expm1(-h / (s->R_th * s->C_th));
+    int j;
+    for (j = 0; j < 12; j++) lg->D[j] += (lg->R_coil[j] * (i[j] * i[j]) * s->R_th - lg->D[j]) * a;
+    lg->E -= lg->E * a;
+    for (j = 0; j < 12; j++) {
+        if (lg->th_known) {
+            double T = s->T_mover + lg->T_dx * lg->E + lg->D[j];
+            lg->R_coil[j] = s->R_nom * (1.0 + s->alpha_R * (T - T_REF));
+        } else {
+            lg->R_coil[j] = lg->obs.R_hat;
+        }
+    }
+}
+
 static void identify(ObserverLogic *lg, double t, double h) {
     const ObserverSettings *s = &lg->s;
     FluxObserver *ob = &lg->obs;
     double t_lift, F0;
-    if (lg->sums[1] > 0.0) ob->R_hat = lg->sums[0] / lg->sums[1];
+    if (lg->sums[1] > 0.0) {
+        ob->R_hat = lg->sums[0] / lg->sums[1];
+        if (s->coil_thermal) {   /* the coils' common start temperature from R_hat */
+            double T_mean = T_REF + (ob->R_hat / s->R_nom - 1.0) / s->alpha_R;
+            lg->T_dx = (T_mean - s->T_mover - lg->th_sums[0] / lg->sums[1]) /
+                       (lg->th_sums[1] / lg->sums[1]);
+            lg->th_known = 1;
+        }
+    }
     if (lg->sums[3] > 0.0) lg->gain = lg->sums[2] / lg->sums[3];
     /* z ~ (t - t0)^3 past lift-off: half the time to z_lift to reach z_lift / 8 */
     t_lift = lg->t_q >= 0.0 ? 2.0 * lg->t_q - t : t;
@@ -712,7 +747,16 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
         }
     }
     flux_update(ob, u, i, h);
-    if (s->attitude) att_update(&lg->att, u, i, ob->R_hat, h, any_clip ? clipped : NULL);
+    if (s->attitude) {
+        double R_att[12];
+        if (s->coil_thermal) {
+            coil_temperatures(lg, i, h);
+            memcpy(R_att, lg->R_coil, sizeof R_att);
+        } else {
+            for (j = 0; j < 12; j++) R_att[j] = ob->R_hat;
+        }
+        att_update(&lg->att, u, i, R_att, h, any_clip ? clipped : NULL);
+    }
     memcpy(i_prev, lg->i, sizeof i_prev);
     ph = lg->phase;
     if (ph == OBS_RAMP && 0.5 * s->T_hold <= t - lg->t0 && t - lg->t0 < s->T_hold) {
@@ -723,6 +767,12 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             lg->sums[2] += i[c] * i_prev[c];
             lg->sums[3] += i_prev[c] * i_prev[c];
         }
+        if (s->coil_thermal)
+            for (j = 0; j < 6; j++) {
+                int c = AC[j];
+                lg->th_sums[0] += lg->D[c] * (i[c] * i[c]);
+                lg->th_sums[1] += lg->E * (i[c] * i[c]);
+            }
     }
     lg->z = flux_z_hat(ob);
     lg->v = flux_v_hat(ob);
@@ -761,6 +811,10 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             start_rise(lg, t, 0.0, 0.0);
         }
     } else if (ph == OBS_RAMP) {
+        if (s->attitude) {   /* on its face until lift-off: no roll, pitch (R_hat not yet known) */
+            lg->att.psi[0] = lg->att.psi[1] = 0.0;
+            lg->theta[0] = lg->theta[1] = lg->omega[0] = lg->omega[1] = 0.0;
+        }
         if (lg->t_q < 0.0 && 8.0 * lg->z >= s->z_lift) lg->t_q = t;
         if (lg->z >= s->z_lift) {
             identify(lg, t, h);

@@ -28,6 +28,8 @@ typedef struct {
     double offset_u, offset_i, T_cal;   /* per-channel offsets' half-widths; calibration */
     double L_nom, M_adjacent_nom, M_outer_nom;  /* assumed inductances (0: no L di/dt term) */
     double T_rate;             /* low-pass of the attitude rates (0: none) */
+    int coil_thermal;          /* each coil's R from a thermal model (attitude) */
+    double alpha_R, C_th, R_th, T_mover;
 } ObserverSettings;
 
 /* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw); LP: the patterns' L P
@@ -80,6 +82,9 @@ typedef struct {
     double cal[24], cal_sum[24]; /* the offsets calibrated at rest (u, i) */
     int n_cal, n_cal_sum, calibrated;
     double x_pos, y_pos;         /* the commutation's (x, y) */
+    /* the coils' thermal model: T_j = T_mover + T_dx E + D_j (observer.py) */
+    double D[12], E, T_dx, th_sums[2], R_coil[12];
+    int th_known;
     double theta[3], omega[3];   /* estimated roll, pitch, yaw [rad] and rates [rad/s] */
 } ObserverLogic;
 
