@@ -8,8 +8,10 @@ from interface import DOFS, GEOMETRY
 
 from maglev.domain import current_error
 from maglev.dynamics import Body
+from maglev.noise import STREAMS
 from maglev.params import MotorParams
 from maglev.plant import LoopOptions, Plant, ThermalOptions
+from maglev.power import reading_offsets
 
 
 class MaglevPlanarMotor(Fmi2Slave):
@@ -40,6 +42,9 @@ class MaglevPlanarMotor(Fmi2Slave):
                                amplifier=self.choice("amplifier"), M_adjacent=self.M_adjacent,
                                M_outer=self.M_outer, loop=loop, temps=temps,
                                M_units=self.M_units, h_max=self.h_max)
+            self.offsets = reading_offsets(12, self.offset_u, self.offset_i,
+                                           self.offset_u_common, self.seed,
+                                           STREAMS["plant_offset"])
         except ValueError as e:
             fail("MaglevPlanarMotor", str(e))
         why = self.plant.domain_error()
@@ -62,8 +67,12 @@ class MaglevPlanarMotor(Fmi2Slave):
         mv = p.mover
         self._pose[:] = mv.q.tolist()
         self._rates[:] = mv.twist().tolist()
-        self._u[:] = p.u.tolist()
-        self._i[:] = p.i.tolist()
+        if self.offsets is None:
+            self._u[:] = p.u.tolist()
+            self._i[:] = p.i.tolist()
+        else:       # the drives' readings (maglev.power.reading_offsets)
+            self._u[:] = (p.u + self.offsets[0]).tolist()
+            self._i[:] = (p.i + self.offsets[1]).tolist()
         self._wrench[:] = p.wrench.tolist()
         self.contact = p.contact
         self.v_impact = mv.v_impact

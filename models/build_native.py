@@ -62,7 +62,7 @@ PLATFORMS3 = {"linux64": "x86_64-linux", "win64": "x86_64-windows"}   # FMI 3 bi
 # the physics files each model needs besides its own file and the glue
 PHYSICS_FILES = {
     "MaglevPlanarMotor": ["params.c", "noise.c", "wrench.c", "dynamics.c", "electrics.c",
-                          "thermal.c", "domain.c", "plant.c", "../ranges.c"],
+                          "thermal.c", "domain.c", "plant.c", "power.c", "../ranges.c"],
     "PowerEstimator": ["params.c", "noise.c", "power.c", "../ranges.c"],
     "FalseGapController": ["params.c", "commutation.c", "strategy.c", "limits.c",
                            "controller.c", "../controller_ports.c", "../ranges.c"],

@@ -319,6 +319,8 @@ def _plant() -> Interface:
     v += _electrics_and_temperatures()
     v += _field_and_coils()
     v += _mass_properties()
+    v += _reading_offsets("the u_* and i_meas_* outputs as the drives read them (the current "
+                          "loop's own sensing: offset_err)")
     v += _coil_group("i_cmd", "input", "i_", COILS, "commanded current of coil")
     v += _group("pose", "output", DOFS, ("m",) * 3 + ("rad",) * 3,
                 [f"mover pose (ZYX angles): {d}" for d in DOFS])

@@ -18,7 +18,7 @@ import ctypes
 import numpy as np
 import pytest
 from helpers import Host, arr, ptr
-from tolerances import METER_ULPS, assert_close_rel, column_scale
+from tolerances import METER_ULPS, STEP_ULPS, assert_close_rel, column_scale
 
 from maglev import noise
 from maglev.params import PAPER, PAPER_SCENARIO
@@ -242,3 +242,60 @@ def test_the_estimators_power_error_is_the_offsets_by_hand():
     assert P_elec - exact[1] == pytest.approx(0.042012, abs=64 * 2.2e-16 * 40)
     assert P_R - exact[2] == pytest.approx(0.018006 * PAPER.R, abs=64 * 2.2e-16 * 40)
     assert P_z == pytest.approx(P_elec - P_R, abs=0)
+
+
+PLANT_OFFSETS = {"offset_u": 2e-3, "offset_i": 1e-3, "offset_u_common": -5e-4, "seed": 3}
+
+
+def plant_readings(path, n: int = 40, **values) -> np.ndarray:
+    """u_* and i_meas_* of a resting plant fed 1.5 A on A1..A3 and -1.5 A on C1..C3 (less
+    than its weight), after each of n steps: (n, 24)."""
+    host = Host(path)
+    host.init(**values)
+    coils = [f"{u}{j}" for u in "ABCD" for j in (1, 2, 3)]
+    cmd = [host.vr[f"i_{c}"].valueReference for c in coils]
+    out = [host.vr[f"u_{c}"].valueReference for c in coils] + \
+        [host.vr[f"i_meas_{c}"].valueReference for c in coils]
+    rows = []
+    for _ in range(n):
+        host.fmu.setReal(cmd, [1.5] * 3 + [0.0] * 3 + [-1.5] * 3 + [0.0] * 3)
+        host.run(1)
+        rows.append(host.fmu.getReal(out))
+    host.fmu.terminate()
+    host.fmu.freeInstance()
+    return np.array(rows)
+
+
+def test_the_plants_readings_carry_their_offsets_in_both_flavours(python_fmus, native_fmus):
+    """The plant's u_* and i_meas_* (what the drives read) with reading offsets: each output
+    is the offset-free one plus its channel's offset, written out here from the generator
+    (stream plant_offset: u channels first, then i); the offsets are added last, so the
+    difference is the offset to one rounding of the reading (1 ulp of its largest |value|).
+    Both flavours agree as their plants do (STEP_ULPS of each group's scale)."""
+    r = noise.uniforms(noise.generator(3, noise.STREAMS["plant_offset"]).random_raw(24))
+    want = np.concatenate([2e-3 * (2.0 * r[:12] - 1.0) - 5e-4, 1e-3 * (2.0 * r[12:] - 1.0)])
+    runs = {}
+    for flavour, fmus in (("python", python_fmus), ("native", native_fmus)):
+        on = plant_readings(fmus["MaglevPlanarMotor"], **PLANT_OFFSETS)
+        off = plant_readings(fmus["MaglevPlanarMotor"], seed=3)
+        for j in range(24):
+            assert_close_rel(on[:, j] - off[:, j], np.full(len(on), want[j]), 1,
+                             np.abs(off[:, j]).max() + abs(want[j]), f"{flavour} channel {j}")
+        runs[flavour] = on
+    for sl in (slice(0, 12), slice(12, 24)):
+        assert_close_rel(runs["native"][:, sl], runs["python"][:, sl], STEP_ULPS,
+                         np.abs(runs["python"][:, sl]).max(), "native vs pythonfmu readings")
+
+
+@pytest.mark.parametrize("name, value, text", [
+    ("offset_u", -1e-3, "parameter offset_u = -0.001 must be a finite number >= 0"),
+    ("offset_u_common", float("nan"), "parameter offset_u_common = nan is not a finite number")])
+@pytest.mark.parametrize("model", ["MaglevPlanarMotor", "PowerEstimator"])
+def test_bad_offsets_are_refused_alike_by_both_flavours(python_fmus, native_fmus, model, name,
+                                                        value, text):
+    for fmus in (python_fmus, native_fmus):
+        h = Host(fmus[model])
+        with pytest.raises(Exception, match=r"status 3 \(error\)"):
+            h.init(**{name: value})
+        assert any(f"{model}: {text}" in m for s, m in h.messages if s == 3), h.messages
+        h.fmu.freeInstance()

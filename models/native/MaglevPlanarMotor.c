@@ -6,18 +6,21 @@
 #include "domain.h"
 #include "model.h"
 #include "plant.h"
+#include "power.h"
 #include "ranges.h"
 
-typedef struct { Plant plant; } State;
+typedef struct { Plant plant; ReadingOffsets offsets; } State;
 const size_t MODEL_STATE_SIZE = sizeof(State);
 
-static void publish(Values *v, Plant *pl) {
+static void publish(Values *v, State *s) {
+    Plant *pl = &s->plant;
     double twist[6];
     mover_twist(&pl->mover, twist);
     memcpy(&v->r[GROUP_pose], pl->mover.q, sizeof pl->mover.q);
     memcpy(&v->r[GROUP_rates], twist, sizeof twist);
     memcpy(&v->r[GROUP_u], pl->u, sizeof pl->u);
     memcpy(&v->r[GROUP_i], pl->i, sizeof pl->i);
+    reading_offsets_apply(&s->offsets, 12, &v->r[GROUP_u], &v->r[GROUP_i]);   /* the drives' */
     memcpy(&v->r[GROUP_wrench], pl->wrench, sizeof pl->wrench);
     v->i[VR_contact] = plant_contact(pl);
     v->r[VR_v_impact] = pl->mover.v_impact;
@@ -72,7 +75,9 @@ int model_initialize(Values *v, void *state, char *msg) {
                                 why) ||
         plant_init(&s->plant, &p, &b, &v->r[VR_x0], &o, why) ||
         mover_set_mass(&s->plant.mover, com, foot, why) ||
-        mover_set_friction(&s->plant.mover, v->r[VR_mu_static], v->r[VR_mu_kinetic], why)) {
+        mover_set_friction(&s->plant.mover, v->r[VR_mu_static], v->r[VR_mu_kinetic], why) ||
+        reading_offsets_init(&s->offsets, 12, v->r[VR_offset_u], v->r[VR_offset_i],
+                             v->r[VR_offset_u_common], o.seed, STREAM_PLANT_OFFSET, why)) {
         snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotor: %s", why);
         return 1;
     }
@@ -83,7 +88,7 @@ int model_initialize(Values *v, void *state, char *msg) {
         return 1;
     }
     if (check_ranges(v, msg)) return 1;
-    publish(v, &s->plant);
+    publish(v, s);
     return 0;
 }
 
@@ -100,7 +105,7 @@ int model_do_step(Values *v, void *state, double t, double h, char *msg) {
     if (domain_current_error(&v->r[GROUP_i_cmd], why) || plant_step_error(&s->plant, h, why))
         return step_failed(msg, t, why);
     plant_step(&s->plant, &v->r[GROUP_i_cmd], h);
-    publish(v, &s->plant);
+    publish(v, s);
     if (plant_domain_error(&s->plant, why))    /* src/domain.c: where the model holds */
         return step_failed(msg, t + h, why);
     return 0;
