@@ -16,7 +16,9 @@ a fresh output directory:
   pythonfmu FMUs (models.build.build_all in a fresh interpreter); target: worker no slower.
 
 The time is that of cosim.sweep.run_sweep (the cases run and the table written; the
-scenario's checks before it are the same in both modes and left out). Prints each run, the
+scenario's checks before it are the same in both modes and left out; on Linux a local
+worker sweep forks its workers from a fork server of the sweep process, warm from those
+checks, inside the time: cosim/sweep/forkserver.py). Prints each run, the
 median cases per second of each mode and the median of the per-round ratios (with min and
 max), the median time per case seen by the sweep (process_time_s: a process's start-up
 included in the process mode, a worker's only in its first case), and whether every run

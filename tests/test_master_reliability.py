@@ -383,6 +383,15 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+def _descendants(pid: int) -> list[int]:
+    """Children, grandchildren, ...: a local sweep's workers are its fork server's children
+    (cosim/sweep/forkserver.py)."""
+    out = []
+    for k in _children(pid):
+        out += [k, *_descendants(k)]
+    return out
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -411,7 +420,7 @@ def _stepping(pid: int) -> bool:
 def _wait_for_cases(p, n, timeout=60.0) -> list[int]:
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        kids = [k for k in _children(p.pid) if _stepping(k)]
+        kids = [k for k in _descendants(p.pid) if _stepping(k)]
         if len(kids) >= n:
             return kids
         time.sleep(0.05)
@@ -441,7 +450,7 @@ def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, s
     while not (cases.is_file() and cases.read_text().count("\n") >= 2):
         assert p.poll() is None and time.monotonic() - t0 < 60
         time.sleep(0.02)
-    kids = _children(p.pid)
+    kids = _descendants(p.pid)
     p.send_signal(sig)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 1, err

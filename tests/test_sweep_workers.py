@@ -204,3 +204,37 @@ def test_a_worker_is_retired_after_its_share_of_cases(sleeper, tmp_path, monkeyp
     finally:
         sweep.close_workers()
     assert pids[0] and pids[1] == [] and pids[2] and pids[2] != pids[0]
+
+
+def test_a_local_sweep_forks_warm_workers_that_hold_none_of_its_files(sleeper, tmp_path):
+    """start_warm (what run_local does first, on Linux): the workers are forked from a fork
+    server, give a process's records, hold none of the sweep's open files (its lock, its
+    cases.jsonl) and end with it; a worker killed idle is replaced by another fork."""
+    from cosim.sweep.forkserver import ForkedProc
+
+    spec = case_spec(sleeper_scenario(sleeper, tmp_path))
+    held = open(tmp_path / "held.txt", "w")          # as the sweep's lock and records are
+    try:
+        sweep.workers.start_warm(spec)
+        [server] = sweep.workers._SERVERS.values()
+        first = sweep.run_in_worker(spec)
+        [w] = sweep.workers._IDLE
+        assert isinstance(w.proc, ForkedProc)
+        assert Path(f"/proc/{w.proc.pid}/status").read_text().count(
+            f"PPid:\t{server.pid}\n") == 1                 # a child of the server
+        for pid in (server.pid, w.proc.pid):
+            fds = [os.readlink(p) for p in Path(f"/proc/{pid}/fd").iterdir()]
+            assert str(tmp_path / "held.txt") not in fds
+        alone = sweep.run_in_subprocess(spec)
+        assert {k: v for k, v in first.items() if k not in TIMING} == \
+            {k: v for k, v in alone.items() if k not in TIMING}
+        os.kill(w.proc.pid, signal.SIGKILL)
+        assert w.proc.wait() == -signal.SIGKILL
+        assert sweep.run_in_worker(spec)["status"] == "ok"
+        assert isinstance(sweep.workers._IDLE[0].proc, ForkedProc)
+        pids = [server.pid, sweep.workers._IDLE[0].proc.pid]
+    finally:
+        held.close()
+        sweep.close_workers()
+    assert not sweep.workers._IDLE and not sweep.workers._SERVERS
+    assert not [p for p in pids if Path(f"/proc/{p}").exists()]

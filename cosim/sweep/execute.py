@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from ..errors import BadInput, Issue
 from .case import MARK
 from .procs import crashed, forget, kill_live, start_case_process, timed_out
-from .workers import close_workers, run_in_worker
+from .workers import close_workers, run_in_worker, start_warm
 
 if TYPE_CHECKING:
     from .cases import Case
@@ -67,6 +67,8 @@ def run_local(spec: SweepSpec, todo: list[Case], workers: int, finish,
     pool = ThreadPoolExecutor(max_workers=max(1, workers))
     run = runner(isolation)
     futs: dict = {}
+    if isolation == "worker" and todo:
+        start_warm(spec.case_spec(todo[0]))
     try:
         futs = {pool.submit(run, spec.case_spec(c), spec.timeout): c for c in todo}
         for fut in as_completed(futs):

@@ -34,6 +34,12 @@ def start_case_process(spec: dict, *args: str) -> subprocess.Popen:
     return proc
 
 
+def track(proc) -> None:
+    """Register a live case process started otherwise (a forked worker)."""
+    with _LIVE_LOCK:
+        _LIVE.add(proc)
+
+
 def forget(proc: subprocess.Popen) -> None:
     with _LIVE_LOCK:
         _LIVE.discard(proc)

@@ -1,6 +1,8 @@
 """Long-lived case workers: `python -m cosim.sweep --worker` processes that run many
 cases each (the imports done and the FMUs unzipped and their libraries loaded once; a fresh
-FMU instance per case), so that a sweep of short cases is not mostly process start-up.
+FMU instance per case), so that a sweep of short cases is not mostly process start-up. On
+Linux a local sweep forks them from a fork server (cosim/sweep/forkserver.py, start_warm):
+warm from the first case on (the sweep's imports, compiled schema and model descriptions).
 
 Each case still runs in a process apart from the sweep: a case that crashes its worker
 (segfault, abort) or outlives the timeout (the worker is killed) fails with the same record
@@ -23,8 +25,9 @@ import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
+from . import forkserver
 from .case import BEGIN, MARK
-from .procs import crashed, forget, start_case_process, timed_out
+from .procs import crashed, forget, start_case_process, timed_out, track
 
 STDERR_KEEP = 50            # lines of a case's stderr kept for its crash record
 # A worker is retired after this many cases: pythonfmu instances are never freed
@@ -38,11 +41,44 @@ CASES_PER_WORKER = 100
 _SPAWNER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cosim-sweep-spawner")
 _IDLE: list[Worker] = []
 _IDLE_LOCK = threading.Lock()
+_SERVERS: dict[tuple, forkserver.ForkServer] = {}     # key -> fork server (start_warm)
 
 
 def _key(spec: dict) -> tuple:
     """What a worker is started with: cases of another key need another worker."""
     return spec.get("cwd"), tuple(spec.get("pythonpath") or ())
+
+
+def _start(spec: dict):
+    """A worker process: forked by the fork server of its key, else a fresh interpreter."""
+    server = _SERVERS.get(_key(spec))
+    if server is not None:
+        try:
+            proc = server.fork()
+            track(proc)
+            return proc
+        except OSError:            # the server is gone: a fresh interpreter then
+            pass
+    return start_case_process(spec, "--worker")
+
+
+def start_warm(spec: dict) -> None:
+    """Start the fork server of this case's key, when this process can be its template: a
+    local sweep on Linux whose cases run in this working directory with this sys.path (the
+    checks done, so its imports and model descriptions are warm). Ended by close_workers."""
+    import os
+    import sys
+
+    key = _key(spec)
+    if key in _SERVERS or not forkserver.available():
+        return
+    cwd, paths = key
+    if cwd != os.getcwd() or not set(paths) <= set(sys.path) | {os.getcwd()}:
+        return
+    from .. import native_loop
+
+    native_loop.library()             # the C loop loaded (compiled if need be) for them all
+    _SERVERS[key] = _SPAWNER.submit(forkserver.ForkServer).result()
 
 
 class Worker:
@@ -51,7 +87,7 @@ class Worker:
 
     def __init__(self, spec: dict):
         self.key = _key(spec)
-        self.proc = _SPAWNER.submit(start_case_process, spec, "--worker").result()
+        self.proc = _SPAWNER.submit(_start, spec).result()
         self.lines: queue.Queue = queue.Queue()
         self.stderr: deque[str] = deque(maxlen=STDERR_KEEP)
         self.untaken: dict | None = None    # its end, when it ended before taking a case
@@ -161,9 +197,11 @@ def run_in_worker(spec: dict, timeout: float | None = None) -> dict:
 
 
 def close_workers() -> None:
-    """End the idle workers of this process (at the end of a sweep)."""
+    """End the idle workers of this process (at the end of a sweep), then the fork servers."""
     with _IDLE_LOCK:
         idle = list(_IDLE)
         _IDLE.clear()
     for w in idle:
         w.close()
+    while _SERVERS:
+        _SERVERS.popitem()[1].close()
