@@ -189,21 +189,32 @@ def plant_run_both(lib, params, free, cur, q0=(0.0,) * 6):
     return out, py
 
 
-@pytest.mark.parametrize("options,free", [
-    (dict(field_model="halbach", halbach_order=9), (True, False, True, False, False, False)),
-    (dict(field_model="halbach", halbach_order=5), (False, False, True, True, True, True)),
-    (dict(), (False, False, True, True, True, True))])
-def test_plant_runs_equal_python(lib, options, free):
+ROT = (False, False, True, True, True, True)
+
+
+@pytest.mark.parametrize("options,free,q0", [
+    (dict(field_model="halbach", halbach_order=9), (True, False, True, False, False, False),
+     (0.001, 0.0, 0.0, 0.0, 0.0, 0.0)),
+    (dict(field_model="halbach", halbach_order=5), ROT, (0.001, 0.0, 0.0, 0.0, 0.0, 0.0)),
+    (dict(), ROT, (0.001, 0.0, 0.0, 0.0, 0.0, 0.0)),
+    (dict(field_model="halbach", halbach_order=5), ROT, (0.0, 0.0, 0.0, 1e-3, -1e-3, 0.0)),
+    (dict(coil_model="turns"), (False, False, True, True, True, False),
+     (0.0, 0.0, 0.0, 1e-3, 5e-4, 0.0))])
+def test_plant_runs_equal_python(lib, options, free, q0):
     """Whole runs through the fast paths (x free: the tables; rotations free with one
-    amplifier error per coil: a basis kept or rebuilt): C equals Python bit for bit."""
+    amplifier error per coil: the tilting basis, from level or from an initial roll and
+    pitch of 1 mrad, which the mover really turns away from): C equals Python bit for
+    bit."""
     from maglev.commutation import coil_currents
 
     params = PAPER.with_(**options)
     base = coil_currents(PAPER.m * PAPER.g, 0.8e-3, 0.0, 0.0, PAPER.tau, PAPER.K_f0,
                          PAPER.K2, PAPER.K3)
     cur = np.vstack([np.tile(base * 1.02, (300, 1)), np.zeros((300, 12))])
-    c, py = plant_run_both(lib, params, free, cur, (0.001, 0.0, 0.0, 0.0, 0.0, 0.0))
+    c, py = plant_run_both(lib, params, free, cur, q0)
     assert py[:, 2].max() > 1e-6                          # it rose
+    if free[3]:                                           # and turned
+        assert np.abs(py[:, 3:6] - q0[3:6]).max() > 1e-5
     k, j = np.unravel_index(np.abs(c - py).argmax(), c.shape)
     assert np.array_equal(c, py), f"step {k}, column {j}: {c[k, j]!r} vs {py[k, j]!r}"
 
@@ -215,3 +226,67 @@ def test_first_two_waves_are_the_first_harmonic():
     w, _ = plane_waves(PAPER.with_(field_model="halbach"))
     assert len(wrench._waves_of(PAPER.with_(field_model="halbach")).kappa) == \
         len(set((-w[:, 2].real).tolist()))
+
+
+# --- the tilting basis (rotations free, x, y held) -------------------------------------------
+TILTED = [(dict(field_model="halbach"), (True, True, False)),
+          (dict(field_model="halbach", halbach_order=9, coil_model="turns"), (True, True, True)),
+          (dict(), (True, True, True)), (dict(coil_model="turns"), (False, True, False))]
+
+
+def tilted_sequence(rng, free):
+    """Poses around a tilted attitude (x, y held): deviations of the free angles growing
+    from 0 to beyond the series' reach at order 32 (a re-centre), z within and beyond the
+    moments' reach, and back near the first reference."""
+    base = np.array([0.004, -0.002, 1e-3, 1.2e-3, -7e-4, 0.3])
+    direction = rng.uniform(-1, 1, 3)
+    poses = []
+    for dev in (0.0, 1e-9, 1e-7, 2e-6, 1e-5, 3e-5, 1e-4, 1e-6):
+        for dz in (0.0, -3e-7, 2e-5):
+            q = base.copy()
+            q[2] += dz
+            for v in range(3):
+                if free[v]:
+                    q[3 + v] += dev * direction[v]
+            poses.append(q)
+    return poses
+
+
+def tilt_python(params, free, poses):
+    m = wrench.WrenchModel(params)
+    m.xy_held, m.free_angles = True, free
+    out, info = np.zeros((len(poses), 72)), np.zeros((len(poses), 2), int)
+    for s, q in enumerate(poses):
+        out[s] = m.matrix(q).ravel()
+        info[s] = m.tilt_degree, m.tilt_builds
+    return out, info
+
+
+def tilt_c(lib, params, free, poses):
+    out, info = np.zeros((len(poses), 72)), (ctypes.c_int * (2 * len(poses)))()
+    lib.t_wrench_tilt(ptr(pvec(params)), (ctypes.c_int * 3)(*map(int, free)),
+                      ptr(arr([x for q in poses for x in q])), len(poses), ptr(out), info)
+    return out, np.array(info[:]).reshape(-1, 2)
+
+
+@pytest.mark.parametrize("options,free", TILTED)
+def test_tilted_basis_equal_c_and_the_closed_form(lib, options, free):
+    """Gamma of a tilted mover from the tilting basis: C equals Python bit for bit (same
+    operations, same degrees and re-centres), within 1e-12 of the closed form relative to
+    the sum of |terms|; the degree grows with the deviation and the reference moves once
+    the series' remainder would exceed its bound."""
+    lib.t_wrench_tilt.restype = None
+    params = PAPER.with_(**options)
+    poses = tilted_sequence(np.random.default_rng(7), free)
+    py, info = tilt_python(params, free, poses)
+    c, c_info = tilt_c(lib, params, free, poses)
+    assert np.array_equal(c_info, info)
+    k, j = np.unravel_index(np.abs(c - py).argmax(), c.shape)
+    assert np.array_equal(c, py), f"pose {k}, entry {j}: {c[k, j]!r} vs {py[k, j]!r}"
+    for s, q in enumerate(poses):
+        ref = wrench.wrench_matrix_reference(q, params).ravel()
+        err = float(np.abs(py[s] - ref).max()) / wave_scale(q, params)
+        assert err <= REL, (s, info[s], err)
+    degrees = info[:, 0]
+    assert degrees[0] == 0 and degrees.max() >= 4, degrees
+    assert info[-1, 1] >= 2 if options.get("field_model") else info[-1, 1] >= 1, info

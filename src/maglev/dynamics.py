@@ -322,6 +322,7 @@ class Mover:
         self.qd = np.zeros(6) if qd0 is None else np.asarray(qd0, float).copy()
         self.free = np.array(body.free, dtype=bool)
         self.model.xy_held = not (self.free[0] or self.free[1])
+        self.model.free_angles = tuple(bool(f) for f in self.free[3:])
         self.qd[~self.free] = 0.0
         self.z_free = bool(self.free[2])
         self.rotating = bool(self.free[3:].any())

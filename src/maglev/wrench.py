@@ -21,7 +21,7 @@ bundle is Gauss-Legendre and along and through each segment exact).
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import NamedTuple
 
 import numpy as np
@@ -294,6 +294,7 @@ class _Waves(NamedTuple):
     kappa_max: float
     n_harm: int            # max |a|, |b| + 1
     reach: float           # |w|max |s|max + 2 (the basis-keeping bound)
+    ws: float              # |w|max |s|max (the tilting basis' majorant)
     ranks: tuple           # waves by their rank in their group: (indices, groups) per rank
 
 
@@ -335,7 +336,7 @@ def _waves_of(params: MotorParams) -> _Waves:
     ranks = tuple((np.flatnonzero(rank == r), group[rank == r]) for r in range(rank.max() + 1))
     n_harm = max(max(abs(a) for a in ia), max(abs(b) for b in ib)) + 1
     return _Waves(np.array(ia), np.array(ib), group, np.array(kappa), max(kappa), n_harm,
-                  w_max * s_max + 2, ranks)
+                  w_max * s_max + 2, w_max * s_max, ranks)
 
 
 def axis_table(k: float, x: float, n: int) -> tuple[list[float], list[float]]:
@@ -373,6 +374,310 @@ def series_degree(t: float) -> int:
     return n
 
 
+# --- the tilting basis (rotations free, x, y held; docs/physics.md, "A tilting mover") ----
+# In the mover frame, R^T B(p + R s) = Re sum_m f_m u_m e^{w_m . p} e^{u_m . s} with
+# u_m = R^T w_m and b_m = f_m w_m (f_m = b_z / w_z: a plane wave's field is along its wave
+# vector), so the mover-frame Gamma depends on R only through u_m. Around a reference
+# attitude phi0 it is a series in the free angles' deviations (Taylor series in three
+# variables, "TPS"), summed over the waves of a plane (x, y held) per decay group; the world
+# Gamma is blockdiag(R, R) times it. R(phi0 + d) = Rz(y0) Rz(dy) Ry(p0) Ry(dp) Rx(r0) Rx(dr)
+# has Taylor coefficients of norm <= 1/alpha!, so a term e^{u . s} (u's prefactor included)
+# is majorised by exp(sigma + W (e^sigma - 1)), sigma = sum |d|, W = |w|max |s|max: the
+# degree at an evaluation is the first whose remainder of that series is <= TILT_TAIL,
+# and past TILT_DEGREE the reference moves to the attitude at hand (re-centred).
+TILT_DEGREE = 6           # the series' largest degree in the angles' deviations
+TILT_TAIL = 2.0 ** -46    # the majorant's remainder allowed at an evaluation (relative)
+TILT_TERMS = 40           # the majorant's terms summed for that remainder
+TILT_GROUPS = 160         # decay groups the C flavour's arrays hold (order 32: 157)
+LAMBDA_TERMS = 15         # lambda_k(x) for |x| < SERIES: its series' terms j <= 15
+_TILT_CHUNK = 256         # waves per chunk of the reference's build (bounded memory)
+
+
+class _Tps(NamedTuple):
+    """Monomials d^e of degree <= n in the variables `free` (3 flags), graded: by degree,
+    then the first exponent down, then the second (wrench.c tps_tables)."""
+    exps: tuple            # exponent triples
+    deg: tuple             # their degrees
+    upto: tuple            # upto[d]: how many have degree <= d
+    parent: tuple          # parent[g] (g > 0): e_g less one in its first nonzero variable
+    var: tuple             # that variable
+    triples: tuple         # (g, a, b) with e_a + e_b = e_g: by g, then a
+    plus: tuple            # plus[g][v]: e_g plus one in variable v (-1: beyond n)
+
+
+@lru_cache(maxsize=32)
+def _tps(free: tuple, n: int) -> _Tps:
+    exps = []
+    for d in range(n + 1):
+        for a in range(d, -1, -1):
+            for b in range(d - a, -1, -1):
+                e = (a, b, d - a - b)
+                if all(free[v] or e[v] == 0 for v in range(3)):
+                    exps.append(e)
+    index = {e: g for g, e in enumerate(exps)}
+    parent, var = [0], [0]
+    for e in exps[1:]:
+        v = next(v for v in range(3) if e[v] > 0)
+        parent.append(index[tuple(e[u] - (u == v) for u in range(3))])
+        var.append(v)
+    triples = tuple((g, a, index[tuple(e[v] - f[v] for v in range(3))])
+                    for g, e in enumerate(exps) for a, f in enumerate(exps[:g + 1])
+                    if all(f[v] <= e[v] for v in range(3)))
+    plus = tuple(tuple(index.get(tuple(e[u] + (u == v) for u in range(3)), -1)
+                       for v in range(3)) for e in exps)
+    return _Tps(tuple(exps), tuple(map(sum, exps)),
+                tuple(sum(1 for e in exps if sum(e) <= d) for d in range(n + 1)),
+                tuple(parent), tuple(var), triples, plus)
+
+
+def _tps_mul(tp: _Tps, a, b):
+    """a b truncated, complex: (re, im) of arrays (n, ...), each coefficient summed from 0
+    over the triples in order."""
+    shape = np.broadcast_shapes(a[0].shape, b[0].shape)
+    cr, ci = np.zeros(shape), np.zeros(shape)
+    ar, ai = a
+    br, bi = b
+    for g, i, j in tp.triples:
+        cr[g] += ar[i] * br[j] - ai[i] * bi[j]
+        ci[g] += ar[i] * bi[j] + ai[i] * br[j]
+    return cr, ci
+
+
+def _tps_mul_real(tp: _Tps, a, b):
+    c = np.zeros(len(tp.exps))
+    for g, i, j in tp.triples:
+        c[g] += a[i] * b[j]
+    return c
+
+
+def _inv_fact(n: int) -> list[float]:
+    f = [1.0]
+    for r in range(1, n + 1):
+        f.append(f[-1] * _INV[r])
+    return f
+
+
+def _trig_tps(tp: _Tps, phi: float, v: int):
+    """cos and sin of phi + d_v as real TPS (constants if v is not a variable)."""
+    c, s = math.cos(phi), math.sin(phi)
+    cos_t, sin_t = np.zeros(len(tp.exps)), np.zeros(len(tp.exps))
+    cos_t[0], sin_t[0] = c, s
+    inv = _inv_fact(TILT_DEGREE)
+    for g, e in enumerate(tp.exps):
+        n = e[v]
+        if g == 0 or n != tp.deg[g]:
+            continue
+        cos_t[g] = (c, -s, -c, s)[n % 4] * inv[n]
+        sin_t[g] = (s, c, -s, -c)[n % 4] * inv[n]
+    return cos_t, sin_t
+
+
+def _rotation_tps(tp: _Tps, att) -> list:
+    """R(att + d) as a 3 x 3 nested list of real TPS, rotation()'s expressions."""
+    (cr, sr), (cp, sp), (cy, sy) = (_trig_tps(tp, att[v], v) for v in range(3))
+    m = partial(_tps_mul_real, tp)
+    return [[m(cy, cp), m(m(cy, sp), sr) - m(sy, cr), m(m(cy, sp), cr) + m(sy, sr)],
+            [m(sy, cp), m(m(sy, sp), sr) + m(cy, cr), m(m(sy, sp), cr) - m(cy, sr)],
+            [-sp, m(cp, sr), m(cp, cr)]]
+
+
+def tilt_majorant(ws: float) -> list[float]:
+    """The Taylor coefficients c_n (n < TILT_TERMS) of exp(s + W (e^s - 1)), W = ws:
+    (n + 1) c_{n+1} = sum_k (k + 1) h_{k+1} c_{n-k}, h = s + W (e^s - 1)'s."""
+    h, f = [0.0, 1.0 + ws], ws
+    for r in range(2, TILT_TERMS):
+        f = f / r
+        h.append(f)
+    c = [1.0]
+    for n in range(TILT_TERMS - 1):
+        s = 0.0
+        for k in range(n + 1):
+            s += (k + 1) * h[k + 1] * c[n - k]
+        c.append(s / (n + 1))
+    return c
+
+
+def tilt_degree(c: list[float], sigma: float) -> int:
+    """The first degree N <= TILT_DEGREE whose remainder sum_{n > N} c_n sigma^n (summed
+    from the top) is <= TILT_TAIL; -1 if none (the reference moves)."""
+    terms, p = [], 1.0
+    for n in range(TILT_TERMS):
+        terms.append(c[n] * p)
+        p *= sigma
+    tail = [0.0] * (TILT_TERMS + 1)
+    for n in range(TILT_TERMS - 1, -1, -1):
+        tail[n] = tail[n + 1] + terms[n]
+    for n in range(TILT_DEGREE + 1):
+        if tail[n + 1] <= TILT_TAIL:
+            return n
+    return -1
+
+
+def _lambdas(x, n: int):
+    """lambda_k(x) = int_{-1}^{1} t^k e^{x t} dt for k <= n, x complex (re, im) arrays: for
+    |x| < SERIES the series sum_j x^j / j! 2 / (k + j + 1) (k + j even), else the upward
+    recurrence x lambda_k = e^x - (-1)^k e^{-x} - k lambda_{k-1} (its error grows as
+    k! / |x|^k, but enters times (|du| / |u|)^k, which is small: docs/physics.md)."""
+    small = libm(math.hypot, *x) < SERIES
+    out = [[np.empty(x[0].shape), np.empty(x[0].shape)] for _ in range(n + 1)]
+    for sel, f in ((~small, _lambdas_recurrence), (small, _lambdas_series)):
+        if sel.any():
+            lam = f((x[0][sel], x[1][sel]), n)
+            for k in range(n + 1):
+                out[k][0][sel], out[k][1][sel] = lam[k]
+    return out
+
+
+def _lambdas_series(x, n: int):
+    p = [(np.ones(x[0].shape), np.zeros(x[0].shape))]
+    for j in range(1, LAMBDA_TERMS + 1):
+        p.append(_scale(_INV[j], _mul(p[-1], x)))
+    out = []
+    for k in range(n + 1):
+        acc = (np.zeros(x[0].shape), np.zeros(x[0].shape))
+        for j in range(k % 2, LAMBDA_TERMS + 1, 2):
+            acc = _add(acc, _scale(2.0 / (k + j + 1), p[j]))
+        out.append(acc)
+    return out
+
+
+def _lambdas_recurrence(x, n: int):
+    ep, em = _exp(x), _exp((-x[0], -x[1]))
+    odd, even = _add(ep, em), _sub(ep, em)
+    out = [_div(even, x)]
+    for k in range(1, n + 1):
+        out.append(_div(_sub(odd if k % 2 else even, _scale(float(k), out[-1])), x))
+    return out
+
+
+def _axis_moments(u, c, h, n: int):
+    """t[k] = (1/k!) int_{c-h}^{c+h} s^k e^{u s} ds for k <= n, elementwise: the series of
+    j0(u + t) in t, as e^{u c} sum (c t)^j / j! times that of int_{-h}^{h} e^{(u + t) r} dr
+    (wrench.c axis_moments)."""
+    E = [_exp(_scale(c, u))]
+    for j in range(1, n + 1):
+        E.append(_scale(c * _INV[j], E[-1]))
+    lam = _lambdas(_scale(h, u), n)
+    f, ell = h, []
+    for k in range(n + 1):
+        if k:
+            f = f * h * _INV[k]
+        ell.append(_scale(f, lam[k]))
+    out = []
+    for m in range(n + 1):
+        acc = (np.zeros(c.shape), np.zeros(c.shape))
+        for k in range(m + 1):
+            acc = _add(acc, _mul(E[m - k], ell[k]))
+        out.append(acc)
+    return out
+
+
+def _node_moments(u, c, weight, n: int):
+    """A turn's node across the bundle: weight e^{u c} c^k / k!."""
+    E = [_exp(_scale(c, u))]
+    for j in range(1, n + 1):
+        E.append(_scale(c * _INV[j], E[-1]))
+    return [_scale(weight, e) for e in E]
+
+
+def _coil_moments(st: _Geometry, u0, tu: _Tps):
+    """M[b][coil][i] (re, im) arrays (len(tu.exps), 12, 2, W): sum over a coil's segments of
+    d_i prod_a t_a[e_b[a]], the coefficients of V_i(u0 + du) = sum_seg d_i int e^{u . s} ds
+    in du^{e_b} (u0: 3 (re, im) arrays (W,) of the waves)."""
+    n_seg, W, n = len(st.centre), len(u0[0][0]), max(tu.deg)
+    Mr, Mi = np.empty((len(tu.exps), 12, 2, W)), np.empty((len(tu.exps), 12, 2, W))
+    step = max(1, 2 ** 15 // n_seg)
+    for w0 in range(0, W, step):
+        sl = slice(w0, w0 + step)
+        shape = (len(u0[0][0][sl]), n_seg)
+        t = []
+        for a in range(3):
+            u = tuple(np.broadcast_to(v[sl][:, None], shape) for v in u0[a])
+            c = np.broadcast_to(st.centre[:, a], shape)
+            h = np.broadcast_to(st.half[:, a], shape)
+            if st.radial is None:
+                t.append(_axis_moments(u, c, h, n))
+                continue
+            node = np.broadcast_to(st.radial == a, shape)
+            ta = [[np.empty(shape), np.empty(shape)] for _ in range(n + 1)]
+            box = _axis_moments((u[0][~node], u[1][~node]), c[~node], h[~node], n)
+            nd = _node_moments((u[0][node], u[1][node]), c[node],
+                               np.broadcast_to(st.weight, shape)[node], n)
+            for k in range(n + 1):
+                for part in (0, 1):
+                    ta[k][part][~node], ta[k][part][node] = box[k][part], nd[k][part]
+            t.append(ta)
+        for b, e in enumerate(tu.exps):
+            i0 = _mul(_mul(t[0][e[0]], t[1][e[1]]), t[2][e[2]])
+            for i in (0, 1):
+                for part, dst in ((0, Mr), (1, Mi)):
+                    v = (st.direction[:, i] * i0[part]).reshape(shape[0], 12, st.per_coil)
+                    dst[b, :, i, sl] = (np.add.accumulate(v, axis=2)[..., -1] + 0.0).T
+    return Mr, Mi
+
+
+def _tilt_waves(st: _Geometry, tp: _Tps, att, m0: int, m1: int):
+    """The mover-frame Gamma of waves m0..m1-1 as TPS in the deviations from att: (re, im)
+    arrays (n, 72, W) (wrench.c tilt_wave, one wave at a time there)."""
+    D = TILT_DEGREE
+    tu = _tps((True, True, True), D + 1)
+    R0 = rotation(*att).tolist()
+    Rt = _rotation_tps(tp, att)
+    w = st.w[m0:m1]
+    W, n = len(w), len(tp.exps)
+    wc = [(w[:, i].real, w[:, i].imag) for i in range(3)]
+    u0 = [(0.0 + R0[0][a] * wc[0][0] + R0[1][a] * wc[1][0] + R0[2][a] * wc[2][0],
+           0.0 + R0[0][a] * wc[0][1] + R0[1][a] * wc[1][1] + R0[2][a] * wc[2][1])
+          for a in range(3)]
+    u = []                                   # u = u0 + (R - R0)^T w, TPS (n, W)
+    for a in range(3):
+        ur, ui = np.zeros((n, W)), np.zeros((n, W))
+        for i in range(3):
+            dR = Rt[i][a].copy()
+            dR[0] = 0.0
+            ur += dR[:, None] * wc[i][0]
+            ui += dR[:, None] * wc[i][1]
+        ur[0], ui[0] = u0[a]
+        u.append((ur, ui))
+    du = [(np.concatenate([np.zeros((1, W)), ur[1:]]), np.concatenate([np.zeros((1, W)),
+                                                                        ui[1:]]))
+          for ur, ui in u]
+    one = (np.zeros((n, W)), np.zeros((n, W)))
+    one[0][0] = 1.0
+    P = [one]                                # du^{e_b}, |e_b| <= D
+    for b in range(1, tu.upto[D]):
+        P.append(_tps_mul(tp, P[tu.parent[b]], du[tu.var[b]]))
+    Mr, Mi = _coil_moments(st, u0, tu)
+    # V_i = sum_b M_b du^b; T_ij = dV_i/du_j = sum_b (b_j + 1) M_{b + e_j} du^b
+    shape = (n, 12, 2, W)
+    V = (np.zeros(shape), np.zeros(shape))
+    T = [(np.zeros(shape), np.zeros(shape)) for _ in range(3)]
+    for g in range(n):
+        for b in range(tu.upto[tp.deg[g]]):
+            pr, pi = P[b][0][g], P[b][1][g]
+            V[0][g] += Mr[b] * pr - Mi[b] * pi
+            V[1][g] += Mr[b] * pi + Mi[b] * pr
+            for j in range(3):
+                bj, f = tu.plus[b][j], float(tu.exps[b][j] + 1)
+                mr, mi = f * Mr[bj], f * Mi[bj]
+                T[j][0][g] += mr * pr - mi * pi
+                T[j][1][g] += mr * pi + mi * pr
+    ux = [tuple(np.broadcast_to(p[:, None, :], (n, 12, W)) for p in u[a]) for a in range(3)]
+    Vx, Vy = ((V[0][:, :, i], V[1][:, :, i]) for i in (0, 1))
+    Tc = [[(T[j][0][:, :, i], T[j][1][:, :, i]) for j in range(3)] for i in (0, 1)]
+    mul = partial(_tps_mul, tp)
+    tr = _add(Tc[0][0], Tc[1][1])
+    Tu = [_add(_add(mul(Tc[i][0], ux[0]), mul(Tc[i][1], ux[1])), mul(Tc[i][2], ux[2]))
+          for i in (0, 1)]
+    sf = st.scale * (st.b[m0:m1, 2].real / st.w[m0:m1, 2].real)
+    out = [_scale(sf, mul(Vy, ux[2])), _scale(-sf, mul(Vx, ux[2])),
+           _scale(sf, _sub(mul(Vx, ux[1]), mul(Vy, ux[0]))),
+           _scale(sf, _sub(Tu[0], mul(ux[0], tr))), _scale(sf, _sub(Tu[1], mul(ux[1], tr))),
+           _scale(-sf, mul(ux[2], tr))]
+    return (np.stack([o[0] for o in out], axis=1).reshape(n, 72, W),
+            np.stack([o[1] for o in out], axis=1).reshape(n, 72, W))
+
+
 class WrenchModel:
     """Gamma(q) with the attitude-dependent basis cached: the plant's fast path.
 
@@ -403,6 +708,14 @@ class WrenchModel:
         self._D = None                # held currents, x, y held: B_n i (11, 6)
         self._i_held = np.zeros(12)
         self._Gi = None               # held currents, x, y free: (re, im) of (M, 6)
+        self.free_angles = (False, False, False)   # set by the owner: roll, pitch, yaw free
+        self._tilt_c = tilt_majorant(self._wv.ws)
+        self._tilt = None             # (attitude, (x, y), free, tables) of the reference
+        self._tilt_A = None           # (n_groups, n, 72): per decay group, TPS in the angles
+        self._tilt_z = None
+        self._tilt_B = None           # Halbach: A's z moments at _tilt_z (MOMENTS + 1, n, 72)
+        self.tilt_degree = -1         # the last evaluation's degree (-1: none)
+        self.tilt_builds = 0          # references built
 
     def basis(self, attitude) -> np.ndarray:
         att = (float(attitude[0]), float(attitude[1]), float(attitude[2]))
@@ -541,7 +854,94 @@ class WrenchModel:
         terms = er[:, None] * self._Gr.real - ei[:, None] * self._Gr.imag
         return (np.add.accumulate(terms, axis=0)[-1] + 0.0).reshape(6, 12)
 
+    # -- the tilting basis ---------------------------------------------------------------
+    def _tilt_usable(self) -> bool:
+        return self.xy_held and any(self.free_angles) and len(self._wv.kappa) <= TILT_GROUPS
+
+    def _tilt_build(self, q) -> None:
+        """The reference at q's attitude and plane: per decay group, the plane's mover-frame
+        Gamma as TPS in the free angles' deviations (wrench.c tilt_build)."""
+        att = (float(q[3]), float(q[4]), float(q[5]))
+        free = tuple(bool(f) for f in self.free_angles)
+        tp = _tps(free, TILT_DEGREE)
+        st, wv = _geometry(self.params), self._wv
+        er, ei = _plane_phases(wv, self._k, float(q[0]), float(q[1]))
+        A = np.zeros((len(wv.kappa), len(tp.exps), 72))
+        for m0 in range(0, self.n_waves, _TILT_CHUNK):
+            m1 = min(m0 + _TILT_CHUNK, self.n_waves)
+            Gr, Gi = _tilt_waves(st, tp, att, m0, m1)
+            for m in range(m0, m1):          # each group's waves in order, as wrench.c
+                A[wv.group[m]] += er[m] * Gr[:, :, m - m0] - ei[m] * Gi[:, :, m - m0]
+        self._tilt = (att, (float(q[0]), float(q[1])), free, tp)
+        self._tilt_A, self._tilt_z, self._tilt_B = A, None, None
+        self.tilt_builds += 1
+
+    def _tilt_moments(self, z: float) -> None:
+        """B_r = sum_g e^{-kappa_g z} (-kappa_g)^r A_g, r <= MOMENTS, z_ref = z."""
+        kappa, A = self._wv.kappa, self._tilt_A
+        c = libm(math.exp, -kappa * z)
+        B = np.zeros((MOMENTS + 1,) + A.shape[1:])
+        for r in range(MOMENTS + 1):
+            for g in range(len(kappa)):
+                B[r] += c[g] * A[g]
+            c = c * -kappa
+        self._tilt_z, self._tilt_B = z, B
+
+    def _matrix_tilt(self, q) -> np.ndarray:
+        att = (float(q[3]), float(q[4]), float(q[5]))
+        free = tuple(bool(f) for f in self.free_angles)
+        t = self._tilt
+        if t is None or t[1] != (float(q[0]), float(q[1])) or t[2] != free or any(
+                not free[v] and att[v] != t[0][v] for v in range(3)):
+            self._tilt_build(q)
+            t = self._tilt
+        d = [att[v] - t[0][v] for v in range(3)]
+        sigma = 0.0
+        for v in range(3):
+            if free[v]:
+                sigma += abs(d[v])
+        N = tilt_degree(self._tilt_c, sigma)
+        if N < 0:                                    # beyond the series: re-centre
+            self._tilt_build(q)
+            t, d, N = self._tilt, [0.0, 0.0, 0.0], 0
+        self.tilt_degree = N
+        tp = t[3]
+        mono = [1.0]
+        for g in range(1, tp.upto[N]):
+            mono.append(mono[tp.parent[g]] * d[tp.var[g]])
+        z = float(q[2])
+        if self.n_waves == 2:                        # one decay group: exp(-k z) itself
+            acc = np.zeros(72)
+            for g, mg in enumerate(mono):
+                acc += mg * self._tilt_A[0][g]
+            G = math.exp(-self._k * z) * acc
+        else:
+            if self._tilt_B is None or not self._wv.kappa_max * abs(z - self._tilt_z) \
+                    <= DECAY_SERIES:
+                self._tilt_moments(z)
+            dz = z - self._tilt_z
+            nz = 0 if dz == 0.0 else min(series_degree(self._wv.kappa_max * abs(dz)), MOMENTS)
+            C = []
+            for r in range(nz + 1):
+                acc = np.zeros(72)
+                for g, mg in enumerate(mono):
+                    acc += mg * self._tilt_B[r][g]
+                C.append(acc)
+            G = C[nz]
+            for r in range(nz - 1, -1, -1):
+                G = C[r] + (dz * _INV[r + 1]) * G
+        G = G.reshape(6, 12)
+        R = rotation(*att).tolist()
+        out = np.empty((6, 12))
+        for blk in (0, 3):                           # world axes: blockdiag(R, R)
+            for i in range(3):
+                out[blk + i] = 0.0 + R[i][0] * G[blk] + R[i][1] * G[blk + 1] \
+                    + R[i][2] * G[blk + 2]
+        return out
+
     def matrix(self, pose) -> np.ndarray:
+        if self._tilt_usable():
+            return self._matrix_tilt(pose)
         self.basis(pose[3:6])
         if self.n_waves != 2:
             return self._matrix_halbach(pose)

@@ -35,3 +35,19 @@ API void t_wrench_fast(const double *p, int xy_held, const double *i, const int 
         }
     }
 }
+
+/* Gamma at each pose q[s] (6) into out[s] (72) with the angles free[] free and x, y held:
+ * the tilting basis; info[2 s] its degree, info[2 s + 1] the references built so far */
+API void t_wrench_tilt(const double *p, const int *free, const double *q, int n, double *out,
+                       int *info) {
+    MotorParams m = params_of(p);
+    int s, v;
+    wrench_model_init(&wm, &m);
+    wm.xy_held = 1;
+    for (v = 0; v < 3; v++) wm.tilt_free[v] = free[v];
+    for (s = 0; s < n; s++) {
+        wrench_model_matrix(&wm, q + 6 * s, (double (*)[N_COILS])(out + 72 * s));
+        info[2 * s] = wm.tilt_degree;
+        info[2 * s + 1] = wm.tilt_builds;
+    }
+}

@@ -78,6 +78,12 @@
 #define BASIS_KEEP 1.4210854715202004e-14
 #define DECAY_SERIES 0.125   /* kappa_max |z - z_ref| up to which exp is a series from z_ref */
 #define MAX_DEGREE 16
+#define TILT_DEGREE 6   /* the series' largest degree in the angles' deviations */
+/* the majorant's remainder allowed at an evaluation (relative) */
+#define TILT_TAIL 1.4210854715202004e-14
+#define TILT_TERMS 40   /* the majorant's terms summed for that remainder */
+#define TILT_GROUPS 160   /* decay groups the C flavour's arrays hold (order 32: 157) */
+#define LAMBDA_TERMS 15   /* lambda_k(x) for |x| < SERIES: its series' terms j <= 15 */
 
 /* plant_me.py */
 #define N_STATES 36

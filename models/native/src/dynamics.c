@@ -57,6 +57,7 @@ int mover_init(Mover *mv, const MotorParams *p, const Body *body, const double q
     mv->n_sub = n_sub;
     wrench_model_init(&mv->model, p);
     mv->model.xy_held = !body->free[0] && !body->free[1];
+    for (j = 0; j < 3; j++) mv->model.tilt_free[j] = body->free[3 + j];
     for (j = 0; j < 6; j++) mv->q[j] = q0[j];
     mv->z_free = body->free[2];
     mv->rotating = body->free[3] || body->free[4] || body->free[5];

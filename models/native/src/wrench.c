@@ -3,7 +3,7 @@
 #include <math.h>
 #include <stdlib.h>
 
-#include "constants.h"   /* SERIES, BASIS_KEEP, DECAY_SERIES, MAX_DEGREE */
+#include "constants.h"   /* SERIES, BASIS_KEEP, DECAY_SERIES, MAX_DEGREE, TILT_* */
 
 void rotation(double roll, double pitch, double yaw, double R[3][3]) {
     double cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch);
@@ -282,12 +282,19 @@ void wrench_basis(const Geometry *geo, double R[3][3], cplx G[][6][N_COILS]) {
     }
 }
 
+static void tilt_majorant(double ws, double *c);
+
 void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
     geometry_init(&wm->geo, p);
     wm->cached = 0;
     wm->xy_held = 0;
     wm->plane = 0;
     wm->has_z = 0;
+    wm->tilt_free[0] = wm->tilt_free[1] = wm->tilt_free[2] = 0;
+    wm->tilt = 0;
+    wm->tilt_degree = -1;
+    wm->tilt_builds = 0;
+    tilt_majorant(wm->geo.w_max * wm->geo.s_max, wm->tilt_c);
 }
 
 /* |R' - R| <= 3 eps (eps: the largest entry of R' - R) moves u = R^T w by <= 3 eps |w| and
@@ -579,9 +586,438 @@ static void matrix_halbach(WrenchModel *wm, const double q[6], double *gamma) {
     }
 }
 
+/* --- the tilting basis (wrench.py: rotations free, x, y held) ------------------------------
+ * In the mover frame Gamma depends on R only through u_m = R^T w_m (b_m = f_m w_m); around a
+ * reference attitude it is a Taylor series ("TPS") in the free angles' deviations, summed
+ * over the plane's waves per decay group; world Gamma = blockdiag(R, R) times it. The degree
+ * at an evaluation is the first whose majorant remainder is <= TILT_TAIL (wrench.py). */
+
+/* monomials of degree <= n in the variables free[], graded (by degree, then the first
+ * exponent down, then the second); with_triples: the products' (g, a, b), by g then a */
+static void tps_tables(Tps *t, const int free[3], int n, int with_triples) {
+    int d, a, b, g, h, v;
+    t->n = 0;
+    for (d = 0; d <= n; d++) {
+        for (a = d; a >= 0; a--)
+            for (b = d - a; b >= 0; b--) {
+                int e[3];
+                e[0] = a; e[1] = b; e[2] = d - a - b;
+                if ((!free[0] && e[0]) || (!free[1] && e[1]) || (!free[2] && e[2])) continue;
+                for (v = 0; v < 3; v++) t->exps[t->n][v] = e[v];
+                t->deg[t->n] = d;
+                t->n++;
+            }
+        t->upto[d] = t->n;
+    }
+    for (g = 0; g < t->n; g++) {
+        const int *e = t->exps[g];
+        t->parent[g] = t->var[g] = 0;
+        for (v = 0; v < 3; v++) {
+            int f[3];
+            f[0] = e[0]; f[1] = e[1]; f[2] = e[2];
+            f[v]++;
+            t->plus[g][v] = -1;
+            for (h = 0; h < t->n; h++)
+                if (t->exps[h][0] == f[0] && t->exps[h][1] == f[1] && t->exps[h][2] == f[2])
+                    t->plus[g][v] = h;
+        }
+        if (g == 0) continue;
+        for (v = 0; v < 3 && e[v] == 0; v++) {}
+        t->var[g] = v;
+        for (h = 0; h < g; h++)
+            if (t->plus[h][v] == g) t->parent[g] = h;
+    }
+    t->n_triples = 0;
+    if (!with_triples) return;
+    for (g = 0; g < t->n; g++)
+        for (a = 0; a <= g; a++) {
+            const int *e = t->exps[g], *f = t->exps[a];
+            if (f[0] > e[0] || f[1] > e[1] || f[2] > e[2]) continue;
+            for (b = 0; b < t->n; b++)
+                if (t->exps[b][0] == e[0] - f[0] && t->exps[b][1] == e[1] - f[1]
+                    && t->exps[b][2] == e[2] - f[2]) break;
+            t->triples[t->n_triples][0] = g;
+            t->triples[t->n_triples][1] = a;
+            t->triples[t->n_triples][2] = b;
+            t->n_triples++;
+        }
+}
+
+/* c = a b truncated (complex), each coefficient summed from 0 over the triples in order */
+static void tps_mul(const Tps *t, const cplx *a, const cplx *b, cplx *c) {
+    int g, r;
+    for (g = 0; g < t->n; g++) c[g] = c_make(0, 0);
+    for (r = 0; r < t->n_triples; r++) {
+        const int *tr = t->triples[r];
+        c[tr[0]] = c_add(c[tr[0]], c_mul(a[tr[1]], b[tr[2]]));
+    }
+}
+
+static void tps_mul_real(const Tps *t, const double *a, const double *b, double *c) {
+    int g, r;
+    for (g = 0; g < t->n; g++) c[g] = 0.0;
+    for (r = 0; r < t->n_triples; r++) {
+        const int *tr = t->triples[r];
+        c[tr[0]] += a[tr[1]] * b[tr[2]];
+    }
+}
+
+static double inv_fact(int n) {
+    double f = 1.0;
+    int r;
+    for (r = 1; r <= n; r++) f = f * INV[r];
+    return f;
+}
+
+/* cos and sin of phi + d_v as real TPS (constants if v is not a variable) */
+static void trig_tps(const Tps *t, double phi, int v, double *cos_t, double *sin_t) {
+    double c = cos(phi), s = sin(phi);
+    const double cs[4] = {c, -s, -c, s}, sn[4] = {s, c, -s, -c};
+    int g;
+    for (g = 0; g < t->n; g++) cos_t[g] = sin_t[g] = 0.0;
+    cos_t[0] = c;
+    sin_t[0] = s;
+    for (g = 1; g < t->n; g++) {
+        int n = t->exps[g][v];
+        if (n != t->deg[g]) continue;
+        cos_t[g] = cs[n % 4] * inv_fact(n);
+        sin_t[g] = sn[n % 4] * inv_fact(n);
+    }
+}
+
+/* R(att + d) as real TPS, rotation()'s expressions */
+static void rotation_tps(const Tps *t, const double att[3], double R[3][3][TILT_MONO]) {
+    double tc[3][TILT_MONO], ts[3][TILT_MONO], a[TILT_MONO], b[TILT_MONO];
+    const double *cr = tc[0], *sr = ts[0], *cp = tc[1], *sp = ts[1], *cy = tc[2], *sy = ts[2];
+    int v, g;
+    for (v = 0; v < 3; v++) trig_tps(t, att[v], v, tc[v], ts[v]);
+    tps_mul_real(t, cy, cp, R[0][0]);
+    tps_mul_real(t, cy, sp, a);
+    tps_mul_real(t, a, sr, b);
+    tps_mul_real(t, sy, cr, R[0][1]);
+    for (g = 0; g < t->n; g++) R[0][1][g] = b[g] - R[0][1][g];
+    tps_mul_real(t, a, cr, b);
+    tps_mul_real(t, sy, sr, R[0][2]);
+    for (g = 0; g < t->n; g++) R[0][2][g] = b[g] + R[0][2][g];
+    tps_mul_real(t, sy, cp, R[1][0]);
+    tps_mul_real(t, sy, sp, a);
+    tps_mul_real(t, a, sr, b);
+    tps_mul_real(t, cy, cr, R[1][1]);
+    for (g = 0; g < t->n; g++) R[1][1][g] = b[g] + R[1][1][g];
+    tps_mul_real(t, a, cr, b);
+    tps_mul_real(t, cy, sr, R[1][2]);
+    for (g = 0; g < t->n; g++) R[1][2][g] = b[g] - R[1][2][g];
+    for (g = 0; g < t->n; g++) R[2][0][g] = -sp[g];
+    tps_mul_real(t, cp, sr, R[2][1]);
+    tps_mul_real(t, cp, cr, R[2][2]);
+}
+
+/* the Taylor coefficients c_n (n < TILT_TERMS) of exp(s + W (e^s - 1)) */
+static void tilt_majorant(double ws, double *c) {
+    double h[TILT_TERMS], f = ws;
+    int n, k, r;
+    h[0] = 0.0;
+    h[1] = 1.0 + ws;
+    for (r = 2; r < TILT_TERMS; r++) {
+        f = f / r;
+        h[r] = f;
+    }
+    c[0] = 1.0;
+    for (n = 0; n < TILT_TERMS - 1; n++) {
+        double s = 0.0;
+        for (k = 0; k <= n; k++) s += (k + 1) * h[k + 1] * c[n - k];
+        c[n + 1] = s / (n + 1);
+    }
+}
+
+/* the first degree N <= TILT_DEGREE whose majorant remainder is <= TILT_TAIL; -1 if none */
+static int tilt_degree(const double *c, double sigma) {
+    double terms[TILT_TERMS], tail[TILT_TERMS + 1], p = 1.0;
+    int n;
+    for (n = 0; n < TILT_TERMS; n++) {
+        terms[n] = c[n] * p;
+        p *= sigma;
+    }
+    tail[TILT_TERMS] = 0.0;
+    for (n = TILT_TERMS - 1; n >= 0; n--) tail[n] = tail[n + 1] + terms[n];
+    for (n = 0; n <= TILT_DEGREE; n++)
+        if (tail[n + 1] <= TILT_TAIL) return n;
+    return -1;
+}
+
+/* lambda_k(x) = int_{-1}^{1} t^k e^{x t} dt, k <= n: the series for |x| < SERIES, else the
+ * upward recurrence (wrench.py _lambdas) */
+static void lambdas(cplx x, int n, cplx *lam) {
+    int k, j;
+    if (c_abs(x) < SERIES) {
+        cplx p[LAMBDA_TERMS + 1];
+        p[0] = c_make(1.0, 0.0);
+        for (j = 1; j <= LAMBDA_TERMS; j++) p[j] = c_scale(INV[j], c_mul(p[j - 1], x));
+        for (k = 0; k <= n; k++) {
+            cplx acc = c_make(0, 0);
+            for (j = k % 2; j <= LAMBDA_TERMS; j += 2)
+                acc = c_add(acc, c_scale(2.0 / (k + j + 1), p[j]));
+            lam[k] = acc;
+        }
+        return;
+    }
+    {
+        cplx ep = c_exp(x), em = c_exp(c_make(-x.re, -x.im));
+        cplx odd = c_add(ep, em), even = c_sub(ep, em);
+        lam[0] = c_div(even, x);
+        for (k = 1; k <= n; k++)
+            lam[k] = c_div(c_sub(k % 2 ? odd : even, c_scale((double)k, lam[k - 1])), x);
+    }
+}
+
+/* t[k] = (1/k!) int_{c-h}^{c+h} s^k e^{u s} ds, k <= n */
+static void axis_moments(cplx u, double c, double h, int n, cplx *t) {
+    cplx E[TILT_DEGREE + 2], lam[TILT_DEGREE + 2], ell[TILT_DEGREE + 2];
+    double f = h;
+    int j, k, m;
+    E[0] = c_exp(c_scale(c, u));
+    for (j = 1; j <= n; j++) E[j] = c_scale(c * INV[j], E[j - 1]);
+    lambdas(c_scale(h, u), n, lam);
+    for (k = 0; k <= n; k++) {
+        if (k) f = f * h * INV[k];
+        ell[k] = c_scale(f, lam[k]);
+    }
+    for (m = 0; m <= n; m++) {
+        cplx acc = c_make(0, 0);
+        for (k = 0; k <= m; k++) acc = c_add(acc, c_mul(E[m - k], ell[k]));
+        t[m] = acc;
+    }
+}
+
+/* a turn's node across the bundle: weight e^{u c} c^k / k! */
+static void node_moments(cplx u, double c, double weight, int n, cplx *t) {
+    cplx E = c_exp(c_scale(c, u));
+    int j;
+    t[0] = c_scale(weight, E);
+    for (j = 1; j <= n; j++) {
+        E = c_scale(c * INV[j], E);
+        t[j] = c_scale(weight, E);
+    }
+}
+
+/* the mover-frame Gamma of wave m as TPS in the deviations from att: out[72][n] */
+static void tilt_wave(WrenchModel *wm, int m, double R0[3][3],
+                      double Rt[3][3][TILT_MONO], cplx (*out)[TILT_MONO]) {
+    const Geometry *geo = &wm->geo;
+    const Tps *tp = &wm->tilt_tp;
+    TiltScratch *sc = &wm->tilt_scratch;
+    const Tps *tu = &sc->tu;
+    const cplx *w = geo->w[m];
+    int n = tp->n, N1 = TILT_DEGREE + 1, a, i, g, b, j, seg, c, k;
+    cplx u0[3];
+    double sf = geo->scale * (geo->b[m][2].re / w[2].re);
+    for (a = 0; a < 3; a++) {                     /* u = u0 + (R - R0)^T w */
+        u0[a] = c_make(0, 0);
+        for (i = 0; i < 3; i++) u0[a] = c_add(u0[a], c_scale(R0[i][a], w[i]));
+        for (g = 1; g < n; g++) {
+            cplx s = c_make(0, 0);
+            for (i = 0; i < 3; i++) s = c_add(s, c_scale(Rt[i][a][g], w[i]));
+            sc->u[a][g] = sc->du[a][g] = s;
+        }
+        sc->u[a][0] = u0[a];
+        sc->du[a][0] = c_make(0, 0);
+    }
+    for (g = 0; g < n; g++) sc->P[0][g] = c_make(g == 0, 0);      /* du^{e_b}, |e_b| <= D */
+    for (b = 1; b < tu->upto[TILT_DEGREE]; b++)
+        tps_mul(tp, sc->P[tu->parent[b]], sc->du[tu->var[b]], sc->P[b]);
+    /* the coils' moments M[b][coil][i] = sum_seg d_i prod_a t_a[e_b[a]] */
+    for (b = 0; b < tu->n; b++)
+        for (c = 0; c < N_COILS; c++) sc->M[b][c][0] = sc->M[b][c][1] = c_make(0, 0);
+    for (seg = 0; seg < geo->n_seg; seg++) {
+        cplx t[3][TILT_DEGREE + 2];
+        const double *d = geo->direction[seg];
+        c = seg / geo->per_coil;
+        for (a = 0; a < 3; a++)
+            if (geo->turns && a == geo->radial[seg])
+                node_moments(u0[a], geo->centre[seg][a], geo->weight[seg], N1, t[a]);
+            else
+                axis_moments(u0[a], geo->centre[seg][a], geo->half[seg][a], N1, t[a]);
+        for (b = 0; b < tu->n; b++) {
+            const int *e = tu->exps[b];
+            cplx i0 = c_mul(c_mul(t[0][e[0]], t[1][e[1]]), t[2][e[2]]);
+            sc->M[b][c][0] = c_add(sc->M[b][c][0], c_scale(d[0], i0));
+            sc->M[b][c][1] = c_add(sc->M[b][c][1], c_scale(d[1], i0));
+        }
+    }
+    /* V_i = sum_b M_b du^b; T_ij = dV_i/du_j = sum_b (b_j + 1) M_{b + e_j} du^b */
+    for (c = 0; c < N_COILS; c++)
+        for (i = 0; i < 2; i++)
+            for (g = 0; g < n; g++) {
+                cplx v = c_make(0, 0), tt[3];
+                tt[0] = tt[1] = tt[2] = c_make(0, 0);
+                for (b = 0; b < tu->upto[tp->deg[g]]; b++) {
+                    cplx p = sc->P[b][g];
+                    v = c_add(v, c_mul(sc->M[b][c][i], p));
+                    for (j = 0; j < 3; j++) {
+                        cplx mm = c_scale((double)(tu->exps[b][j] + 1),
+                                          sc->M[tu->plus[b][j]][c][i]);
+                        tt[j] = c_add(tt[j], c_mul(mm, p));
+                    }
+                }
+                sc->V[c][i][g] = v;
+                for (j = 0; j < 3; j++) sc->T[c][i][j][g] = tt[j];
+            }
+    for (c = 0; c < N_COILS; c++) {
+        cplx *Vx = sc->V[c][0], *Vy = sc->V[c][1], tr[TILT_MONO], p1[TILT_MONO],
+             p2[TILT_MONO], Tu[2][TILT_MONO];
+        for (g = 0; g < n; g++) tr[g] = c_add(sc->T[c][0][0][g], sc->T[c][1][1][g]);
+        for (i = 0; i < 2; i++) {
+            tps_mul(tp, sc->T[c][i][0], sc->u[0], Tu[i]);
+            tps_mul(tp, sc->T[c][i][1], sc->u[1], p1);
+            for (g = 0; g < n; g++) Tu[i][g] = c_add(Tu[i][g], p1[g]);
+            tps_mul(tp, sc->T[c][i][2], sc->u[2], p1);
+            for (g = 0; g < n; g++) Tu[i][g] = c_add(Tu[i][g], p1[g]);
+        }
+        tps_mul(tp, Vy, sc->u[2], p1);
+        for (g = 0; g < n; g++) out[0 * N_COILS + c][g] = c_scale(sf, p1[g]);
+        tps_mul(tp, Vx, sc->u[2], p1);
+        for (g = 0; g < n; g++) out[1 * N_COILS + c][g] = c_scale(-sf, p1[g]);
+        tps_mul(tp, Vx, sc->u[1], p1);
+        tps_mul(tp, Vy, sc->u[0], p2);
+        for (g = 0; g < n; g++) out[2 * N_COILS + c][g] = c_scale(sf, c_sub(p1[g], p2[g]));
+        for (k = 0; k < 2; k++) {
+            tps_mul(tp, sc->u[k], tr, p1);
+            for (g = 0; g < n; g++)
+                out[(3 + k) * N_COILS + c][g] = c_scale(sf, c_sub(Tu[k][g], p1[g]));
+        }
+        tps_mul(tp, sc->u[2], tr, p1);
+        for (g = 0; g < n; g++) out[5 * N_COILS + c][g] = c_scale(-sf, p1[g]);
+    }
+}
+
+/* the reference at q's attitude and plane: A_tilt[group] = Re sum_{m in group}
+ * e^{i (a k x + b k y)} Gamma_m (TPS) */
+static void tilt_build(WrenchModel *wm, const double q[6]) {
+    const Geometry *geo = &wm->geo;
+    TiltScratch *sc = &wm->tilt_scratch;
+    double R0[3][3];
+    cplx X[MAX_HARM], Y[MAX_HARM];
+    int m, g, a, j, v, n, all[3] = {1, 1, 1};
+    tps_tables(&wm->tilt_tp, wm->tilt_free, TILT_DEGREE, 1);
+    tps_tables(&sc->tu, all, TILT_DEGREE + 1, 0);
+    n = wm->tilt_tp.n;
+    rotation(q[3], q[4], q[5], R0);
+    rotation_tps(&wm->tilt_tp, q + 3, sc->Rt);
+    for (a = 0; a < 3; a++)
+        for (j = 0; j < 3; j++) sc->Rt[a][j][0] = 0.0;          /* R - R0 */
+    axis_table(geo->k, q[0], geo->n_harm, X);
+    axis_table(geo->k, q[1], geo->n_harm, Y);
+    for (g = 0; g < geo->n_groups; g++)
+        for (a = 0; a < n; a++)
+            for (j = 0; j < 6 * N_COILS; j++) wm->A_tilt[g][a][j] = 0.0;
+    for (m = 0; m < geo->n_waves; m++) {
+        cplx e = plane_phase(geo, X, Y, m);
+        tilt_wave(wm, m, R0, sc->Rt, sc->G);
+        for (a = 0; a < n; a++) {
+            double *A = wm->A_tilt[geo->group[m]][a];
+            for (j = 0; j < 6 * N_COILS; j++)
+                A[j] += e.re * sc->G[j][a].re - e.im * sc->G[j][a].im;
+        }
+    }
+    for (v = 0; v < 3; v++) {
+        wm->tilt_att[v] = q[3 + v];
+        wm->tilt_ref_free[v] = wm->tilt_free[v];
+    }
+    wm->tilt_xy[0] = q[0];
+    wm->tilt_xy[1] = q[1];
+    wm->tilt = 1;
+    wm->tilt_has_z = 0;
+    wm->tilt_builds++;
+}
+
+/* B_tilt[r] = sum_g e^{-kappa_g z} (-kappa_g)^r A_tilt[g], r <= MOMENTS, z_ref = z */
+static void tilt_moments(WrenchModel *wm, double z) {
+    const Geometry *geo = &wm->geo;
+    double c[MAX_WAVES];
+    int g, r, a, j, n = wm->tilt_tp.n;
+    for (g = 0; g < geo->n_groups; g++) c[g] = exp(-geo->kappa[g] * z);
+    for (r = 0; r <= MOMENTS; r++) {
+        for (a = 0; a < n; a++) {
+            for (j = 0; j < 6 * N_COILS; j++) wm->B_tilt[r][a][j] = 0.0;
+            for (g = 0; g < geo->n_groups; g++)
+                axpy8(wm->B_tilt[r][a], wm->A_tilt[g][a], c[g], 6 * N_COILS);
+        }
+        for (g = 0; g < geo->n_groups; g++) c[g] = c[g] * -geo->kappa[g];
+    }
+    wm->tilt_z = z;
+    wm->tilt_has_z = 1;
+}
+
+static int tilt_usable(const WrenchModel *wm) {
+    return wm->xy_held && (wm->tilt_free[0] || wm->tilt_free[1] || wm->tilt_free[2])
+           && wm->geo.n_groups <= TILT_GROUPS;
+}
+
+static void tilt_matrix(WrenchModel *wm, const double q[6], double *gamma) {
+    const Geometry *geo = &wm->geo;
+    double d[3], sigma = 0.0, mono[TILT_MONO], G[6 * N_COILS], R[3][3];
+    int v, N, g, j, i, blk, c, stale = !wm->tilt || q[0] != wm->tilt_xy[0]
+                                        || q[1] != wm->tilt_xy[1];
+    for (v = 0; v < 3; v++)
+        stale = stale || wm->tilt_ref_free[v] != wm->tilt_free[v]
+                || (!wm->tilt_free[v] && q[3 + v] != wm->tilt_att[v]);
+    if (stale) tilt_build(wm, q);
+    for (v = 0; v < 3; v++) d[v] = q[3 + v] - wm->tilt_att[v];
+    for (v = 0; v < 3; v++)
+        if (wm->tilt_free[v]) sigma += fabs(d[v]);
+    N = tilt_degree(wm->tilt_c, sigma);
+    if (N < 0) {                                  /* beyond the series: re-centre */
+        tilt_build(wm, q);
+        d[0] = d[1] = d[2] = 0.0;
+        N = 0;
+    }
+    wm->tilt_degree = N;
+    {
+        const Tps *tp = &wm->tilt_tp;
+        int n = tp->upto[N];
+        mono[0] = 1.0;
+        for (g = 1; g < n; g++) mono[g] = mono[tp->parent[g]] * d[tp->var[g]];
+        if (geo->n_waves == 2) {                  /* one decay group: exp(-k z) itself */
+            double ez = exp(-geo->k * q[2]);
+            for (j = 0; j < 6 * N_COILS; j++) G[j] = 0.0;
+            for (g = 0; g < n; g++) axpy8(G, wm->A_tilt[0][g], mono[g], 6 * N_COILS);
+            for (j = 0; j < 6 * N_COILS; j++) G[j] = ez * G[j];
+        } else {
+            double dz, C[6 * N_COILS];
+            int r, nz;
+            if (!wm->tilt_has_z || !(geo->kappa_max * fabs(q[2] - wm->tilt_z) <= DECAY_SERIES))
+                tilt_moments(wm, q[2]);
+            dz = q[2] - wm->tilt_z;
+            nz = dz == 0.0 ? 0 : series_degree(geo->kappa_max * fabs(dz));
+            if (nz > MOMENTS) nz = MOMENTS;
+            for (r = nz; r >= 0; r--) {
+                double f = r < nz ? dz * INV[r + 1] : 0.0;
+                for (j = 0; j < 6 * N_COILS; j++) C[j] = 0.0;
+                for (g = 0; g < n; g++) axpy8(C, wm->B_tilt[r][g], mono[g], 6 * N_COILS);
+                if (r == nz)
+                    for (j = 0; j < 6 * N_COILS; j++) G[j] = C[j];
+                else
+                    for (j = 0; j < 6 * N_COILS; j++) G[j] = C[j] + f * G[j];
+            }
+        }
+    }
+    rotation(q[3], q[4], q[5], R);
+    for (blk = 0; blk < 6; blk += 3)              /* world axes: blockdiag(R, R) */
+        for (i = 0; i < 3; i++)
+            for (c = 0; c < N_COILS; c++) {
+                double s = 0.0;
+                for (j = 0; j < 3; j++) s += R[i][j] * G[(blk + j) * N_COILS + c];
+                gamma[(blk + i) * N_COILS + c] = s;
+            }
+}
+
 void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]) {
     double k = wm->geo.k, ez, kx, ky, ph[4];
     int j, r;
+    if (tilt_usable(wm)) {
+        tilt_matrix(wm, q, &gamma[0][0]);
+        return;
+    }
     wrench_model_basis(wm, q + 3);
     ez = exp(-k * q[2]);
     kx = k * q[0];

@@ -40,6 +40,27 @@ typedef struct {
     double w_max, s_max;                /* max |w_m|, max |s| over the conductor boxes */
 } Geometry;
 
+/* the tilting basis (wrench.c, wrench.py): TPS in the free angles' deviations */
+#define TILT_MONO ((TILT_DEGREE + 1) * (TILT_DEGREE + 2) * (TILT_DEGREE + 3) / 6)
+#define TILT_UMONO ((TILT_DEGREE + 2) * (TILT_DEGREE + 3) * (TILT_DEGREE + 4) / 6)
+#define TILT_TRIPLES ((TILT_DEGREE + 1) * (TILT_DEGREE + 2) * (TILT_DEGREE + 3) \
+                      * (TILT_DEGREE + 4) * (TILT_DEGREE + 5) * (TILT_DEGREE + 6) / 720)
+
+typedef struct {                        /* monomials of degree <= n, graded */
+    int n, exps[TILT_UMONO][3], deg[TILT_UMONO], upto[TILT_DEGREE + 2];
+    int parent[TILT_UMONO], var[TILT_UMONO], plus[TILT_UMONO][3];
+    int n_triples, triples[TILT_TRIPLES][3];    /* products: e_a + e_b = e_g */
+} Tps;
+
+typedef struct {                        /* one wave's work while a reference is built */
+    Tps tu;                             /* the monomials in du = u - u0, degree <= D + 1 */
+    double Rt[3][3][TILT_MONO];         /* R - R0 */
+    cplx u[3][TILT_MONO], du[3][TILT_MONO], P[TILT_MONO][TILT_MONO];
+    cplx M[TILT_UMONO][N_COILS][2];     /* the coils' moments in du */
+    cplx V[N_COILS][2][TILT_MONO], T[N_COILS][2][3][TILT_MONO];
+    cplx G[6 * N_COILS][TILT_MONO];     /* the wave's mover-frame Gamma */
+} TiltScratch;
+
 typedef struct {
     Geometry geo;
     int cached;                         /* G (and Gr) hold the basis of `attitude` */
@@ -58,6 +79,17 @@ typedef struct {
     double D[MOMENTS + 1][6 * N_COILS]; /* held currents, x, y held: B_n i (first 6) */
     double i[N_COILS];                  /* the held currents */
     cplx Gi[MAX_WAVES][6];              /* held currents, x, y free: (G_m i)[k] */
+    /* rotations free, x, y held: the tilting basis around the reference tilt_att */
+    int tilt_free[3];                   /* set by the owner: roll, pitch, yaw free */
+    int tilt, tilt_ref_free[3];         /* A_tilt holds the reference (of those flags) */
+    double tilt_att[3], tilt_xy[2];
+    int tilt_has_z;                     /* B_tilt: A_tilt's z moments at tilt_z */
+    double tilt_z, tilt_c[TILT_TERMS];  /* tilt_c: the majorant's Taylor coefficients */
+    int tilt_degree, tilt_builds;       /* the last evaluation's degree, references built */
+    Tps tilt_tp;                        /* the reference's monomials (degree TILT_DEGREE) */
+    double A_tilt[TILT_GROUPS][TILT_MONO][6 * N_COILS];   /* per decay group */
+    double B_tilt[MOMENTS + 1][TILT_MONO][6 * N_COILS];
+    TiltScratch tilt_scratch;
 } WrenchModel;
 
 void rotation(double roll, double pitch, double yaw, double R[3][3]);
@@ -81,7 +113,8 @@ void wrench_model_held(const WrenchModel *wm, const double p[3], int n, double *
 /* G of the attitude (roll, pitch, yaw), recomputed only when it changed by more than
  * the rotation that leaves it within 2^-46 of its closed form (then kept) */
 void wrench_model_basis(WrenchModel *wm, const double attitude[3]);
-/* Gamma(q) [N/A, N.m/A] at pose q = (x, y, z, roll, pitch, yaw) */
+/* Gamma(q) [N/A, N.m/A] at pose q = (x, y, z, roll, pitch, yaw); with x, y held and a
+ * tilt_free angle, from the tilting basis (its reference built or moved as needed) */
 void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]);
 
 #endif
