@@ -338,16 +338,26 @@ def build_text(name: str, fmi_version: int = 2) -> str:
 
 
 def build_all(dest: Path | str | None = None, force: bool = False, log=print,
-              fmi_version: int = 2) -> list[Path]:
+              fmi_version: int = 2, me_dest: Path | str | None = None) -> list[Path]:
     """Build every model's native FMU into `dest` (default fmus/native, or fmus/native3 for
-    fmi_version=3); unchanged ones are skipped unless `force`."""
+    fmi_version=3), and the plant's Model Exchange FMU (models/build_native_me) into its own
+    folder `me_dest` (with the default dest: fmus/native_me, fmus/native3_me; with a dest of
+    the caller's: only when me_dest is given), so that a folder holds one FMU per interface;
+    unchanged ones are skipped unless `force`."""
+    from models import build_native_me
+
     flavour(fmi_version)               # refuses another version
     if dest is None:
         dest = DEST if fmi_version == 2 else DEST3
+        me_dest = build_native_me.DEST[fmi_version] if me_dest is None else me_dest
     if find_compiler("linux64") is None:
         raise BuildError("no C compiler (gcc or cc) found: the native FMUs need one")
-    return [build_one(name, Path(dest), force=force, log=log, fmi_version=fmi_version)
-            for name in INTERFACES]
+    built = [build_one(name, Path(dest), force=force, log=log, fmi_version=fmi_version)
+             for name in INTERFACES]
+    if me_dest is not None:
+        built.append(build_native_me.build_me(me_dest, force=force, log=log,
+                                              fmi_version=fmi_version))
+    return built
 
 
 # ---- FMI 3.0 ---------------------------------------------------------------------------------

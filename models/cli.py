@@ -15,7 +15,9 @@ HELP = "build the project's FMUs (pythonfmu flavour; --native: the portable C fl
 DESCRIPTION = """Build the project's FMUs by calling build_all(dest, force=...) of
 models.build (the pythonfmu flavour, into fmus/) or, with --native, of models.build_native
 (Python-free C FMUs with sources, linux64 and win64 binaries, into fmus/native/; with
---native --fmi3 the same C models as FMI 3.0 co-simulation FMUs, into fmus/native3/). The
+--native --fmi3 the same C models as FMI 3.0 co-simulation FMUs, into fmus/native3/). With
+--native the plant is also built as a Model Exchange FMU, MaglevPlanarMotorME.fmu, into a
+folder of its own beside: fmus/native_me/, fmus/native3_me/ (<DIR>_me with --dest DIR). The
 project root is the nearest directory holding pyproject.toml, searched from --scenario's
 directory or the current directory."""
 
@@ -62,11 +64,13 @@ def run(args) -> int:
     except ImportError as e:
         print(f"cosim build: {module} has no usable build_all: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    # the native plant's Model Exchange FMU: a folder of its own beside dest
+    me = {"me_dest": dest.parent / f"{dest.name}_me"} if args.native else {}
     try:
         if fmi3:
-            build_all(dest, force=args.force, fmi_version=3)
+            build_all(dest, force=args.force, fmi_version=3, **me)
         else:
-            build_all(dest, force=args.force)  # it reports each FMU (built / up to date)
+            build_all(dest, force=args.force, **me)  # it reports each FMU (built / up to date)
     except Exception as e:
         print(f"cosim build: build_all failed: {type(e).__name__}: {e}", file=sys.stderr)
         return EXIT_RUN_FAILED

@@ -361,13 +361,18 @@ def test_c_me_equals_python(physics_lib, case):
 NOMINAL_Z, NOMINAL_V = 1e-3, 1e-2     # the FMU's state nominals (CVode's atol = rtol x these)
 
 
+_BUILT: dict[int, str] = {}      # once per test run (also for test_plant_me_win64)
+
+
 def built_me(tmp_path_factory, fmi_version: int) -> str:
     from conftest import built_once
 
     from models.build_native_me import NAME, build_me
-    dest = built_once(tmp_path_factory, f"fmus_native{'' if fmi_version == 2 else 3}_me",
-                      lambda d: build_me(d, log=lambda *a: None, fmi_version=fmi_version))
-    return str(dest / f"{NAME}.fmu")
+    if fmi_version not in _BUILT:
+        dest = built_once(tmp_path_factory, f"fmus_native{'' if fmi_version == 2 else 3}_me",
+                          lambda d: build_me(d, log=lambda *a: None, fmi_version=fmi_version))
+        _BUILT[fmi_version] = str(dest / f"{NAME}.fmu")
+    return _BUILT[fmi_version]
 
 
 @pytest.fixture(scope="module")

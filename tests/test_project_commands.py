@@ -75,12 +75,13 @@ def test_build_calls_build_all_with_dest_and_force(capsys, monkeypatch, tmp_path
 def test_build_native_dispatches_to_models_build_native(monkeypatch, tmp_path):
     calls = []
     fake = types.ModuleType("models.build_native")
-    fake.build_all = lambda dest, force=False: calls.append((dest, force))
+    fake.build_all = lambda dest, force=False, me_dest=None: calls.append((dest, force,
+                                                                           me_dest))
     monkeypatch.setitem(sys.modules, "models.build_native", fake)
     (tmp_path / "pyproject.toml").write_text("")
     monkeypatch.chdir(tmp_path)
-    assert main(["build", "--native"]) == 0
-    assert calls == [(tmp_path / "fmus" / "native", False)]
+    assert main(["build", "--native"]) == 0       # the ME plant into a folder of its own
+    assert calls == [(tmp_path / "fmus" / "native", False, tmp_path / "fmus" / "native_me")]
 
 
 
@@ -88,11 +89,12 @@ def test_build_native_dispatches_to_models_build_native(monkeypatch, tmp_path):
 def test_build_fmi3_needs_native_and_dispatches_with_the_version(capsys, monkeypatch, tmp_path):
     calls = []
     fake = types.ModuleType("models.build_native")
-    fake.build_all = lambda dest, force=False, fmi_version=2: calls.append((dest, fmi_version))
+    fake.build_all = lambda dest, force=False, fmi_version=2, me_dest=None: calls.append(
+        (dest, fmi_version, me_dest))
     monkeypatch.setitem(sys.modules, "models.build_native", fake)
     (tmp_path / "pyproject.toml").write_text("")
     monkeypatch.chdir(tmp_path)
     assert main(["build", "--fmi3"]) == 2
     assert "--native" in capsys.readouterr().err and calls == []
     assert main(["build", "--native", "--fmi3"]) == 0
-    assert calls == [(tmp_path / "fmus" / "native3", 3)]
+    assert calls == [(tmp_path / "fmus" / "native3", 3, tmp_path / "fmus" / "native3_me")]
