@@ -83,7 +83,9 @@ def run(args: argparse.Namespace) -> int:
         elif name == observer_cases.NAME:
             r, tr = observer_cases.case_observer(obs_fmus, args.seeds, workers=args.workers)
         elif name == observer_stage.NAME:
-            r, tr = observer_stage.case_stage(obs_fmus, args.seeds, workers=args.workers)
+            r, tr = observer_stage.case_stage(   # resumable in the report's folder
+                obs_fmus, args.seeds, workers=args.workers,
+                store=outdir / observer_stage.STORE if outdir is not None else None)
         else:
             r, tr = cases.CASES[name](fmus)
         rows += r

@@ -245,6 +245,8 @@ def markdown(rows: list[Row], files: list[str], outdir: Path, n_seeds: int, fmu_
 
 
 PAGE, RUNS = "observer.md", "observer_runs.json"
+# every run's metrics of each case set, one file each: traces key -> file in the report
+RUN_FILES = {"observer_runs": RUNS, "observer_stage_runs": "observer_stage_runs.json"}
 FIGURES = ("observer_compare.png",)
 LINK = ("Beyond the paper: ObserverController against the targets of issue 14, with the "
         "paper strategy's figures beside it (`cosim validate --case observer`, not in the "
@@ -256,10 +258,10 @@ def owns(row: Row) -> bool:
     return row.case.startswith(f"{NAME}:")
 
 
-def runs_json(traces: dict) -> list[dict]:
-    """Every run's metrics (NaN as null) for observer_runs.json."""
+def runs_json(traces: dict, key: str = "observer_runs") -> list[dict]:
+    """Every run's metrics (NaN as null) of traces[key], for its RUN_FILES file."""
     def clean(v):
         return None if isinstance(v, float) and math.isnan(v) else v
     return [{**{k: v for k, v in r.items() if k != "metrics"},
              "metrics": {k: clean(v) for k, v in r["metrics"].items()}}
-            for r in traces.get("observer_runs", [])]
+            for r in traces.get(key, [])]

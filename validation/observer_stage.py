@@ -13,15 +13,22 @@ cases.seeds(n)[k]; the metrics are validation.observer_metrics:observer for both
 
 A condition passes when the observer meets the issue's targets on every seed: landed,
 touchdown p95 <= 0.5 mm/s, worst hover deviation p95 <= 1 um. Native FMUs (`--fmus
-fmus/native`): about 1-2 s a run with the rotations held, 9 s with them free.
+fmus/native`): about 1-2 s a run with the rotations held, 9 s with them free. With a store
+(`cosim validate --report DIR`: DIR/observer_stage_runs.jsonl) every finished run is appended
+to it at once, and a rerun with the same store (any --seeds) runs only the runs it lacks:
+100 seeds (4400 runs) can be done in parts. The store holds results, not the code that made
+them: delete it after a change to STAGE, the conditions or the FMUs.
 """
 
 from __future__ import annotations
 
 import copy
+import json
 import math
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import ExitStack
 from multiprocessing import get_context
+from pathlib import Path
 
 import numpy as np
 
@@ -31,6 +38,8 @@ from . import observer_cases, observer_metrics, runs
 from .cases import Row, seeds
 
 NAME = "observer_stage"
+STORE = "observer_stage_runs.jsonl"      # the runs done so far, in the report's folder
+TRACES = "observer_stage_runs"           # its traces key (validation.observer_cases.RUN_FILES)
 TAU = PAPER.tau
 TOUCHDOWN, HOVER = 0.5e-3, 1e-6          # the issue's targets [m/s, m]
 # the observer's stage configuration (docs/observer.md, "A real stage")
@@ -76,6 +85,9 @@ CONDITIONS = {
     "voltage offsets 100 uV per channel": ("paper", {}, {"offset_u": 100e-6}, 0.0, 0.0),
     "voltage offsets 1000 uV per channel": ("paper", {}, {"offset_u": 1e-3}, 0.0, 0.0),
     "offsets +-2 mV per u, +-1 mA per i channel": ("paper", {}, OFFSETS, 0.0, 0.0),
+    # on the plant's readings (what every drive reads): the controller's calibration sees it
+    "a common voltage offset on all channels (2 mV)": ("paper", {"offset_u_common": 2e-3}, {},
+                                                       0.0, 0.0),
     "realistic, tilt, roll and pitch free": ("realistic", {**FREE_HELD_YAW, **TILT}, REALISTIC,
                                              0.0, 0.0),
     "all at once: realistic, tilt, roll and pitch free, x0 0.25 tau with x_hat 0.5 mm "
@@ -169,11 +181,42 @@ def rows_of(results: list[dict]) -> list[Row]:
     return rows
 
 
-def case_stage(fmus, n_seeds: int, workers: int = 2, conditions=None):
-    """Rows and traces (every run's metrics, in traces['observer_runs']) of the case set."""
+def _key(condition: str, controller: str, k: int, pair) -> str:
+    return json.dumps([condition, controller, k, list(pair)])
+
+
+def load_store(store: Path | None) -> dict[str, dict]:
+    """The runs a store holds, by key (a line cut short by an interruption is skipped)."""
+    done = {}
+    if store is not None and store.is_file():
+        for line in store.read_text().splitlines():
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            done[_key(r["condition"], r["controller"], r["k"], r["seed"])] = r
+    return done
+
+
+def case_stage(fmus, n_seeds: int, workers: int = 2, conditions=None,
+               store: Path | None = None):
+    """Rows and traces (every run's metrics, in traces[TRACES]) of the case set; with a
+    store, the runs it holds are reused and each new one is appended as it finishes."""
     names = list(conditions or CONDITIONS)
     jobs = [(c, ctl, k, pair, fmus) for k, pair in enumerate(seeds(n_seeds))
             for c in names for ctl in observer_cases.CONTROLLERS]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        results = list(pool.map(one_run, jobs))
-    return rows_of(results), {"observer_runs": results}
+    done = load_store(store)
+    todo = [j for j in jobs if _key(*j[:4]) not in done]
+    if todo:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool, \
+                ExitStack() as stack:
+            out = stack.enter_context(store.open("a")) if store is not None else None
+            futures = {pool.submit(one_run, j): j for j in todo}
+            for f in as_completed(futures):
+                r = {**f.result(), "k": futures[f][2]}
+                done[_key(*futures[f][:4])] = r
+                if out is not None:
+                    out.write(json.dumps(r) + "\n")
+                    out.flush()
+    results = [{n: v for n, v in done[_key(*j[:4])].items() if n != "k"} for j in jobs]
+    return rows_of(results), {TRACES: results}

@@ -146,9 +146,12 @@ def write(rows: list[Row], traces: dict, outdir: Path, n_seeds: int,
     if obs_rows:
         (outdir / observer_cases.PAGE).write_text(
             observer_cases.markdown(obs_rows, obs_files, outdir, n_seeds, fmu_dir))
-        (outdir / observer_cases.RUNS).write_text(
-            json.dumps(observer_cases.runs_json(traces), indent=1))
-        written += [observer_cases.PAGE, observer_cases.RUNS]
+        written.append(observer_cases.PAGE)
+        for key, name in observer_cases.RUN_FILES.items():
+            if key in traces:       # each case set's runs in its own file
+                (outdir / name).write_text(
+                    json.dumps(observer_cases.runs_json(traces, key), indent=1))
+                written.append(name)
     if rows:
         ok = all(r.passed for r in rows)
         md = ["# Validation against Lu & Ruan 2017", "",
