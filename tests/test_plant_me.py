@@ -153,9 +153,9 @@ def test_python_me_equals_cs_plant(case):
     """z and v_z at 1 ms intervals and every touchdown speed, ME (DOP853, rtol 1e-10) against
     the CS plant at 1 us. Bounds: z within 50 rtol z_ce, v_z within 50 rtol of the rise's
     top speed v_max (an adaptive solver's global error is a small multiple of its tolerance
-    over these few hundred steps; measured 8 rtol on z, 12 on v_z at rtol 1e-10, 17 and 15
-    at 1e-8; the drop 2e-3 rtol: free fall is a polynomial); impact speeds within 50 rtol of
-    the first one."""
+    over these few hundred steps; measured 10 rtol on z, 15 on v_z at rtol 1e-10, 8 and 12
+    with the 24 states before the coil currents (their zero errors in the RMS norm); the drop
+    1.5e-3 rtol: free fall is a polynomial); impact speeds within 50 rtol of the first one."""
     rtol = 1e-10
     times = [k * 1e-3 for k in range(1, round(CASES[case][4] / 1e-3) + 1)]
     cs, me = run_cs(case, 1e-6, times), run_me(case, rtol, times)
@@ -441,11 +441,13 @@ def test_fmi3_me_equals_fmi2_me(me_fmu, me3_fmu, case):
 def test_fmpy_cvode_equals_cs_plant(me_fmu, case):
     """fmpy's CVode (BDF) at rtol 1e-8 against the CS plant at 1 us, every 1 ms. CVode's
     absolute tolerance is rtol x the nominals (1 mm, 10 mm/s). Bounds: z within 100 rtol z_ce
-    (measured 22 on the takeoff, 7 on the drop), v_z within 100 rtol v_max (measured 5.3 on
-    the takeoff), except where the drop's last bounces are lower than the solver resolves:
-    there the ME mover rests at an impact speed of about sqrt(2 g atol_z) while the CS one
-    bounces on to REST_SPEED, so v_z within 2 sqrt(2 g rtol NOMINAL_Z) (measured 2.5e-7 m/s
-    of 2.8e-6); the first touchdown's speed sqrt(2 g z0) within 100 rtol of it."""
+    (measured 31 on the takeoff, 8.5 on the drop), v_z within 100 rtol v_max (measured 52 on
+    the takeoff; 22, 38 with the 24 states before the coil currents: the WRMS error test over
+    36 states lets each sqrt(36/24) more), except where the drop's last bounces are lower than
+    the solver resolves: there the ME mover rests at an impact speed of about sqrt(2 g atol_z)
+    while the CS one bounces on to REST_SPEED, so v_z within 2 sqrt(2 g rtol NOMINAL_Z)
+    (measured 2.8e-7 m/s of 2.8e-5); the first touchdown's speed sqrt(2 g z0) within 100 rtol
+    of it."""
     rtol = 1e-8
     times = [k * 1e-3 for k in range(1, round(CASES[case][4] / 1e-3) + 1)]
     cs, r = run_cs(case, 1e-6, times), run_fmpy(me_fmu, case, rtol)
@@ -467,10 +469,10 @@ def test_fmpy_amplifier_error_at_time_events(me_fmu):
     """amp_err = 0.5 %: the ME FMU draws the error at time events every amp_sample = 10 us,
     the k-th draw the CS plant's k-th doStep's (10 us steps, internal steps of 1 us): 10 ms of
     the takeoff. CVode restarts at each of the N = 1000 events, so its error grows ~ N atol:
-    bounds 20 N atol (atol = rtol x nominal) on z and on v_z (measured 5.0 N atol on z, 10
-    N atol on v_z at rtol 1e-10; the same bits in every run and since the ME FMU's first
-    commit). On z that is ~5 atol per restart, linear in the events: CVode's error test bounds
-    the WRMS norm over the 24 states, which lets one state reach sqrt(24) = 4.9 times its
+    bounds 20 N atol (atol = rtol x nominal) on z and on v_z (measured 4.8 N atol on z, 9.7
+    N atol on v_z at rtol 1e-10, deterministic; 5.0 and 10.2 with the 24 states before the
+    coil currents). On z that is ~5 atol per restart, linear in the events: CVode's error test
+    bounds the WRMS norm over the 36 states, which lets one state reach sqrt(36) = 6 times its
     tolerance. v_z's grows ~ t^2: the z error acting through the force's z dependence,
     kappa g T / 2 = 17 /s times the z error (measured 20 /s). The errors matter: without them
     z differs by 56 times more."""
