@@ -538,6 +538,15 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
                     "coils"),
     "T_rate": ("s", "attitude loops: the rates from the patterns' EMF low-passed over T_rate "
                "(0: none)"),
+    "coil_thermal": (None, "attitude loops: each coil's resistance from a lumped thermal model "
+                     "of the coils (heated by the currents read; their common start "
+                     "temperature from R_hat at lift-off) instead of the one R_hat; false: "
+                     "R_hat for every coil"),
+    "alpha_R": ("1/K", "coil_thermal: the copper's temperature coefficient the model assumes"),
+    "C_th": ("J/K", "coil_thermal: each coil's heat capacity the model assumes"),
+    "R_th": ("K/W", "coil_thermal: each coil's thermal resistance to the mover's body the "
+             "model assumes"),
+    "T_mover": ("K", "coil_thermal: the mover body's temperature the model assumes"),
 }
 
 
@@ -545,7 +554,7 @@ def _observer() -> Interface:
     from maglev.observer import ObserverSettings
 
     d = ObserverSettings()
-    kept = ("identify", "adc_bits", "attitude", "identify_mass")      # bool and int parameters
+    kept = ("identify", "adc_bits", "attitude", "identify_mass", "coil_thermal")   # bool, int
     v = [_param(n, getattr(d, n) if n in kept else float(getattr(d, n)), u, desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))

@@ -86,6 +86,11 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.M_adjacent_nom = v->r[VR_M_adjacent_nom];
     s.M_outer_nom = v->r[VR_M_outer_nom];
     s.T_rate = v->r[VR_T_rate];
+    s.coil_thermal = v->i[VR_coil_thermal];
+    s.alpha_R = v->r[VR_alpha_R];
+    s.C_th = v->r[VR_C_th];
+    s.R_th = v->r[VR_R_th];
+    s.T_mover = v->r[VR_T_mover];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;
