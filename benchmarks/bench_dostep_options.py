@@ -38,14 +38,20 @@ STEP = 1e-5
 _LOOP = {"plant.amplifier": "current_loop", "plant.L_coil": 1.4998e-3,
          "plant.M_adjacent": -0.2814e-3, "plant.M_outer": -0.0379e-3}
 _ROT = {"plant.free_roll": True, "plant.free_pitch": True, "plant.free_yaw": True}
+# a mover that really tilts from the first step: centre of mass 10 mm above the coils and one
+# amplifier error per coil (the paper's symmetric currents alone leave the angles ~1e-20 rad;
+# an initial roll or pitch is refused at z = 0, the coils would sit below the surface)
+_TILTING = _ROT | {"plant.com_z": 0.01, "plant.amp_err_per_coil": True}
 _H32 = {"plant.field_model": "halbach", "plant.halbach_order": 32}
 OPTIONS = {
     "default": {},
     "halbach order 16, attitude held": {"plant.field_model": "halbach",
                                         "plant.halbach_order": 16},
     "halbach order 32, attitude held": _H32,
-    "first harmonic, roll pitch yaw free": _ROT,
-    "halbach order 32, roll pitch yaw free": _H32 | _ROT,
+    "first harmonic, roll pitch yaw free, tilting": _TILTING,
+    "halbach order 32, roll pitch yaw free, tilting": _H32 | _TILTING,
+    "halbach order 32, roll pitch free, tilting": _H32 | _TILTING
+                                                  | {"plant.free_yaw": False},
     "nested turns": {"plant.coil_model": "turns"},
     "thermal": {"plant.thermal": True},
     "current loop with L and M": _LOOP,
@@ -58,8 +64,9 @@ OPTIONS = {
 }
 # issue 22 item 1: targets of the native plant doStep [us]
 TARGETS_US = {"default": 0.38, "halbach order 32, attitude held": 10.0,
-              "halbach order 32, roll pitch yaw free": 50.0,
-              "first harmonic, roll pitch yaw free": 5.0}
+              "halbach order 32, roll pitch yaw free, tilting": 50.0,
+              "halbach order 32, roll pitch free, tilting": 50.0,
+              "first harmonic, roll pitch yaw free, tilting": 5.0}
 
 # one run in a fresh process: the plant's doStep median [us], the run's wall time and the
 # time inside the FMUs' functions [s]

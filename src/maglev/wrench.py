@@ -583,15 +583,19 @@ def _node_moments(u, c, weight, n: int):
 def _coil_moments(st: _Geometry, u0, tu: _Tps):
     """M[b][coil][i] (re, im) arrays (len(tu.exps), 12, 2, W): sum over a coil's segments of
     d_i prod_a t_a[e_b[a]], the coefficients of V_i(u0 + du) = sum_seg d_i int e^{u . s} ds
-    in du^{e_b} (u0: 3 (re, im) arrays (W,) of the waves)."""
+    in du^{e_b} (u0: 3 (re, im) arrays (W,) of the waves). Every segment spans the coil's
+    height (the same z box): M_b = (sum_seg d_i t_0[e_0] t_1[e_1]) t_2[e_2]."""
     n_seg, W, n = len(st.centre), len(u0[0][0]), max(tu.deg)
-    Mr, Mi = np.empty((len(tu.exps), 12, 2, W)), np.empty((len(tu.exps), 12, 2, W))
+    assert np.all(st.centre[:, 2] == st.centre[0, 2]) and np.all(st.half[:, 2] == st.half[0, 2])
+    t2 = _axis_moments(u0[2], np.full(W, st.centre[0, 2]), np.full(W, st.half[0, 2]), n)
+    pairs = [(a, b) for a in range(n + 1) for b in range(n + 1 - a)]
+    S = {ab: (np.empty((12, 2, W)), np.empty((12, 2, W))) for ab in pairs}
     step = max(1, 2 ** 15 // n_seg)
     for w0 in range(0, W, step):
         sl = slice(w0, w0 + step)
         shape = (len(u0[0][0][sl]), n_seg)
         t = []
-        for a in range(3):
+        for a in range(2):
             u = tuple(np.broadcast_to(v[sl][:, None], shape) for v in u0[a])
             c = np.broadcast_to(st.centre[:, a], shape)
             h = np.broadcast_to(st.half[:, a], shape)
@@ -607,12 +611,15 @@ def _coil_moments(st: _Geometry, u0, tu: _Tps):
                 for part in (0, 1):
                     ta[k][part][~node], ta[k][part][node] = box[k][part], nd[k][part]
             t.append(ta)
-        for b, e in enumerate(tu.exps):
-            i0 = _mul(_mul(t[0][e[0]], t[1][e[1]]), t[2][e[2]])
+        for ab in pairs:
+            p01 = _mul(t[0][ab[0]], t[1][ab[1]])
             for i in (0, 1):
-                for part, dst in ((0, Mr), (1, Mi)):
-                    v = (st.direction[:, i] * i0[part]).reshape(shape[0], 12, st.per_coil)
-                    dst[b, :, i, sl] = (np.add.accumulate(v, axis=2)[..., -1] + 0.0).T
+                for part in (0, 1):
+                    v = (st.direction[:, i] * p01[part]).reshape(shape[0], 12, st.per_coil)
+                    S[ab][part][:, i, sl] = (np.add.accumulate(v, axis=2)[..., -1] + 0.0).T
+    Mr, Mi = np.empty((len(tu.exps), 12, 2, W)), np.empty((len(tu.exps), 12, 2, W))
+    for b, e in enumerate(tu.exps):
+        Mr[b], Mi[b] = _mul(S[e[:2]], t2[e[2]])
     return Mr, Mi
 
 

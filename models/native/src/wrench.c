@@ -800,6 +800,17 @@ static void node_moments(cplx u, double c, double weight, int n, cplx *t) {
     }
 }
 
+/* acc += m p for TILT_SUMS entries (c_add(acc, c_mul(m, p)) each; SoA: vector code) */
+static void cmul_add(double *restrict accr, double *restrict acci, const double *restrict mr,
+                     const double *restrict mi, cplx p) {
+    int k;
+    for (k = 0; k < TILT_SUMS; k++) {
+        double re = mr[k] * p.re - mi[k] * p.im, im = mr[k] * p.im + mi[k] * p.re;
+        accr[k] = accr[k] + re;
+        acci[k] = acci[k] + im;
+    }
+}
+
 /* the mover-frame Gamma of wave m as TPS in the deviations from att: out[72][n] */
 static void tilt_wave(WrenchModel *wm, int m, double R0[3][3],
                       double Rt[3][3][TILT_MONO], cplx (*out)[TILT_MONO]) {
@@ -826,42 +837,69 @@ static void tilt_wave(WrenchModel *wm, int m, double R0[3][3],
     for (b = 1; b < tu->upto[TILT_DEGREE]; b++)
         tps_mul(tp, sc->P[tu->parent[b]], sc->du[tu->var[b]], sc->P[b]);
     /* the coils' moments M[b][coil][i] = sum_seg d_i prod_a t_a[e_b[a]] */
-    for (b = 0; b < tu->n; b++)
-        for (c = 0; c < N_COILS; c++) sc->M[b][c][0] = sc->M[b][c][1] = c_make(0, 0);
-    for (seg = 0; seg < geo->n_seg; seg++) {
-        cplx t[3][TILT_DEGREE + 2];
-        const double *d = geo->direction[seg];
-        c = seg / geo->per_coil;
-        for (a = 0; a < 3; a++)
-            if (geo->turns && a == geo->radial[seg])
-                node_moments(u0[a], geo->centre[seg][a], geo->weight[seg], N1, t[a]);
-            else
-                axis_moments(u0[a], geo->centre[seg][a], geo->half[seg][a], N1, t[a]);
-        for (b = 0; b < tu->n; b++) {
-            const int *e = tu->exps[b];
-            cplx i0 = c_mul(c_mul(t[0][e[0]], t[1][e[1]]), t[2][e[2]]);
-            sc->M[b][c][0] = c_add(sc->M[b][c][0], c_scale(d[0], i0));
-            sc->M[b][c][1] = c_add(sc->M[b][c][1], c_scale(d[1], i0));
-        }
-    }
-    /* V_i = sum_b M_b du^b; T_ij = dV_i/du_j = sum_b (b_j + 1) M_{b + e_j} du^b */
+    for (a = 0; a < 3; a++) sc->t_ch[a][0] = sc->t_ch[a][1] = -1.0;   /* no half is < 0 */
+    /* every segment spans the coil's height (one z box): M_b = S01 t_2[e_2] with
+     * S01 = sum_seg d_i t_0[e_0] t_1[e_1]; a box axis' moments are the last segment's when
+     * its centre and half are; a zero d_i adds nothing (S + (+-0) = S): wrench.py's values */
+    axis_moments(u0[2], geo->centre[0][2], geo->half[0][2], N1, sc->t[2]);
     for (c = 0; c < N_COILS; c++)
         for (i = 0; i < 2; i++)
-            for (g = 0; g < n; g++) {
-                cplx v = c_make(0, 0), tt[3];
-                tt[0] = tt[1] = tt[2] = c_make(0, 0);
-                for (b = 0; b < tu->upto[tp->deg[g]]; b++) {
-                    cplx p = sc->P[b][g];
-                    v = c_add(v, c_mul(sc->M[b][c][i], p));
-                    for (j = 0; j < 3; j++) {
-                        cplx mm = c_scale((double)(tu->exps[b][j] + 1),
-                                          sc->M[tu->plus[b][j]][c][i]);
-                        tt[j] = c_add(tt[j], c_mul(mm, p));
-                    }
-                }
-                sc->V[c][i][g] = v;
-                for (j = 0; j < 3; j++) sc->T[c][i][j][g] = tt[j];
+            for (a = 0; a <= N1; a++)
+                for (b = 0; a + b <= N1; b++) sc->S01[c][i][a][b] = c_make(0, 0);
+    for (seg = 0; seg < geo->n_seg; seg++) {
+        const double *d = geo->direction[seg];
+        c = seg / geo->per_coil;
+        for (a = 0; a < 2; a++) {
+            if (geo->turns && a == geo->radial[seg]) {
+                node_moments(u0[a], geo->centre[seg][a], geo->weight[seg], N1, sc->t[a]);
+                sc->t_ch[a][1] = -1.0;
+            } else if (sc->t_ch[a][0] != geo->centre[seg][a]
+                       || sc->t_ch[a][1] != geo->half[seg][a]) {
+                axis_moments(u0[a], geo->centre[seg][a], geo->half[seg][a], N1, sc->t[a]);
+                sc->t_ch[a][0] = geo->centre[seg][a];
+                sc->t_ch[a][1] = geo->half[seg][a];
             }
+        }
+        for (a = 0; a <= N1; a++)
+            for (b = 0; a + b <= N1; b++) {
+                cplx p01 = c_mul(sc->t[0][a], sc->t[1][b]);
+                for (i = 0; i < 2; i++)
+                    if (d[i] != 0.0)
+                        sc->S01[c][i][a][b] = c_add(sc->S01[c][i][a][b], c_scale(d[i], p01));
+            }
+    }
+    for (b = 0; b < tu->n; b++) {
+        const int *e = tu->exps[b];
+        for (c = 0; c < N_COILS; c++)
+            for (i = 0; i < 2; i++) sc->M[b][c][i] = c_mul(sc->S01[c][i][e[0]][e[1]], sc->t[2][e[2]]);
+    }
+    /* V_i = sum_b M_b du^b; T_ij = dV_i/du_j = sum_b (b_j + 1) M_{b + e_j} du^b: the 96
+     * sums (coil, i; V, T_i0, T_i1, T_i2) of a coefficient g side by side, over b in order */
+    for (b = 0; b < tu->upto[TILT_DEGREE]; b++)
+        for (c = 0; c < N_COILS; c++)
+            for (i = 0; i < 2; i++) {
+                int k0 = (c * 2 + i) * 4;
+                sc->MMr[b][k0] = sc->M[b][c][i].re;
+                sc->MMi[b][k0] = sc->M[b][c][i].im;
+                for (j = 0; j < 3; j++) {
+                    cplx mm = c_scale((double)(tu->exps[b][j] + 1), sc->M[tu->plus[b][j]][c][i]);
+                    sc->MMr[b][k0 + 1 + j] = mm.re;
+                    sc->MMi[b][k0 + 1 + j] = mm.im;
+                }
+            }
+    for (g = 0; g < n; g++) {
+        double accr[TILT_SUMS], acci[TILT_SUMS];
+        for (k = 0; k < TILT_SUMS; k++) accr[k] = acci[k] = 0.0;
+        for (b = 0; b < tu->upto[tp->deg[g]]; b++)
+            cmul_add(accr, acci, sc->MMr[b], sc->MMi[b], sc->P[b][g]);
+        for (c = 0; c < N_COILS; c++)
+            for (i = 0; i < 2; i++) {
+                int k0 = (c * 2 + i) * 4;
+                sc->V[c][i][g] = c_make(accr[k0], acci[k0]);
+                for (j = 0; j < 3; j++)
+                    sc->T[c][i][j][g] = c_make(accr[k0 + 1 + j], acci[k0 + 1 + j]);
+            }
+    }
     for (c = 0; c < N_COILS; c++) {
         cplx *Vx = sc->V[c][0], *Vy = sc->V[c][1], tr[TILT_MONO], p1[TILT_MONO],
              p2[TILT_MONO], Tu[2][TILT_MONO];

@@ -46,6 +46,8 @@ typedef struct {
 #define TILT_TRIPLES ((TILT_DEGREE + 1) * (TILT_DEGREE + 2) * (TILT_DEGREE + 3) \
                       * (TILT_DEGREE + 4) * (TILT_DEGREE + 5) * (TILT_DEGREE + 6) / 720)
 
+#define TILT_SUMS (N_COILS * 2 * 4)     /* per coil and i < 2: V_i, T_i0, T_i1, T_i2 */
+
 typedef struct {                        /* monomials of degree <= n, graded */
     int n, exps[TILT_UMONO][3], deg[TILT_UMONO], upto[TILT_DEGREE + 2];
     int parent[TILT_UMONO], var[TILT_UMONO], plus[TILT_UMONO][3];
@@ -57,6 +59,10 @@ typedef struct {                        /* one wave's work while a reference is 
     double Rt[3][3][TILT_MONO];         /* R - R0 */
     cplx u[3][TILT_MONO], du[3][TILT_MONO], P[TILT_MONO][TILT_MONO];
     cplx M[TILT_UMONO][N_COILS][2];     /* the coils' moments in du */
+    double MMr[TILT_MONO][TILT_SUMS], MMi[TILT_MONO][TILT_SUMS];   /* M_b, (b_j + 1) M_{b+e_j} */
+    cplx S01[N_COILS][2][TILT_DEGREE + 2][TILT_DEGREE + 2];   /* sum d_i t_0 t_1 */
+    cplx t[3][TILT_DEGREE + 2];         /* a segment's axis moments, and their box */
+    double t_ch[3][2];
     cplx V[N_COILS][2][TILT_MONO], T[N_COILS][2][3][TILT_MONO];
     cplx G[6 * N_COILS][TILT_MONO];     /* the wave's mover-frame Gamma */
 } TiltScratch;
