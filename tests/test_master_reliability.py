@@ -444,7 +444,9 @@ def test_a_sigkilled_sweep_leaves_no_case_running(sleeper, tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, sig):
-    p = _sweep(sleeper, tmp_path, stop=0.2, n_cases=12)
+    # cases of ~0.6 s: with warm workers (forked, no start-up) cases of 0.2 s ended the
+    # sweep before a loaded machine's polling below saw its second record
+    p = _sweep(sleeper, tmp_path, stop=0.6, n_cases=12)
     cases = tmp_path / "sw" / "cases.jsonl"
     t0 = time.monotonic()
     while not (cases.is_file() and cases.read_text().count("\n") >= 2):
