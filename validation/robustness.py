@@ -156,6 +156,10 @@ OBSERVER_ATTITUDE = {"controller.attitude": True}   # it observes and holds the 
 # ... but its attitude loops do not hold the current-loop plant yet (docs/observer.md, "Limits"):
 # there it runs without them, roll and pitch being stiff (validation/observer_stage.REALISTIC)
 OBSERVER_NO_ATTITUDE = {"controller.attitude": False}
+# its planar position inputs (FMUs from 61aabdc on; the frozen scenario predates them): read 0,
+# the mover at x_hat, y_hat, as the shipped scenario holds them. The halbach32 and com_full
+# sweeps ran on FMUs without these inputs
+OBSERVER_POSITION = {"controller.x_sensor": 0.0, "controller.y_sensor": 0.0}
 BOTH = ("paper", "observer")
 
 FACTORS = (
@@ -221,8 +225,8 @@ FACTORS = (
            sets={**SENSED_LOOP, "plant.M_units": True, **WARM, **HALBACH,
                  "plant.coil_model": "turns", **ROTATIONS_FREE, "plant.com_z": COM_Z},
            controllers=BOTH,
-           per_controller={"paper": ESTIMATOR_ADC, "observer": {**OBSERVER_ADC,
-                                                                **OBSERVER_NO_ATTITUDE}},
+           per_controller={"paper": ESTIMATOR_ADC, "observer": {
+               **OBSERVER_ADC, **OBSERVER_NO_ATTITUDE, **OBSERVER_POSITION}},
            note="the current loop replaces the amplifier's 0.5 % error (its sensing gains, "
            "offsets and noise per coil instead); the paper strategy's estimator reads u and i "
            "through the ADC (no L̂ term), ObserverController every u and i (its meas_err "
