@@ -18,6 +18,7 @@ leave with os._exit (the sweep's exit handlers are not theirs).
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import socket
@@ -60,6 +61,15 @@ def _as_child(keep: list[int]) -> None:
         os.dup2(null, target)
     os.closerange(3, sock)
     os.closerange(sock + 1, MAX_FD)
+    _fresh_streams()
+
+
+def _fresh_streams() -> None:
+    """sys.stdin/stdout/stderr anew over fds 0, 1, 2 (the inherited objects may hold
+    another thread's lock or buffered bytes of the sweep's)."""
+    sys.stdin = open(0, encoding="utf-8", closefd=False)
+    sys.stdout = open(1, "w", encoding="utf-8", closefd=False)
+    sys.stderr = open(2, "w", encoding="utf-8", closefd=False)
 
 
 def _serve_worker() -> None:
@@ -70,9 +80,11 @@ def _serve_worker() -> None:
     from .. import fmu
     from .case import serve
 
-    sys.stdin = open(0, encoding="utf-8", closefd=False)
-    sys.stdout = open(1, "w", encoding="utf-8", closefd=False)
-    sys.stderr = open(2, "w", encoding="utf-8", closefd=False)
+    _fresh_streams()
+    for name in ("", "cosim"):      # logging as a fresh interpreter has it: no handlers
+        logger = logging.getLogger(name or None)
+        logger.handlers.clear()
+        logger.setLevel(logging.WARNING if not name else logging.NOTSET)
     code = 0
     try:
         serve()
