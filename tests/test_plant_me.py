@@ -520,27 +520,39 @@ def test_fmpy_cvode_current_loop_takeoff(me_fmu):
     assert np.abs(np.subtract(ideal["z"], cs["z"])).max() > 100 * bound * NOMINAL_Z
 
 
-def test_outputs_follow_inputs_states_and_time(me_fmu):
+@pytest.mark.parametrize("version", [2, 3])
+def test_outputs_follow_inputs_states_and_time(me_fmu, me3_fmu, version):
     """FMI ME: outputs are functions of the time, the states and the inputs, so a get after
-    fmi2SetReal (the coil currents), fmi2SetContinuousStates or fmi2SetTime returns the
+    fmi2SetReal (the coil currents), fmi2SetContinuousStates or fmi2SetTime (FMI 3: the
+    fmi3 functions) returns the
     outputs of what was set (each marks them stale; the get refreshes them): bit for bit
-    maglev.plant_me's outputs there (the C mirror). The magnet's K_f drifts with time
-    (T_magnet_drift), so that the force depends on t as well."""
+    maglev.plant_me's outputs there (the C mirror), the u and i readings with the CS plant's
+    offsets (power.reading_offsets, added as the CS FMU adds them). The magnet's K_f drifts
+    with time (T_magnet_drift), so that the force depends on t as well."""
     import ctypes
 
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Model
-    md = read_model_description(me_fmu)
+    from fmpy.fmi3 import FMU3Model
+
+    from maglev.noise import STREAMS
+    from maglev.power import reading_offsets
+    params = {"z0": 0.5e-3, "amp_err": 0.0, "T_magnet0": 310.0, "T_magnet_drift": 50.0,
+              "offset_u": 0.01, "offset_i": 0.02, "offset_u_common": 0.003}
+    fmu = me_fmu if version == 2 else me3_fmu
+    md = read_model_description(fmu)
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    params = {"z0": 0.5e-3, "amp_err": 0.0, "T_magnet0": 310.0, "T_magnet_drift": 50.0}
-    m = FMU2Model(guid=md.guid, unzipDirectory=extract(me_fmu), instanceName="me",
-                  modelIdentifier=md.modelExchange.modelIdentifier)
+    m = (FMU2Model if version == 2 else FMU3Model)(
+        guid=md.guid, unzipDirectory=extract(fmu), instanceName="me",
+        modelIdentifier=md.modelExchange.modelIdentifier)
+    get, set_ = (m.getReal, m.setReal) if version == 2 else (m.getFloat64, m.setFloat64)
     m.instantiate()
-    m.setupExperiment(startTime=0.0)
-    m.setReal([vr[k] for k in params], list(params.values()))
+    if version == 2:
+        m.setupExperiment(startTime=0.0)
+    set_([vr[k] for k in params], list(params.values()))
     m.enterInitializationMode()
     m.exitInitializationMode()
-    m.newDiscreteStates()
+    m.newDiscreteStates() if version == 2 else m.updateDiscreteStates()
     m.enterContinuousTimeMode()
     py = PlantME(Plant(PAPER, Body.from_params(PAPER), [0, 0, 0.5e-3, 0, 0, 0],
                        temps=ThermalOptions(T_magnet0=310.0, T_magnet_drift=50.0)), 1e-5)
@@ -548,15 +560,19 @@ def test_outputs_follow_inputs_states_and_time(me_fmu):
     names = ["z", "vz", "Fz", *(f"i_meas_{c}" for c in COILS), *(f"u_{c}" for c in COILS)]
 
     def fmu_outputs():
-        return m.getReal([vr[n] for n in names])
+        return list(get([vr[n] for n in names]))
+
+    off_u, off_i = reading_offsets(12, 0.01, 0.02, 0.003, 0, STREAMS["plant_offset"])
 
     def py_outputs():
         o = py.outputs()
-        return [o["pose"][2], o["twist"][2], o["wrench"][2], *o["i"], *o["u"]]
+        return [o["pose"][2], o["twist"][2], o["wrench"][2],
+                *(i + d for i, d in zip(o["i"], off_i, strict=True)),
+                *(u + d for u, d in zip(o["u"], off_u, strict=True))]
 
     before = fmu_outputs()
     cur = (lift_currents(0.5e-3) * 1.01).tolist()
-    m.setReal([vr[f"i_{c}"] for c in COILS], cur)
+    set_([vr[f"i_{c}"] for c in COILS], cur)
     py.i_cmd = cur
     after_inputs = fmu_outputs()
     assert after_inputs == py_outputs() and after_inputs[2] != before[2]

@@ -27,6 +27,7 @@
 
 typedef struct {
     MeHeader h;                /* first: me2.c reads it */
+    State cs;                  /* the CS model file's: the plant, its readings' offsets */
     PlantME me;
 } MeState;
 const size_t MODEL_STATE_SIZE = sizeof(MeState);
@@ -42,36 +43,39 @@ static int me_failed(char *msg, double t, const char *why) {
     return 1;
 }
 
-/* the outputs (and the ME locals) at (time, x) with the inputs in v */
-static void publish_me(Values *v, PlantME *me) {
+/* the outputs (and the ME locals) at (time, x) with the inputs in v; the u and i readings
+ * with the CS plant's offsets */
+static void publish_me(Values *v, MeState *s) {
+    PlantME *me = &s->me;
+    Plant *pl = &s->cs.plant;
     double dx[N_STATES];
     memcpy(me->i_cmd, &v->r[GROUP_i_cmd], sizeof me->i_cmd);
-    plant_me_outputs(me, &v->r[GROUP_pose], &v->r[GROUP_rates], &v->r[GROUP_u],
+    plant_me_outputs(me, pl, &v->r[GROUP_pose], &v->r[GROUP_rates], &v->r[GROUP_u],
                      &v->r[GROUP_i], &v->r[GROUP_wrench]);
+    reading_offsets_apply(&s->cs.offsets, N_COILS, &v->r[GROUP_u], &v->r[GROUP_i]);
     v->i[VR_contact] = me->resting;
     v->r[VR_v_impact] = me->v_impact;
     memcpy(&v->r[GROUP_temperatures], me->x + 12, N_COILS * sizeof(double));   /* T */
     memcpy(&v->r[GROUP_qd], me->x + 6, 6 * sizeof(double));
-    plant_me_derivatives(me, dx);
+    plant_me_derivatives(me, pl, dx);
     memcpy(&v->r[GROUP_der_qd], dx + 6, 6 * sizeof(double));
     memcpy(&v->r[GROUP_der_T], dx + 12, N_COILS * sizeof(double));
     memcpy(&v->r[GROUP_i_coil], me->x + 24, N_COILS * sizeof(double));
     memcpy(&v->r[GROUP_der_i_coil], dx + 24, N_COILS * sizeof(double));
-    plant_me_indicators(me, &v->r[GROUP_indicators]);
+    plant_me_indicators(me, pl, &v->r[GROUP_indicators]);
 }
 
 int model_initialize(Values *v, void *state, char *msg) {
     MeState *s = state;
     char why[MESSAGE_MAX];
-    /* the CS state block is { Plant plant; }: the ME state's plant */
-    if (plant_cs_initialize(v, &s->me.plant, msg)) return 1;
-    if (plant_me_init(&s->me, v->r[VR_amp_sample], why)) {
+    if (plant_cs_initialize(v, &s->cs, msg)) return 1;      /* the CS model file's State */
+    if (plant_me_init(&s->me, &s->cs.plant, v->r[VR_amp_sample], why)) {
         if (snprintf(msg, MESSAGE_MAX, "MaglevPlanarMotorME: %s", why) >= MESSAGE_MAX)
             msg[MESSAGE_MAX - 1] = '\0';
         return 1;
     }
     s->h.mode = ME_EVENT_MODE;
-    publish_me(v, &s->me);
+    publish_me(v, s);
     return 0;
 }
 
@@ -92,7 +96,7 @@ void model_me_set_states(void *state, const double x[ME_STATES]) {
     memcpy(((MeState *)state)->me.x, x, ME_STATES * sizeof(double));
 }
 
-void model_me_outputs(Values *v, void *state) { publish_me(v, &((MeState *)state)->me); }
+void model_me_outputs(Values *v, void *state) { publish_me(v, state); }
 
 void model_me_nominals(double x[ME_STATES]) {
     int j;       /* the solver's absolute tolerance is rtol times these */
@@ -105,7 +109,7 @@ int model_me_derivatives(Values *v, void *state, double dx[ME_STATES], char *msg
     MeState *s = state;
     (void)msg;
     memcpy(s->me.i_cmd, &v->r[GROUP_i_cmd], sizeof s->me.i_cmd);
-    plant_me_derivatives(&s->me, dx);
+    plant_me_derivatives(&s->me, &s->cs.plant, dx);
     return 0;
 }
 
@@ -113,7 +117,7 @@ int model_me_indicators(Values *v, void *state, double z[ME_INDICATORS], char *m
     MeState *s = state;
     (void)msg;
     memcpy(s->me.i_cmd, &v->r[GROUP_i_cmd], sizeof s->me.i_cmd);
-    plant_me_indicators(&s->me, z);
+    plant_me_indicators(&s->me, &s->cs.plant, z);
     return 0;
 }
 
@@ -123,9 +127,9 @@ int model_me_event(Values *v, void *state, int *states_changed, int *next_define
     char why[MESSAGE_MAX];
     memcpy(s->me.i_cmd, &v->r[GROUP_i_cmd], sizeof s->me.i_cmd);
     if (domain_current_error(&v->r[GROUP_i_cmd], why)) return me_failed(msg, s->me.time, why);
-    *states_changed = plant_me_event_update(&s->me);
-    *next_defined = plant_me_next_sample(&s->me, next_time);
-    publish_me(v, &s->me);
+    *states_changed = plant_me_event_update(&s->me, &s->cs.plant);
+    *next_defined = plant_me_next_sample(&s->me, &s->cs.plant, next_time);
+    publish_me(v, s);
     s->h.stale = 0;
     return 0;
 }
@@ -133,8 +137,8 @@ int model_me_event(Values *v, void *state, int *states_changed, int *next_define
 int model_me_step_done(Values *v, void *state, char *msg) {
     MeState *s = state;
     char why[MESSAGE_MAX];
-    publish_me(v, &s->me);            /* also puts x into the mover, which the check reads */
+    publish_me(v, s);                 /* also puts x into the mover, which the check reads */
     s->h.stale = 0;
-    if (plant_domain_error(&s->me.plant, why)) return me_failed(msg, s->me.time, why);
+    if (plant_domain_error(&s->cs.plant, why)) return me_failed(msg, s->me.time, why);
     return 0;
 }

@@ -14,8 +14,9 @@
 
 #define ME_N_INDICATORS 2
 
+/* The ME state besides the plant it integrates (a Plant built as the CS plant's: plant_init,
+ * mover_set_*), which every function takes beside it */
 typedef struct {
-    Plant plant;               /* built as the CS plant's (plant_init, mover_set_*) */
     double sample;             /* [s] the ideal amplifier error's period */
     double period;             /* [s] of the time events: sample, or 1/loop_rate */
     double time, x[N_STATES];
@@ -31,20 +32,19 @@ typedef struct {
 
 /* 0, or 1 with the reason in msg (MESSAGE_MAX) when the plant has an option ME lacks */
 int plant_me_support_error(const Plant *pl, char *msg);
-/* The ME state of me->plant, a plant just initialised (in place); 0, or 1 with the reason
- * in msg */
-int plant_me_init(PlantME *me, double sample, char *msg);
+/* The ME state of pl, a plant just initialised; 0, or 1 with the reason in msg */
+int plant_me_init(PlantME *me, const Plant *pl, double sample, char *msg);
 /* the states with the current loop, else i_cmd (1 + eps) */
-void plant_me_currents(const PlantME *me, double i[N_COILS]);
-void plant_me_derivatives(PlantME *me, double dx[N_STATES]);
-void plant_me_indicators(PlantME *me, double z[ME_N_INDICATORS]);
+void plant_me_currents(const PlantME *me, const Plant *pl, double i[N_COILS]);
+void plant_me_derivatives(PlantME *me, Plant *pl, double dx[N_STATES]);
+void plant_me_indicators(PlantME *me, Plant *pl, double z[ME_N_INDICATORS]);
 /* 1 and the next time event (the loop's next period, the ideal amplifier's next draw) in
  * *t, or 0 (no errors to draw) */
-int plant_me_next_sample(const PlantME *me, double *t);
+int plant_me_next_sample(const PlantME *me, const Plant *pl, double *t);
 /* the discrete part at an event at me->time; 1 if x changed */
-int plant_me_event_update(PlantME *me);
+int plant_me_event_update(PlantME *me, Plant *pl);
 /* the CS plant's outputs at (time, x): u = R i + s e (ideal, L = 0) or the PI's held u */
-void plant_me_outputs(PlantME *me, double pose[6], double twist[6], double u[N_COILS],
-                      double i[N_COILS], double wrench[6]);
+void plant_me_outputs(PlantME *me, Plant *pl, double pose[6], double twist[6],
+                      double u[N_COILS], double i[N_COILS], double wrench[6]);
 
 #endif
