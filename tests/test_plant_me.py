@@ -428,12 +428,18 @@ def test_fmus_validate_and_declare_model_exchange(me_fmu, me3_fmu):
             states[23:25] == ["T_D3", "i_coil_A1"] and states[-1] == "i_coil_D3"
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", [*CASES, "loop"])
 def test_fmi3_me_equals_fmi2_me(me_fmu, me3_fmu, case):
     """The same model file, the same ME core under both versions' signatures: fmpy's CVode
-    runs give the same bits."""
-    a, b = run_fmpy(me_fmu, case, 1e-8), run_fmpy(me3_fmu, case, 1e-8)
-    for name in ("time", "z", "vz", "v_impact", "contact"):
+    runs give the same bits (loop: the takeoff's first 10 ms with the current loop, 1000 time
+    events)."""
+    loop = {"stop": 0.01, "outputs": ["i_meas_A2"], "L_coil": L_COIL,
+            "amplifier": AMPLIFIERS.index("current_loop") + 1}
+    a, b = (run_fmpy(fmu, "takeoff", 1e-8, **loop) if case == "loop"
+            else run_fmpy(fmu, case, 1e-8) for fmu in (me_fmu, me3_fmu))
+    names = ["time", "z", "vz", "v_impact", "contact"] + (loop["outputs"] if case == "loop"
+                                                          else [])
+    for name in names:
         assert np.array_equal(a[name], b[name]), name
 
 
