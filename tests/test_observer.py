@@ -40,6 +40,7 @@ from maglev.observer import (
 from maglev.params import PAPER
 from maglev.plant import Plant
 from maglev.strategy import run_time
+from maglev.thermal import T_REF, constant_current_temperature
 from maglev.wrench import wrench_matrix
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -49,7 +50,7 @@ T_RUN = run_time(1e-3, PAPER.tau, PAPER.g)
 
 # the attitude loops' inductive option with the coils of the realistic plant, 5 % off
 INDUCTIVE = {"L_nom": 1.575e-3, "M_adjacent_nom": -2.95e-4, "M_outer_nom": -3.98e-5,
-             "T_rate": 2e-3, "coil_thermal": True}
+             "T_rate": 2e-3, "coil_thermal": True, "f_att_i": 3.0, "search_Ri": False}
 
 
 def settings_vector(s: ObserverSettings) -> np.ndarray:
@@ -98,6 +99,29 @@ def test_attitude_patterns_are_pure_torques_at_any_position():
             assert_close_rel(np.delete(w, 3 + axis), np.zeros(5), sum_ulps(12),
                              np.delete(terms, 3 + axis), "the other wrench components")
             assert abs(w[3 + axis] - g * f) <= 1e-7 * abs(g)
+
+
+def test_coil_thermal_model_follows_the_exact_temperature():
+    """coil_thermal: the controller's model of the coils (one sample of the lumped model with
+    the Joule heat of the currents read) against thermal.constant_current_temperature, the
+    exact T(t) of dT/dt = (R(T) I^2 - (T - T_mover)/R_th) / C_th, for coils started 5 K above
+    the mover and carrying 0..4 A for 1 s. The sample holds R(T) from its start (explicit in
+    the heat), an O(h) error: h x (d ln R / dT) R I^2 R_th / (R_th C_th) x Delta T ~ 1e-5 s x
+    5e-3 /s x 5 K ~ 3e-7 K, against the 1e-6 K bound."""
+    s = ObserverSettings(attitude=True, coil_thermal=True)
+    logic = ObserverLogic(s)
+    T0 = s.T_mover + 5.0
+    logic.T_dx, logic.th_known = T0 - s.T_mover, True
+    logic.R_coil = [s.R_nom * (1.0 + s.alpha_R * (T0 - T_REF))] * 12
+    I = [j / 3.0 for j in range(12)]
+    h, n = 1e-5, 100000
+    for _ in range(n):
+        logic._coil_temperatures(I, h)
+    for j in range(12):
+        T = float(constant_current_temperature(n * h, I[j], s.R_nom, s.alpha_R, T0, s.T_mover,
+                                               s.C_th, s.R_th))
+        T_model = T_REF + (logic.R_coil[j] / s.R_nom - 1.0) / s.alpha_R
+        assert abs(T_model - T) <= 1e-6
 
 
 def test_lift_weights_give_the_lift_of_any_currents():

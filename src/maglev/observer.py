@@ -139,6 +139,8 @@ class ObserverSettings(NamedTuple):
     C_th: float = ThermalOptions.C_th       # [J/K] its heat capacity per coil
     R_th: float = ThermalOptions.R_th       # [K/W] its thermal resistance to the mover's body
     T_mover: float = ThermalOptions.T_mover  # [K] the mover body's temperature it assumes
+    f_att_i: float = 0.0                    # [Hz] attitude integrators' pole (0: PD only)
+    search_Ri: bool = True                  # the height's sum subtracts R_hat i on B and D
 
 
 def _finite(name, v, positive):
@@ -155,7 +157,7 @@ def check_settings(s: ObserverSettings) -> None:
                  "t_contact", "T_v", "T_off"):
         _finite(name, getattr(s, name), True)
     for name in ("T_settle", "meas_err", "t_still", "offset_u", "offset_i", "T_cal", "L_nom",
-                 "T_rate"):
+                 "T_rate", "f_att_i"):
         _finite(name, getattr(s, name), False)
     for name in ("f_att", "Ixx", "Iyy", "Izz", "T_mass", "T_correct", "C_th", "R_th",
                  "T_mover"):
@@ -408,6 +410,11 @@ class ObserverLogic:
                    for a in range(3)] if self.inductive else None
         wa = 2.0 * math.pi * s.f_att
         self.kp_a, self.kd_a = wa * wa, 2.0 * wa
+        self.ki_a = 0.0
+        if s.f_att_i > 0.0:     # poles (s + w_a)^2 (s + w_i)
+            wi = 2.0 * math.pi * s.f_att_i
+            self.kp_a, self.kd_a = wa * wa + 2.0 * wa * wi, 2.0 * wa + wi
+            self.ki_a = wa * wa * wi
         self.J = [s.Ixx, s.Iyy, s.Izz]
         self.reset()
 
@@ -417,6 +424,7 @@ class ObserverLogic:
         self.att = AttitudeObserver(self.P, [G_ROLL, G_PITCH, G_YAW], self.LP, s.T_rate)
         self.theta = [0.0, 0.0, 0.0]      # estimated roll, pitch, yaw [rad]
         self.omega = [0.0, 0.0, 0.0]      # and their rates [rad/s]
+        self.att_xi = [0.0, 0.0, 0.0]     # and their integrals (f_att_i) [rad s]
         self.phase, self.hop, self.identified = IDLE, False, not s.identify
         self.mode = LANDED
         self.t0 = 0.0                     # start of the phase [s]
@@ -716,7 +724,10 @@ class ObserverLogic:
                 self._calibrate(u, i, h)
             u = [u[j] - self.cal[j] for j in range(12)]
             i = [i[j] - self.cal[12 + j] for j in range(12)]
-        ob.update(u, i, h)
+        if s.search_Ri:
+            ob.update(u, i, h)
+        else:   # B's and D's R i cancel in the sum (opposite currents): their reading noise too
+            ob.update(u, [0.0 if j in BD else i[j] for j in range(12)], h)
         if s.attitude:
             if s.coil_thermal:
                 self._coil_temperatures(i, h)
@@ -758,6 +769,7 @@ class ObserverLogic:
             self.n_still = self.n_still + 1 if abs(self.v_still) < 0.5 * s.v_approach else 0
             ob.reset()
             self.att.psi[0] = self.att.psi[1] = 0.0   # resting on its face: no roll, pitch
+            self.att_xi = [0.0, 0.0, 0.0]
             self.z = self.v = self.v_f = 0.0
             self.win_on = self.win_done = False
             self.w3_on = False
@@ -843,11 +855,14 @@ class ObserverLogic:
         """The phase's command within the current limit (limits.py); the height error's
         integrator is held while the command saturates (no wind-up)."""
         xi = self._demand(t, h)
+        xa = None
         if self.s.attitude and self.phase != IDLE:
-            self._attitude_currents()
+            xa = self._attitude_currents(h)
         self._i, self.F, self.saturated = limit_command(self._i, self.F, self.s.i_max)
         if xi is not None and not self.saturated:
             self.xi = xi
+        if xa is not None and not self.saturated:
+            self.att_xi = xa
 
     def _demand(self, t: float, h: float) -> float | None:
         """self.F and self._i the phase asks for; the integrator's next value (None: the
@@ -879,19 +894,25 @@ class ObserverLogic:
         self._i = self._currents_for(self.F, max(self.z, 0.0), self.obs.K_hat)
         return xi
 
-    def _attitude_currents(self):
-        """Add the torques -J (k_p theta + k_d omega) of the attitude loops (poles of
-        (s + w_a)^2) through the patterns, at the estimated height."""
+    def _attitude_currents(self, h: float) -> list[float]:
+        """Add the torques -J (k_p theta + k_d omega [+ k_i int theta]) of the attitude loops
+        (poles of (s + w_a)^2 [(s + w_i)]) through the patterns, at the estimated height;
+        returns the integrals' next values."""
         f = math.exp(-self.k * max(self.z, 0.0))
         G = (G_ROLL, G_PITCH, G_YAW)
         i = list(self._i)
+        xa = [0.0, 0.0, 0.0]
         for a in range(3):
             T = -self.J[a] * (self.kp_a * self.theta[a] + self.kd_a * self.omega[a])
+            if self.ki_a > 0.0:
+                xa[a] = self.att_xi[a] + h * self.theta[a]
+                T -= self.J[a] * self.ki_a * xa[a]
             I_a = T / (G[a] * f)
             P = self.P[a]
             for j in range(12):
                 i[j] += I_a * P[j]
         self._i = i
+        return xa
 
     def _mode(self) -> int:
         ph = self.phase

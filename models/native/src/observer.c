@@ -50,7 +50,8 @@ int observer_check(const ObserverSettings *s, char *msg) {
         check_finite("M_adjacent_nom", s->M_adjacent_nom, msg) ||
         check_finite("M_outer_nom", s->M_outer_nom, msg) ||
         check_positive("C_th", s->C_th, msg) || check_positive("R_th", s->R_th, msg) ||
-        check_positive("T_mover", s->T_mover, msg) || check_finite("alpha_R", s->alpha_R, msg))
+        check_positive("T_mover", s->T_mover, msg) || check_finite("alpha_R", s->alpha_R, msg) ||
+        check_non_negative("f_att_i", s->f_att_i, msg))
         return 1;
     if (!(s->z_approach < s->z_ce))
         return fail2(msg, "parameter %s = %s must be smaller than %s = %s", "z_approach",
@@ -304,6 +305,13 @@ int observer_init(ObserverLogic *lg, const ObserverSettings *s, char *msg) {
     w = 2.0 * PI * s->f_att;
     lg->kp_a = w * w;
     lg->kd_a = 2.0 * w;
+    lg->ki_a = 0.0;
+    if (s->f_att_i > 0.0) {   /* poles (s + w_a)^2 (s + w_i) */
+        double wi = 2.0 * PI * s->f_att_i;
+        lg->kp_a = w * w + 2.0 * w * wi;
+        lg->kd_a = 2.0 * w + wi;
+        lg->ki_a = w * w * wi;
+    }
     lg->J[0] = s->Ixx;
     lg->J[1] = s->Iyy;
     lg->J[2] = s->Izz;
@@ -323,7 +331,7 @@ void observer_reset(ObserverLogic *lg) {
         att_init(&lg->att, (const double (*)[12])lg->P, G, s->L_nom > 0.0,
                  (const double (*)[12])lg->LP, s->T_rate);
     }
-    for (j = 0; j < 3; j++) lg->theta[j] = lg->omega[j] = 0.0;
+    for (j = 0; j < 3; j++) lg->theta[j] = lg->omega[j] = lg->att_xi[j] = 0.0;
     lg->phase = OBS_IDLE;
     lg->hop = 0;
     lg->identified = !s->identify;
@@ -669,8 +677,9 @@ static int demand(ObserverLogic *lg, double t, double h, double *xi) {
     return 1;
 }
 
-/* add the torques -J (k_p theta + k_d omega) of the attitude loops through the patterns */
-static void attitude_currents(ObserverLogic *lg) {
+/* add the torques -J (k_p theta + k_d omega [+ k_i int theta]) of the attitude loops through
+ * the patterns; xa: the integrals' next values */
+static void attitude_currents(ObserverLogic *lg, double h, double xa[3]) {
     double f = exp(-lg->k * (lg->z >= 0.0 ? lg->z : 0.0));
     double G[3];
     int a, j;
@@ -679,7 +688,13 @@ static void attitude_currents(ObserverLogic *lg) {
     G[2] = G_YAW;
     for (a = 0; a < 3; a++) {
         double T = -lg->J[a] * (lg->kp_a * lg->theta[a] + lg->kd_a * lg->omega[a]);
-        double I_a = T / (G[a] * f);
+        double I_a;
+        xa[a] = 0.0;
+        if (lg->ki_a > 0.0) {
+            xa[a] = lg->att_xi[a] + h * lg->theta[a];
+            T -= lg->J[a] * lg->ki_a * xa[a];
+        }
+        I_a = T / (G[a] * f);
         for (j = 0; j < 12; j++) lg->i[j] += I_a * lg->P[a][j];
     }
 }
@@ -687,10 +702,12 @@ static void attitude_currents(ObserverLogic *lg) {
 /* the phase's command within the current limit; the integrator held while it saturates */
 static void command(ObserverLogic *lg, double t, double h) {
     double xi = 0.0;
-    int feedback = demand(lg, t, h, &xi);
-    if (lg->s.attitude && lg->phase != OBS_IDLE) attitude_currents(lg);
+    double xa[3];
+    int feedback = demand(lg, t, h, &xi), att = lg->s.attitude && lg->phase != OBS_IDLE;
+    if (att) attitude_currents(lg, h, xa);
     lg->saturated = limit_command(lg->i, &lg->F, lg->s.i_max);
     if (feedback && !lg->saturated) lg->xi = xi;
+    if (att && !lg->saturated) memcpy(lg->att_xi, xa, sizeof xa);
 }
 
 static int mode_of(const ObserverLogic *lg) {
@@ -746,7 +763,13 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             i[j] -= lg->cal[12 + j];
         }
     }
-    flux_update(ob, u, i, h);
+    if (s->search_Ri) {
+        flux_update(ob, u, i, h);
+    } else {   /* B's and D's R i cancel in the sum (opposite currents): their noise too */
+        double i_flux[12];
+        for (j = 0; j < 12; j++) i_flux[j] = j % 6 >= 3 ? 0.0 : i[j];
+        flux_update(ob, u, i_flux, h);
+    }
     if (s->attitude) {
         double R_att[12];
         if (s->coil_thermal) {
@@ -793,6 +816,7 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
         lg->n_still = fabs(lg->v_still) < 0.5 * s->v_approach ? lg->n_still + 1 : 0;
         ob->Lambda = 0.0;
         lg->att.psi[0] = lg->att.psi[1] = 0.0;   /* resting on its face: no roll, pitch */
+        for (j = 0; j < 3; j++) lg->att_xi[j] = 0.0;
         lg->z = lg->v = lg->v_f = 0.0;
         lg->win_on = lg->win_done = 0;
         lg->w3_on = 0;

@@ -30,6 +30,8 @@ typedef struct {
     double T_rate;             /* low-pass of the attitude rates (0: none) */
     int coil_thermal;          /* each coil's R from a thermal model (attitude) */
     double alpha_R, C_th, R_th, T_mover;
+    double f_att_i;            /* attitude integrators' pole [Hz] (0: PD only) */
+    int search_Ri;             /* the height's sum subtracts R_hat i on B and D */
 } ObserverSettings;
 
 /* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw); LP: the patterns' L P
@@ -68,7 +70,8 @@ typedef struct {
     double win_s;     /* the window's start, into the rise */
     double t_q;       /* when z_hat first reached z_lift / 8 in the ramp (-1: not yet) */
     double i[12];
-    double P[3][12], kp_a, kd_a, J[3];   /* attitude patterns and loop gains */
+    double P[3][12], kp_a, kd_a, ki_a, J[3];   /* attitude patterns and loop gains */
+    double att_xi[3];            /* the attitude errors' integrals (f_att_i) */
     double LP[3][12];            /* the patterns' L P (L_nom > 0) */
     AttitudeObserver att;
     double v_still;              /* the speed low-passed over T_v while idle */
