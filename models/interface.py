@@ -547,6 +547,13 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
     "R_th": ("K/W", "coil_thermal: each coil's thermal resistance to the mover's body the "
              "model assumes"),
     "T_mover": ("K", "coil_thermal: the mover body's temperature the model assumes"),
+    "f_att_i": ("1/s", "attitude loops' integrator pole in Hz: gains of (s + 2 pi f_att)^2 "
+                "(s + 2 pi f_att_i), holding each angle estimate at zero against a constant "
+                "torque (0: PD only)"),
+    "search_Ri": (None, "true: the height's sum over the search coils subtracts R_hat i of B "
+                  "and D (as before); false: leaves it out - B's and D's R i cancel in the sum "
+                  "(opposite currents), and so does their current readings' noise (off x_hat "
+                  "= k tau/2, where B and D carry current)"),
 }
 
 
@@ -554,7 +561,8 @@ def _observer() -> Interface:
     from maglev.observer import ObserverSettings
 
     d = ObserverSettings()
-    kept = ("identify", "adc_bits", "attitude", "identify_mass", "coil_thermal")   # bool, int
+    kept = ("identify", "adc_bits", "attitude", "identify_mass", "coil_thermal",
+            "search_Ri")                                              # bool and int parameters
     v = [_param(n, getattr(d, n) if n in kept else float(getattr(d, n)), u, desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))

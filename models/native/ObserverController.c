@@ -91,6 +91,8 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.C_th = v->r[VR_C_th];
     s.R_th = v->r[VR_R_th];
     s.T_mover = v->r[VR_T_mover];
+    s.f_att_i = v->r[VR_f_att_i];
+    s.search_Ri = v->i[VR_search_Ri];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;
