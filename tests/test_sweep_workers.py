@@ -10,6 +10,7 @@ import json
 import os
 import signal
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -209,7 +210,8 @@ def test_a_worker_is_retired_after_its_share_of_cases(sleeper, tmp_path, monkeyp
 def test_a_local_sweep_forks_warm_workers_that_hold_none_of_its_files(sleeper, tmp_path):
     """start_warm (what run_local does first, on Linux): the workers are forked from a fork
     server, give a process's records, hold none of the sweep's open files (its lock, its
-    cases.jsonl) and end with it; a worker killed idle is replaced by another fork."""
+    cases.jsonl) and end with it; a worker killed idle is replaced by another fork, and
+    with the server gone a fresh interpreter takes the case."""
     from cosim.sweep.forkserver import ForkedProc
 
     spec = case_spec(sleeper_scenario(sleeper, tmp_path))
@@ -233,8 +235,24 @@ def test_a_local_sweep_forks_warm_workers_that_hold_none_of_its_files(sleeper, t
         assert sweep.run_in_worker(spec)["status"] == "ok"
         assert isinstance(sweep.workers._IDLE[0].proc, ForkedProc)
         pids = [server.pid, sweep.workers._IDLE[0].proc.pid]
+        os.kill(server.pid, signal.SIGKILL)       # its idle worker dies with it
+        t0 = time.monotonic()
+        while _running(pids[1]) and time.monotonic() - t0 < 10:
+            time.sleep(0.01)
+        again = sweep.run_in_worker(spec)          # a fresh interpreter takes over
+        assert {k: v for k, v in again.items() if k not in TIMING} == \
+            {k: v for k, v in alone.items() if k not in TIMING}
+        assert not isinstance(sweep.workers._IDLE[0].proc, ForkedProc)
     finally:
         held.close()
         sweep.close_workers()
     assert not sweep.workers._IDLE and not sweep.workers._SERVERS
-    assert not [p for p in pids if Path(f"/proc/{p}").exists()]
+    assert not [p for p in pids if _running(p)]
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (an orphan's zombie waits for whoever reaps here)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in "ZX"
+    except OSError:
+        return False

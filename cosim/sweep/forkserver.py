@@ -174,12 +174,15 @@ class ForkServer:
         return ForkedProc(self, int(msg.decode().strip()), fds)
 
     def wait(self, pid: int, block: bool) -> int | None:
-        with self.lock:
-            self.sock.sendall(f"wait {pid} {int(block)}\n".encode())
-            reply = self._reply()
-        if reply in ("none", ""):
+        """The worker's exit code; None while it runs, or when it cannot be known (the
+        server gone: its workers with it)."""
+        try:
+            with self.lock:
+                self.sock.sendall(f"wait {pid} {int(block)}\n".encode())
+                reply = self._reply()
+        except OSError:
             return None
-        return None if reply == "gone" else int(reply)
+        return int(reply) if reply.lstrip("-").isdigit() else None
 
     def close(self) -> None:
         """End the server (its workers, idle or not, end with it)."""
