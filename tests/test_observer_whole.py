@@ -161,3 +161,19 @@ def test_both_flavours_give_the_same_whole_run_with_the_stage_options(
     assert set(np.asarray(nat["controller.phase"]).astype(int).tolist()) == set(range(7))
     if moving:
         assert nat["controller.x_sensor"][-1] > 0.2e-3
+
+
+def test_every_setting_is_a_parameter_that_both_flavours_read():
+    """Each ObserverSettings field is an FMU parameter (the pythonfmu flavour reads them all
+    by name) and the native model file sets it from its variable: a field added to the logic
+    without its FMU lines would be read uninitialised in C."""
+    import re
+
+    from models.interface import INTERFACES
+
+    params = {v.name for v in INTERFACES["ObserverController"].variables
+              if v.causality == "parameter"}
+    assert set(ObserverSettings._fields) <= params
+    text = (runs.ROOT / "models" / "native" / "ObserverController.c").read_text()
+    read = set(re.findall(r"\bs\.(\w+) = v->[ri]\[VR_(\w+)\];", text))
+    assert {(f, f) for f in ObserverSettings._fields} <= read
