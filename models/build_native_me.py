@@ -60,7 +60,8 @@ def _c_name(name: str) -> str:
 def me_variables() -> list[Variable]:
     """The ME variables after the plant's (C-safe names; der_* become der(*) in the XML)."""
     v = [Variable("amp_sample", "parameter", 1e-5, "s",
-                  "period of the amplifier error's draws (time events; none when amp_err = 0)")]
+                  "period of the ideal amplifier error's draws (time events; none when amp_err = "
+                   "0; the current loop's are every 1 / loop_rate)")]
     v += [Variable(f"qd_{d}", "output", 0.0, "m/s" if j < 3 else "rad/s",
                    f"d{d}/dt (state; the derivative of {d})", "qd") for j, d in enumerate(DOFS)]
     v += [Variable(_c_name(_der(f"qd_{d}")), "output", 0.0, "m/s2" if j < 3 else "rad/s2",
