@@ -249,8 +249,13 @@ def test_refusals_say_why():
     with pytest.raises(ValueError, match="with amplifier = 'ideal' in Model Exchange"):
         PlantME(Plant(PAPER, body, [0] * 6, inductance=L_COIL), 1e-5)
     mass = Body.from_params(PAPER, free=(True,) * 6, com=(0.0, 0.0, 0.01))
-    with pytest.raises(ValueError, match="no plain right-hand side"):
-        PlantME(Plant(PAPER, mass, [0] * 6, **LOOP), 1e-5)
+    friction = Body.from_params(PAPER, free=(True, True, True, False, False, False),
+                                mu_static=0.3, mu_kinetic=0.2)
+    for body_ in (mass, friction):
+        mv = Plant(PAPER, body_, [0] * 6).mover
+        assert mv.mass or mv.friction              # the option is on
+        with pytest.raises(ValueError, match="no plain right-hand side"):
+            PlantME(Plant(PAPER, body_, [0] * 6, **LOOP), 1e-5)
     PlantME(Plant(PAPER, body, [0] * 6, **LOOP, M_adjacent=-2.8e-4, M_units=True), 1e-5)
 
 
