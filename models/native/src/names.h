@@ -133,6 +133,8 @@
 #define power_meter_measure MGL_NAME(power_meter_measure)
 #define power_meter_measure_h MGL_NAME(power_meter_measure_h)
 #define quantise MGL_NAME(quantise)
+#define reading_offsets_apply MGL_NAME(reading_offsets_apply)
+#define reading_offsets_init MGL_NAME(reading_offsets_init)
 
 /* noise.c */
 #define error_stream_draw MGL_NAME(error_stream_draw)
