@@ -7,11 +7,12 @@ under wine, on the win64 .dll files.
   stderr and a non-zero exit, when a call fails;
 * the linux host's trace equals cosim's CSV bit for bit over the whole run (same binaries,
   same algorithm: the host makes cosim's calls in cosim's order);
-* (slow) the win64 host under wine agrees with the linux one within 1e-9 m on z over 20000
-  steps. Not bit for bit: the .dll files get sin, cos, exp, expm1, log and sinh from
-  mingw-w64's own libm (linked in statically) and hypot from msvcrt.dll (wine's one), which
-  round differently from glibc's libm in a fraction of cases (last-bit differences); they
-  show first in plant.vz after a few thousand steps and stay ~1e-19 m on z.
+* (slow) the win64 host under wine agrees with the linux one within STATE_ULPS ulp of the
+  1 mm hover on z (tests/tolerances.py) over 20000 steps. Not bit for bit: the .dll files
+  get sin, cos, exp, expm1, log and sinh from mingw-w64's own libm (linked in statically)
+  and hypot from msvcrt.dll (wine's one), which round differently from glibc's libm in a
+  fraction of cases (last-bit differences); they show first in plant.vz after a few
+  thousand steps and stay ~1e-19 m on z.
 If wine is missing the wine test fails (install wine64); it is not skipped.
 """
 
@@ -29,6 +30,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from tolerances import EPS, STATE_ULPS
 
 from models.interface import INTERFACES
 
@@ -56,7 +58,9 @@ GetStatus GetRealStatus GetIntegerStatus GetBooleanStatus GetStringStatus""".spl
 SYSTEM_DLL = re.compile(r"(kernel32|msvcrt|api-ms-win-crt-[a-z0-9-]+)\.dll", re.IGNORECASE)
 OBJDUMP = "x86_64-w64-mingw32-objdump"
 WINE_STEPS = 20000
-WINE_TOL = 1e-9  # m, on z
+# m, on z: a state comparison (last-bit differences of libm integrated over the run) of the
+# 1 mm hover; ~1e-19 m (half an ulp of 1 mm) seen
+WINE_TOL = STATE_ULPS * EPS * 1e-3
 
 
 @pytest.fixture(scope="module")
