@@ -241,7 +241,7 @@ def tilted_sequence(rng, free):
     base = np.array([0.004, -0.002, 1e-3, 1.2e-3, -7e-4, 0.3])
     direction = rng.uniform(-1, 1, 3)
     poses = []
-    for dev in (0.0, 1e-9, 1e-7, 2e-6, 1e-5, 3e-5, 1e-4, 1e-6):
+    for dev in (0.0, 1e-9, 1e-7, 2e-6, 1e-5, 3e-5, 1e-4, 4e-4, 1e-6):
         for dz in (0.0, -3e-7, 2e-5):
             q = base.copy()
             q[2] += dz

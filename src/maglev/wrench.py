@@ -295,6 +295,7 @@ class _Waves(NamedTuple):
     n_harm: int            # max |a|, |b| + 1
     reach: float           # |w|max |s|max + 2 (the basis-keeping bound)
     ws: float              # |w|max |s|max (the tilting basis' majorant)
+    s_max: float           # |s|max over the conductor boxes
     ranks: tuple           # waves by their rank in their group: (indices, groups) per rank
 
 
@@ -336,7 +337,7 @@ def _waves_of(params: MotorParams) -> _Waves:
     ranks = tuple((np.flatnonzero(rank == r), group[rank == r]) for r in range(rank.max() + 1))
     n_harm = max(max(abs(a) for a in ia), max(abs(b) for b in ib)) + 1
     return _Waves(np.array(ia), np.array(ib), group, np.array(kappa), max(kappa), n_harm,
-                  w_max * s_max + 2, w_max * s_max, ranks)
+                  w_max * s_max + 2, w_max * s_max, s_max, ranks)
 
 
 def axis_table(k: float, x: float, n: int) -> tuple[list[float], list[float]]:
@@ -511,6 +512,47 @@ def tilt_degree(c: list[float], sigma: float) -> int:
         if tail[n + 1] <= TILT_TAIL:
             return n
     return -1
+
+
+TILT_Z_MARGIN = 1.3       # >= e^{1/4}: the groups' weights anywhere in the moments' reach
+
+
+@lru_cache(maxsize=16)
+def _tilt_groups(params: MotorParams):
+    """Halbach, per decay group: sum |b_z|, the majorant's coefficients at W_g = |w|max,g
+    |s|max, and L_g = int e^{-kappa_g s_z} over the coils' height (wrench.c tilt_groups)."""
+    st, wv = _geometry(params), _waves_of(params)
+    G = len(wv.kappa)
+    amp, wmax = [0.0] * G, [0.0] * G
+    for m in range(len(st.w)):
+        g = int(wv.group[m])
+        amp[g] += abs(float(st.b[m, 2].real))
+        ww = 0.0
+        for a in range(3):
+            ww += math.hypot(st.w[m, a].real, st.w[m, a].imag) * math.hypot(
+                st.w[m, a].real, st.w[m, a].imag)
+        wmax[g] = max(wmax[g], math.sqrt(ww))
+    s_max = wv.s_max
+    c, h = float(st.centre[0, 2]), float(st.half[0, 2])
+    L = [(math.exp(-kap * (c - h)) - math.exp(-kap * (c + h))) / kap
+         for kap in wv.kappa.tolist()]
+    return amp, [tilt_majorant(w * s_max) for w in wmax], L, s_max
+
+
+def tilt_weighted(params: MotorParams, z: float, tau: float) -> list[float]:
+    """The majorant's coefficients weighted over the decay groups at height z, the reference
+    tilted by tau (|R0_zx| + |R0_zy|): sum_g w+_g c_n(W_g) / sum_g w-_g times TILT_Z_MARGIN,
+    w+-_g = sum |b_z| L_g e^{-kappa_g (z -+ tau |s|max)} (a wave's terms, bounded above and
+    below; the high waves' e^{-kappa z} makes their large W count little)."""
+    amp, cg, L, s_max = _tilt_groups(params)
+    kappa = _waves_of(params).kappa.tolist()
+    num, den = [0.0] * TILT_TERMS, 0.0
+    for g, kap in enumerate(kappa):
+        hi = amp[g] * L[g] * math.exp(-kap * (z - tau * s_max))
+        den += amp[g] * L[g] * math.exp(-kap * (z + tau * s_max))
+        for n in range(TILT_TERMS):
+            num[n] += hi * cg[g][n]
+    return [TILT_Z_MARGIN * (x / den) for x in num]
 
 
 def _lambdas(x, n: int):
@@ -721,6 +763,7 @@ class WrenchModel:
         self._tilt_A = None           # (n_groups, n, 72): per decay group, TPS in the angles
         self._tilt_z = None
         self._tilt_B = None           # Halbach: A's z moments at _tilt_z (MOMENTS + 1, n, 72)
+        self._tilt_C = None           # Halbach: the weighted majorant at _tilt_z
         self.tilt_degree = -1         # the last evaluation's degree (-1: none)
         self.tilt_builds = 0          # references built
 
@@ -892,6 +935,8 @@ class WrenchModel:
             for g in range(len(kappa)):
                 B[r] += c[g] * A[g]
             c = c * -kappa
+        R0 = rotation(*self._tilt[0]).tolist()
+        self._tilt_C = tilt_weighted(self.params, z, abs(R0[2][0]) + abs(R0[2][1]))
         self._tilt_z, self._tilt_B = z, B
 
     def _matrix_tilt(self, q) -> np.ndarray:
@@ -902,30 +947,33 @@ class WrenchModel:
                 not free[v] and att[v] != t[0][v] for v in range(3)):
             self._tilt_build(q)
             t = self._tilt
+        z = float(q[2])
+        halbach = self.n_waves != 2
+        if halbach and (self._tilt_B is None or not self._wv.kappa_max * abs(
+                z - self._tilt_z) <= DECAY_SERIES):
+            self._tilt_moments(z)
         d = [att[v] - t[0][v] for v in range(3)]
         sigma = 0.0
         for v in range(3):
             if free[v]:
                 sigma += abs(d[v])
-        N = tilt_degree(self._tilt_c, sigma)
+        N = tilt_degree(self._tilt_C if halbach else self._tilt_c, sigma)
         if N < 0:                                    # beyond the series: re-centre
             self._tilt_build(q)
+            if halbach:
+                self._tilt_moments(z)
             t, d, N = self._tilt, [0.0, 0.0, 0.0], 0
         self.tilt_degree = N
         tp = t[3]
         mono = [1.0]
         for g in range(1, tp.upto[N]):
             mono.append(mono[tp.parent[g]] * d[tp.var[g]])
-        z = float(q[2])
-        if self.n_waves == 2:                        # one decay group: exp(-k z) itself
+        if not halbach:                              # one decay group: exp(-k z) itself
             acc = np.zeros(72)
             for g, mg in enumerate(mono):
                 acc += mg * self._tilt_A[0][g]
             G = math.exp(-self._k * z) * acc
         else:
-            if self._tilt_B is None or not self._wv.kappa_max * abs(z - self._tilt_z) \
-                    <= DECAY_SERIES:
-                self._tilt_moments(z)
             dz = z - self._tilt_z
             nz = 0 if dz == 0.0 else min(series_degree(self._wv.kappa_max * abs(dz)), MOMENTS)
             C = []

@@ -83,6 +83,7 @@
 #define TILT_TAIL 1.4210854715202004e-14
 #define TILT_TERMS 40   /* the majorant's terms summed for that remainder */
 #define TILT_GROUPS 160   /* decay groups the C flavour's arrays hold (order 32: 157) */
+#define TILT_Z_MARGIN 1.3   /* >= e^{1/4}: the groups' weights anywhere in the moments' reach */
 #define LAMBDA_TERMS 15   /* lambda_k(x) for |x| < SERIES: its series' terms j <= 15 */
 
 /* plant_me.py */

@@ -283,6 +283,7 @@ void wrench_basis(const Geometry *geo, double R[3][3], cplx G[][6][N_COILS]) {
 }
 
 static void tilt_majorant(double ws, double *c);
+static void tilt_groups(WrenchModel *wm);
 
 void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
     geometry_init(&wm->geo, p);
@@ -295,6 +296,7 @@ void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
     wm->tilt_degree = -1;
     wm->tilt_builds = 0;
     tilt_majorant(wm->geo.w_max * wm->geo.s_max, wm->tilt_c);
+    if (wm->geo.n_waves != 2 && wm->geo.n_groups <= TILT_GROUPS) tilt_groups(wm);
 }
 
 /* |R' - R| <= 3 eps (eps: the largest entry of R' - R) moves u = R^T w by <= 3 eps |w| and
@@ -968,11 +970,51 @@ static void tilt_build(WrenchModel *wm, const double q[6]) {
     wm->tilt_builds++;
 }
 
-/* B_tilt[r] = sum_g e^{-kappa_g z} (-kappa_g)^r A_tilt[g], r <= MOMENTS, z_ref = z */
+/* Halbach, per decay group: sum |b_z|, the majorant's coefficients at W_g = |w|max,g
+ * |s|max, L_g = int e^{-kappa_g s_z} over the coils' height (wrench.py _tilt_groups) */
+static void tilt_groups(WrenchModel *wm) {
+    const Geometry *geo = &wm->geo;
+    double wmax[MAX_WAVES], c = geo->centre[0][2], h = geo->half[0][2];
+    int m, g, a;
+    for (g = 0; g < geo->n_groups; g++) wm->tilt_amp[g] = wmax[g] = 0.0;
+    for (m = 0; m < geo->n_waves; m++) {
+        double ww = 0.0;
+        g = geo->group[m];
+        wm->tilt_amp[g] += fabs(geo->b[m][2].re);
+        for (a = 0; a < 3; a++) ww += c_abs(geo->w[m][a]) * c_abs(geo->w[m][a]);
+        if (sqrt(ww) > wmax[g]) wmax[g] = sqrt(ww);
+    }
+    for (g = 0; g < geo->n_groups; g++) {
+        double kap = geo->kappa[g];
+        tilt_majorant(wmax[g] * geo->s_max, wm->tilt_cg[g]);
+        wm->tilt_L[g] = (exp(-kap * (c - h)) - exp(-kap * (c + h))) / kap;
+    }
+}
+
+/* the majorant weighted over the groups at z, the reference tilted by tau:
+ * sum_g w+_g c_n(W_g) / sum_g w-_g times TILT_Z_MARGIN (wrench.py tilt_weighted) */
+static void tilt_weighted(WrenchModel *wm, double z, double tau) {
+    const Geometry *geo = &wm->geo;
+    double num[TILT_TERMS], den = 0.0;
+    int g, n;
+    for (n = 0; n < TILT_TERMS; n++) num[n] = 0.0;
+    for (g = 0; g < geo->n_groups; g++) {
+        double kap = geo->kappa[g];
+        double hi = wm->tilt_amp[g] * wm->tilt_L[g] * exp(-kap * (z - tau * geo->s_max));
+        den += wm->tilt_amp[g] * wm->tilt_L[g] * exp(-kap * (z + tau * geo->s_max));
+        for (n = 0; n < TILT_TERMS; n++) num[n] += hi * wm->tilt_cg[g][n];
+    }
+    for (n = 0; n < TILT_TERMS; n++) wm->tilt_C[n] = TILT_Z_MARGIN * (num[n] / den);
+}
+
+/* B_tilt[r] = sum_g e^{-kappa_g z} (-kappa_g)^r A_tilt[g], r <= MOMENTS, z_ref = z; the
+ * weighted majorant there */
 static void tilt_moments(WrenchModel *wm, double z) {
     const Geometry *geo = &wm->geo;
-    double c[MAX_WAVES];
+    double c[MAX_WAVES], R0[3][3];
     int g, r, a, j, n = wm->tilt_tp.n;
+    rotation(wm->tilt_att[0], wm->tilt_att[1], wm->tilt_att[2], R0);
+    tilt_weighted(wm, z, fabs(R0[2][0]) + fabs(R0[2][1]));
     for (g = 0; g < geo->n_groups; g++) c[g] = exp(-geo->kappa[g] * z);
     for (r = 0; r <= MOMENTS; r++) {
         for (a = 0; a < n; a++) {
@@ -994,18 +1036,22 @@ static int tilt_usable(const WrenchModel *wm) {
 static void tilt_matrix(WrenchModel *wm, const double q[6], double *gamma) {
     const Geometry *geo = &wm->geo;
     double d[3], sigma = 0.0, mono[TILT_MONO], G[6 * N_COILS], R[3][3];
-    int v, N, g, j, i, blk, c, stale = !wm->tilt || q[0] != wm->tilt_xy[0]
-                                        || q[1] != wm->tilt_xy[1];
+    int v, N, g, j, i, blk, c, halbach = geo->n_waves != 2;
+    int stale = !wm->tilt || q[0] != wm->tilt_xy[0] || q[1] != wm->tilt_xy[1];
     for (v = 0; v < 3; v++)
         stale = stale || wm->tilt_ref_free[v] != wm->tilt_free[v]
                 || (!wm->tilt_free[v] && q[3 + v] != wm->tilt_att[v]);
     if (stale) tilt_build(wm, q);
+    if (halbach && (!wm->tilt_has_z || !(geo->kappa_max * fabs(q[2] - wm->tilt_z)
+                                          <= DECAY_SERIES)))
+        tilt_moments(wm, q[2]);
     for (v = 0; v < 3; v++) d[v] = q[3 + v] - wm->tilt_att[v];
     for (v = 0; v < 3; v++)
         if (wm->tilt_free[v]) sigma += fabs(d[v]);
-    N = tilt_degree(wm->tilt_c, sigma);
+    N = tilt_degree(halbach ? wm->tilt_C : wm->tilt_c, sigma);
     if (N < 0) {                                  /* beyond the series: re-centre */
         tilt_build(wm, q);
+        if (halbach) tilt_moments(wm, q[2]);
         d[0] = d[1] = d[2] = 0.0;
         N = 0;
     }
@@ -1023,8 +1069,6 @@ static void tilt_matrix(WrenchModel *wm, const double q[6], double *gamma) {
         } else {
             double dz, C[6 * N_COILS];
             int r, nz;
-            if (!wm->tilt_has_z || !(geo->kappa_max * fabs(q[2] - wm->tilt_z) <= DECAY_SERIES))
-                tilt_moments(wm, q[2]);
             dz = q[2] - wm->tilt_z;
             nz = dz == 0.0 ? 0 : series_degree(geo->kappa_max * fabs(dz));
             if (nz > MOMENTS) nz = MOMENTS;
