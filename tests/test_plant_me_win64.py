@@ -1,15 +1,17 @@
 """The plant's Model Exchange FMU outside Python, and in the normal build (issue 24 item 4).
 
 A small C ME host of our own (tests/native_host/me_host.c: fixed-step RK4 over
-fmi2GetDerivatives / fmi2SetContinuousStates, time, state and input events) runs the ME
-FMU's linux64 .so and, under wine, its win64 .dll, on two cases:
+GetDerivatives / SetContinuousStates, time, state and input events; one source, built for
+FMI 2 and, with -DME_HOST_FMI=3, for FMI 3: tests/native_host/me_host_fmi.h) runs the ME
+FMU's linux64 .so and, under wine, its win64 .dll, both FMI versions, on two cases:
 - loop: the paper's takeoff currents as the current loop's commands (L_coil 1.5 mH, sensing
   gain, offset and noise on), 0.1 s;
 - drop: from 1 mm onto the stator, restitution 0.5, the ideal amplifier's error drawn every
   10 us (time events), the bounces (state events).
-The linux trace equals maglev.plant_me under the same algorithm (tests/test_plant_me.py's
-fixed-step driver) bit for bit: the FMU's ME interface adds no arithmetic. The win64 trace
-is compared with the linux one (the same C; the libm differs, see test_win64_equals_linux64).
+The FMI 2 linux trace equals maglev.plant_me under the same algorithm (tests/test_plant_me.py's
+fixed-step driver) bit for bit: the FMU's ME interface adds no arithmetic; the FMI 3 one
+equals the FMI 2 one bit for bit. Each version's win64 trace is compared with its linux one
+(the same C; the libm differs, see test_win64_equals_linux64).
 If wine is missing the wine test fails (install wine64); it is not skipped.
 
 Also: `cosim build --native` and build_native.build_all build the ME FMU into its own folder
@@ -45,6 +47,7 @@ from models.interface import COILS, INTERFACES
 
 HERE = Path(__file__).resolve().parent
 ME_HOST_C = HERE / "native_host" / "me_host.c"
+VERSIONS = (2, 3)   # FMI
 H = 1e-5            # the host's step = the loop period and the amplifier error's sample
 RECORD_EVERY = 10
 
@@ -82,48 +85,67 @@ CASES = {   # FMU parameters, the driver's (free, restitution, q0, opt), current
 
 
 @pytest.fixture(scope="module")
-def me_fmu(tmp_path_factory) -> str:
-    """MaglevPlanarMotorME.fmu, FMI 2"""
-    return built_me(tmp_path_factory, 2)
+def me_fmus(tmp_path_factory) -> dict[int, str]:
+    """MaglevPlanarMotorME.fmu by FMI version (models.build_native_me's build)"""
+    return {v: built_me(tmp_path_factory, v) for v in VERSIONS}
 
 
 @pytest.fixture(scope="module")
-def hosts(tmp_path_factory) -> dict[str, Path]:
-    """me_host compiled for linux64 and win64 (strict: no compiler output at all)."""
+def hosts(tmp_path_factory) -> dict[tuple[int, str], Path]:
+    """me_host compiled for each FMI version, linux64 and win64 (strict: no compiler output
+    at all)."""
     out = tmp_path_factory.mktemp("me_host")
     exes = {}
-    for platform, (cc, _, exe, libs) in run_host.PLATFORMS.items():
-        if shutil.which(cc) is None:
-            pytest.fail(f"{cc} not found: install it to build the {platform} ME host")
-        target = out / exe.replace("host", "me_host")
-        cmd = [cc, *run_host.STRICT, *run_host.OPTIMISE, f"-I{run_host.fmi_headers()}",
-               str(ME_HOST_C), "-o", str(target), *libs]
-        res = subprocess.run(cmd, capture_output=True, text=True)
-        assert res.returncode == 0 and not res.stderr.strip(), res.stderr
-        exes[platform] = target
+    for version in VERSIONS:
+        for platform, (cc, _, exe, libs) in run_host.PLATFORMS.items():
+            if shutil.which(cc) is None:
+                pytest.fail(f"{cc} not found: install it to build the {platform} ME host")
+            target = out / exe.replace("host", f"me{version}_host")
+            cmd = [cc, *run_host.STRICT, *run_host.OPTIMISE, f"-DME_HOST_FMI={version}",
+                   f"-I{run_host.fmi_headers()}", str(ME_HOST_C), "-o", str(target), *libs]
+            res = subprocess.run(cmd, capture_output=True, text=True)
+            assert res.returncode == 0 and not res.stderr.strip(), res.stderr
+            exes[version, platform] = target
     return exes
+
+
+# the FMU's binaries folder by FMI version and platform (FMI 3 names platforms arch-os)
+BINARIES = {2: {"linux64": "linux64", "win64": "win64"},
+            3: {"linux64": "x86_64-linux", "win64": "x86_64-windows"}}
+# the plan's parameter kinds by model variable type (FMI 2 and FMI 3 names)
+PARAM_KIND = {"Real": "R", "Float64": "R", "Integer": "I", "Int32": "I", "Enumeration": "E"}
+
+
+def resource_text(res: Path, platform: str, version: int) -> str:
+    """FMI 2: the resources folder's URI; FMI 3: its path with a trailing separator."""
+    if platform == "win64":
+        if version == 3:
+            return run_host.windows_path(res) + "\\"
+        return "file:///Z:" + urllib.parse.quote(res.resolve().as_posix())
+    return str(res.resolve()) + "/" if version == 3 else res.resolve().as_uri()
 
 
 def plan(me_fmu: str, work: Path, platform: str, case: str) -> Path:
     from fmpy import read_model_description
     md = read_model_description(me_fmu)
+    version = int(md.fmiVersion[0])
     var = {v.name: v for v in md.modelVariables}
-    unzip = work / "fmu"
+    unzip = work / f"fmu{version}"
     if not unzip.exists():
         with zipfile.ZipFile(me_fmu) as z:
             z.extractall(unzip)
     name, res = md.modelExchange.modelIdentifier, unzip / "resources"
+    binaries = unzip / "binaries" / BINARIES[version][platform]
     if platform == "win64":
-        lib = run_host.windows_path(unzip / "binaries" / "win64" / f"{name}.dll")
-        uri = "file:///Z:" + urllib.parse.quote(res.resolve().as_posix())
+        lib = run_host.windows_path(binaries / f"{name}.dll")
     else:
-        lib, uri = str((unzip / "binaries" / "linux64" / f"{name}.so").resolve()), res.as_uri()
+        lib = str((binaries / f"{name}.so").resolve())
     params, _, currents = CASES[case]
-    lines = [f"fmu {md.guid} {uri} {lib}",
+    lines = [f"fmu {md.guid} {resource_text(res, platform, version)} {lib}",
              f"sizes {md.numberOfContinuousStates} {md.numberOfEventIndicators}",
              f"experiment {run_host.real_text(H)} {len(currents)} {RECORD_EVERY}"]
     for n, v in params.items():
-        kind = "R" if var[n].type == "Real" else "I"
+        kind = PARAM_KIND[var[n].type]
         lines.append(f"param {kind} {var[n].valueReference} "
                      f"{run_host.real_text(v) if kind == 'R' else int(v)}")
     for k, row in enumerate(currents):
@@ -131,27 +153,32 @@ def plan(me_fmu: str, work: Path, platform: str, case: str) -> Path:
             lines += [f"input {k} {var[f'i_{c}'].valueReference} {run_host.real_text(i)}"
                       for c, i in zip(COILS, row, strict=True)]
     lines += [f"record {var[n].valueReference} {n}" for n in RECORD]
-    return run_host.write_plan(work / f"plan_{case}_{platform}.txt", "\n".join(lines) + "\n")
+    stem = f"{case}_{platform}_fmi{version}"
+    return run_host.write_plan(work / f"plan_{stem}.txt", "\n".join(lines) + "\n")
 
 
-def run(hosts, me_fmu, work: Path, platform: str, case: str) -> dict:
-    p, trace = plan(me_fmu, work, platform, case), work / f"trace_{case}_{platform}.txt"
+def run(hosts, me_fmus, work: Path, version: int, platform: str, case: str) -> dict:
+    p = plan(me_fmus[version], work, platform, case)
+    trace = work / f"trace_{case}_{platform}_fmi{version}.txt"
     if platform == "win64":
-        run_host.run_wine(hosts["win64"], p, trace)
+        run_host.run_wine(hosts[version, "win64"], p, trace)
     else:
-        run_host.run_linux(hosts["linux64"], p, trace)
+        run_host.run_linux(hosts[version, "linux64"], p, trace)
     return run_host.read_trace(trace)
 
 
 @pytest.fixture(scope="module")
-def linux_traces(hosts, me_fmu, tmp_path_factory) -> dict:
+def linux_traces(hosts, me_fmus, tmp_path_factory) -> dict:
+    """(FMI version, case) -> the linux64 host's trace"""
     work = tmp_path_factory.mktemp("me_runs")
-    return {case: run(hosts, me_fmu, work, "linux64", case) for case in CASES}
+    return {(v, case): run(hosts, me_fmus, work, v, "linux64", case)
+            for v in VERSIONS for case in CASES}
 
 
-def test_me_host_compiles_for_both_platforms(hosts):
-    assert hosts["win64"].read_bytes()[:2] == b"MZ"
-    assert hosts["linux64"].read_bytes()[:4] == b"\x7fELF"
+def test_me_host_compiles_for_both_platforms_and_versions(hosts):
+    for v in VERSIONS:
+        assert hosts[v, "win64"].read_bytes()[:2] == b"MZ"
+        assert hosts[v, "linux64"].read_bytes()[:4] == b"\x7fELF"
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -161,7 +188,7 @@ def test_linux64_host_equals_python(linux_traces, case):
     step set at the event that starts it): every recorded value bit for bit."""
     _, (free, e, q0, opt), currents = CASES[case]
     py = run_fixed_python(free, e, q0, opt, currents, H)[RECORD_EVERY - 1::RECORD_EVERY]
-    tr = linux_traces[case]
+    tr = linux_traces[2, case]
     assert np.array_equal(tr["step"], np.arange(1, len(py) + 1) * RECORD_EVERY)
     for name, col in RECORD.items():
         assert np.array_equal(tr[name], py[:, col]), name
@@ -172,17 +199,32 @@ def test_linux64_host_equals_python(linux_traces, case):
         assert np.count_nonzero(np.diff(tr["v_impact"])) >= 5      # it bounced
 
 
-def test_win64_equals_linux64(hosts, me_fmu, linux_traces, tmp_path):
+@pytest.mark.parametrize("case", CASES)
+def test_fmi3_host_equals_fmi2_host(linux_traces, case):
+    """The FMI 3 host over the FMI 3 .so against the FMI 2 host over the FMI 2 .so: every
+    recorded value bit for bit (both are me_host.c with the same algorithm, both FMUs
+    me_core.c's ME functions over the same plant; only the calls' names and signatures
+    differ), so the FMI 3 trace is maglev.plant_me's too (test_linux64_host_equals_python)."""
+    fmi2, fmi3 = linux_traces[2, case], linux_traces[3, case]
+    assert np.array_equal(fmi3["step"], fmi2["step"])
+    for name in RECORD:
+        assert np.array_equal(fmi3[name], fmi2[name]), name
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_win64_equals_linux64(hosts, me_fmus, linux_traces, tmp_path, version):
     """The same C under wine. Not bit for bit by construction: the win64 .dll takes sin,
     cos, exp and sinh from mingw-w64's libm (linked in statically), which rounds differently
     from glibc's in a fraction of cases (tests/test_native_win64.py: the CS plant, the same
-    finding). Measured: every column bit-identical except the loop case's v_z from step 8900
-    on (after the switch to z_ce), 5.4e-20 m/s = 0.01 eps of its magnitude. Bound: 64 eps of
+    finding). Measured, FMI 2 and FMI 3 alike (their win64 traces are the same bytes, as
+    their linux64 ones are): every column bit-identical except the loop case's v_z from the
+    row of step 8910 on (after the switch to z_ce), 5.4e-20 m/s = 0.012 eps of its
+    magnitude. Bound: 64 eps of
     each column's magnitude (a last-bit difference of a libm call, grown by the stable,
     damped dynamics over the rest of the run)."""
     for case in CASES:
-        win = run(hosts, me_fmu, tmp_path, "win64", case)
-        lin = linux_traces[case]
+        win = run(hosts, me_fmus, tmp_path, version, "win64", case)
+        lin = linux_traces[version, case]
         assert np.array_equal(win["step"], lin["step"])
         for name in RECORD:
             scale = np.abs(lin[name]).max()

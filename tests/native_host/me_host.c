@@ -1,29 +1,35 @@
-/* me_host.c -- a small FMI 2.0 Model Exchange host for the ME plant's cross-platform check
+/* me_host.c -- a small FMI Model Exchange host for the ME plant's cross-platform check
  * (tests/test_plant_me_win64.py): the same C on linux64 (.so, dlopen) and win64 (.dll,
- * LoadLibraryA, under wine). Portable C99; only the FMI 2 headers.
+ * LoadLibraryA, under wine), for FMI 2.0 or, compiled with -DME_HOST_FMI=3, FMI 3.0 (the
+ * calls that differ: me_host_fmi.h and the two versions' start / event_iteration below).
+ * Portable C99; only the FMI headers.
  *
- * The integration is fixed-step explicit RK4 over fmi2SetTime / fmi2SetContinuousStates /
- * fmi2GetDerivatives, with the events an FMI 2 ME host handles:
- *   instantiate (fmi2ModelExchange), fmi2SetupExperiment, the params, initialisation (the
- *   inputs of t = 0 set in it), the event iteration (fmi2NewDiscreteStates until no new one
- *   is needed), continuous-time mode;
+ * The integration is fixed-step explicit RK4 over SetTime / SetContinuousStates /
+ * GetDerivatives (FMI 3: GetContinuousStateDerivatives), with the events an ME host handles:
+ *   instantiate (FMI 2: fmi2ModelExchange; FMI 3: fmi3InstantiateModelExchange), the
+ *   experiment (FMI 2: fmi2SetupExperiment; FMI 3: EnterInitializationMode's arguments), the
+ *   params, initialisation (the inputs of t = 0 set in it), the event iteration
+ *   (fmi2NewDiscreteStates / fmi3UpdateDiscreteStates until no new one is needed),
+ *   continuous-time mode;
  *   for k = 0 .. N-1:
  *     one RK4 step from t = k h to t1 = (k + 1) h (stage times t, t + h/2, t + h/2, t + h);
- *     fmi2SetTime(t1), the states, fmi2CompletedIntegratorStep;
+ *     SetTime(t1), the states, CompletedIntegratorStep;
  *     an event at t1 when a time event is due (t1 >= nextEventTime - 1e-9 h), an event
- *       indicator changed sign (as FMI 2 defines a state event: z > 0 to z <= 0 or back),
- *       the FMU asked for one, or inputs change at t1 (set in event mode, before the event
- *       iteration); the states are read back after it;
+ *       indicator changed sign (z > 0 to z <= 0 or back, FMI 2's definition of a state
+ *       event; both versions test it so), the FMU asked for one, or inputs change at t1
+ *       (set in event mode, before the event iteration); the states are read back after it;
  *     every RECORD_EVERY steps a trace row of the recorded Reals.
  * The state event is taken at the step's end (no location): the check compares two
  * platforms running the same algorithm, not a solver's accuracy.
  *
  * Usage:  me_host PLAN TRACE
  * Plan lines (blank-separated; '#' starts a comment line):
- *   fmu GUID RESOURCE_URI LIBRARY_PATH(rest of the line)
+ *   fmu TOKEN RESOURCE LIBRARY(rest of the line)   TOKEN: the GUID / instantiationToken;
+ *                              RESOURCE: FMI 2 the resources' URI, FMI 3 their folder's path
  *   sizes N_STATES N_INDICATORS
  *   experiment STEP N_STEPS RECORD_EVERY
- *   param KIND VR VALUE        KIND R (VALUE "b:" + 16 hex digits of the binary64) or I
+ *   param KIND VR VALUE        KIND R (VALUE "b:" + 16 hex digits of the binary64), I (an
+ *                              Integer, FMI 3 Int32) or E (an Enumeration: FMI 3 Int64)
  *   input STEP VR VALUE        a Real input, from t = STEP h on (VALUE as for R)
  *   record VR LABEL            one trace column (a Real)
  * Trace: a '#' header line, then one line per recorded step: the step number and the
@@ -46,7 +52,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2FunctionTypes.h"
+#include "me_host_fmi.h"
 
 #define MAX_STATES 64
 #define MAX_ITEMS 512
@@ -65,15 +71,15 @@ static void die(int code, const char *fmt, ...) {
 }
 
 /* ---- the plan ---- */
-typedef struct { int step; unsigned vr; double value; } Input;
-typedef struct { char kind; unsigned vr; double r; int i; } Param;
+typedef struct { int step; ValueReference vr; Real value; } Input;
+typedef struct { char kind; ValueReference vr; Real r; int i; } Param;
 
 static char guid[MAX_LINE], resource[MAX_LINE], library[MAX_LINE];
 static int nx = -1, nz = -1, n_steps = -1, record_every = 1;
 static double h = 0.0;
 static Param params[MAX_ITEMS];
 static Input inputs[MAX_ITEMS];
-static unsigned record_vr[MAX_ITEMS];
+static ValueReference record_vr[MAX_ITEMS];
 static char record_label[MAX_ITEMS][64];
 static int n_params, n_inputs, n_record;
 
@@ -118,8 +124,8 @@ static void read_plan(const char *path) {
         } else if (strcmp(word, "param") == 0) {
             Param *p = &params[n_params];
             if (n_params == MAX_ITEMS || sscanf(buf + at, "%s %u %s", a, &p->vr, b) != 3 ||
-                (a[0] != 'R' && a[0] != 'I') || a[1])
-                die(2, "plan line %d: param R|I VR VALUE (at most %d)", line, MAX_ITEMS);
+                !strchr("RIE", a[0]) || a[1])
+                die(2, "plan line %d: param R|I|E VR VALUE (at most %d)", line, MAX_ITEMS);
             p->kind = a[0];
             if (p->kind == 'R') p->r = real_value(b, line);
             else p->i = atoi(b);
@@ -146,12 +152,8 @@ static void read_plan(const char *path) {
 }
 
 /* ---- the library ---- */
-#define API(name) static fmi2##name##TYPE *name
-API(Instantiate); API(SetupExperiment); API(EnterInitializationMode);
-API(ExitInitializationMode); API(SetReal); API(SetInteger); API(GetReal);
-API(NewDiscreteStates); API(EnterEventMode); API(EnterContinuousTimeMode); API(SetTime);
-API(SetContinuousStates); API(GetContinuousStates); API(GetDerivatives);
-API(GetEventIndicators); API(CompletedIntegratorStep); API(Terminate); API(FreeInstance);
+#define DECLARE(var, name) static ME_TYPE(name) *var;
+ME_CALLS(DECLARE)
 
 static void *symbol(void *lib, const char *name) {
 #ifdef _WIN32
@@ -165,7 +167,7 @@ static void *symbol(void *lib, const char *name) {
     return v;
 }
 
-#define LOAD(name) memcpy(&name, (void *[]){symbol(lib, "fmi2" #name)}, sizeof(void *))
+#define LOAD(var, name) memcpy(&var, (void *[]){symbol(lib, ME_SYMBOL(name))}, sizeof(void *));
 
 static void load(void) {
 #ifdef _WIN32
@@ -174,69 +176,103 @@ static void load(void) {
     void *lib = dlopen(library, RTLD_NOW | RTLD_LOCAL);
 #endif
     if (!lib) die(2, "cannot load %s", library);
-    LOAD(Instantiate); LOAD(SetupExperiment); LOAD(EnterInitializationMode);
-    LOAD(ExitInitializationMode); LOAD(SetReal); LOAD(SetInteger); LOAD(GetReal);
-    LOAD(NewDiscreteStates); LOAD(EnterEventMode); LOAD(EnterContinuousTimeMode);
-    LOAD(SetTime); LOAD(SetContinuousStates); LOAD(GetContinuousStates);
-    LOAD(GetDerivatives); LOAD(GetEventIndicators); LOAD(CompletedIntegratorStep);
-    LOAD(Terminate); LOAD(FreeInstance);
+    ME_CALLS(LOAD)
 }
 
+#define CHECK(call) \
+    do { if ((call) != FMI_OK) die(1, "%s failed at t = %.17g", #call, t); } while (0)
+
+static Instance c;
+static double t, next_time;
+static int next_defined;
+
+/* ---- the calls of another shape in each version ---- */
+#if ME_HOST_FMI == 3
+static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
+                   fmi3String message) {
+    (void)env;
+    fprintf(stderr, "[plant] %d %s: %s\n", (int)status, category, message);
+}
+
+static void start(void) {    /* the experiment: fmi3EnterInitializationMode's arguments */
+    c = instantiate("plant", guid, resource, fmi3False, fmi3False, NULL, logger);
+    if (!c) die(1, "fmi3InstantiateModelExchange failed");
+}
+
+static void event_iteration(void) {
+    fmi3Boolean again = fmi3True, stop, nominals_changed, values_changed, defined;
+    while (again) {
+        CHECK(update_discrete_states(c, &again, &stop, &nominals_changed, &values_changed,
+                                     &defined, &next_time));
+        if (stop) die(1, "the FMU terminated the run at t = %.17g", t);
+    }
+    next_defined = defined == fmi3True;
+}
+#else
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
     (void)env;
     fprintf(stderr, "[%s] %d %s: %s\n", instance, (int)status, category, message);
 }
 
-#define CHECK(call) \
-    do { if ((call) != fmi2OK) die(1, "%s failed at t = %.17g", #call, t); } while (0)
-
-/* ---- the run ---- */
-static fmi2Component c;
-static double t, next_time;
-static int next_defined;
+static void start(void) {
+    static const fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    c = instantiate("plant", fmi2ModelExchange, guid, resource, &cb, fmi2False, fmi2False);
+    if (!c) die(1, "fmi2Instantiate failed");
+    CHECK(setup_experiment(c, fmi2False, 0.0, 0.0, fmi2True, h * n_steps));
+}
 
 static void event_iteration(void) {
     fmi2EventInfo info;
     info.newDiscreteStatesNeeded = fmi2True;
     while (info.newDiscreteStatesNeeded) {
-        CHECK(NewDiscreteStates(c, &info));
+        CHECK(update_discrete_states(c, &info));
         if (info.terminateSimulation) die(1, "the FMU terminated the run at t = %.17g", t);
     }
     next_defined = info.nextEventTimeDefined == fmi2True;
     next_time = info.nextEventTime;
 }
+#endif
+
+/* ---- the run ---- */
+static void set_inputs_of_step(int step, int *next_input) {
+    for (; *next_input < n_inputs && inputs[*next_input].step == step; ++*next_input)
+        CHECK(set_real(c, &inputs[*next_input].vr, 1, &inputs[*next_input].value
+                       AND_N_VALUES(1)));
+}
+
+static void set_param(const Param *p) {
+    Integer i = p->i;
+    Enumeration e = p->i;
+    if (p->kind == 'R') CHECK(set_real(c, &p->vr, 1, &p->r AND_N_VALUES(1)));
+    else if (p->kind == 'I') CHECK(set_integer(c, &p->vr, 1, &i AND_N_VALUES(1)));
+    else CHECK(set_enumeration(c, &p->vr, 1, &e AND_N_VALUES(1)));
+}
 
 static void derivatives(double time, const double x[], double dx[]) {
-    CHECK(SetTime(c, time));
-    CHECK(SetContinuousStates(c, x, (size_t)nx));
-    CHECK(GetDerivatives(c, dx, (size_t)nx));
+    CHECK(set_time(c, time));
+    CHECK(set_states(c, x, (size_t)nx));
+    CHECK(get_derivatives(c, dx, (size_t)nx));
 }
 
 int main(int argc, char **argv) {
-    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    double x[MAX_STATES], z[MAX_STATES], z_prev[MAX_STATES], values[MAX_ITEMS];
+    double x[MAX_STATES], z[MAX_STATES], z_prev[MAX_STATES];
+    Real values[MAX_ITEMS];
     FILE *trace;
     int k, j, m, next_input = 0;
     if (argc != 3) die(2, "usage: me_host PLAN TRACE");
     read_plan(argv[1]);
     load();
-    c = Instantiate("plant", fmi2ModelExchange, guid, resource, &cb, fmi2False, fmi2False);
-    if (!c) die(1, "fmi2Instantiate failed");
     t = 0.0;
-    CHECK(SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, h * n_steps));
-    for (j = 0; j < n_params; j++) {
-        if (params[j].kind == 'R') CHECK(SetReal(c, &params[j].vr, 1, &params[j].r));
-        else CHECK(SetInteger(c, &params[j].vr, 1, &params[j].i));
-    }
-    CHECK(EnterInitializationMode(c));
-    for (; next_input < n_inputs && inputs[next_input].step == 0; next_input++)
-        CHECK(SetReal(c, &inputs[next_input].vr, 1, &inputs[next_input].value));
-    CHECK(ExitInitializationMode(c));
+    start();
+    for (j = 0; j < n_params; j++) set_param(&params[j]);
+    CHECK(enter_initialization(c AND_EXPERIMENT(0.0, h * n_steps)));
+    set_inputs_of_step(0, &next_input);
+    CHECK(exit_initialization(c));
     event_iteration();
-    CHECK(EnterContinuousTimeMode(c));
-    CHECK(GetContinuousStates(c, x, (size_t)nx));
-    CHECK(GetEventIndicators(c, z_prev, (size_t)nz));
+    CHECK(enter_continuous_time_mode(c));
+    CHECK(get_states(c, x, (size_t)nx));
+    CHECK(get_indicators(c, z_prev, (size_t)nz));
     trace = fopen(argv[2], "w");
     if (!trace) die(2, "cannot write %s", argv[2]);
     fprintf(trace, "# step");
@@ -245,7 +281,7 @@ int main(int argc, char **argv) {
     for (k = 0; k < n_steps; k++) {
         double k1[MAX_STATES], k2[MAX_STATES], k3[MAX_STATES], k4[MAX_STATES],
             y[MAX_STATES], t1 = (k + 1) * h;
-        fmi2Boolean enter = fmi2False, stop = fmi2False;
+        Boolean enter = FMI_FALSE, stop = FMI_FALSE;
         int event = next_input < n_inputs && inputs[next_input].step == k + 1;
         derivatives(t, x, k1);
         for (m = 0; m < nx; m++) y[m] = x[m] + (h / 2) * k1[m];
@@ -256,32 +292,31 @@ int main(int argc, char **argv) {
         derivatives(t + h, y, k4);
         for (m = 0; m < nx; m++) x[m] = x[m] + (h / 6) * (k1[m] + 2 * k2[m] + 2 * k3[m] + k4[m]);
         t = t1;
-        CHECK(SetTime(c, t));
-        CHECK(SetContinuousStates(c, x, (size_t)nx));
-        CHECK(CompletedIntegratorStep(c, fmi2True, &enter, &stop));
+        CHECK(set_time(c, t));
+        CHECK(set_states(c, x, (size_t)nx));
+        CHECK(completed_integrator_step(c, FMI_TRUE, &enter, &stop));
         if (stop) die(1, "the FMU terminated the run at t = %.17g", t);
-        CHECK(GetEventIndicators(c, z, (size_t)nz));
+        CHECK(get_indicators(c, z, (size_t)nz));
         for (m = 0; m < nz; m++)
             if ((z_prev[m] > 0) != (z[m] > 0)) event = 1;
         if (event || enter || (next_defined && t >= next_time - 1e-9 * h)) {
-            CHECK(EnterEventMode(c));
-            for (; next_input < n_inputs && inputs[next_input].step == k + 1; next_input++)
-                CHECK(SetReal(c, &inputs[next_input].vr, 1, &inputs[next_input].value));
+            CHECK(enter_event_mode(c));
+            set_inputs_of_step(k + 1, &next_input);
             event_iteration();
-            CHECK(EnterContinuousTimeMode(c));
-            CHECK(GetContinuousStates(c, x, (size_t)nx));
-            CHECK(GetEventIndicators(c, z, (size_t)nz));
+            CHECK(enter_continuous_time_mode(c));
+            CHECK(get_states(c, x, (size_t)nx));
+            CHECK(get_indicators(c, z, (size_t)nz));
         }
         memcpy(z_prev, z, sizeof z);
         if ((k + 1) % record_every == 0) {
-            CHECK(GetReal(c, record_vr, (size_t)n_record, values));
+            CHECK(get_real(c, record_vr, (size_t)n_record, values AND_N_VALUES((size_t)n_record)));
             fprintf(trace, "%d", k + 1);
             for (j = 0; j < n_record; j++) fprintf(trace, " %.17g", values[j]);
             fprintf(trace, "\n");
         }
     }
     fclose(trace);
-    CHECK(Terminate(c));
-    FreeInstance(c);
+    CHECK(terminate(c));
+    free_instance(c);
     return 0;
 }
