@@ -444,9 +444,10 @@ def test_a_sigkilled_sweep_leaves_no_case_running(sleeper, tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, sig):
-    # cases of ~0.6 s: with warm workers (forked, no start-up) cases of 0.2 s ended the
-    # sweep before a loaded machine's polling below saw its second record
-    p = _sweep(sleeper, tmp_path, stop=0.6, n_cases=12)
+    # 40 cases of ~0.6 s (the Sleeper sleeps: wall time, not CPU): with warm workers (no
+    # start-up per worker) 12 cases of 0.2 s ended the sweep before the polling below, in a
+    # niced test process on a loaded machine, saw a second record
+    p = _sweep(sleeper, tmp_path, stop=0.6, n_cases=40)
     cases = tmp_path / "sw" / "cases.jsonl"
     t0 = time.monotonic()
     while not (cases.is_file() and cases.read_text().count("\n") >= 2):
@@ -455,9 +456,9 @@ def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, s
     kids = _descendants(p.pid)
     p.send_signal(sig)
     out, err = p.communicate(timeout=60)
-    assert p.returncode == 1, err
+    assert p.returncode == 1, (out, err)
     n = len(cases.read_text().splitlines())
-    assert f"sweep: {n}/12 cases in " in out and "left; rerun the same command" in err
+    assert f"sweep: {n}/40 cases in " in out and "left; rerun the same command" in err
     assert not [k for k in kids if _alive(k)]
 
 
