@@ -554,6 +554,10 @@ OBSERVER_PARAMS = {  # ObserverSettings field -> (unit, description)
                   "and D (as before); false: leaves it out - B's and D's R i cancel in the sum "
                   "(opposite currents), and so does their current readings' noise (off x_hat "
                   "= k tau/2, where B and D carry current)"),
+    "search_weights": (None, "true: the search coils' weights w_j + t, t minimising the "
+                       "sum's reading noise (the ADC's and meas_err's relative error of R i "
+                       "for the commanded currents; every gain and cancellation stays); "
+                       "false: w_j"),
 }
 
 
@@ -562,7 +566,7 @@ def _observer() -> Interface:
 
     d = ObserverSettings()
     kept = ("identify", "adc_bits", "attitude", "identify_mass", "coil_thermal",
-            "search_Ri")                                              # bool and int parameters
+            "search_Ri", "search_weights")                            # bool and int parameters
     v = [_param(n, getattr(d, n) if n in kept else float(getattr(d, n)), u, desc)
          for n, (u, desc) in OBSERVER_PARAMS.items()]
     v.append(_param("seed", d.seed, None, "seed of the measurement error sequence"))

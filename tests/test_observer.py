@@ -50,7 +50,8 @@ T_RUN = run_time(1e-3, PAPER.tau, PAPER.g)
 
 # the attitude loops' inductive option with the coils of the realistic plant, 5 % off
 INDUCTIVE = {"L_nom": 1.575e-3, "M_adjacent_nom": -2.95e-4, "M_outer_nom": -3.98e-5,
-             "T_rate": 2e-3, "coil_thermal": True, "f_att_i": 3.0, "search_Ri": False}
+             "T_rate": 2e-3, "coil_thermal": True, "f_att_i": 3.0, "search_Ri": False,
+             "search_weights": True}
 
 
 def settings_vector(s: ObserverSettings) -> np.ndarray:

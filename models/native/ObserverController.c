@@ -93,6 +93,7 @@ int model_initialize(Values *v, void *state, char *msg) {
     s.T_mover = v->r[VR_T_mover];
     s.f_att_i = v->r[VR_f_att_i];
     s.search_Ri = v->i[VR_search_Ri];
+    s.search_weights = v->i[VR_search_weights];
     if (observer_init(&st->logic, &s, why)) {
         snprintf(msg, MESSAGE_MAX, "ObserverController: %s", why);
         return 1;

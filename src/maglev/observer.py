@@ -141,6 +141,7 @@ class ObserverSettings(NamedTuple):
     T_mover: float = ThermalOptions.T_mover  # [K] the mover body's temperature it assumes
     f_att_i: float = 0.0                    # [Hz] attitude integrators' pole (0: PD only)
     search_Ri: bool = True                  # the height's sum subtracts R_hat i on B and D
+    search_weights: bool = False            # its weights w_j + t of least reading noise
 
 
 def _finite(name, v, positive):
@@ -274,11 +275,16 @@ class FluxObserver:
         self.Lambda_prev = 0.0
         self.s = 0.0
 
-    def update(self, u, i, h: float) -> None:
-        """One sample: the weighted EMF s and the trapezoidal flux integral."""
+    def update(self, u, i, h: float, t: float | None = None) -> None:
+        """One sample: the weighted EMF s and the trapezoidal flux integral; t: a shift of
+        every weight (w_j + t keeps the sum's gains: sum cos, sin (k y + phi_j) = 0)."""
         s = 0.0
-        for j in BD:
-            s += self.w[j] * (u[j] - self.R_hat * i[j])
+        if t is None:
+            for j in BD:
+                s += self.w[j] * (u[j] - self.R_hat * i[j])
+        else:
+            for j in BD:
+                s += (self.w[j] + t) * (u[j] - self.R_hat * i[j])
         self.Lambda_prev = self.Lambda
         self.Lambda += 0.5 * h * (s + self.s)
         self.s = s
@@ -643,6 +649,25 @@ class ObserverLogic:
             else:
                 self.R_coil[j] = self.obs.R_hat
 
+    def _search_shift(self) -> float:
+        """t of the search weights w_j + t with the least reading noise: each reading's
+        variance sigma_j^2 = sigma_0^2 + (meas_err^2 / 3) (1 + [search_Ri]) R_hat^2 i_j^2
+        (the ADC's quantisation and noise; the relative error of u = R i and of i, for the
+        commanded i), minimised over t: t = -sum w_j sigma_j^2 / sum sigma_j^2."""
+        s = self.s
+        rel = s.meas_err * s.meas_err / 3.0 * (2.0 if s.search_Ri else 1.0)
+        R = self.obs.R_hat
+        lu, li = self.lsb[3], self.lsb_i
+        v0 = lu * lu * (1.0 / 12.0 + s.adc_noise * s.adc_noise)
+        if s.search_Ri:
+            v0 += R * R * li * li * (1.0 / 12.0 + s.adc_noise * s.adc_noise)
+        num = den = 0.0
+        for j in BD:
+            v = v0 + rel * R * R * (self._i[j] * self._i[j])
+            num += self.w[j] * v
+            den += v
+        return -num / den if den > 0.0 else 0.0
+
     def _rise_excess(self, K: float, h: float) -> float:
         """g T1 + v_b - v_a of the rise's window for the force constant K; the start's
         mean speed is its midpoint's + (d h)^2 / 24 jerk (the planned one)."""
@@ -724,10 +749,11 @@ class ObserverLogic:
                 self._calibrate(u, i, h)
             u = [u[j] - self.cal[j] for j in range(12)]
             i = [i[j] - self.cal[12 + j] for j in range(12)]
+        t_w = self._search_shift() if s.search_weights else None
         if s.search_Ri:
-            ob.update(u, i, h)
+            ob.update(u, i, h, t_w)
         else:   # B's and D's R i cancel in the sum (opposite currents): their reading noise too
-            ob.update(u, [0.0 if j in BD else i[j] for j in range(12)], h)
+            ob.update(u, [0.0 if j in BD else i[j] for j in range(12)], h, t_w)
         if s.attitude:
             if s.coil_thermal:
                 self._coil_temperatures(i, h)

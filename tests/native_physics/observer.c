@@ -24,6 +24,7 @@ static ObserverSettings settings_of(const double *p) {
     s.L_nom = p[47]; s.M_adjacent_nom = p[48]; s.M_outer_nom = p[49]; s.T_rate = p[50];
     s.coil_thermal = p[51] != 0; s.alpha_R = p[52]; s.C_th = p[53]; s.R_th = p[54];
     s.T_mover = p[55]; s.f_att_i = p[56]; s.search_Ri = p[57] != 0;
+    s.search_weights = p[58] != 0;
     return s;
 }
 

@@ -209,6 +209,17 @@ void flux_update(FluxObserver *o, const double u[12], const double i[12], double
     o->s = s;
 }
 
+/* flux_update with every weight shifted by t (search_weights) */
+static void flux_update_shifted(FluxObserver *o, const double u[12], const double i[12],
+                                double h, double t) {
+    double s = 0.0;
+    int j;
+    for (j = 0; j < 6; j++) s += (o->w[BD[j]] + t) * (u[BD[j]] - o->R_hat * i[BD[j]]);
+    o->Lambda_prev = o->Lambda;
+    o->Lambda += 0.5 * h * (s + o->s);
+    o->s = s;
+}
+
 static double flux_denominator(const FluxObserver *o) { return 3.0 * o->K_hat - o->k * o->Lambda; }
 
 double flux_height(double Lambda, double K_hat, double k) {
@@ -429,6 +440,23 @@ static void start_approach(ObserverLogic *lg, double t, double z0, int armed) {
     lg->z_a = z0;
     lg->n_still = 0;
     lg->armed = armed;
+}
+
+/* t of the search weights w_j + t with the least reading noise (observer.py) */
+static double search_shift(const ObserverLogic *lg) {
+    const ObserverSettings *s = &lg->s;
+    double rel = s->meas_err * s->meas_err / 3.0 * (s->search_Ri ? 2.0 : 1.0);
+    double R = lg->obs.R_hat, lu = lg->lsb[3], li = lg->lsb_i;
+    double v0 = lu * lu * (1.0 / 12.0 + s->adc_noise * s->adc_noise);
+    double num = 0.0, den = 0.0;
+    int j;
+    if (s->search_Ri) v0 += R * R * li * li * (1.0 / 12.0 + s->adc_noise * s->adc_noise);
+    for (j = 0; j < 6; j++) {
+        double v = v0 + rel * R * R * (lg->i[BD[j]] * lg->i[BD[j]]);
+        num += lg->w[BD[j]] * v;
+        den += v;
+    }
+    return den > 0.0 ? -num / den : 0.0;
 }
 
 /* one sample of the coils' thermal model; then each coil's R for the next sample */
@@ -763,12 +791,15 @@ int observer_update(ObserverLogic *lg, double t, const double u_in[12], const do
             i[j] -= lg->cal[12 + j];
         }
     }
-    if (s->search_Ri) {
-        flux_update(ob, u, i, h);
-    } else {   /* B's and D's R i cancel in the sum (opposite currents): their noise too */
-        double i_flux[12];
-        for (j = 0; j < 12; j++) i_flux[j] = j % 6 >= 3 ? 0.0 : i[j];
-        flux_update(ob, u, i_flux, h);
+    {
+        double i_flux[12], t_w = s->search_weights ? search_shift(lg) : 0.0;
+        for (j = 0; j < 12; j++) i_flux[j] = s->search_Ri || j % 6 < 3 ? i[j] : 0.0;
+        /* without search_Ri: B's and D's R i cancel in the sum (opposite currents), and so
+         * does their reading noise */
+        if (s->search_weights)
+            flux_update_shifted(ob, u, i_flux, h, t_w);
+        else
+            flux_update(ob, u, i_flux, h);
     }
     if (s->attitude) {
         double R_att[12];

@@ -32,6 +32,7 @@ typedef struct {
     double alpha_R, C_th, R_th, T_mover;
     double f_att_i;            /* attitude integrators' pole [Hz] (0: PD only) */
     int search_Ri;             /* the height's sum subtracts R_hat i on B and D */
+    int search_weights;        /* its weights w_j + t of least reading noise */
 } ObserverSettings;
 
 /* the attitude patterns' flux linkages and EMFs (roll, pitch, yaw); LP: the patterns' L P
