@@ -35,7 +35,7 @@ def test_x_hat_errors_and_mass_changes_alternate_their_sign_with_the_seed(k, sig
     assert params(doc, "plant")["x0"] == x0
     assert params(doc, "controller")["x_hat"] == x0 + sign * 0.5e-3
     assert params(doc, "plant")["m"] == PAPER.m * (1.0 + sign * 0.10)
-    assert params(doc, "plant")["free_roll"] and not params(doc, "plant")["free_yaw"]
+    assert params(doc, "plant")["free_roll"] and params(doc, "plant")["free_yaw"]
     # the realistic plant's corner k mod 4 of K_f0 and coil temperature
     K_f0, T_coil0 = st.observer_cases.CORNERS[k % 4]
     assert (params(doc, "plant")["K_f0"], params(doc, "plant")["T_coil0"]) == (K_f0, T_coil0)

@@ -45,13 +45,14 @@ TOUCHDOWN, HOVER = 0.5e-3, 1e-6          # the issue's targets [m/s, m]
 # the observer's stage configuration (docs/observer.md, "A real stage")
 STAGE = {"attitude": True, "t_still": 0.025, "T_cal": 0.01, "identify_mass": True,
          "T_mass": 0.03, "ramp_start": 0.8, "ramp_rate": 4.0, "ramp_end": 1.25, "z_lift": 3e-6,
-         "f_bw": 14.0, "T_K": 0.15}
-# the attitude loops do not yet hold the current-loop plant (docs/observer.md): there the
-# observer runs without them, and the yaw is held
-REALISTIC = {"attitude": False}
+         "f_bw": 14.0, "T_K": 0.15, "search_weights": True, "z_approach": 3e-5}
+# on the current-loop plant (L, M, self-heating, ADC) the attitude loops take the coils'
+# inductive voltage and heating into account, and integrate (docs/observer.md)
+REALISTIC = {"attitude": True, "L_nom": 1.5e-3, "M_adjacent_nom": -2.81e-4,
+             "M_outer_nom": -3.79e-5, "T_rate": 2e-3, "coil_thermal": True, "f_att_i": 1.0,
+             "adc_fs_search": 5.0}
 FREE = {"free_roll": True, "free_pitch": True, "free_yaw": True, "amp_err_per_coil": True,
         "foot_x": 0.06, "foot_y": 0.06}
-FREE_HELD_YAW = {**FREE, "free_yaw": False}
 TILT = {"roll0": 3e-4, "pitch0": 3e-4, "z0": 3.7e-5}     # resting on a corner
 OFFSETS = {"offset_u": 2e-3, "offset_i": 1e-3}
 FALSE_GAP_PARAMS = ("z_ce", "x_hat", "y_hat")
@@ -88,11 +89,11 @@ CONDITIONS = {
     # on the plant's readings (what every drive reads): the controller's calibration sees it
     "a common voltage offset on all channels (2 mV)": ("paper", {"offset_u_common": 2e-3}, {},
                                                        0.0, 0.0),
-    "realistic, tilt, roll and pitch free": ("realistic", {**FREE_HELD_YAW, **TILT}, REALISTIC,
-                                             0.0, 0.0),
-    "all at once: realistic, tilt, roll and pitch free, x0 0.25 tau with x_hat 0.5 mm "
+    "realistic, tilt, roll, pitch and yaw free": ("realistic", {**FREE, **TILT}, REALISTIC,
+                                                  0.0, 0.0),
+    "all at once: realistic, tilt, roll, pitch and yaw free, x0 0.25 tau with x_hat 0.5 mm "
     "wrong, mass +-10 %, offsets": ("realistic",
-                                   {**FREE_HELD_YAW, **TILT, "x0": 0.25 * TAU},
+                                   {**FREE, **TILT, "x0": 0.25 * TAU},
                                    {**REALISTIC, **OFFSETS, "x_hat": 0.25 * TAU}, 0.5e-3,
                                    0.10),
 }
