@@ -22,7 +22,15 @@ from maglev.commutation import coil_currents
 from maglev.dynamics import Body
 from maglev.params import PAPER
 from maglev.plant import Plant
-from maglev.power import SENSING, Adc, PowerMeter, adc_convert, adc_lsb, inductive_power
+from maglev.power import (
+    SENSING,
+    Adc,
+    PowerMeter,
+    adc_convert,
+    adc_lsb,
+    inductive_power,
+    lift_power,
+)
 
 BITS, FS = 12, 10.0                 # a coarse ADC, so that an LSB (4.9 mV) is easy to see
 LSB = 2 * FS / 2**BITS
@@ -162,7 +170,9 @@ def test_adc_meter_uses_both_adcs_and_the_plain_power():
     for k in range(len(u)):
         ur, ir = au.read(u[k]), ai.read(i[k])
         P = pm.measure(u[k], i[k])
-        assert P[1] == float(ur @ ir) and P[2] == PAPER.R * float(ir @ ir)
+        # exact by design: the meter's own sums on the same readings (not `ur @ ir`: BLAS
+        # sums in another order per CPU kernel, an ulp off under OPENBLAS_CORETYPE=Prescott)
+        assert tuple(map(float, P)) == lift_power(ur, ir, PAPER.R)
         assert P[0] == P[1] - P[2]
         # each reading is off by at most ~5 sigma of its noise plus LSB/2
         assert np.abs(ur - u[k]).max() < 6 * 0.7 * adc_lsb(14, 25.0)
