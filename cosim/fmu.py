@@ -13,7 +13,6 @@ import ctypes
 import logging
 import os
 import shutil
-import tempfile
 from collections import deque
 
 import fmpy
@@ -39,6 +38,7 @@ from .modeldesc import (  # noqa: F401 (read_model_info and the rest: importable
     read_model_info,
     unsafe_entry,
 )
+from .owned_dirs import make_dir
 
 log = logging.getLogger("cosim.fmu")
 
@@ -98,7 +98,7 @@ def extracted_dir(info: ModelInfo, shared: bool = True) -> str:
         key = key + (len(_EXTRACTED),)
     d = _EXTRACTED.get(key)
     if d is None or not os.path.isdir(d):
-        d = tempfile.mkdtemp(prefix=f"cosim-{path.stem}-")
+        d = make_dir(path.stem)        # named by its owner: owned_dirs.py
         fmpy.extract(str(path), d, include=run_time_files(info.binary))
         _EXTRACTED[key] = d
     return d

@@ -400,13 +400,13 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
-def _sweep(sleeper, tmp_path, stop, n_cases):
+def _sweep(sleeper, tmp_path, stop, n_cases, env=None):
     sc = tmp_path / "slow.json"
     sc.write_text(json.dumps(slow_doc(sleeper, "", stop=stop)))
     values = ",".join(str(1000 + i) for i in range(n_cases))
     return subprocess.Popen([*COSIM, "sweep", str(sc), "--vary", f"s.sleep_us={values}",
                              "-o", str(tmp_path / "sw"), "--workers", "2", "-q", "--no-plots"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
 def _stepping(pid: int) -> bool:
@@ -506,3 +506,83 @@ def test_a_sweep_on_a_full_disk_stops_with_whole_records_and_a_message(sleeper, 
     assert f" (cases.jsonl); cases.jsonl holds {len(lines)} finished case(s): rerun the same " \
            "command to resume" in r.stderr
     assert not (out / ".cosim.lock").exists()
+
+
+# --- extraction folders name their owner; a killed process's are removed by the next one ---
+def _folder(tmp: Path, pid: int, start, label="Sleeper", age_s=0.0) -> Path:
+    ns = os.stat("/proc/self/ns/pid").st_ino
+    d = tmp / f"cosim-{label}-p{pid}-s{start}-n{ns}-abcd_123"
+    (d / "binaries").mkdir(parents=True)
+    (d / "modelDescription.xml").write_text("<fmiModelDescription/>")
+    if age_s:
+        os.utime(d, (time.time() - age_s, time.time() - age_s))
+    return d
+
+
+def test_stale_extraction_folders_of_dead_or_other_processes_go_live_and_foreign_stay(
+        tmp_path):
+    from cosim import owned_dirs
+
+    dead = subprocess.Popen(["true"])
+    dead.wait()                                        # reaped: the pid names no process
+    live = subprocess.Popen(["sleep", "60"])
+    try:
+        live_start = owned_dirs._stat_start(live.pid)
+        pid, start, _ = owned_dirs.owner_token()
+        gone = [_folder(tmp_path, dead.pid, 12345),
+                _folder(tmp_path, live.pid, int(live_start) + 1, "Reused"),  # pid reused
+                _folder(tmp_path, 1, 7, "Old", age_s=2 * 86400)]            # and legacy:
+        legacy = tmp_path / "cosim-Faulty-x1y2z3w4"
+        legacy.mkdir()
+        (legacy / "modelDescription.xml").write_text("")
+        os.utime(legacy, (time.time() - 2 * 86400,) * 2)
+        gone.append(legacy)
+        kept = [_folder(tmp_path, live.pid, live_start),            # a live process's
+                _folder(tmp_path, pid, start, "Mine"),              # this process's
+                tmp_path / "cosim-results-20261218",     # a day old, not cosim's naming
+                tmp_path / "cosim-Faulty-a1b2c3d4",      # older naming, but a day not over
+                tmp_path / "other-Sleeper-p1-s2-n3-abcdefgh"]
+        for d in kept[2:]:
+            d.mkdir()
+            (d / ("modelDescription.xml" if "Faulty" in d.name else "notes.txt")).write_text("")
+        os.utime(kept[2], (time.time() - 2 * 86400,) * 2)
+        (tmp_path / "cosim-Plain-p1-s2-n3-abcdefgh").write_text("a file, not a folder")
+        assert sorted(owned_dirs.stale_folders(str(tmp_path))) == sorted(map(str, gone))
+        assert owned_dirs.remove_stale(str(tmp_path)) == len(gone)
+        assert not any(d.exists() for d in gone) and all(d.exists() for d in kept)
+    finally:
+        live.kill()
+        live.wait()
+    # a zombie (killed, not yet reaped) is gone as well
+    z = subprocess.Popen(["sleep", "60"])
+    zs = owned_dirs._stat_start(z.pid)
+    d = _folder(tmp_path, z.pid, zs, "Zombie")
+    os.kill(z.pid, signal.SIGKILL)
+    t0 = time.monotonic()
+    while owned_dirs._stat_start(z.pid) is not None and time.monotonic() - t0 < 10:
+        time.sleep(0.01)
+    assert str(d) in owned_dirs.stale_folders(str(tmp_path))
+    z.wait()
+
+
+def test_a_sigkilled_workers_extraction_is_gone_after_the_next_run(sleeper, tmp_path):
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    p = _sweep(sleeper, tmp_path, stop=20.0, n_cases=2, env=env)   # cases of ~20 s
+    try:
+        victim = _wait_for_cases(p, 1)[0]
+        mine = list(tmp.glob(f"cosim-Sleeper-p{victim}-s*"))
+        assert len(mine) == 1 and (mine[0] / "modelDescription.xml").is_file()
+        os.kill(victim, signal.SIGKILL)
+    finally:
+        p.kill()                        # the sweep and its workers: no exit handler runs
+        p.communicate(timeout=60)
+    assert mine[0].is_dir()             # left behind
+    sc = tmp_path / "short.json"
+    sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.01, sleep_us=0.0)))
+    r = subprocess.run([*COSIM, "run", str(sc), "-o", str(tmp_path / "next"), "-q"],
+                       env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert not mine[0].exists()
+    assert not list(tmp.glob("cosim*"))     # the other killed processes' too, and its own

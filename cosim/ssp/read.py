@@ -30,12 +30,12 @@ import atexit
 import hashlib
 import math
 import shutil
-import tempfile
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from ..errors import BadInput, Issue, shown
+from ..owned_dirs import make_dir
 from ..units import PREFIXES
 from .format import ANNOTATION_TYPE, COSIM_NS, FMU_MIME, NS
 
@@ -55,7 +55,7 @@ def _unpack(path: Path) -> Path:
         raise BadInput(Issue("SSP file not found", file=str(path))) from None
     except (zipfile.BadZipFile, OSError) as e:
         raise BadInput(Issue(f"not an SSP package (zip): {e}", file=str(path))) from None
-    folder = Path(tempfile.mkdtemp(prefix="cosim_ssp_"))
+    folder = Path(make_dir("ssp"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
     with z:
         for item in z.infolist():
