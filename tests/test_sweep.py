@@ -121,7 +121,7 @@ def test_seeds_reach_the_fmu(master_scenario, tmp_path, capsys):
     assert (out / "points.csv").is_file() and (out / "hist_noise.r.png").is_file()
     # one table format beside the records a resume reads
     assert {p.name for p in out.iterdir() if not p.name.endswith(".png")} == \
-        {"cases.jsonl", "results.csv", "points.csv", "sweep.json"}
+        {"cases.jsonl", "inputs.json", "results.csv", "points.csv", "sweep.json"}
 
 
 def test_failing_cases_are_recorded_and_the_sweep_goes_on(master_scenario, tmp_path, capsys):
@@ -367,3 +367,77 @@ def test_a_sweep_of_the_legacy_ids_resumes_and_is_migrated_once(master_scenario,
     master_scenario(doc)
     assert main(args) == 0
     assert len((out / "cases.jsonl").read_text().splitlines()) == 6
+
+
+# --- the FMUs and --metrics a folder's cases ran with (cosim/sweep/inputs.py) ---------------
+def _rebuilt(fmu: Path) -> str:
+    """The same FMU with other bytes (as a rebuild gives): one more zip entry."""
+    import hashlib
+    import zipfile
+
+    with zipfile.ZipFile(fmu, "a") as z:
+        z.writestr("documentation/rebuilt.txt", "rebuilt")
+    return hashlib.sha256(fmu.read_bytes()).hexdigest()
+
+
+def _noise_copy(master_scenario, master_fmus, tmp_path) -> tuple[Path, Path]:
+    import shutil
+
+    fmu = tmp_path / "Noise.fmu"
+    shutil.copy(master_fmus["Noise"], fmu)
+    doc = noise_doc()
+    doc["fmus"]["noise"]["path"] = str(fmu)
+    return master_scenario(doc), fmu
+
+
+def test_a_resume_with_a_rebuilt_fmu_or_other_metrics_is_refused_unless_accepted(
+        master_scenario, master_fmus, tmp_path, capsys):
+    import hashlib
+
+    sc, fmu = _noise_copy(master_scenario, master_fmus, tmp_path)
+    out = tmp_path / "out"
+    args = ["sweep", str(sc), "--seed-param", "noise.seed", "-o", str(out), "-q",
+            "--workers", "1", "--no-plots"]
+    assert main([*args, "--seeds", "2"]) == 0
+    old = hashlib.sha256(fmu.read_bytes()).hexdigest()
+    rec = json.loads((out / "inputs.json").read_text())
+    assert rec["fmus"] == {"noise": {"path": str(fmu), "sha256": old}}
+    assert rec["metrics"] == sweep.DEFAULT_METRICS and rec["earlier"] == []
+    new = _rebuilt(fmu)
+    before = {f: (out / f).read_bytes() for f in ("cases.jsonl", "sweep.json", "inputs.json")}
+    capsys.readouterr()
+    assert main([*args, "--seeds", "3"]) == 2
+    err = capsys.readouterr().err
+    assert f"noise: FMU {fmu} is not the one this folder's 2 finished case(s) ran with" in err
+    assert f"SHA-256 {old} recorded" in err and f"{new} now" in err
+    assert "new -o OUTDIR" in err and "--accept-changed" in err
+    assert {f: (out / f).read_bytes() for f in before} == before       # nothing written
+    assert main([*args, "--seeds", "3", "--report-only"]) == 0         # never refuses
+    assert main([*args, "--seeds", "3", "--metrics", "cosim.sweep.case:clean_metrics"]) == 2
+    assert "--metrics cosim.sweep.case:clean_metrics but the finished cases were measured " \
+           f"with {sweep.DEFAULT_METRICS}" in capsys.readouterr().err
+    # accepted: the finished cases kept, the third run with the new FMU, the change recorded
+    assert main([*args, "--seeds", "3", "--accept-changed"]) == 0
+    lines = (out / "cases.jsonl").read_text().splitlines()
+    assert lines[:2] == before["cases.jsonl"].decode().splitlines() and len(lines) == 3
+    rec = json.loads((out / "inputs.json").read_text())
+    assert rec["fmus"]["noise"]["sha256"] == new
+    assert rec["earlier"] == [{"fmus": {"noise": {"path": str(fmu), "sha256": old}},
+                               "metrics": sweep.DEFAULT_METRICS, "finished_cases": 2}]
+    assert main([*args, "--seeds", "3"]) == 0                          # now the record's
+
+
+def test_a_folder_from_before_the_record_resumes_as_it_did(master_scenario, master_fmus,
+                                                            tmp_path):
+    sc, fmu = _noise_copy(master_scenario, master_fmus, tmp_path)
+    out = tmp_path / "out"
+    args = ["sweep", str(sc), "--seed-param", "noise.seed", "-o", str(out), "-q",
+            "--workers", "1", "--no-plots"]
+    assert main([*args, "--seeds", "2"]) == 0
+    (out / "inputs.json").unlink()          # as a sweep of before left its folder
+    new = _rebuilt(fmu)
+    assert main([*args, "--seeds", "3"]) == 0
+    assert len((out / "cases.jsonl").read_text().splitlines()) == 3
+    assert not (out / "inputs.json").exists()         # nothing recorded of unknown inputs
+    assert main([*args, "--seeds", "3", "--accept-changed"]) == 0    # starts the record
+    assert json.loads((out / "inputs.json").read_text())["fmus"]["noise"]["sha256"] == new

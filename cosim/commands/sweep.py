@@ -18,7 +18,9 @@ The cases run in worker processes apart from this one (long-lived workers runnin
 each, or with --isolation process a fresh process per case), on a local pool (--workers,
 default all cores) or on a Dask distributed cluster (--scheduler ADDRESS); the same seed
 index gives the same numbers either way. Each finished case is appended to OUTDIR/cases.jsonl;
-rerunning the same command resumes (finished cases are skipped). A failing case is recorded
+rerunning the same command resumes (finished cases are skipped; OUTDIR/inputs.json records
+the SHA-256 of each FMU file and --metrics, and a resume with other ones is refused unless
+--accept-changed is given). A failing case is recorded
 with its message and the sweep goes on. Writes OUTDIR/results.csv (one row per case, from
 cases.jsonl), points.csv (per grid point: success rate, median/5 %/95 %/max of each metric)
 and figures.
@@ -67,6 +69,10 @@ def add_arguments(p) -> None:
                    help="fail a case that runs longer than S seconds")
     p.add_argument("--retry-failed", action="store_true",
                    help="on resume, run the failed cases again")
+    p.add_argument("--accept-changed", action="store_true",
+                   help="on resume, go on although an FMU file's bytes or --metrics differ "
+                        "from those the finished cases ran with (OUTDIR/inputs.json; else "
+                        "exit 2): the finished cases are kept, the new inputs recorded")
     p.add_argument("--report-only", action="store_true",
                    help="run nothing: write the table and figures of the cases already in "
                         "OUTDIR/cases.jsonl (e.g. while the sweep runs elsewhere)")
@@ -176,7 +182,7 @@ def run(args) -> int:
         out = sweep.run_sweep(spec, outdir, workers=args.workers, scheduler=args.scheduler,
                               progress=not args.quiet, retry_failed=args.retry_failed,
                               plots=not args.no_plots, report_only=args.report_only,
-                              isolation=args.isolation)
+                              isolation=args.isolation, accept_changed=args.accept_changed)
     except OSError as e:        # a full disk: the running cases are killed by then
         ids = {c.id for c in spec.cases()}
         kept = sum(1 for k in sweep.read_records(outdir / sweep.CASES_FILE) if k in ids)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from .execute import kill_live, run_dask, run_local, sigterm_as_interrupt
 from .figures import write_plots
+from .inputs import check_inputs, current_inputs
 from .store import CASES_FILE, Appender, match_records, read_records
 from .tables import (
     POINTS_FILE,
@@ -51,26 +52,31 @@ class SweepOutcome:
 def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True,
               retry_failed: bool = False, plots: bool = True,
-              report_only: bool = False, isolation: str = "worker") -> SweepOutcome:
+              report_only: bool = False, isolation: str = "worker",
+              accept_changed: bool = False) -> SweepOutcome:
     """Run the cases not yet in OUTDIR/cases.jsonl; write the table and figures.
     isolation: "worker" (long-lived worker processes running many cases each) or "process"
     (a fresh process per case); the records are the same either way.
     report_only: run nothing, only write the table and figures of the finished cases (also
-    while another invocation is still running the sweep)."""
+    while another invocation is still running the sweep); never checks the inputs.
+    accept_changed: resume although the FMU files or the metrics differ from those recorded
+    in OUTDIR/inputs.json (sweep/inputs.py; else BadInput before anything runs)."""
     t0 = time.perf_counter()
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     cases = spec.cases()
+    path = outdir / CASES_FILE
+    if not report_only:     # before any file is written: a refused resume changes nothing
+        done = read_records(path)
+        check_inputs(outdir, current_inputs(spec), len(done), accept_changed)
     tmp = outdir / f"{SWEEP_FILE}.{os.getpid()}.tmp"
     tmp.write_text(json.dumps(spec.describe(), indent=2) + "\n")
     os.replace(tmp, outdir / SWEEP_FILE)
     if report_only:         # reads only: another invocation may be appending
-        records, _ = match_records(cases, read_records(outdir / CASES_FILE))
+        records, _ = match_records(cases, read_records(path))
         out = SweepOutcome(cases, records, 0, len(records), False, time.perf_counter() - t0)
         out.files = write_outputs(spec, out, outdir, plots=plots)
         return out
-    path = outdir / CASES_FILE
-    done = read_records(path)
     if retry_failed:
         done = {k: v for k, v in done.items() if v.get("status") == "ok"}
     records, migrated = match_records(cases, done)
