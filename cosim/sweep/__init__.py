@@ -12,7 +12,8 @@ Generic (knows nothing of what the scenario models):
 - each finished case is appended to OUTDIR/cases.jsonl at once (flushed); a rerun skips the
   case ids already there (a case id hashes the scenario's results form: the scenario without
   its description and plot presentation, sweep/fingerprint.py; the fixed overrides, the
-  case's parameter values and its seeds; an older sweep's ids are still found);
+  case's parameter values and its seeds; an older sweep's ids are still found); a resume
+  with other FMU bytes or another --metrics than OUTDIR/inputs.json records is refused;
 - a failing case (FMU error, non-finite value, crash, timeout, metrics error) is recorded with
   its message and the sweep goes on;
 - the table (results.csv), per-point aggregates (points.csv) and figures (histograms;
@@ -27,6 +28,7 @@ Modules (this package re-exports their public names):
 - spec: --vary and --success parsing, SweepSpec, the sidecar defaults, check_spec;
 - cases: grid points, seed values, case ids, expansion into cases;
 - fingerprint: what a case id hashes of the scenario (its results form; the legacy form);
+- inputs: OUTDIR/inputs.json, the FMU files' SHA-256 and --metrics, checked on resume;
 - execute: the local pool and Dask, one case in its own process, timeouts, signals;
 - workers: the long-lived worker processes (one pool per process);
 - procs: starting case processes, killing the live ones, crash and timeout records;
