@@ -167,12 +167,20 @@ def run(hosts, me_fmus, work: Path, version: int, platform: str, case: str) -> d
     return run_host.read_trace(trace)
 
 
+def traces(hosts, me_fmus, work: Path, platform: str) -> dict:
+    """(FMI version, case) -> the platform's host trace"""
+    return {(v, case): run(hosts, me_fmus, work, v, platform, case)
+            for v in VERSIONS for case in CASES}
+
+
 @pytest.fixture(scope="module")
 def linux_traces(hosts, me_fmus, tmp_path_factory) -> dict:
-    """(FMI version, case) -> the linux64 host's trace"""
-    work = tmp_path_factory.mktemp("me_runs")
-    return {(v, case): run(hosts, me_fmus, work, v, "linux64", case)
-            for v in VERSIONS for case in CASES}
+    return traces(hosts, me_fmus, tmp_path_factory.mktemp("me_runs"), "linux64")
+
+
+@pytest.fixture(scope="module")
+def win_traces(hosts, me_fmus, tmp_path_factory) -> dict:
+    return traces(hosts, me_fmus, tmp_path_factory.mktemp("me_runs_wine"), "win64")
 
 
 def test_me_host_compiles_for_both_platforms_and_versions(hosts):
@@ -199,32 +207,33 @@ def test_linux64_host_equals_python(linux_traces, case):
         assert np.count_nonzero(np.diff(tr["v_impact"])) >= 5      # it bounced
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_fmi3_host_equals_fmi2_host(linux_traces, case):
-    """The FMI 3 host over the FMI 3 .so against the FMI 2 host over the FMI 2 .so: every
-    recorded value bit for bit (both are me_host.c with the same algorithm, both FMUs
-    me_core.c's ME functions over the same plant; only the calls' names and signatures
-    differ), so the FMI 3 trace is maglev.plant_me's too (test_linux64_host_equals_python)."""
-    fmi2, fmi3 = linux_traces[2, case], linux_traces[3, case]
-    assert np.array_equal(fmi3["step"], fmi2["step"])
-    for name in RECORD:
-        assert np.array_equal(fmi3[name], fmi2[name]), name
+@pytest.mark.parametrize("platform", ["linux64", "win64"])
+def test_fmi3_host_equals_fmi2_host(linux_traces, win_traces, platform):
+    """The FMI 3 host over the FMI 3 binary against the FMI 2 host over the FMI 2 one, on
+    each platform: every recorded value bit for bit (exact by design: both are me_host.c
+    with the same algorithm, both FMUs me_core.c's ME functions over the same plant, one
+    platform's libm; only the calls' names and signatures differ). On linux64 the FMI 3
+    trace is so maglev.plant_me's too (test_linux64_host_equals_python)."""
+    tr = linux_traces if platform == "linux64" else win_traces
+    for case in CASES:
+        fmi2, fmi3 = tr[2, case], tr[3, case]
+        assert np.array_equal(fmi3["step"], fmi2["step"])
+        for name in RECORD:
+            assert np.array_equal(fmi3[name], fmi2[name]), f"{case} {name}"
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-def test_win64_equals_linux64(hosts, me_fmus, linux_traces, tmp_path, version):
+def test_win64_equals_linux64(linux_traces, win_traces, version):
     """The same C under wine. Not bit for bit by construction: the win64 .dll takes sin,
     cos, exp and sinh from mingw-w64's libm (linked in statically), which rounds differently
     from glibc's in a fraction of cases (tests/test_native_win64.py: the CS plant, the same
-    finding). Measured, FMI 2 and FMI 3 alike (their win64 traces are the same bytes, as
-    their linux64 ones are): every column bit-identical except the loop case's v_z from the
-    row of step 8910 on (after the switch to z_ce), 5.4e-20 m/s = 0.012 eps of its
-    magnitude. Bound: 64 eps of
-    each column's magnitude (a last-bit difference of a libm call, grown by the stable,
-    damped dynamics over the rest of the run)."""
+    finding). Measured, FMI 2 and FMI 3 alike (test_fmi3_host_equals_fmi2_host): every
+    column bit-identical except the loop case's v_z from the row of step 8910 on (after the
+    switch to z_ce), 5.4e-20 m/s = 0.012 eps of its magnitude. Bound: 64 eps of each
+    column's magnitude (a last-bit difference of a libm call, grown by the stable, damped
+    dynamics over the rest of the run)."""
     for case in CASES:
-        win = run(hosts, me_fmus, tmp_path, version, "win64", case)
-        lin = linux_traces[version, case]
+        win, lin = win_traces[version, case], linux_traces[version, case]
         assert np.array_equal(win["step"], lin["step"])
         for name in RECORD:
             scale = np.abs(lin[name]).max()
