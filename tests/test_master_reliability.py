@@ -444,10 +444,11 @@ def test_a_sigkilled_sweep_leaves_no_case_running(sleeper, tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, sig):
-    # 40 cases of ~0.6 s (the Sleeper sleeps: wall time, not CPU): with warm workers (no
-    # start-up per worker) 12 cases of 0.2 s ended the sweep before the polling below, in a
-    # niced test process on a loaded machine, saw a second record
-    p = _sweep(sleeper, tmp_path, stop=0.6, n_cases=40)
+    # 120 cases of ~0.6 s (the Sleeper sleeps: wall time, not CPU), a 36 s window: with warm
+    # workers (no start-up per worker) 12 cases of 0.2 s, and once (load 11) 40 cases of
+    # 0.6 s, ended the sweep before the niced test process below sent its signal; the
+    # interrupt ends it early, so the window costs nothing
+    p = _sweep(sleeper, tmp_path, stop=0.6, n_cases=120)
     cases = tmp_path / "sw" / "cases.jsonl"
     t0 = time.monotonic()
     while not (cases.is_file() and cases.read_text().count("\n") >= 2):
@@ -458,7 +459,7 @@ def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, s
     out, err = p.communicate(timeout=60)
     assert p.returncode == 1, (out, err)
     n = len(cases.read_text().splitlines())
-    assert f"sweep: {n}/40 cases in " in out and "left; rerun the same command" in err
+    assert f"sweep: {n}/120 cases in " in out and "left; rerun the same command" in err
     assert not [k for k in kids if _alive(k)]
 
 
