@@ -498,18 +498,39 @@ def tilt_majorant(ws: float) -> list[float]:
     return c
 
 
-def tilt_degree(c: list[float], sigma: float) -> int:
-    """The first degree N <= TILT_DEGREE whose remainder sum_{n > N} c_n sigma^n (summed
-    from the top) is <= TILT_TAIL; -1 if none (the reference moves)."""
+def _tilt_tail(c: list[float], sigma: float, N: int) -> float:
+    """sum_{N < n < TILT_TERMS} c_n sigma^n, summed from the top."""
     terms, p = [], 1.0
     for n in range(TILT_TERMS):
         terms.append(c[n] * p)
         p *= sigma
-    tail = [0.0] * (TILT_TERMS + 1)
-    for n in range(TILT_TERMS - 1, -1, -1):
-        tail[n] = tail[n + 1] + terms[n]
+    s = 0.0
+    for n in range(TILT_TERMS - 1, N, -1):
+        s += terms[n]
+    return s
+
+
+def tilt_reach(c: list[float]) -> list[float]:
+    """sigma_N for N <= TILT_DEGREE: the majorant's remainder beyond degree N is <= TILT_TAIL
+    for sigma <= sigma_N (bisection, 64 halvings from [0, 1]; the remainder grows with
+    sigma), so that an evaluation's degree is a few comparisons."""
+    out = []
+    for N in range(TILT_DEGREE + 1):
+        lo, hi = 0.0, 1.0
+        for _ in range(64):
+            mid = 0.5 * (lo + hi)
+            if _tilt_tail(c, mid, N) <= TILT_TAIL:
+                lo = mid
+            else:
+                hi = mid
+        out.append(lo)
+    return out
+
+
+def tilt_degree(reach: list[float], sigma: float) -> int:
+    """The first degree N <= TILT_DEGREE with sigma <= sigma_N; -1 if none (re-centre)."""
     for n in range(TILT_DEGREE + 1):
-        if tail[n + 1] <= TILT_TAIL:
+        if sigma <= reach[n]:
             return n
     return -1
 
@@ -758,12 +779,12 @@ class WrenchModel:
         self._i_held = np.zeros(12)
         self._Gi = None               # held currents, x, y free: (re, im) of (M, 6)
         self.free_angles = (False, False, False)   # set by the owner: roll, pitch, yaw free
-        self._tilt_c = tilt_majorant(self._wv.ws)
+        self._tilt_c = tilt_reach(tilt_majorant(self._wv.ws))
         self._tilt = None             # (attitude, (x, y), free, tables) of the reference
         self._tilt_A = None           # (n_groups, n, 72): per decay group, TPS in the angles
         self._tilt_z = None
         self._tilt_B = None           # Halbach: A's z moments at _tilt_z (MOMENTS + 1, n, 72)
-        self._tilt_C = None           # Halbach: the weighted majorant at _tilt_z
+        self._tilt_C = None           # Halbach: the weighted majorant's reach at _tilt_z
         self.tilt_degree = -1         # the last evaluation's degree (-1: none)
         self.tilt_builds = 0          # references built
 
@@ -936,7 +957,7 @@ class WrenchModel:
                 B[r] += c[g] * A[g]
             c = c * -kappa
         R0 = rotation(*self._tilt[0]).tolist()
-        self._tilt_C = tilt_weighted(self.params, z, abs(R0[2][0]) + abs(R0[2][1]))
+        self._tilt_C = tilt_reach(tilt_weighted(self.params, z, abs(R0[2][0]) + abs(R0[2][1])))
         self._tilt_z, self._tilt_B = z, B
 
     def _matrix_tilt(self, q) -> np.ndarray:

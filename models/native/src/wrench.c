@@ -283,6 +283,7 @@ void wrench_basis(const Geometry *geo, double R[3][3], cplx G[][6][N_COILS]) {
 }
 
 static void tilt_majorant(double ws, double *c);
+static void tilt_reach(const double *c, double *reach);
 static void tilt_groups(WrenchModel *wm);
 
 void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
@@ -295,7 +296,11 @@ void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
     wm->tilt = 0;
     wm->tilt_degree = -1;
     wm->tilt_builds = 0;
-    tilt_majorant(wm->geo.w_max * wm->geo.s_max, wm->tilt_c);
+    {
+        double c[TILT_TERMS];
+        tilt_majorant(wm->geo.w_max * wm->geo.s_max, c);
+        tilt_reach(c, wm->tilt_c);
+    }
     if (wm->geo.n_waves != 2 && wm->geo.n_groups <= TILT_GROUPS) tilt_groups(wm);
 }
 
@@ -732,18 +737,38 @@ static void tilt_majorant(double ws, double *c) {
     }
 }
 
-/* the first degree N <= TILT_DEGREE whose majorant remainder is <= TILT_TAIL; -1 if none */
-static int tilt_degree(const double *c, double sigma) {
-    double terms[TILT_TERMS], tail[TILT_TERMS + 1], p = 1.0;
+/* sum_{N < n < TILT_TERMS} c_n sigma^n, summed from the top */
+static double tilt_tail(const double *c, double sigma, int N) {
+    double terms[TILT_TERMS], p = 1.0, s = 0.0;
     int n;
     for (n = 0; n < TILT_TERMS; n++) {
         terms[n] = c[n] * p;
         p *= sigma;
     }
-    tail[TILT_TERMS] = 0.0;
-    for (n = TILT_TERMS - 1; n >= 0; n--) tail[n] = tail[n + 1] + terms[n];
+    for (n = TILT_TERMS - 1; n > N; n--) s += terms[n];
+    return s;
+}
+
+/* sigma_N, N <= TILT_DEGREE: the remainder beyond degree N is <= TILT_TAIL for
+ * sigma <= sigma_N (bisection, 64 halvings from [0, 1]: wrench.py tilt_reach) */
+static void tilt_reach(const double *c, double *reach) {
+    int N, it;
+    for (N = 0; N <= TILT_DEGREE; N++) {
+        double lo = 0.0, hi = 1.0;
+        for (it = 0; it < 64; it++) {
+            double mid = 0.5 * (lo + hi);
+            if (tilt_tail(c, mid, N) <= TILT_TAIL) lo = mid;
+            else hi = mid;
+        }
+        reach[N] = lo;
+    }
+}
+
+/* the first degree N <= TILT_DEGREE with sigma <= sigma_N; -1 if none (re-centre) */
+static int tilt_degree(const double *reach, double sigma) {
+    int n;
     for (n = 0; n <= TILT_DEGREE; n++)
-        if (tail[n + 1] <= TILT_TAIL) return n;
+        if (sigma <= reach[n]) return n;
     return -1;
 }
 
@@ -1004,7 +1029,8 @@ static void tilt_weighted(WrenchModel *wm, double z, double tau) {
         den += wm->tilt_amp[g] * wm->tilt_L[g] * exp(-kap * (z + tau * geo->s_max));
         for (n = 0; n < TILT_TERMS; n++) num[n] += hi * wm->tilt_cg[g][n];
     }
-    for (n = 0; n < TILT_TERMS; n++) wm->tilt_C[n] = TILT_Z_MARGIN * (num[n] / den);
+    for (n = 0; n < TILT_TERMS; n++) num[n] = TILT_Z_MARGIN * (num[n] / den);
+    tilt_reach(num, wm->tilt_C);
 }
 
 /* B_tilt[r] = sum_g e^{-kappa_g z} (-kappa_g)^r A_tilt[g], r <= MOMENTS, z_ref = z; the

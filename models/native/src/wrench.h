@@ -90,8 +90,8 @@ typedef struct {
     int tilt, tilt_ref_free[3];         /* A_tilt holds the reference (of those flags) */
     double tilt_att[3], tilt_xy[2];
     int tilt_has_z;                     /* B_tilt: A_tilt's z moments at tilt_z */
-    double tilt_z, tilt_c[TILT_TERMS];  /* tilt_c: the majorant's Taylor coefficients */
-    double tilt_C[TILT_TERMS];          /* Halbach: weighted over the groups at tilt_z */
+    double tilt_z, tilt_c[TILT_DEGREE + 1];   /* tilt_c: the majorant's reach per degree */
+    double tilt_C[TILT_DEGREE + 1];     /* Halbach: weighted over the groups at tilt_z */
     double tilt_amp[TILT_GROUPS], tilt_L[TILT_GROUPS], tilt_cg[TILT_GROUPS][TILT_TERMS];
     int tilt_degree, tilt_builds;       /* the last evaluation's degree, references built */
     Tps tilt_tp;                        /* the reference's monomials (degree TILT_DEGREE) */
