@@ -289,4 +289,13 @@ def test_tilted_basis_equal_c_and_the_closed_form(lib, options, free):
         assert err <= REL, (s, info[s], err)
     degrees = info[:, 0]
     assert degrees[0] == 0 and degrees.max() >= 4, degrees
+    if options.get("field_model") is None:         # the held currents' contraction
+        m = wrench.WrenchModel(params)
+        m.xy_held, m.free_angles = True, free
+        assert m.tilt_held()
+        i = np.random.default_rng(3).normal(0, 3, 12)
+        for q in poses:
+            ref = mat_vec(wrench.wrench_matrix_reference(q, params), i)
+            err = float(np.abs(m.tilt_wrench(q, i) - ref).max()) / wave_scale(q, params, i)
+            assert err <= REL, err
     assert info[-1, 1] >= 2 if options.get("field_model") else info[-1, 1] >= 1, info

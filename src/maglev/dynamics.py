@@ -391,6 +391,8 @@ class Mover:
             e1 = complex(ez * math.cos(k * q[1]), ez * math.sin(k * q[1]))
             g0, g1 = self._Gi.tolist()
             return np.array([(e0 * a + e1 * b).real for a, b in zip(g0, g1, strict=True)])
+        if self.model.tilt_held():                          # first harmonic, tilting
+            return self.model.tilt_wrench(q, self._i)
         return mat_vec(self.model.matrix(q), self._i)
 
     # translation only (attitude held): state s = (x, y, z, vx, vy, vz) as floats

@@ -787,6 +787,7 @@ class WrenchModel:
         self._tilt_C = None           # Halbach: the weighted majorant's reach at _tilt_z
         self.tilt_degree = -1         # the last evaluation's degree (-1: none)
         self.tilt_builds = 0          # references built
+        self._tilt_Di_builds, self._tilt_Di_i, self._tilt_Di = -1, None, []
 
     def basis(self, attitude) -> np.ndarray:
         att = (float(attitude[0]), float(attitude[1]), float(attitude[2]))
@@ -960,7 +961,9 @@ class WrenchModel:
         self._tilt_C = tilt_reach(tilt_weighted(self.params, z, abs(R0[2][0]) + abs(R0[2][1])))
         self._tilt_z, self._tilt_B = z, B
 
-    def _matrix_tilt(self, q) -> np.ndarray:
+    def _tilt_prepare(self, q) -> list[float]:
+        """The reference (built or moved as needed) and the monomials of q's deviations to
+        the evaluation's degree (wrench.c tilt_prepare)."""
         att = (float(q[3]), float(q[4]), float(q[5]))
         free = tuple(bool(f) for f in self.free_angles)
         t = self._tilt
@@ -989,6 +992,50 @@ class WrenchModel:
         mono = [1.0]
         for g in range(1, tp.upto[N]):
             mono.append(mono[tp.parent[g]] * d[tp.var[g]])
+        return mono
+
+    def tilt_held(self) -> bool:
+        """The first harmonic's tilting basis in use: then tilt_wrench(q, i) = Gamma(q) i."""
+        return self._tilt_usable() and self.n_waves == 2
+
+    def tilt_wrench(self, q, i) -> np.ndarray:
+        """Gamma(q) i from the tilting basis contracted with i once per reference and
+        currents (wrench.c wrench_model_tilt_wrench)."""
+        mono = self._tilt_prepare(q)
+        i = [float(x) for x in i]
+        if self._tilt_Di_builds != self.tilt_builds or self._tilt_Di_i != i:
+            self._tilt_Di_builds, self._tilt_Di_i, self._tilt_Di = self.tilt_builds, i, []
+        for a in range(len(self._tilt_Di), len(mono)):     # D_a = A_a i, the monomials in use
+            row = self._tilt_A[0][a].tolist()
+            D = []
+            for k in range(6):
+                s = 0.0
+                for c in range(12):
+                    s += row[k * 12 + c] * i[c]
+                D.append(s)
+            self._tilt_Di.append(D)
+        ez = math.exp(-self._k * float(q[2]))
+        m = []
+        for k in range(6):
+            s = 0.0
+            for a, mg in enumerate(mono):
+                s += mg * self._tilt_Di[a][k]
+            m.append(ez * s)
+        R = rotation(float(q[3]), float(q[4]), float(q[5])).tolist()
+        out = []
+        for blk in (0, 3):
+            for r in range(3):
+                s = 0.0
+                for j in range(3):
+                    s += R[r][j] * m[blk + j]
+                out.append(s)
+        return np.array(out)
+
+    def _matrix_tilt(self, q) -> np.ndarray:
+        mono = self._tilt_prepare(q)
+        att = (float(q[3]), float(q[4]), float(q[5]))
+        z = float(q[2])
+        halbach = self.n_waves != 2
         if not halbach:                              # one decay group: exp(-k z) itself
             acc = np.zeros(72)
             for g, mg in enumerate(mono):

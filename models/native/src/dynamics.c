@@ -197,6 +197,8 @@ static void wrench_at(Mover *mv, const double q[6], double wrench[6]) {
         cplx e0 = c_make(ez * cos(k_ * q[0]), ez * sin(k_ * q[0]));
         cplx e1 = c_make(ez * cos(k_ * q[1]), ez * sin(k_ * q[1]));
         for (k = 0; k < 6; k++) wrench[k] = c_add(c_mul(e0, mv->Gi[0][k]), c_mul(e1, mv->Gi[1][k])).re;
+    } else if (wrench_model_tilt_held(&mv->model)) {     /* first harmonic, tilting */
+        wrench_model_tilt_wrench(&mv->model, q, mv->i, wrench);
     } else {
         double gamma[6][N_COILS];
         wrench_model_matrix(&mv->model, q, gamma);

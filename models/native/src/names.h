@@ -164,6 +164,8 @@
 #define wrench_model_basis MGL_NAME(wrench_model_basis)
 #define wrench_model_currents MGL_NAME(wrench_model_currents)
 #define wrench_model_held MGL_NAME(wrench_model_held)
+#define wrench_model_tilt_held MGL_NAME(wrench_model_tilt_held)
+#define wrench_model_tilt_wrench MGL_NAME(wrench_model_tilt_wrench)
 #define wrench_model_init MGL_NAME(wrench_model_init)
 #define wrench_model_matrix MGL_NAME(wrench_model_matrix)
 #define wrench_phases MGL_NAME(wrench_phases)

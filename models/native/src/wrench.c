@@ -294,6 +294,7 @@ void wrench_model_init(WrenchModel *wm, const MotorParams *p) {
     wm->has_z = 0;
     wm->tilt_free[0] = wm->tilt_free[1] = wm->tilt_free[2] = 0;
     wm->tilt = 0;
+    wm->tilt_Di_builds = -1;
     wm->tilt_degree = -1;
     wm->tilt_builds = 0;
     {
@@ -1059,11 +1060,14 @@ static int tilt_usable(const WrenchModel *wm) {
            && wm->geo.n_groups <= TILT_GROUPS;
 }
 
-static void tilt_matrix(WrenchModel *wm, const double q[6], double *gamma) {
+/* the reference (built or moved as needed) and the monomials of q's deviations to the
+ * evaluation's degree: their number */
+static int tilt_prepare(WrenchModel *wm, const double q[6], double *mono) {
     const Geometry *geo = &wm->geo;
-    double d[3], sigma = 0.0, mono[TILT_MONO], G[6 * N_COILS], R[3][3];
-    int v, N, g, j, i, blk, c, halbach = geo->n_waves != 2;
+    double d[3], sigma = 0.0;
+    int v, N, g, n, halbach = geo->n_waves != 2;
     int stale = !wm->tilt || q[0] != wm->tilt_xy[0] || q[1] != wm->tilt_xy[1];
+    const Tps *tp = &wm->tilt_tp;
     for (v = 0; v < 3; v++)
         stale = stale || wm->tilt_ref_free[v] != wm->tilt_free[v]
                 || (!wm->tilt_free[v] && q[3 + v] != wm->tilt_att[v]);
@@ -1082,11 +1086,62 @@ static void tilt_matrix(WrenchModel *wm, const double q[6], double *gamma) {
         N = 0;
     }
     wm->tilt_degree = N;
+    n = tp->upto[N];
+    mono[0] = 1.0;
+    for (g = 1; g < n; g++) mono[g] = mono[tp->parent[g]] * d[tp->var[g]];
+    return n;
+}
+
+/* world = blockdiag(R, R) times the mover frame's m (w columns) */
+static void tilt_world(const double q[6], const double *m, int w, double *out) {
+    double R[3][3];
+    int blk, i, c, j;
+    rotation(q[3], q[4], q[5], R);
+    for (blk = 0; blk < 6; blk += 3)
+        for (i = 0; i < 3; i++)
+            for (c = 0; c < w; c++) {
+                double s = 0.0;
+                for (j = 0; j < 3; j++) s += R[i][j] * m[(blk + j) * w + c];
+                out[(blk + i) * w + c] = s;
+            }
+}
+
+void wrench_model_tilt_wrench(WrenchModel *wm, const double q[6], const double i[N_COILS],
+                              double out[6]) {
+    double mono[TILT_MONO], m[6], ez;
+    int n = tilt_prepare(wm, q, mono), a, k, c, same = wm->tilt_Di_builds == wm->tilt_builds;
+    for (c = 0; c < N_COILS; c++) same = same && wm->tilt_Di_i[c] == i[c];
+    if (!same) {                                  /* contract anew: this reference, these i */
+        wm->tilt_Di_builds = wm->tilt_builds;
+        wm->tilt_Di_n = 0;
+        for (c = 0; c < N_COILS; c++) wm->tilt_Di_i[c] = i[c];
+    }
+    for (a = wm->tilt_Di_n; a < n; a++)           /* D_a = A_a i, the monomials in use */
+        for (k = 0; k < 6; k++) {
+            double s = 0.0;
+            for (c = 0; c < N_COILS; c++) s += wm->A_tilt[0][a][k * N_COILS + c] * i[c];
+            wm->tilt_Di[a][k] = s;
+        }
+    if (n > wm->tilt_Di_n) wm->tilt_Di_n = n;
+    ez = exp(-wm->geo.k * q[2]);
+    for (k = 0; k < 6; k++) {
+        double s = 0.0;
+        for (a = 0; a < n; a++) s += mono[a] * wm->tilt_Di[a][k];
+        m[k] = ez * s;
+    }
+    tilt_world(q, m, 1, out);
+}
+
+int wrench_model_tilt_held(const WrenchModel *wm) {
+    return tilt_usable(wm) && wm->geo.n_waves == 2;
+}
+
+static void tilt_matrix(WrenchModel *wm, const double q[6], double *gamma) {
+    const Geometry *geo = &wm->geo;
+    double mono[TILT_MONO], G[6 * N_COILS];
+    int g, j;
     {
-        const Tps *tp = &wm->tilt_tp;
-        int n = tp->upto[N];
-        mono[0] = 1.0;
-        for (g = 1; g < n; g++) mono[g] = mono[tp->parent[g]] * d[tp->var[g]];
+        int n = tilt_prepare(wm, q, mono);
         if (geo->n_waves == 2) {                  /* one decay group: exp(-k z) itself */
             double ez = exp(-geo->k * q[2]);
             for (j = 0; j < 6 * N_COILS; j++) G[j] = 0.0;
@@ -1109,14 +1164,7 @@ static void tilt_matrix(WrenchModel *wm, const double q[6], double *gamma) {
             }
         }
     }
-    rotation(q[3], q[4], q[5], R);
-    for (blk = 0; blk < 6; blk += 3)              /* world axes: blockdiag(R, R) */
-        for (i = 0; i < 3; i++)
-            for (c = 0; c < N_COILS; c++) {
-                double s = 0.0;
-                for (j = 0; j < 3; j++) s += R[i][j] * G[(blk + j) * N_COILS + c];
-                gamma[(blk + i) * N_COILS + c] = s;
-            }
+    tilt_world(q, G, N_COILS, gamma);             /* world axes: blockdiag(R, R) */
 }
 
 void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]) {

@@ -94,6 +94,8 @@ typedef struct {
     double tilt_C[TILT_DEGREE + 1];     /* Halbach: weighted over the groups at tilt_z */
     double tilt_amp[TILT_GROUPS], tilt_L[TILT_GROUPS], tilt_cg[TILT_GROUPS][TILT_TERMS];
     int tilt_degree, tilt_builds;       /* the last evaluation's degree, references built */
+    int tilt_Di_builds, tilt_Di_n;      /* first harmonic: A_tilt i (its first monomials) */
+    double tilt_Di_i[N_COILS], tilt_Di[TILT_MONO][6];
     Tps tilt_tp;                        /* the reference's monomials (degree TILT_DEGREE) */
     double A_tilt[TILT_GROUPS][TILT_MONO][6 * N_COILS];   /* per decay group */
     double B_tilt[MOMENTS + 1][TILT_MONO][6 * N_COILS];
@@ -121,6 +123,11 @@ void wrench_model_held(const WrenchModel *wm, const double p[3], int n, double *
 /* G of the attitude (roll, pitch, yaw), recomputed only when it changed by more than
  * the rotation that leaves it within 2^-46 of its closed form (then kept) */
 void wrench_model_basis(WrenchModel *wm, const double attitude[3]);
+/* the first harmonic's tilting basis in use (x, y held, an angle free): then
+ * wrench_model_tilt_wrench(q, i) = Gamma(q) i, contracted with i once per reference */
+int wrench_model_tilt_held(const WrenchModel *wm);
+void wrench_model_tilt_wrench(WrenchModel *wm, const double q[6], const double i[N_COILS],
+                              double out[6]);
 /* Gamma(q) [N/A, N.m/A] at pose q = (x, y, z, roll, pitch, yaw); with x, y held and a
  * tilt_free angle, from the tilting basis (its reference built or moved as needed) */
 void wrench_model_matrix(WrenchModel *wm, const double q[6], double gamma[6][N_COILS]);
