@@ -98,7 +98,10 @@ def test_in_plane_is_unstable_with_frozen_currents():
 
 
 def test_torque_free_rotation_conserves_energy_and_momentum():
-    free = (False, False, False, True, True, True)
+    # x, y free too (at rest, no force at zero current: they stay 0): with x, y held the
+    # rotations take the tilting basis, re-centred at nearly every step at these rates
+    # (tens of seconds a step in Python); free, the basis is rotated directly
+    free = (True, True, False, True, True, True)
     body = Body.from_params(P, free=free)
     mv = Mover(P, body, [0, 0, 0.05, 0.1, -0.2, 0.3], qd0=[0, 0, 0, 1.0, 2.0, -1.5])
     from maglev.dynamics import angular_jacobian
@@ -114,6 +117,7 @@ def test_torque_free_rotation_conserves_energy_and_momentum():
     for _ in range(200):
         mv.step(np.zeros(12), 1e-3)
     E1, L1 = invariants()
+    assert mv.q[0] == mv.q[1] == 0.0
     # the field's torque on zero current is zero: E and L are invariants of the motion
     assert E1 == pytest.approx(E0, rel=1e-9)
     assert np.abs(L1 - L0).max() <= 1e-8 * np.abs(L0).max()   # of the largest component
