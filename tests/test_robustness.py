@@ -117,3 +117,12 @@ def test_checks_compare_one_setting_and_stay_out_of_the_headline(tmp_path):
     assert "A check, not a factor of the study" in text and text.count("| 1 | 0 | 1/1") == 2
     assert free not in rb.DEFAULT and held not in rb.DEFAULT
     assert rb.BY_NAME["com_full"] in rb.DEFAULT
+
+
+def test_headline_says_when_a_point_stopped_short():
+    f = rb.BY_NAME["full_fidelity"]
+    full = rb.headline([(f, [_point(1.0, 0)])], 100)
+    cut = rb.headline([(f, [_point(1.0, 0, n=3)])], 100)
+    assert full.startswith("Seeds per point: 100; success")
+    assert cut.startswith("Seeds per point: 100 (a point whose count shows fewer stopped there)")
+    assert "- full fidelity: 1: 0/3" in cut

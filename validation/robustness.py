@@ -481,7 +481,10 @@ def headline(done: list[tuple[Factor, list[Point]]], seeds: int,
              observer: list[tuple[Factor, list[Point]]] = ()) -> str:
     """One line per factor: the tolerated range of the two-sided ones, every point's success
     count for the others; then ObserverController's lines."""
-    lines = [f"Seeds per point: {seeds}; success = {' and '.join(SUCCESS)}."]
+    short = any(p.n < seeds for _, pts in (*done, *observer) for p in pts)
+    lines = [f"Seeds per point: {seeds}" + (" (a point whose count shows fewer stopped there)"
+                                             if short else "")
+             + f"; success = {' and '.join(SUCCESS)}."]
     lines += [_line(f, pts) for f, pts in done]
     if observer:
         lines.append(f"{OBSERVER.label} (the same plant options and seeds):")
