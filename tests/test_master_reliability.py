@@ -400,13 +400,20 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
-def _sweep(sleeper, tmp_path, stop, n_cases, env=None):
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _sweep(sleeper, tmp_path, stop, n_cases, env=None, sigint_ignored=False):
+    """`cosim sweep` of n_cases Sleeper cases; sigint_ignored: started as a shell without
+    job control starts a background command, SIGINT inherited ignored."""
     sc = tmp_path / "slow.json"
     sc.write_text(json.dumps(slow_doc(sleeper, "", stop=stop)))
     values = ",".join(str(1000 + i) for i in range(n_cases))
     return subprocess.Popen([*COSIM, "sweep", str(sc), "--vary", f"s.sleep_us={values}",
                              "-o", str(tmp_path / "sw"), "--workers", "2", "-q", "--no-plots"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=_ignore_sigint if sigint_ignored else None)
 
 
 def _stepping(pid: int) -> bool:
@@ -442,13 +449,17 @@ def test_a_sigkilled_sweep_leaves_no_case_running(sleeper, tmp_path):
     assert not left
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, sig):
+@pytest.mark.parametrize("sig, ignored", [(signal.SIGINT, False), (signal.SIGTERM, False),
+                                         (signal.SIGINT, True)],
+                         ids=["SIGINT", "SIGTERM", "SIGINT-inherited-ignored"])
+def test_an_interrupted_sweep_counts_what_cases_jsonl_holds(sleeper, tmp_path, sig, ignored):
     # 120 cases of ~0.6 s (the Sleeper sleeps: wall time, not CPU), a 36 s window: with warm
     # workers (no start-up per worker) 12 cases of 0.2 s, and once (load 11) 40 cases of
     # 0.6 s, ended the sweep before the niced test process below sent its signal; the
-    # interrupt ends it early, so the window costs nothing
-    p = _sweep(sleeper, tmp_path, stop=0.6, n_cases=120)
+    # interrupt ends it early, so the window costs nothing. SIGINT inherited ignored (a
+    # background job of a shell without job control, as a CI runner may start the suite): the
+    # sweep ran all 120 cases and exited 0 before it set its SIGINT handler itself
+    p = _sweep(sleeper, tmp_path, stop=0.6, n_cases=120, sigint_ignored=ignored)
     cases = tmp_path / "sw" / "cases.jsonl"
     t0 = time.monotonic()
     while not (cases.is_file() and cases.read_text().count("\n") >= 2):

@@ -51,15 +51,23 @@ def runner(isolation: str):
     return {"worker": run_in_worker, "process": run_in_subprocess}[isolation]
 
 
-def sigterm_as_interrupt():
-    """SIGTERM stops the sweep like Ctrl-C (cases killed, table written); main thread only."""
+def signals_as_interrupt():
+    """SIGINT and SIGTERM stop the sweep alike (cases killed, table written); main thread
+    only. SIGINT is set explicitly: a process started in the background of a shell without
+    job control inherits SIGINT ignored, and Python then installs no KeyboardInterrupt for
+    it (`kill -INT` would be lost). Returns the old handlers for restore_signals."""
     if threading.current_thread() is not threading.main_thread():
         return None
 
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    return signal.signal(signal.SIGTERM, handler)
+    return {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+
+
+def restore_signals(old) -> None:
+    for s, h in (old or {}).items():
+        signal.signal(s, h)
 
 
 def run_local(spec: SweepSpec, todo: list[Case], workers: int, finish,

@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .execute import kill_live, run_dask, run_local, sigterm_as_interrupt
+from .execute import kill_live, restore_signals, run_dask, run_local, signals_as_interrupt
 from .figures import write_plots
 from .inputs import check_inputs, current_inputs
 from .store import CASES_FILE, Appender, match_records, read_records
@@ -105,7 +104,7 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
             bar.set_postfix(failed=n_failed, refresh=False)
             bar.update(1)
 
-    old_term = sigterm_as_interrupt()
+    old_handlers = signals_as_interrupt()
     try:
         if todo and scheduler:
             run_dask(spec, todo, scheduler, finish, isolation)
@@ -118,8 +117,7 @@ def run_sweep(spec: SweepSpec, outdir: Path, *, workers: int | None = None,
         app.close()
         if bar is not None:
             bar.close()
-        if old_term is not None:
-            signal.signal(signal.SIGTERM, old_term)
+        restore_signals(old_handlers)
     # the counts are cases.jsonl's: an interrupt may have landed between a record's append
     # and its bookkeeping here
     records, _ = match_records(cases, read_records(path))
