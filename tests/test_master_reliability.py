@@ -586,10 +586,18 @@ def test_a_sigkilled_workers_extraction_is_gone_after_the_next_run(sleeper, tmp_
         victim = _wait_for_cases(p, 1)[0]
         mine = list(tmp.glob(f"cosim-Sleeper-p{victim}-s*"))
         assert len(mine) == 1 and (mine[0] / "modelDescription.xml").is_file()
-        os.kill(victim, signal.SIGKILL)
     finally:
+        # the sweep first: killed before its worker, it cannot start a replacement worker,
+        # whose first extraction would already remove the victim's folder (the rule under test)
         p.kill()                        # the sweep and its workers: no exit handler runs
         p.communicate(timeout=60)
+    try:
+        os.kill(victim, signal.SIGKILL)     # if the parent-death chain has not already
+    except ProcessLookupError:
+        pass
+    t0 = time.monotonic()
+    while _alive(victim) and time.monotonic() - t0 < 30:
+        time.sleep(0.05)
     assert mine[0].is_dir()             # left behind
     sc = tmp_path / "short.json"
     sc.write_text(json.dumps(slow_doc(sleeper, "", stop=0.01, sleep_us=0.0)))
